@@ -1,0 +1,15 @@
+# One executable per examples/*.cpp (the consumer/ folder is a separate
+# project, built by the install test).
+file(GLOB KINEGRAD_EXAMPLE_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*.cpp)
+foreach(src ${KINEGRAD_EXAMPLE_SOURCES})
+  get_filename_component(name ${src} NAME_WE)
+  add_executable(${name} ${src})
+  target_link_libraries(${name} PRIVATE kinegrad::kinegrad kinegrad_project_flags)
+  target_compile_definitions(${name} PRIVATE KINEGRAD_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+  if(KINEGRAD_HAVE_URDF)
+    target_link_libraries(${name} PRIVATE kinegrad::urdf)
+  endif()
+  if(KINEGRAD_HAVE_IO)
+    target_link_libraries(${name} PRIVATE kinegrad::io)
+  endif()
+endforeach()

@@ -1,0 +1,49 @@
+find_package(Catch2 2 REQUIRED)
+include(Catch)
+
+# One Catch2 main, compiled once.
+add_library(kinegrad_test_main OBJECT support/catch_main.cpp)
+target_link_libraries(kinegrad_test_main PUBLIC Catch2::Catch2 kinegrad_project_flags)
+
+# Each test_<area>.cpp is one translation unit. They all link into the single
+# `kinegrad_tests` binary that CTest runs; `kg_test_<area>` builds one area
+# alone (not part of `all`) for quick iteration.
+file(GLOB KINEGRAD_TEST_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/test_*.cpp)
+
+function(kinegrad_configure_test target)
+  target_link_libraries(${target} PRIVATE kinegrad_test_main kinegrad::kinegrad
+                        kinegrad_project_flags Catch2::Catch2)
+  target_include_directories(${target} PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
+  if(KINEGRAD_HAVE_URDF)
+    target_link_libraries(${target} PRIVATE kinegrad::urdf)
+    target_compile_definitions(${target} PRIVATE KINEGRAD_TEST_HAVE_URDF=1)
+  endif()
+  if(KINEGRAD_HAVE_IO)
+    target_link_libraries(${target} PRIVATE kinegrad::io)
+    target_compile_definitions(${target} PRIVATE KINEGRAD_TEST_HAVE_IO=1)
+  endif()
+  target_compile_definitions(${target} PRIVATE
+    KINEGRAD_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
+    KINEGRAD_BINARY_DIR="${PROJECT_BINARY_DIR}")
+  if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/extra_deps.cmake)
+    include(${CMAKE_CURRENT_SOURCE_DIR}/extra_deps.cmake)
+  endif()
+endfunction()
+
+add_executable(kinegrad_tests ${KINEGRAD_TEST_SOURCES})
+kinegrad_configure_test(kinegrad_tests)
+
+foreach(src ${KINEGRAD_TEST_SOURCES})
+  get_filename_component(area ${src} NAME_WE)
+  string(REPLACE "test_" "" area ${area})
+  add_executable(kg_test_${area} EXCLUDE_FROM_ALL ${src})
+  kinegrad_configure_test(kg_test_${area})
+endforeach()
+
+catch_discover_tests(kinegrad_tests)
+
+# Area-specific CTest entries (e.g. the install/consumer test) live in tests/*.cmake.
+file(GLOB KINEGRAD_TEST_CMAKE CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/ctest_*.cmake)
+foreach(f ${KINEGRAD_TEST_CMAKE})
+  include(${f})
+endforeach()
