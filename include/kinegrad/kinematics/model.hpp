@@ -1,0 +1,233 @@
+#pragma once
+// The kinematic model: an immutable description of a robot's kinematic tree.
+//
+// A Model is built once (by ModelBuilder, usually through the URDF loader, in
+// double) and then only read by the algorithms, which keep their results in a
+// separate per-thread Data workspace. `model.cast<NewScalar>()` moves it to a
+// dual scalar so that its parameters (e.g. frame translations) can carry
+// derivatives.
+//
+// Conventions
+// - Links are stored parent-before-child; links[0] is the root (world frame).
+// - joints[j] connects links[joints[j].parent_link] to links[joints[j].child_link];
+//   joints are stored in depth-first pre-order from the root, siblings in the
+//   order they were added (for URDF: the order they appear in the file).
+// - The child link frame is parent_T_joint · motion(value), where motion is a
+//   rotation about `axis` (revolute, continuous) or a translation along it
+//   (prismatic) and value = multiplier · q[q_index] + offset.
+// - The configuration vector q holds one coordinate per independent joint
+//   (revolute, continuous, prismatic, not mimic), in joint order. Mimic joints
+//   reuse their master's coordinate; fixed joints have q_index = -1.
+
+#include <Eigen/Core>
+#include <limits>
+#include <string>
+#include <vector>
+
+#include "kinegrad/errors.hpp"
+#include "kinegrad/spatial/rigid_transform.hpp"
+
+namespace kinegrad {
+
+enum class JointType { Fixed, Revolute, Continuous, Prismatic };
+
+inline const char* toString(JointType type) {
+  switch (type) {
+    case JointType::Fixed: return "fixed";
+    case JointType::Revolute: return "revolute";
+    case JointType::Continuous: return "continuous";
+    case JointType::Prismatic: return "prismatic";
+  }
+  return "unknown";
+}
+
+/// Which coordinate axis a joint axis is (lets FK use the 4-multiply rotation).
+enum class AxisKind { X, Y, Z, General };
+
+/// A visual primitive, in double: used by the scene renderer, ignored by kinematics.
+struct Visual {
+  enum class Shape { Box, Cylinder, Sphere, Mesh };
+  Shape shape = Shape::Box;
+  RigidTransform<double> link_T_visual;
+  /// Box: full extents (x, y, z). Cylinder: (radius, length, 0), axis along z.
+  /// Sphere: (radius, 0, 0). Mesh: the scale.
+  Eigen::Vector3d size = Eigen::Vector3d::Zero();
+  Eigen::Vector4d rgba = Eigen::Vector4d(0.7, 0.7, 0.7, 1.0);
+  std::string mesh_filename;  // Mesh only; never opened by kinematics
+  std::string material_name;
+};
+
+struct Link {
+  std::string name;
+  int parent_joint = -1;            // -1 for the root
+  std::vector<int> child_joints;    // in joint order
+  std::vector<Visual> visuals;
+};
+
+template <class S>
+struct Joint {
+  std::string name;
+  JointType type = JointType::Fixed;
+  int parent_link = -1;
+  int child_link = -1;
+  RigidTransform<S> parent_T_joint;            // URDF <origin>
+  Vector3<S> axis = Vector3<S>::UnitZ();       // unit, in the joint frame
+  AxisKind axis_kind = AxisKind::Z;            // X/Y/Z when axis is exactly +unit
+  int q_index = -1;                            // driving coordinate, -1 if fixed
+  S multiplier = S(1);                         // value = multiplier·q[q_index] + offset
+  S offset = S(0);
+  std::string mimic_of;                        // master joint name when mimic
+  bool has_position_limits = false;
+  double lower = -std::numeric_limits<double>::infinity();
+  double upper = std::numeric_limits<double>::infinity();
+  double velocity_limit = std::numeric_limits<double>::infinity();
+  double effort_limit = std::numeric_limits<double>::infinity();
+
+  bool isMimic() const { return !mimic_of.empty(); }
+  bool isMoving() const { return type != JointType::Fixed; }
+
+  template <class NS>
+  Joint<NS> cast() const {
+    Joint<NS> j;
+    j.name = name;
+    j.type = type;
+    j.parent_link = parent_link;
+    j.child_link = child_link;
+    j.parent_T_joint = parent_T_joint.template cast<NS>();
+    j.axis = axis.template cast<NS>();
+    j.axis_kind = axis_kind;
+    j.q_index = q_index;
+    j.multiplier = NS(multiplier);
+    j.offset = NS(offset);
+    j.mimic_of = mimic_of;
+    j.has_position_limits = has_position_limits;
+    j.lower = lower;
+    j.upper = upper;
+    j.velocity_limit = velocity_limit;
+    j.effort_limit = effort_limit;
+    return j;
+  }
+};
+
+/// An extra frame rigidly attached to a link: a tool point, a camera mount, or
+/// one of the paper's virtual links. Its translation (and rotation) are model
+/// parameters: with a dual scalar they carry derivatives like everything else.
+template <class S>
+struct Frame {
+  std::string name;
+  int parent_link = -1;
+  RigidTransform<S> link_T_frame;
+
+  template <class NS>
+  Frame<NS> cast() const {
+    return Frame<NS>{name, parent_link, link_T_frame.template cast<NS>()};
+  }
+};
+
+template <class S>
+class ModelBuilder;
+
+template <class S = double>
+class Model {
+ public:
+  using Scalar = S;
+
+  const std::string& name() const { return name_; }
+  int nq() const { return static_cast<int>(coordinate_joint_.size()); }
+  int numLinks() const { return static_cast<int>(links_.size()); }
+  int numJoints() const { return static_cast<int>(joints_.size()); }
+  int numFrames() const { return static_cast<int>(frames_.size()); }
+
+  const std::vector<Link>& links() const { return links_; }
+  const std::vector<Joint<S>>& joints() const { return joints_; }
+  const std::vector<Frame<S>>& frames() const { return frames_; }
+  const Link& link(int i) const { return links_.at(static_cast<size_t>(i)); }
+  const Joint<S>& joint(int i) const { return joints_.at(static_cast<size_t>(i)); }
+  const Frame<S>& frame(int i) const { return frames_.at(static_cast<size_t>(i)); }
+
+  /// Joint index of configuration coordinate i.
+  int coordinateJoint(int i) const { return coordinate_joint_.at(static_cast<size_t>(i)); }
+  /// Name of configuration coordinate i (its joint's name).
+  const std::string& coordinateName(int i) const { return joints_[coordinateJoint(i)].name; }
+  /// Lower/upper position limits per coordinate (±inf for continuous joints).
+  const Eigen::VectorXd& lowerLimits() const { return lower_; }
+  const Eigen::VectorXd& upperLimits() const { return upper_; }
+
+  /// Index lookups; the find* versions return -1, the others throw LookupError.
+  int findLink(const std::string& n) const { return findByName(links_, n); }
+  int findJoint(const std::string& n) const { return findByName(joints_, n); }
+  int findFrame(const std::string& n) const { return findByName(frames_, n); }
+  int linkIndex(const std::string& n) const { return require(findLink(n), "link", n); }
+  int jointIndex(const std::string& n) const { return require(findJoint(n), "joint", n); }
+  int frameIndex(const std::string& n) const { return require(findFrame(n), "frame", n); }
+  /// Configuration index of an independent joint (LookupError for fixed or mimic joints).
+  int coordinateIndex(const std::string& joint_name) const {
+    const Joint<S>& j = joints_[jointIndex(joint_name)];
+    KINEGRAD_CHECK(j.isMoving() && !j.isMimic(), LookupError, "model '", name_, "': joint '", joint_name,
+                   "' is ", j.isMimic() ? "a mimic joint" : "fixed", " and has no coordinate of its own");
+    return j.q_index;
+  }
+
+  /// Adds an extra frame on `parent_link` and returns its index. Names are unique
+  /// across links and frames.
+  int addFrame(const std::string& frame_name, int parent_link, const RigidTransform<S>& link_T_frame) {
+    KINEGRAD_CHECK(parent_link >= 0 && parent_link < numLinks(), LookupError, "addFrame('", frame_name,
+                   "'): parent link index ", parent_link, " out of range [0, ", numLinks(), ")");
+    KINEGRAD_CHECK(!frame_name.empty(), ValueError, "addFrame: empty frame name");
+    KINEGRAD_CHECK(findFrame(frame_name) < 0 && findLink(frame_name) < 0, ValueError, "addFrame: name '",
+                   frame_name, "' is already used by a link or frame of model '", name_, "'");
+    frames_.push_back(Frame<S>{frame_name, parent_link, link_T_frame});
+    return numFrames() - 1;
+  }
+  int addFrame(const std::string& frame_name, const std::string& parent_link, const RigidTransform<S>& link_T_frame) {
+    return addFrame(frame_name, linkIndex(parent_link), link_T_frame);
+  }
+
+  /// Replaces the placement of an existing frame (e.g. with learned virtual-link values).
+  void setFramePlacement(int frame, const RigidTransform<S>& link_T_frame) {
+    KINEGRAD_CHECK(frame >= 0 && frame < numFrames(), LookupError, "setFramePlacement: frame index ", frame,
+                   " out of range [0, ", numFrames(), ")");
+    frames_[static_cast<size_t>(frame)].link_T_frame = link_T_frame;
+  }
+
+  /// The same model with every parameter converted to NewScalar.
+  template <class NewScalar>
+  Model<NewScalar> cast() const {
+    Model<NewScalar> m;
+    m.name_ = name_;
+    m.links_ = links_;
+    m.joints_.reserve(joints_.size());
+    for (const auto& j : joints_) m.joints_.push_back(j.template cast<NewScalar>());
+    m.frames_.reserve(frames_.size());
+    for (const auto& f : frames_) m.frames_.push_back(f.template cast<NewScalar>());
+    m.coordinate_joint_ = coordinate_joint_;
+    m.lower_ = lower_;
+    m.upper_ = upper_;
+    return m;
+  }
+
+ private:
+  template <class T>
+  friend class Model;
+  friend class ModelBuilder<S>;
+
+  template <class V>
+  static int findByName(const V& v, const std::string& n) {
+    for (size_t i = 0; i < v.size(); ++i)
+      if (v[i].name == n) return static_cast<int>(i);
+    return -1;
+  }
+  int require(int index, const char* what, const std::string& n) const {
+    KINEGRAD_CHECK(index >= 0, LookupError, "model '", name_, "' has no ", what, " named '", n, "'");
+    return index;
+  }
+
+  std::string name_;
+  std::vector<Link> links_;
+  std::vector<Joint<S>> joints_;
+  std::vector<Frame<S>> frames_;
+  std::vector<int> coordinate_joint_;
+  Eigen::VectorXd lower_, upper_;
+};
+
+}  // namespace kinegrad

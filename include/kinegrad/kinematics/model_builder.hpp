@@ -1,0 +1,244 @@
+#pragma once
+// ModelBuilder: collects links and joints in any order, validates the tree
+// and produces an immutable Model. The URDF loader is a thin layer over it;
+// tests and users can build robots in code with it too.
+
+#include <cmath>
+#include <map>
+#include <string>
+#include <vector>
+
+#include "kinegrad/errors.hpp"
+#include "kinegrad/scalar.hpp"
+#include "kinegrad/kinematics/model.hpp"
+
+namespace kinegrad {
+
+/// A joint as the user describes it: link names instead of indices.
+template <class S = double>
+struct JointSpec {
+  std::string name;
+  JointType type = JointType::Fixed;
+  std::string parent;
+  std::string child;
+  RigidTransform<S> parent_T_joint;
+  Vector3<S> axis = Vector3<S>::UnitX();  // URDF's default axis; need not be unit
+  bool has_position_limits = false;
+  double lower = 0.0, upper = 0.0;
+  double velocity_limit = std::numeric_limits<double>::infinity();
+  double effort_limit = std::numeric_limits<double>::infinity();
+  std::string mimic_of;   // empty: not a mimic joint
+  double multiplier = 1.0;
+  double offset = 0.0;
+};
+
+template <class S = double>
+class ModelBuilder {
+ public:
+  /// `context` prefixes every error message (e.g. the URDF file name).
+  explicit ModelBuilder(std::string robot_name, std::string context = "")
+      : name_(std::move(robot_name)), context_(std::move(context)) {}
+
+  ModelBuilder& addLink(const std::string& name, std::vector<Visual> visuals = {}) {
+    check(!name.empty(), "a link has an empty name");
+    check(link_index_.count(name) == 0, "duplicate link '", name, "'");
+    link_index_[name] = static_cast<int>(links_.size());
+    Link l;
+    l.name = name;
+    l.visuals = std::move(visuals);
+    links_.push_back(std::move(l));
+    return *this;
+  }
+
+  ModelBuilder& addJoint(const JointSpec<S>& spec) {
+    check(!spec.name.empty(), "a joint has an empty name");
+    for (const auto& j : specs_) check(j.name != spec.name, "duplicate joint '", spec.name, "'");
+    specs_.push_back(spec);
+    return *this;
+  }
+
+  /// Convenience for code-built robots.
+  ModelBuilder& addJoint(const std::string& name, JointType type, const std::string& parent,
+                         const std::string& child, const RigidTransform<S>& parent_T_joint,
+                         const Vector3<S>& axis = Vector3<S>::UnitZ(), double lower = 0.0, double upper = 0.0) {
+    JointSpec<S> s;
+    s.name = name;
+    s.type = type;
+    s.parent = parent;
+    s.child = child;
+    s.parent_T_joint = parent_T_joint;
+    s.axis = axis;
+    s.has_position_limits = (type == JointType::Revolute || type == JointType::Prismatic);
+    s.lower = lower;
+    s.upper = upper;
+    return addJoint(s);
+  }
+
+  Model<S> build() const {
+    check(!links_.empty(), "the robot has no links");
+    const int nl = static_cast<int>(links_.size());
+    std::vector<int> parent_spec(nl, -1);  // spec index of the joint whose child is link i
+    std::vector<std::vector<int>> child_specs(nl);
+    for (int k = 0; k < static_cast<int>(specs_.size()); ++k) {
+      const JointSpec<S>& s = specs_[k];
+      auto p = link_index_.find(s.parent);
+      auto c = link_index_.find(s.child);
+      check(!s.parent.empty() && p != link_index_.end(), "joint '", s.name, "' names a missing parent link '",
+            s.parent, "'");
+      check(!s.child.empty() && c != link_index_.end(), "joint '", s.name, "' names a missing child link '",
+            s.child, "'");
+      check(p->second != c->second, "joint '", s.name, "' connects link '", s.parent, "' to itself");
+      check(parent_spec[c->second] < 0, "link '", s.child, "' has two parents (joints '",
+            specs_[parent_spec[c->second]].name, "' and '", s.name, "')");
+      parent_spec[c->second] = k;
+      child_specs[p->second].push_back(k);
+      checkFinite(s);
+    }
+    std::vector<int> roots;
+    for (int i = 0; i < nl; ++i)
+      if (parent_spec[i] < 0) roots.push_back(i);
+    check(!roots.empty(), "the joints form a cycle: every link has a parent");
+    if (roots.size() > 1) {
+      std::string names;
+      for (size_t i = 0; i < roots.size() && i < 5; ++i) names += (i ? ", '" : "'") + links_[roots[i]].name + "'";
+      check(false, "the robot has ", roots.size(), " root links (", names, "); a URDF must form one tree");
+    }
+
+    Model<S> m;
+    m.name_ = name_;
+    // Depth-first pre-order from the root, children in insertion order.
+    std::vector<int> new_link_of(nl, -1);
+    std::vector<int> joint_spec_order;
+    std::vector<int> stack{roots[0]};
+    std::vector<int> link_order;
+    while (!stack.empty()) {
+      const int l = stack.back();
+      stack.pop_back();
+      new_link_of[l] = static_cast<int>(link_order.size());
+      link_order.push_back(l);
+      if (parent_spec[l] >= 0) joint_spec_order.push_back(parent_spec[l]);
+      for (auto it = child_specs[l].rbegin(); it != child_specs[l].rend(); ++it)
+        stack.push_back(link_index_.at(specs_[*it].child));
+    }
+    check(static_cast<int>(link_order.size()) == nl, "the joints form a cycle (", nl - static_cast<int>(link_order.size()),
+          " links are not reachable from root '", links_[roots[0]].name, "')");
+
+    for (int l : link_order) {
+      Link link = links_[l];
+      link.child_joints.clear();
+      link.parent_joint = -1;
+      m.links_.push_back(std::move(link));
+    }
+    std::map<std::string, int> joint_index;
+    for (int k : joint_spec_order) {
+      const JointSpec<S>& s = specs_[k];
+      Joint<S> j;
+      j.name = s.name;
+      j.type = s.type;
+      j.parent_link = new_link_of[link_index_.at(s.parent)];
+      j.child_link = new_link_of[link_index_.at(s.child)];
+      j.parent_T_joint = s.parent_T_joint;
+      j.velocity_limit = s.velocity_limit;
+      j.effort_limit = s.effort_limit;
+      if (j.isMoving()) {
+        const double n = std::sqrt(toDouble(s.axis.squaredNorm()));
+        check(n > 1e-12, "joint '", s.name, "' has a zero axis");
+        j.axis = s.axis / S(n);
+        j.axis_kind = axisKind(j.axis);
+      } else {
+        j.axis = Vector3<S>::UnitZ();
+        j.axis_kind = AxisKind::Z;
+      }
+      if (s.type == JointType::Revolute || s.type == JointType::Prismatic) {
+        check(s.has_position_limits, toString(s.type), " joint '", s.name, "' has no <limit> (lower/upper)");
+        check(s.lower <= s.upper, "joint '", s.name, "' has lower limit ", s.lower, " > upper limit ", s.upper);
+        j.has_position_limits = true;
+        j.lower = s.lower;
+        j.upper = s.upper;
+      }
+      const int ji = static_cast<int>(m.joints_.size());
+      joint_index[s.name] = ji;
+      m.links_[j.parent_link].child_joints.push_back(ji);
+      m.links_[j.child_link].parent_joint = ji;
+      m.joints_.push_back(std::move(j));
+    }
+
+    // Coordinates: independent moving joints in joint order.
+    for (int ji = 0; ji < static_cast<int>(m.joints_.size()); ++ji) {
+      Joint<S>& j = m.joints_[ji];
+      if (j.isMoving() && specs_[specIndex(j.name)].mimic_of.empty()) {
+        j.q_index = static_cast<int>(m.coordinate_joint_.size());
+        m.coordinate_joint_.push_back(ji);
+      }
+    }
+    // Mimic joints: follow the chain of masters to an independent joint,
+    // composing value = m·master + o along the way; a cycle is an error.
+    for (int ji = 0; ji < static_cast<int>(m.joints_.size()); ++ji) {
+      Joint<S>& j = m.joints_[ji];
+      const JointSpec<S>& s = specs_[specIndex(j.name)];
+      if (s.mimic_of.empty()) continue;
+      check(j.isMoving(), "fixed joint '", j.name, "' cannot mimic another joint");
+      double mult = s.multiplier, off = s.offset;
+      std::string master = s.mimic_of;
+      std::vector<std::string> seen{j.name};
+      for (;;) {
+        auto it = joint_index.find(master);
+        check(it != joint_index.end(), "mimic joint '", j.name, "' refers to missing joint '", master, "'");
+        for (const auto& n : seen) check(n != master, "mimic joints form a cycle through '", master, "'");
+        seen.push_back(master);
+        const JointSpec<S>& ms = specs_[specIndex(master)];
+        check(ms.type != JointType::Fixed, "mimic joint '", j.name, "' follows fixed joint '", master, "'");
+        if (ms.mimic_of.empty()) break;
+        off = mult * ms.offset + off;
+        mult = mult * ms.multiplier;
+        master = ms.mimic_of;
+      }
+      j.mimic_of = master;
+      j.q_index = m.joints_[joint_index.at(master)].q_index;
+      j.multiplier = S(mult);
+      j.offset = S(off);
+    }
+    const int nq = static_cast<int>(m.coordinate_joint_.size());
+    m.lower_.resize(nq);
+    m.upper_.resize(nq);
+    for (int i = 0; i < nq; ++i) {
+      const Joint<S>& j = m.joints_[m.coordinate_joint_[i]];
+      m.lower_[i] = j.lower;
+      m.upper_[i] = j.upper;
+    }
+    return m;
+  }
+
+ private:
+  template <class... Args>
+  void check(bool cond, const Args&... args) const {
+    if (!cond) KINEGRAD_THROW(FileError, context_.empty() ? "" : context_ + ": ", "robot '", name_, "': ", args...);
+  }
+  static AxisKind axisKind(const Vector3<S>& a) {
+    if (toDouble(a.x()) == 1.0 && toDouble(a.y()) == 0.0 && toDouble(a.z()) == 0.0) return AxisKind::X;
+    if (toDouble(a.x()) == 0.0 && toDouble(a.y()) == 1.0 && toDouble(a.z()) == 0.0) return AxisKind::Y;
+    if (toDouble(a.x()) == 0.0 && toDouble(a.y()) == 0.0 && toDouble(a.z()) == 1.0) return AxisKind::Z;
+    return AxisKind::General;
+  }
+  int specIndex(const std::string& n) const {
+    for (size_t k = 0; k < specs_.size(); ++k)
+      if (specs_[k].name == n) return static_cast<int>(k);
+    return -1;
+  }
+  void checkFinite(const JointSpec<S>& s) const {
+    bool ok = std::isfinite(s.multiplier) && std::isfinite(s.offset) && !std::isnan(s.lower) && !std::isnan(s.upper);
+    for (int r = 0; r < 3; ++r) {
+      ok = ok && std::isfinite(toDouble(s.parent_T_joint.t[r])) && std::isfinite(toDouble(s.axis[r]));
+      for (int c = 0; c < 3; ++c) ok = ok && std::isfinite(toDouble(s.parent_T_joint.R(r, c)));
+    }
+    check(ok, "joint '", s.name, "' has a NaN or infinite number (origin, axis, limits or mimic)");
+  }
+
+  std::string name_;
+  std::string context_;
+  std::vector<Link> links_;
+  std::map<std::string, int> link_index_;
+  std::vector<JointSpec<S>> specs_;
+};
+
+}  // namespace kinegrad
