@@ -1,0 +1,27 @@
+#!/usr/bin/env bash
+# Installs the Debian packages kinegrad needs, when missing (apt-get as root, sudo otherwise).
+# Usage: scripts/install_deps.sh [--bench]
+set -euo pipefail
+pkgs=(g++ cmake make libeigen3-dev liburdfdom-dev catch2 nlohmann-json3-dev libstb-dev
+      liborocos-kdl-dev libkdl-parser-dev)
+if [[ "${1:-}" == "--bench" ]]; then
+  pkgs+=(libbenchmark-dev libceres-dev)
+fi
+missing=()
+for p in "${pkgs[@]}"; do
+  if ! dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed"; then
+    missing+=("$p")
+  fi
+done
+if [[ ${#missing[@]} -eq 0 ]]; then
+  exit 0
+fi
+echo "kinegrad: installing missing Debian packages: ${missing[*]}"
+if [[ $(id -u) -eq 0 ]]; then
+  SUDO=""
+else
+  SUDO="sudo"
+fi
+export DEBIAN_FRONTEND=noninteractive
+$SUDO apt-get update -qq
+$SUDO apt-get install -y -qq --no-install-recommends "${missing[@]}"
