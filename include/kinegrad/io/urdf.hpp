@@ -1,0 +1,448 @@
+#pragma once
+// URDF loading (target kinegrad::urdf): the only kinegrad header that includes
+// urdfdom. Loads a robot description into an immutable Model<double>.
+//
+//   kinegrad::Model<double> m = kinegrad::urdf::loadModelFromFile("robot.urdf");
+//   kinegrad::Model<double> m = kinegrad::urdf::loadModelFromString(xml, "my robot");
+//
+// Every problem raises kinegrad::FileError whose message starts with the file
+// name (or the context string) and names the element at fault. Because urdfdom
+// accepts or mangles several kinds of bad input (lenient numbers, joints kept
+// in a name-sorted map, errors printed to console_bridge and a null result),
+// the XML is first validated here with TinyXML (which urdfdom itself links):
+//  - empty or non-XML text, a root element other than <robot>;
+//  - unexpanded xacro (`${...}`, `$(...)`, `xacro:` elements): run xacro first;
+//  - numbers: every numeric attribute must be a finite, in-range decimal number
+//    with the expected count (no "1.0abc", NaN, inf or 1e999);
+//  - links: names present and unique; joints: names unique, a known type,
+//    parent/child present and existing, at most one parent per link, one root;
+//  - revolute and prismatic joints need <limit lower=".." upper="..">;
+//    a moving joint needs a non-zero axis (it is normalised);
+//  - `floating` and `planar` joints are rejected: kinegrad models only
+//    revolute, continuous, prismatic and fixed joints;
+//  - mimic joints must name an existing joint; cycles are found by ModelBuilder.
+// Joints keep their file order (siblings are ordered as in the file). Meshes are
+// never opened: a mesh visual only records its file name and scale.
+// urdfdom's console output is captured (and reported if it still fails), never printed.
+
+#include <urdf_parser/urdf_parser.h>
+#include <tinyxml.h>
+#include <console_bridge/console.h>
+
+#include <Eigen/Geometry>
+
+#include <cctype>
+#include <charconv>
+#include <cmath>
+#include <fstream>
+#include <map>
+#include <mutex>
+#include <set>
+#include <sstream>
+#include <string>
+#include <vector>
+
+#include "kinegrad/errors.hpp"
+#include "kinegrad/kinematics/model.hpp"
+#include "kinegrad/kinematics/model_builder.hpp"
+
+namespace kinegrad {
+namespace urdf {
+namespace detail {
+
+/// Collects console_bridge messages while urdfdom runs (instead of printing them).
+class CapturingOutputHandler : public console_bridge::OutputHandler {
+ public:
+  void log(const std::string& text, console_bridge::LogLevel level, const char*, int) override {
+    if (level >= console_bridge::CONSOLE_BRIDGE_LOG_WARN) {
+      if (!messages.empty()) messages += "; ";
+      messages += text;
+    }
+  }
+  std::string messages;
+};
+
+// console_bridge's output handler is process-global: serialise urdfdom calls.
+inline std::mutex& urdfdomMutex() {
+  static std::mutex m;
+  return m;
+}
+
+class Validator {
+ public:
+  explicit Validator(std::string context) : context_(std::move(context)) {}
+
+  template <class... Args>
+  [[noreturn]] void fail(const Args&... args) const {
+    KINEGRAD_THROW(FileError, context_, ": ", args...);
+  }
+  template <class... Args>
+  [[noreturn]] void failAt(const TiXmlNode* node, const Args&... args) const {
+    KINEGRAD_THROW(FileError, context_, ":", node->Row(), ": ", args...);
+  }
+
+  /// Parses `count` whitespace-separated finite numbers (count < 0: any count ≥ 1).
+  std::vector<double> numbers(const TiXmlElement* e, const char* attribute, int count) const {
+    const char* text = e->Attribute(attribute);
+    std::vector<double> out;
+    if (!text) return out;
+    const std::string s(text);
+    size_t i = 0;
+    while (i < s.size()) {
+      while (i < s.size() && std::isspace(static_cast<unsigned char>(s[i]))) ++i;
+      if (i >= s.size()) break;
+      size_t j = i;
+      while (j < s.size() && !std::isspace(static_cast<unsigned char>(s[j]))) ++j;
+      std::string token = s.substr(i, j - i);
+      const char* first = token.c_str();
+      if (*first == '+') ++first;
+      const char* last = token.c_str() + token.size();
+      double v = 0.0;
+      const auto res = std::from_chars(first, last, v);
+      if (res.ec == std::errc::result_out_of_range)
+        failAt(e, "<", e->Value(), "> attribute ", attribute, "=\"", s, "\": number '", token,
+               "' is out of the range of double");
+      if (res.ec != std::errc() || res.ptr != last || first == last)
+        failAt(e, "<", e->Value(), "> attribute ", attribute, "=\"", s, "\": '", token, "' is not a number");
+      if (!std::isfinite(v))
+        failAt(e, "<", e->Value(), "> attribute ", attribute, "=\"", s, "\": '", token, "' is not finite");
+      out.push_back(v);
+      i = j;
+    }
+    if (count >= 0 && static_cast<int>(out.size()) != count)
+      failAt(e, "<", e->Value(), "> attribute ", attribute, "=\"", s, "\": expected ", count, " numbers, got ",
+             out.size());
+    if (count < 0 && out.empty()) failAt(e, "<", e->Value(), "> attribute ", attribute, " is empty");
+    return out;
+  }
+
+  void checkNumbers(const TiXmlElement* e, std::initializer_list<std::pair<const char*, int>> attributes) const {
+    if (!e) return;
+    for (const auto& a : attributes) numbers(e, a.first, a.second);
+  }
+
+  void checkOrigin(const TiXmlElement* parent) const {
+    for (const TiXmlElement* o = parent->FirstChildElement("origin"); o; o = o->NextSiblingElement("origin"))
+      checkNumbers(o, {{"xyz", 3}, {"rpy", 3}});
+  }
+
+  /// No `${...}`, `$(...)` or xacro: elements anywhere.
+  void checkNoXacro(const TiXmlElement* e) const {
+    const std::string tag = e->Value();
+    if (tag.rfind("xacro:", 0) == 0)
+      failAt(e, "unexpanded xacro element <", tag, ">: run xacro on the file first");
+    for (const TiXmlAttribute* a = e->FirstAttribute(); a; a = a->Next()) {
+      const std::string v = a->Value();
+      if (v.find("${") != std::string::npos || v.find("$(") != std::string::npos)
+        failAt(e, "unexpanded xacro expression in <", tag, "> attribute ", a->Name(), "=\"", v,
+               "\": run xacro on the file first");
+    }
+    for (const TiXmlNode* c = e->FirstChild(); c; c = c->NextSibling()) {
+      if (const TiXmlElement* ce = c->ToElement()) {
+        checkNoXacro(ce);
+      } else if (const TiXmlText* t = c->ToText()) {
+        const std::string v = t->Value();
+        if (v.find("${") != std::string::npos || v.find("$(") != std::string::npos)
+          failAt(c, "unexpanded xacro expression in the text of <", tag, ">: run xacro on the file first");
+      }
+    }
+  }
+
+  void checkGeometry(const TiXmlElement* owner, const std::string& link) const {
+    const TiXmlElement* g = owner->FirstChildElement("geometry");
+    if (!g) failAt(owner, "link '", link, "': <", owner->Value(), "> has no <geometry>");
+    const TiXmlElement* shape = g->FirstChildElement();
+    if (!shape) failAt(g, "link '", link, "': empty <geometry>");
+    const std::string kind = shape->Value();
+    if (kind == "box") {
+      if (!shape->Attribute("size")) failAt(shape, "link '", link, "': <box> has no size");
+      checkNumbers(shape, {{"size", 3}});
+    } else if (kind == "cylinder") {
+      if (!shape->Attribute("radius") || !shape->Attribute("length"))
+        failAt(shape, "link '", link, "': <cylinder> needs radius and length");
+      checkNumbers(shape, {{"radius", 1}, {"length", 1}});
+    } else if (kind == "sphere") {
+      if (!shape->Attribute("radius")) failAt(shape, "link '", link, "': <sphere> has no radius");
+      checkNumbers(shape, {{"radius", 1}});
+    } else if (kind == "mesh") {
+      if (!shape->Attribute("filename")) failAt(shape, "link '", link, "': <mesh> has no filename");
+      checkNumbers(shape, {{"scale", 3}});
+    } else {
+      failAt(shape, "link '", link, "': unknown geometry <", kind, "> (expected box, cylinder, sphere or mesh)");
+    }
+  }
+
+  void checkMaterial(const TiXmlElement* m) const {
+    for (const TiXmlElement* c = m->FirstChildElement("color"); c; c = c->NextSiblingElement("color"))
+      checkNumbers(c, {{"rgba", 4}});
+  }
+
+  /// Validates the whole document; returns the joint names in file order.
+  std::vector<std::string> validate(const TiXmlElement* robot) const {
+    if (std::string(robot->Value()) != "robot")
+      failAt(robot, "the root element is <", robot->Value(), ">, expected <robot>");
+    checkNoXacro(robot);
+    if (!robot->Attribute("name") || std::string(robot->Attribute("name")).empty())
+      failAt(robot, "<robot> has no name attribute");
+
+    for (const TiXmlElement* m = robot->FirstChildElement("material"); m; m = m->NextSiblingElement("material")) {
+      if (!m->Attribute("name")) failAt(m, "a <material> has no name");
+      checkMaterial(m);
+    }
+
+    std::set<std::string> links;
+    std::vector<std::string> link_order;
+    for (const TiXmlElement* l = robot->FirstChildElement("link"); l; l = l->NextSiblingElement("link")) {
+      const char* n = l->Attribute("name");
+      if (!n || !*n) failAt(l, "a <link> has no name");
+      if (!links.insert(n).second) failAt(l, "duplicate link '", n, "'");
+      link_order.push_back(n);
+      for (const TiXmlElement* in = l->FirstChildElement("inertial"); in; in = in->NextSiblingElement("inertial")) {
+        checkOrigin(in);
+        checkNumbers(in->FirstChildElement("mass"), {{"value", 1}});
+        checkNumbers(in->FirstChildElement("inertia"),
+                     {{"ixx", 1}, {"ixy", 1}, {"ixz", 1}, {"iyy", 1}, {"iyz", 1}, {"izz", 1}});
+      }
+      for (const char* kind : {"visual", "collision"}) {
+        for (const TiXmlElement* v = l->FirstChildElement(kind); v; v = v->NextSiblingElement(kind)) {
+          checkOrigin(v);
+          checkGeometry(v, n);
+          if (const TiXmlElement* m = v->FirstChildElement("material")) checkMaterial(m);
+        }
+      }
+    }
+    if (links.empty()) failAt(robot, "robot '", robot->Attribute("name"), "' has no <link>");
+
+    std::vector<std::string> joint_order;
+    std::set<std::string> joints;
+    std::map<std::string, std::string> parent_joint_of;  // child link -> joint
+    std::map<std::string, std::pair<std::string, const TiXmlElement*>> mimics;
+    for (const TiXmlElement* j = robot->FirstChildElement("joint"); j; j = j->NextSiblingElement("joint")) {
+      const char* n = j->Attribute("name");
+      if (!n || !*n) failAt(j, "a <joint> has no name");
+      const std::string name(n);
+      if (!joints.insert(name).second) failAt(j, "duplicate joint '", name, "'");
+      joint_order.push_back(name);
+      const char* t = j->Attribute("type");
+      if (!t) failAt(j, "joint '", name, "' has no type");
+      const std::string type(t);
+      if (type == "floating" || type == "planar")
+        failAt(j, "joint '", name, "' has type '", type,
+               "', which kinegrad does not support (supported: revolute, continuous, prismatic, fixed)");
+      if (type != "revolute" && type != "continuous" && type != "prismatic" && type != "fixed")
+        failAt(j, "joint '", name, "' has unknown type '", type,
+               "' (expected revolute, continuous, prismatic or fixed)");
+      const TiXmlElement* p = j->FirstChildElement("parent");
+      const TiXmlElement* c = j->FirstChildElement("child");
+      if (!p || !p->Attribute("link")) failAt(j, "joint '", name, "' has no <parent link=\"...\">");
+      if (!c || !c->Attribute("link")) failAt(j, "joint '", name, "' has no <child link=\"...\">");
+      const std::string parent = p->Attribute("link"), child = c->Attribute("link");
+      if (!links.count(parent)) failAt(p, "joint '", name, "' names a missing parent link '", parent, "'");
+      if (!links.count(child)) failAt(c, "joint '", name, "' names a missing child link '", child, "'");
+      if (parent == child) failAt(j, "joint '", name, "' connects link '", parent, "' to itself");
+      auto prev = parent_joint_of.find(child);
+      if (prev != parent_joint_of.end())
+        failAt(j, "link '", child, "' has two parents (joints '", prev->second, "' and '", name, "')");
+      parent_joint_of[child] = name;
+      checkOrigin(j);
+      const bool moving = type != "fixed";
+      for (const TiXmlElement* a = j->FirstChildElement("axis"); a; a = a->NextSiblingElement("axis")) {
+        const std::vector<double> xyz = numbers(a, "xyz", 3);
+        if (moving && !xyz.empty() && std::sqrt(xyz[0] * xyz[0] + xyz[1] * xyz[1] + xyz[2] * xyz[2]) <= 1e-12)
+          failAt(a, "joint '", name, "' has a zero axis");
+      }
+      const TiXmlElement* limit = j->FirstChildElement("limit");
+      if (limit) {
+        checkNumbers(limit, {{"lower", 1}, {"upper", 1}, {"effort", 1}, {"velocity", 1}});
+        if (!limit->Attribute("effort") || !limit->Attribute("velocity"))
+          failAt(limit, "joint '", name, "': <limit> needs effort and velocity attributes");
+      }
+      if (type == "revolute" || type == "prismatic") {
+        if (!limit || !limit->Attribute("lower") || !limit->Attribute("upper"))
+          failAt(limit ? limit : j, type, " joint '", name, "' has no position limits (<limit lower=\"..\" upper=\"..\">)");
+        const double lo = numbers(limit, "lower", 1)[0], hi = numbers(limit, "upper", 1)[0];
+        if (lo > hi) failAt(limit, "joint '", name, "' has lower limit ", lo, " > upper limit ", hi);
+      }
+      checkNumbers(j->FirstChildElement("dynamics"), {{"damping", 1}, {"friction", 1}});
+      checkNumbers(j->FirstChildElement("calibration"), {{"rising", 1}, {"falling", 1}, {"reference_position", 1}});
+      checkNumbers(j->FirstChildElement("safety_controller"),
+                   {{"soft_lower_limit", 1}, {"soft_upper_limit", 1}, {"k_position", 1}, {"k_velocity", 1}});
+      if (const TiXmlElement* m = j->FirstChildElement("mimic")) {
+        if (!m->Attribute("joint")) failAt(m, "mimic joint '", name, "': <mimic> has no joint attribute");
+        checkNumbers(m, {{"multiplier", 1}, {"offset", 1}});
+        if (!moving) failAt(m, "fixed joint '", name, "' cannot mimic another joint");
+        mimics[name] = {m->Attribute("joint"), m};
+      }
+    }
+    for (const auto& mm : mimics)
+      if (!joints.count(mm.second.first))
+        failAt(mm.second.second, "mimic joint '", mm.first, "' refers to missing joint '", mm.second.first, "'");
+
+    std::vector<std::string> roots;
+    for (const auto& l : link_order)
+      if (!parent_joint_of.count(l)) roots.push_back(l);
+    if (roots.empty()) fail("robot '", robot->Attribute("name"), "': the joints form a cycle: every link has a parent");
+    if (roots.size() > 1) {
+      std::string names;
+      for (size_t i = 0; i < roots.size() && i < 5; ++i) names += (i ? ", '" : "'") + roots[i] + "'";
+      if (roots.size() > 5) names += ", ...";
+      fail("robot '", robot->Attribute("name"), "' has ", roots.size(), " root links (", names,
+           "); a URDF must form one tree");
+    }
+    return joint_order;
+  }
+
+ private:
+  std::string context_;
+};
+
+inline Eigen::Vector3d toEigen(const ::urdf::Vector3& v) { return Eigen::Vector3d(v.x, v.y, v.z); }
+
+inline RigidTransform<double> toTransform(const ::urdf::Pose& p) {
+  const Eigen::Quaterniond q(p.rotation.w, p.rotation.x, p.rotation.y, p.rotation.z);
+  return RigidTransform<double>(q.normalized().toRotationMatrix(), toEigen(p.position));
+}
+
+inline std::vector<Visual> convertVisuals(const ::urdf::Link& link, const ::urdf::ModelInterface& model) {
+  std::vector<Visual> out;
+  for (const auto& v : link.visual_array) {
+    if (!v || !v->geometry) continue;
+    Visual vis;
+    vis.link_T_visual = toTransform(v->origin);
+    switch (v->geometry->type) {
+      case ::urdf::Geometry::BOX: {
+        const auto& b = static_cast<const ::urdf::Box&>(*v->geometry);
+        vis.shape = Visual::Shape::Box;
+        vis.size = toEigen(b.dim);
+        break;
+      }
+      case ::urdf::Geometry::CYLINDER: {
+        const auto& c = static_cast<const ::urdf::Cylinder&>(*v->geometry);
+        vis.shape = Visual::Shape::Cylinder;
+        vis.size = Eigen::Vector3d(c.radius, c.length, 0.0);
+        break;
+      }
+      case ::urdf::Geometry::SPHERE: {
+        const auto& s = static_cast<const ::urdf::Sphere&>(*v->geometry);
+        vis.shape = Visual::Shape::Sphere;
+        vis.size = Eigen::Vector3d(s.radius, 0.0, 0.0);
+        break;
+      }
+      case ::urdf::Geometry::MESH: {
+        const auto& m = static_cast<const ::urdf::Mesh&>(*v->geometry);
+        vis.shape = Visual::Shape::Mesh;
+        vis.size = toEigen(m.scale);
+        vis.mesh_filename = m.filename;
+        break;
+      }
+    }
+    vis.material_name = v->material_name;
+    // urdfdom points a visual that names a robot-level material at that material;
+    // look it up again in case a version does not.
+    ::urdf::MaterialSharedPtr mat = v->material;
+    if (!mat && !v->material_name.empty()) mat = model.getMaterial(v->material_name);
+    if (mat) vis.rgba = Eigen::Vector4d(mat->color.r, mat->color.g, mat->color.b, mat->color.a);
+    out.push_back(std::move(vis));
+  }
+  return out;
+}
+
+inline JointType convertType(int type) {
+  switch (type) {
+    case ::urdf::Joint::REVOLUTE: return JointType::Revolute;
+    case ::urdf::Joint::CONTINUOUS: return JointType::Continuous;
+    case ::urdf::Joint::PRISMATIC: return JointType::Prismatic;
+    default: return JointType::Fixed;
+  }
+}
+
+inline Model<double> loadValidated(const std::string& xml, const std::string& context) {
+  {
+    bool blank = true;
+    for (char ch : xml) blank = blank && std::isspace(static_cast<unsigned char>(ch));
+    KINEGRAD_CHECK(!blank, FileError, context, ": the URDF text is empty");
+  }
+  TiXmlDocument doc;
+  doc.Parse(xml.c_str());
+  KINEGRAD_CHECK(!doc.Error(), FileError, context, ": not valid XML: ", doc.ErrorDesc(), " (line ", doc.ErrorRow(),
+                 ", column ", doc.ErrorCol(), ")");
+  const TiXmlElement* root = doc.RootElement();
+  KINEGRAD_CHECK(root != nullptr, FileError, context, ": not valid XML: no root element");
+  Validator validator(context);
+  const std::vector<std::string> joint_order = validator.validate(root);
+
+  ::urdf::ModelInterfaceSharedPtr model;
+  std::string urdfdom_messages;
+  {
+    std::lock_guard<std::mutex> lock(urdfdomMutex());
+    CapturingOutputHandler handler;
+    console_bridge::useOutputHandler(&handler);
+    try {
+      model = ::urdf::parseURDF(xml);
+    } catch (const std::exception& e) {
+      handler.messages += e.what();
+      model.reset();
+    }
+    console_bridge::restorePreviousOutputHandler();
+    urdfdom_messages = handler.messages;
+  }
+  KINEGRAD_CHECK(model != nullptr, FileError, context, ": urdfdom rejected the file: ",
+                 urdfdom_messages.empty() ? std::string("(no reason given)") : urdfdom_messages);
+
+  ModelBuilder<double> builder(model->getName(), context);
+  for (const TiXmlElement* l = root->FirstChildElement("link"); l; l = l->NextSiblingElement("link")) {
+    const std::string name = l->Attribute("name");
+    ::urdf::LinkConstSharedPtr link = model->getLink(name);
+    KINEGRAD_CHECK(link != nullptr, FileError, context, ": urdfdom lost link '", name, "'");
+    builder.addLink(name, convertVisuals(*link, *model));
+  }
+  for (const std::string& name : joint_order) {
+    ::urdf::JointConstSharedPtr j = model->getJoint(name);
+    KINEGRAD_CHECK(j != nullptr, FileError, context, ": urdfdom lost joint '", name, "'");
+    JointSpec<double> s;
+    s.name = name;
+    s.type = convertType(j->type);
+    s.parent = j->parent_link_name;
+    s.child = j->child_link_name;
+    s.parent_T_joint = toTransform(j->parent_to_joint_origin_transform);
+    s.axis = toEigen(j->axis);
+    if (j->limits) {
+      s.velocity_limit = j->limits->velocity;
+      s.effort_limit = j->limits->effort;
+      if (s.type == JointType::Revolute || s.type == JointType::Prismatic) {
+        s.has_position_limits = true;
+        s.lower = j->limits->lower;
+        s.upper = j->limits->upper;
+      }
+    }
+    if (j->mimic) {
+      s.mimic_of = j->mimic->joint_name;
+      s.multiplier = j->mimic->multiplier;
+      s.offset = j->mimic->offset;
+    }
+    builder.addJoint(s);
+  }
+  return builder.build();
+}
+
+}  // namespace detail
+
+/// Loads a URDF document held in memory. `context` names it in error messages.
+/// Throws FileError for any malformed, unsupported or inconsistent input.
+inline Model<double> loadModelFromString(const std::string& xml, const std::string& context = "<string>") {
+  return detail::loadValidated(xml, context);
+}
+
+/// Loads a URDF file. Throws FileError (message starting with the path) when the
+/// file cannot be read or its content is invalid.
+inline Model<double> loadModelFromFile(const std::string& path) {
+  std::ifstream in(path, std::ios::binary);
+  KINEGRAD_CHECK(in.good(), FileError, path, ": cannot open the file for reading");
+  std::ostringstream ss;
+  ss << in.rdbuf();
+  KINEGRAD_CHECK(!in.bad(), FileError, path, ": error while reading the file");
+  return detail::loadValidated(ss.str(), path);
+}
+
+}  // namespace urdf
+}  // namespace kinegrad
