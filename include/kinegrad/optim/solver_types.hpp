@@ -1,0 +1,102 @@
+#pragma once
+// What every kinegrad optimiser returns: a Status saying why it stopped and a
+// Summary with the cost before and after. Non-convergence is a result, not an
+// exception (modelled on Ceres tiny_solver's Summary/Status); exceptions are
+// reserved for wrong input (sizes, bounds).
+
+#include <Eigen/Core>
+#include <functional>
+#include <limits>
+#include <string>
+
+#include "kinegrad/errors.hpp"
+
+namespace kinegrad {
+namespace optim {
+
+enum class Status {
+  GradientTooSmall,     ///< converged: max |(projected) gradient| <= gradient_tolerance
+  StepTooSmall,         ///< converged: |dx| <= parameter_tolerance · (|x| + parameter_tolerance)
+  CostChangeTooSmall,   ///< converged: |d cost| <= function_tolerance · cost
+  CostBelowThreshold,   ///< converged: cost <= cost_threshold
+  MaxIterations,        ///< not converged: the iteration budget ran out
+  NonFiniteCost,        ///< stopped: the cost (or a residual) was NaN/inf; x is the last finite iterate
+  NonFiniteGradient,    ///< stopped: the gradient (or Jacobian) was NaN/inf; x is the last finite iterate
+  LinearSolverFailed,   ///< stopped: the (damped) normal equations could not be solved
+  LineSearchFailed,     ///< stopped: no step along -gradient decreased the cost
+  StoppedByCallback,    ///< stopped: the user callback returned false
+};
+
+inline const char* toString(Status s) {
+  switch (s) {
+    case Status::GradientTooSmall: return "GradientTooSmall";
+    case Status::StepTooSmall: return "StepTooSmall";
+    case Status::CostChangeTooSmall: return "CostChangeTooSmall";
+    case Status::CostBelowThreshold: return "CostBelowThreshold";
+    case Status::MaxIterations: return "MaxIterations";
+    case Status::NonFiniteCost: return "NonFiniteCost";
+    case Status::NonFiniteGradient: return "NonFiniteGradient";
+    case Status::LinearSolverFailed: return "LinearSolverFailed";
+    case Status::LineSearchFailed: return "LineSearchFailed";
+    case Status::StoppedByCallback: return "StoppedByCallback";
+  }
+  return "Unknown";
+}
+
+/// True for the statuses that mean "a stopping tolerance was met".
+inline bool isConverged(Status s) {
+  return s == Status::GradientTooSmall || s == Status::StepTooSmall || s == Status::CostChangeTooSmall ||
+         s == Status::CostBelowThreshold;
+}
+
+struct Summary {
+  Status status = Status::MaxIterations;
+  int iterations = 0;  ///< accepted steps
+  double initial_cost = std::numeric_limits<double>::quiet_NaN();
+  double final_cost = std::numeric_limits<double>::quiet_NaN();
+  double final_gradient_max_norm = std::numeric_limits<double>::quiet_NaN();
+  int cost_evaluations = 0;
+  int gradient_evaluations = 0;  ///< gradient or Jacobian evaluations
+  std::string message;           ///< why it stopped, in words
+
+  bool converged() const { return isConverged(status); }
+};
+
+/// Passed to an optional per-iteration callback after each accepted step
+/// (iteration 0 is the initial point). Returning false stops the solver.
+struct IterationInfo {
+  int iteration = 0;
+  double cost = 0;
+  const Eigen::VectorXd* x = nullptr;
+};
+using IterationCallback = std::function<bool(const IterationInfo&)>;
+
+namespace detail {
+
+inline bool allFinite(const Eigen::Ref<const Eigen::MatrixXd>& m) { return m.allFinite(); }
+
+/// Checks optional box bounds against the parameter count (empty = unbounded).
+inline void checkBounds(const Eigen::VectorXd& lower, const Eigen::VectorXd& upper, Eigen::Index n, const char* fn) {
+  KINEGRAD_CHECK(lower.size() == 0 || lower.size() == n, SizeError, fn, ": lower bounds: expected 0 or ", n,
+                 " entries, got ", lower.size());
+  KINEGRAD_CHECK(upper.size() == 0 || upper.size() == n, SizeError, fn, ": upper bounds: expected 0 or ", n,
+                 " entries, got ", upper.size());
+  for (Eigen::Index i = 0; i < lower.size(); ++i)
+    KINEGRAD_CHECK(!std::isnan(lower[i]), ValueError, fn, ": lower bound ", i, " is NaN");
+  for (Eigen::Index i = 0; i < upper.size(); ++i)
+    KINEGRAD_CHECK(!std::isnan(upper[i]), ValueError, fn, ": upper bound ", i, " is NaN");
+  if (lower.size() && upper.size())
+    for (Eigen::Index i = 0; i < n; ++i)
+      KINEGRAD_CHECK(lower[i] <= upper[i], ValueError, fn, ": bound ", i, ": lower ", lower[i], " > upper ",
+                     upper[i]);
+}
+
+/// Clamps x into [lower, upper] (either may be empty = unbounded).
+inline void projectToBox(Eigen::VectorXd& x, const Eigen::VectorXd& lower, const Eigen::VectorXd& upper) {
+  if (lower.size()) x = x.cwiseMax(lower);
+  if (upper.size()) x = x.cwiseMin(upper);
+}
+
+}  // namespace detail
+}  // namespace optim
+}  // namespace kinegrad
