@@ -1,0 +1,304 @@
+#pragma once
+// 2-D convolution (any kernel size and stride; TensorFlow 'same' or 'valid'
+// padding) with a fused activation, as im2col + Eigen GEMM.
+//
+// For one image with input X (Cin x H*W, NHWC) the output is
+//   Z = W * P + b,  Y = f(Z)
+// where W is Cout x (k*k*Cin) and P the patch matrix: column p holds, for
+// output pixel p, the k*k input channel vectors under the kernel (zeros
+// outside the image). Backward, with G = dL/dY * f'(Y):
+//   dL/dW += G * P^T,  dL/db += G * 1,  dL/dP = W^T * G  (scattered back to dX).
+// A 1x1 stride-1 convolution uses X itself as P. Patches are built in blocks
+// of output pixels sized to stay in the L2 cache, so P is never materialised
+// for a whole image.
+//
+// 'same' padding follows TensorFlow: out = ceil(in / stride), total padding
+// max((out-1)*stride + k - in, 0), of which floor(total/2) goes before (top,
+// left) and the rest after. For k = 3, stride 2 and an even input that is 0
+// before and 1 after.
+//
+// Batches are split over threads (see parallel.hpp); each thread accumulates
+// its own weight gradient, summed in thread order.
+
+#include <Eigen/Core>
+
+#include <algorithm>
+#include <cstring>
+#include <string>
+#include <vector>
+
+#include "kinegrad/errors.hpp"
+#include "kinegrad/nn/activations.hpp"
+#include "kinegrad/nn/parallel.hpp"
+#include "kinegrad/nn/parameter.hpp"
+#include "kinegrad/nn/tensor.hpp"
+
+namespace kinegrad {
+namespace nn {
+
+enum class Padding { Same, Valid };
+
+struct Conv2dOptions {
+  int inChannels = 0;
+  int outChannels = 0;
+  int kernel = 3;  ///< square kernel size
+  int stride = 1;
+  Padding padding = Padding::Same;
+  Activation activation = Activation::None;
+  double slope = 0.2;  ///< leaky ReLU slope
+};
+
+/// Output size and padding of a convolution along both axes.
+struct ConvGeometry {
+  int inH = 0, inW = 0, outH = 0, outW = 0, padTop = 0, padLeft = 0;
+};
+
+inline void convAxis(int in, int k, int stride, Padding pad, int& out, int& before) {
+  if (pad == Padding::Same) {
+    out = (in + stride - 1) / stride;
+    const int total = std::max((out - 1) * stride + k - in, 0);
+    before = total / 2;
+  } else {
+    out = in >= k ? (in - k) / stride + 1 : 0;
+    before = 0;
+  }
+}
+
+inline ConvGeometry convGeometry(int inH, int inW, int k, int stride, Padding pad) {
+  ConvGeometry g;
+  g.inH = inH;
+  g.inW = inW;
+  convAxis(inH, k, stride, pad, g.outH, g.padTop);
+  convAxis(inW, k, stride, pad, g.outW, g.padLeft);
+  return g;
+}
+
+/// Per-thread scratch shared by all convolutions of a network.
+template <class T>
+class ConvWorkspace {
+ public:
+  struct PerThread {
+    Scratch<T> patches, dpatches, gradW, gradB;
+  };
+  PerThread& thread(int t) { return threads_[std::size_t(t)]; }
+  void reserveThreads(int n) {
+    if (int(threads_.size()) < n) threads_.resize(std::size_t(n));
+  }
+  /// Target size of one patch block, in scalars (≈ 256 KiB of floats).
+  std::ptrdiff_t blockScalars = 65536;
+
+ private:
+  std::vector<PerThread> threads_;
+};
+
+namespace detail {
+
+// Patch columns for output pixels [p0, p1) of one image (x: H*W*C values).
+template <class T>
+void im2col(const T* x, int C, const ConvGeometry& g, int k, int s, int p0, int p1, T* cols) {
+  const std::ptrdiff_t kd = std::ptrdiff_t(k) * k * C;
+  for (int p = p0; p < p1; ++p) {
+    const int oy = p / g.outW, ox = p % g.outW;
+    T* col = cols + std::ptrdiff_t(p - p0) * kd;
+    const int ix0 = ox * s - g.padLeft;
+    const bool rowInside = ix0 >= 0 && ix0 + k <= g.inW;
+    for (int ky = 0; ky < k; ++ky) {
+      const int iy = oy * s - g.padTop + ky;
+      T* dst = col + std::ptrdiff_t(ky) * k * C;
+      if (iy < 0 || iy >= g.inH) {
+        std::fill(dst, dst + std::ptrdiff_t(k) * C, T(0));
+        continue;
+      }
+      const T* row = x + std::ptrdiff_t(iy) * g.inW * C;
+      if (rowInside) {
+        std::copy(row + std::ptrdiff_t(ix0) * C, row + std::ptrdiff_t(ix0 + k) * C, dst);
+        continue;
+      }
+      for (int kx = 0; kx < k; ++kx) {
+        const int ix = ix0 + kx;
+        T* d = dst + std::ptrdiff_t(kx) * C;
+        if (ix < 0 || ix >= g.inW)
+          std::fill(d, d + C, T(0));
+        else
+          std::copy(row + std::ptrdiff_t(ix) * C, row + std::ptrdiff_t(ix + 1) * C, d);
+      }
+    }
+  }
+}
+
+// dx += scatter of patch gradients for output pixels [p0, p1).
+template <class T>
+void col2im(const T* cols, int C, const ConvGeometry& g, int k, int s, int p0, int p1, T* dx) {
+  const std::ptrdiff_t kd = std::ptrdiff_t(k) * k * C;
+  for (int p = p0; p < p1; ++p) {
+    const int oy = p / g.outW, ox = p % g.outW;
+    const T* col = cols + std::ptrdiff_t(p - p0) * kd;
+    for (int ky = 0; ky < k; ++ky) {
+      const int iy = oy * s - g.padTop + ky;
+      if (iy < 0 || iy >= g.inH) continue;
+      for (int kx = 0; kx < k; ++kx) {
+        const int ix = ox * s - g.padLeft + kx;
+        if (ix < 0 || ix >= g.inW) continue;
+        const T* src = col + (std::ptrdiff_t(ky) * k + kx) * C;
+        T* d = dx + (std::ptrdiff_t(iy) * g.inW + ix) * C;
+        for (int c = 0; c < C; ++c) d[c] += src[c];
+      }
+    }
+  }
+}
+
+}  // namespace detail
+
+template <class T>
+class Conv2d {
+ public:
+  Conv2d() = default;
+  Conv2d(std::string name, const Conv2dOptions& opt) : name_(std::move(name)), opt_(opt) {
+    KINEGRAD_CHECK(opt.inChannels > 0 && opt.outChannels > 0 && opt.kernel > 0 && opt.stride > 0,
+                   ValueError, "Conv2d(", name_, "): channels, kernel and stride must be positive, got in=",
+                   opt.inChannels, " out=", opt.outChannels, " kernel=", opt.kernel, " stride=", opt.stride);
+    weight = Parameter<T>(name_ + "/kernel", {opt.kernel, opt.kernel, opt.inChannels, opt.outChannels}, true);
+    bias = Parameter<T>(name_ + "/bias", {opt.outChannels}, false);
+  }
+
+  /// He-uniform for (leaky) ReLU layers, Glorot-uniform otherwise; zero bias.
+  void initialize(Rng& rng) {
+    const int fanIn = opt_.kernel * opt_.kernel * opt_.inChannels;
+    const int fanOut = opt_.kernel * opt_.kernel * opt_.outChannels;
+    if (opt_.activation == Activation::Relu || opt_.activation == Activation::LeakyRelu)
+      initHeUniform(weight, fanIn, rng);
+    else
+      initGlorotUniform(weight, fanIn, fanOut, rng);
+    bias.value.setZero();
+  }
+
+  void parameters(ParameterList<T>& out) {
+    out.push_back(&weight);
+    out.push_back(&bias);
+  }
+
+  const std::string& name() const { return name_; }
+  const Conv2dOptions& options() const { return opt_; }
+  int kd() const { return opt_.kernel * opt_.kernel * opt_.inChannels; }
+
+  Shape outputShape(const Shape& in) const {
+    checkInput(in);
+    const ConvGeometry g = convGeometry(in.h, in.w, opt_.kernel, opt_.stride, opt_.padding);
+    return Shape{in.n, g.outH, g.outW, opt_.outChannels};
+  }
+
+  /// Multiply-adds of one forward pass of one image of this input shape.
+  double macsPerImage(const Shape& in) const {
+    const Shape o = outputShape(in);
+    return double(o.h) * o.w * o.c * kd();
+  }
+
+  /// y = f(conv(x) + b). y is resized.
+  void forward(const Tensor<T>& x, Tensor<T>& y, ConvWorkspace<T>& ws) const {
+    const Shape os = outputShape(x.shape());
+    y.resize(os);
+    const ConvGeometry g = convGeometry(x.h(), x.w(), opt_.kernel, opt_.stride, opt_.padding);
+    const int nt = chunkThreads(x.n());
+    ws.reserveThreads(nt);
+    const ConstMatrixMap<T> W(weight.value.data(), opt_.outChannels, kd());
+    const int P = g.outH * g.outW;
+    const int pb = blockPixels(ws, g);
+    parallelChunks(x.n(), [&](int t, int begin, int end) {
+      auto& s = ws.thread(t);
+      for (int i = begin; i < end; ++i) {
+        MatrixMap<T> Y = y.imageMat(i);
+        if (pointwise()) {
+          Y.noalias() = W * x.imageMat(i);
+        } else {
+          for (int p0 = 0; p0 < P; p0 += pb) {
+            const int p1 = std::min(P, p0 + pb);
+            MatrixMap<T> cols = s.patches.matrix(kd(), p1 - p0);
+            detail::im2col(x.image(i), opt_.inChannels, g, opt_.kernel, opt_.stride, p0, p1, cols.data());
+            Y.middleCols(p0, p1 - p0).noalias() = W * cols;
+          }
+        }
+        Y.colwise() += bias.value;
+        activationForward(opt_.activation, opt_.slope, Y.array());
+      }
+    });
+  }
+
+  /// Accumulates dL/dW and dL/db into weight.grad and bias.grad, and writes
+  /// dL/dx into *dx when dx is not null. x and y are the forward's input and
+  /// output; dy (dL/dy) is used as scratch and holds dL/dz on return.
+  void backward(const Tensor<T>& x, const Tensor<T>& y, Tensor<T>& dy, Tensor<T>* dx,
+                ConvWorkspace<T>& ws) {
+    const Shape os = outputShape(x.shape());
+    checkShape(name_.c_str(), "output", y.shape(), os);
+    checkShape(name_.c_str(), "output gradient", dy.shape(), os);
+    if (dx) {
+      dx->resize(x.shape());
+      dx->setZero();
+    }
+    const ConvGeometry g = convGeometry(x.h(), x.w(), opt_.kernel, opt_.stride, opt_.padding);
+    const int nt = chunkThreads(x.n());
+    ws.reserveThreads(nt);
+    const int cout = opt_.outChannels;
+    const ConstMatrixMap<T> W(weight.value.data(), cout, kd());
+    const int P = g.outH * g.outW;
+    const int pb = blockPixels(ws, g);
+    parallelChunks(x.n(), [&](int t, int begin, int end) {
+      auto& s = ws.thread(t);
+      MatrixMap<T> gW = s.gradW.matrix(cout, kd());
+      MatrixMap<T> gB = s.gradB.matrix(cout, 1);
+      gW.setZero();
+      gB.setZero();
+      for (int i = begin; i < end; ++i) {
+        MatrixMap<T> G = dy.imageMat(i);
+        activationBackward(opt_.activation, opt_.slope, y.imageMat(i).array(), G.array());
+        gB.noalias() += G.rowwise().sum();
+        if (pointwise()) {
+          gW.noalias() += G * x.imageMat(i).transpose();
+          if (dx) dx->imageMat(i).noalias() = W.transpose() * G;
+          continue;
+        }
+        for (int p0 = 0; p0 < P; p0 += pb) {
+          const int p1 = std::min(P, p0 + pb);
+          MatrixMap<T> cols = s.patches.matrix(kd(), p1 - p0);
+          detail::im2col(x.image(i), opt_.inChannels, g, opt_.kernel, opt_.stride, p0, p1, cols.data());
+          const auto Gb = G.middleCols(p0, p1 - p0);
+          gW.noalias() += Gb * cols.transpose();
+          if (dx) {
+            MatrixMap<T> dcols = s.dpatches.matrix(kd(), p1 - p0);
+            dcols.noalias() = W.transpose() * Gb;
+            detail::col2im(dcols.data(), opt_.inChannels, g, opt_.kernel, opt_.stride, p0, p1, dx->image(i));
+          }
+        }
+      }
+    });
+    MatrixMap<T> dW(weight.grad.data(), cout, kd());
+    for (int t = 0; t < nt; ++t) {
+      dW += ws.thread(t).gradW.matrix(cout, kd());
+      bias.grad += ws.thread(t).gradB.matrix(cout, 1);
+    }
+  }
+
+  Parameter<T> weight, bias;
+
+ private:
+  bool pointwise() const { return opt_.kernel == 1 && opt_.stride == 1; }
+  void checkInput(const Shape& in) const {
+    KINEGRAD_CHECK(in.c == opt_.inChannels, SizeError, "Conv2d(", name_, "): input channels: expected ",
+                   opt_.inChannels, ", got ", in.c, " (input shape ", in.str(), ")");
+    const ConvGeometry g = convGeometry(in.h, in.w, opt_.kernel, opt_.stride, opt_.padding);
+    KINEGRAD_CHECK(g.outH > 0 && g.outW > 0, SizeError, "Conv2d(", name_, "): input ", in.str(),
+                   " is smaller than the ", opt_.kernel, "x", opt_.kernel, " kernel with 'valid' padding");
+  }
+  int blockPixels(const ConvWorkspace<T>& ws, const ConvGeometry& g) const {
+    const std::ptrdiff_t per = std::max<std::ptrdiff_t>(1, ws.blockScalars / kd());
+    // Whole output rows keep the blocks regular.
+    const std::ptrdiff_t rows = std::max<std::ptrdiff_t>(1, per / g.outW);
+    return int(std::min<std::ptrdiff_t>(rows * g.outW, std::ptrdiff_t(g.outH) * g.outW));
+  }
+
+  std::string name_;
+  Conv2dOptions opt_;
+};
+
+}  // namespace nn
+}  // namespace kinegrad

@@ -1,0 +1,141 @@
+#pragma once
+// Losses of the keypoint autoencoder and the dynamics baselines. Each returns
+// the loss value and, when `grad` is not null, ADDS dL/dinput to *grad (which
+// must already have the input's shape), so several terms can share one
+// gradient tensor.
+
+#include <algorithm>
+#include <cmath>
+
+#include "kinegrad/errors.hpp"
+#include "kinegrad/nn/parameter.hpp"
+#include "kinegrad/nn/tensor.hpp"
+
+namespace kinegrad {
+namespace nn {
+
+namespace detail {
+// Keeps an argument out of template deduction (so nullptr and double literals work).
+template <class T>
+struct NonDeduced {
+  using type = T;
+};
+template <class T>
+using NonDeducedT = typename NonDeduced<T>::type;
+}  // namespace detail
+
+/// L = (1/n) sum (pred - target)^2: the per-image sum of squares, averaged
+/// over the batch (the video_structure reconstruction loss).
+template <class T>
+T sumSquaresLoss(const Tensor<T>& pred, const Tensor<T>& target, detail::NonDeducedT<Tensor<T>>* grad = nullptr) {
+  checkShape("sumSquaresLoss", "target", target.shape(), pred.shape());
+  const T invN = T(1) / T(std::max(1, pred.n()));
+  const T loss = (pred.array() - target.array()).square().sum() * invN;
+  if (grad) {
+    checkShape("sumSquaresLoss", "gradient", grad->shape(), pred.shape());
+    grad->array() += T(2) * invN * (pred.array() - target.array());
+  }
+  return loss;
+}
+
+/// L = mean over all elements of (pred - target)^2.
+template <class T>
+T mseLoss(const Tensor<T>& pred, const Tensor<T>& target, detail::NonDeducedT<Tensor<T>>* grad = nullptr) {
+  checkShape("mseLoss", "target", target.shape(), pred.shape());
+  const T inv = T(1) / T(std::max<std::ptrdiff_t>(1, pred.size()));
+  const T loss = (pred.array() - target.array()).square().sum() * inv;
+  if (grad) {
+    checkShape("mseLoss", "gradient", grad->shape(), pred.shape());
+    grad->array() += T(2) * inv * (pred.array() - target.array());
+  }
+  return loss;
+}
+
+/// L = weight * (1/n) sum |x|: heat-map sparsity (per-image L1, batch mean).
+/// The gradient at exactly 0 is taken as 0.
+template <class T>
+T l1Loss(const Tensor<T>& x, detail::NonDeducedT<T> weight, detail::NonDeducedT<Tensor<T>>* grad = nullptr) {
+  const T s = weight / T(std::max(1, x.n()));
+  const T loss = x.array().abs().sum() * s;
+  if (grad) {
+    checkShape("l1Loss", "gradient", grad->shape(), x.shape());
+    grad->array() += s * x.array().sign();
+  }
+  return loss;
+}
+
+/// Temporal separation loss (Minderer et al. 2019) on trajectories of shape
+/// [n, T, K, c >= 2] (x, y in the first two channels, e.g. keypoints stacked
+/// over time). With the centred trajectories u_tk = (x,y)_tk - mean_t (x,y)_tk
+/// and D_ij = (1/T) sum_t |u_ti - u_tj|^2,
+///   L = weight * (1/n) sum_batch mean_{i != j} exp(-D_ij / (2 sigma^2)).
+/// Keypoints that move alike are pushed apart in motion; K = 1 gives 0.
+template <class T>
+T temporalSeparationLoss(const Tensor<T>& traj, double sigma, detail::NonDeducedT<T> weight, detail::NonDeducedT<Tensor<T>>* grad = nullptr) {
+  KINEGRAD_CHECK(traj.c() >= 2 && traj.h() >= 1, SizeError,
+                 "temporalSeparationLoss: trajectories: expected shape [n, T, K, c>=2], got ", traj.shape().str());
+  KINEGRAD_CHECK(sigma > 0, ValueError, "temporalSeparationLoss: sigma must be positive, got ", sigma);
+  if (grad) checkShape("temporalSeparationLoss", "gradient", grad->shape(), traj.shape());
+  const int N = traj.n(), Tn = traj.h(), K = traj.w();
+  if (K < 2 || N == 0) return T(0);
+  const T pairScale = weight / (T(N) * T(K) * T(K - 1));
+  const T inv2s2 = T(1) / T(2 * sigma * sigma);
+  T loss = 0;
+  // Reused between calls: no allocation once the sizes have been seen.
+  thread_local MatrixX<T> ux, uy, gx, gy;
+  ux.resize(Tn, K);
+  uy.resize(Tn, K);
+  gx.resize(Tn, K);
+  gy.resize(Tn, K);
+  for (int i = 0; i < N; ++i) {
+    for (int t = 0; t < Tn; ++t)
+      for (int k = 0; k < K; ++k) {
+        ux(t, k) = traj(i, t, k, 0);
+        uy(t, k) = traj(i, t, k, 1);
+      }
+    ux.rowwise() -= ux.colwise().mean();
+    uy.rowwise() -= uy.colwise().mean();
+    gx.setZero();
+    gy.setZero();
+    for (int a = 0; a < K; ++a)
+      for (int b = 0; b < K; ++b) {
+        if (a == b) continue;
+        const T D = ((ux.col(a) - ux.col(b)).squaredNorm() + (uy.col(a) - uy.col(b)).squaredNorm()) / T(Tn);
+        const T e = std::exp(-D * inv2s2);
+        loss += pairScale * e;
+        // dL/dD = -pairScale e / (2 sigma^2); dD/du_a = (2/T)(u_a - u_b) = -dD/du_b.
+        const T g = -pairScale * e * inv2s2 * T(2) / T(Tn);
+        gx.col(a) += g * (ux.col(a) - ux.col(b));
+        gx.col(b) -= g * (ux.col(a) - ux.col(b));
+        gy.col(a) += g * (uy.col(a) - uy.col(b));
+        gy.col(b) -= g * (uy.col(a) - uy.col(b));
+      }
+    if (grad) {
+      // Centring is a projection: its backward subtracts the mean over time.
+      gx.rowwise() -= gx.colwise().mean();
+      gy.rowwise() -= gy.colwise().mean();
+      for (int t = 0; t < Tn; ++t)
+        for (int k = 0; k < K; ++k) {
+          (*grad)(i, t, k, 0) += gx(t, k);
+          (*grad)(i, t, k, 1) += gy(t, k);
+        }
+    }
+  }
+  return loss;
+}
+
+/// L = weight * sum ||w||^2 over the parameters with decay set (kernels);
+/// adds 2 weight w to their gradients.
+template <class T>
+T weightDecayLoss(const ParameterList<T>& params, detail::NonDeducedT<T> weight, bool addGradient) {
+  T loss = 0;
+  for (auto* p : params) {
+    if (!p->decay) continue;
+    loss += weight * p->value.squaredNorm();
+    if (addGradient) p->grad += (T(2) * weight) * p->value;
+  }
+  return loss;
+}
+
+}  // namespace nn
+}  // namespace kinegrad

@@ -1,0 +1,804 @@
+// Tests of the nn module: hand-computed layer outputs, finite-difference
+// gradient checks of every op and loss (double), the composed autoencoder
+// end to end, weight files, Adam and a smoke training run.
+#include <catch2/catch.hpp>
+
+#include <cmath>
+#include <cstdio>
+#include <fstream>
+#include <functional>
+#include <iostream>
+#include <string>
+#include <vector>
+
+#include "kinegrad/nn/nn.hpp"
+
+using namespace kinegrad;
+using namespace kinegrad::nn;
+
+namespace {
+
+constexpr std::uint64_t kSeed = 20240611;
+
+template <class T>
+Tensor<T> randomTensor(Shape s, Rng& rng, double lo = -1, double hi = 1) {
+  Tensor<T> t(s);
+  for (std::ptrdiff_t i = 0; i < t.size(); ++i) t[i] = T(rng.uniform(lo, hi));
+  return t;
+}
+
+// Central-difference check of d loss / d values[i] against analytic[i] for
+// all i. loss() must recompute from the current values.
+void checkGradient(const std::string& what, double* values, std::ptrdiff_t n, const std::function<double()>& loss,
+                   const std::vector<double>& analytic, double tol = 1e-6) {
+  REQUIRE(std::ptrdiff_t(analytic.size()) == n);
+  const double h = 1e-6;
+  double worst = 0;
+  std::ptrdiff_t worstAt = -1;
+  double worstNum = 0;
+  for (std::ptrdiff_t i = 0; i < n; ++i) {
+    const double v = values[i];
+    values[i] = v + h;
+    const double lp = loss();
+    values[i] = v - h;
+    const double lm = loss();
+    values[i] = v;
+    const double num = (lp - lm) / (2 * h);
+    const double err = std::abs(num - analytic[std::size_t(i)]) / std::max(1.0, std::abs(num));
+    if (err > worst) {
+      worst = err;
+      worstAt = i;
+      worstNum = num;
+    }
+  }
+  INFO(what << ": seed " << kSeed << ", worst relative error " << worst << " at " << worstAt << " (numeric "
+            << worstNum << ", analytic " << (worstAt >= 0 ? analytic[std::size_t(worstAt)] : 0.0) << ")");
+  CHECK(worst < tol);
+}
+
+std::vector<double> toVector(const Tensor<double>& t) { return std::vector<double>(t.data(), t.data() + t.size()); }
+std::vector<double> toVector(const Eigen::VectorXd& v) { return std::vector<double>(v.data(), v.data() + v.size()); }
+
+double dot(const Tensor<double>& a, const Tensor<double>& b) { return (a.array() * b.array()).sum(); }
+
+}  // namespace
+
+TEST_CASE("conv2d: TF 'same' padding geometry", "[nn]") {
+  auto g = convGeometry(64, 64, 3, 2, Padding::Same);
+  CHECK(g.outH == 32);
+  CHECK(g.padTop == 0);  // 0 before, 1 after
+  g = convGeometry(5, 5, 3, 2, Padding::Same);
+  CHECK(g.outH == 3);
+  CHECK(g.padTop == 1);
+  g = convGeometry(16, 16, 3, 1, Padding::Same);
+  CHECK(g.outH == 16);
+  CHECK(g.padTop == 1);
+  g = convGeometry(5, 5, 3, 1, Padding::Valid);
+  CHECK(g.outH == 3);
+  CHECK(g.padTop == 0);
+}
+
+TEMPLATE_TEST_CASE("conv2d: hand-computed 3x3 stride 2 outputs", "[nn]", float, double) {
+  using T = TestType;
+  ConvWorkspace<T> ws;
+  Conv2dOptions o;
+  o.inChannels = 1;
+  o.outChannels = 1;
+  o.kernel = 3;
+  o.stride = 2;
+  Conv2d<T> conv("c", o);
+  conv.weight.value.setOnes();
+  conv.bias.value.setConstant(T(0.5));
+  SECTION("5x5 input: pad 1 before, 1 after") {
+    Tensor<T> x(1, 5, 5, 1), y;
+    for (int i = 0; i < 25; ++i) x[i] = T(i + 1);
+    conv.forward(x, y, ws);
+    REQUIRE(y.shape() == (Shape{1, 3, 3, 1}));
+    CHECK(y(0, 0, 0, 0) == Approx(16 + 0.5));        // 1+2+6+7
+    CHECK(y(0, 0, 1, 0) == Approx(33 + 0.5));        // 2+3+4+7+8+9
+    CHECK(y(0, 1, 1, 0) == Approx(117 + 0.5));       // 7+8+9+12+13+14+17+18+19
+    CHECK(y(0, 2, 2, 0) == Approx(19 + 20 + 24 + 25 + 0.5));
+  }
+  SECTION("4x4 input: pad 0 before, 1 after") {
+    Tensor<T> x(1, 4, 4, 1), y;
+    for (int i = 0; i < 16; ++i) x[i] = T(i + 1);
+    conv.forward(x, y, ws);
+    REQUIRE(y.shape() == (Shape{1, 2, 2, 1}));
+    CHECK(y(0, 0, 0, 0) == Approx(54.5));  // rows 0-2, cols 0-2
+    CHECK(y(0, 0, 1, 0) == Approx(45.5));  // rows 0-2, cols 2-3
+    CHECK(y(0, 1, 1, 0) == Approx(54.5));  // 11+12+15+16
+  }
+}
+
+TEST_CASE("conv2d: multi-channel output matches a direct loop", "[nn]") {
+  Rng rng(kSeed);
+  ConvWorkspace<double> ws;
+  Conv2dOptions o;
+  o.inChannels = 3;
+  o.outChannels = 4;
+  o.kernel = 3;
+  o.stride = 1;
+  Conv2d<double> conv("direct", o);
+  conv.initialize(rng);
+  for (Eigen::Index i = 0; i < conv.bias.value.size(); ++i) conv.bias.value[i] = rng.uniform(-1, 1);
+  const Tensor<double> x = randomTensor<double>({2, 5, 4, 3}, rng);
+  Tensor<double> y;
+  conv.forward(x, y, ws);
+  double worst = 0;
+  for (int n = 0; n < 2; ++n)
+    for (int r = 0; r < 5; ++r)
+      for (int c = 0; c < 4; ++c)
+        for (int co = 0; co < 4; ++co) {
+          double s = conv.bias.value[co];
+          for (int ky = 0; ky < 3; ++ky)
+            for (int kx = 0; kx < 3; ++kx)
+              for (int ci = 0; ci < 3; ++ci) {
+                const int iy = r + ky - 1, ix = c + kx - 1;
+                if (iy < 0 || iy >= 5 || ix < 0 || ix >= 4) continue;
+                // HWIO kernel layout.
+                s += conv.weight.value[((ky * 3 + kx) * 3 + ci) * 4 + co] * x(n, iy, ix, ci);
+              }
+          worst = std::max(worst, std::abs(s - y(n, r, c, co)));
+        }
+  CHECK(worst < 1e-12);
+}
+
+TEST_CASE("conv2d: gradient check over kernels, strides, paddings, activations", "[nn][grad]") {
+  struct Case {
+    int k, s;
+    Padding pad;
+    Activation act;
+    int h, w;
+  };
+  const std::vector<Case> cases = {
+      {3, 1, Padding::Same, Activation::LeakyRelu, 5, 4}, {3, 2, Padding::Same, Activation::None, 5, 6},
+      {3, 2, Padding::Same, Activation::Tanh, 4, 4},      {1, 1, Padding::Same, Activation::Softplus, 3, 3},
+      {3, 1, Padding::Valid, Activation::Relu, 5, 5},     {2, 2, Padding::Same, Activation::LeakyRelu, 5, 3},
+      {5, 3, Padding::Same, Activation::None, 7, 6}};
+  for (int threads : {1, 2}) {
+    setNumThreads(threads);
+    for (const Case& cs : cases) {
+      Rng rng(kSeed + std::uint64_t(cs.k * 10 + cs.s));
+      Conv2dOptions o;
+      o.inChannels = 3;
+      o.outChannels = 2;
+      o.kernel = cs.k;
+      o.stride = cs.s;
+      o.padding = cs.pad;
+      o.activation = cs.act;
+      Conv2d<double> conv("conv_k" + std::to_string(cs.k), o);
+      conv.initialize(rng);
+      for (Eigen::Index i = 0; i < conv.bias.value.size(); ++i) conv.bias.value[i] = rng.uniform(-0.5, 0.5);
+      ConvWorkspace<double> ws;
+      Tensor<double> x = randomTensor<double>({3, cs.h, cs.w, 3}, rng), y, dx;
+      conv.forward(x, y, ws);
+      const Tensor<double> r = randomTensor<double>(y.shape(), rng);
+      auto loss = [&] {
+        Tensor<double> yy;
+        conv.forward(x, yy, ws);
+        return dot(yy, r);
+      };
+      Tensor<double> dy = r;
+      conv.weight.grad.setZero();
+      conv.bias.grad.setZero();
+      conv.backward(x, y, dy, &dx, ws);
+      INFO("kernel " << cs.k << " stride " << cs.s << " activation " << activationName(cs.act) << " threads "
+                     << threads);
+      checkGradient("dx", x.data(), x.size(), loss, toVector(dx));
+      checkGradient("dW", conv.weight.value.data(), conv.weight.size(), loss, toVector(conv.weight.grad));
+      checkGradient("db", conv.bias.value.data(), conv.bias.size(), loss, toVector(conv.bias.grad));
+    }
+  }
+  setNumThreads(0);
+}
+
+TEST_CASE("conv2d: deterministic, and thread counts agree", "[nn]") {
+  Rng rng(kSeed);
+  Conv2dOptions o;
+  o.inChannels = 8;
+  o.outChannels = 16;
+  o.activation = Activation::LeakyRelu;
+  Conv2d<float> conv("det", o);
+  conv.initialize(rng);
+  const Tensor<float> x = randomTensor<float>({6, 12, 12, 8}, rng);
+  const Tensor<float> r = randomTensor<float>({6, 12, 12, 16}, rng);
+  auto run = [&](int threads, Eigen::VectorXf& gW, Tensor<float>& dx) {
+    setNumThreads(threads);
+    ConvWorkspace<float> ws;
+    Tensor<float> y, dy = r;
+    conv.forward(x, y, ws);
+    conv.weight.grad.setZero();
+    conv.backward(x, y, dy, &dx, ws);
+    gW = conv.weight.grad;
+  };
+  Eigen::VectorXf g1, g1b, g2;
+  Tensor<float> d1, d1b, d2;
+  run(1, g1, d1);
+  run(1, g1b, d1b);
+  run(2, g2, d2);
+  setNumThreads(0);
+  CHECK((g1.array() == g1b.array()).all());
+  CHECK((d1.array() == d1b.array()).all());
+  CHECK((g1 - g2).norm() <= 1e-5f * g1.norm());
+  CHECK((d1.array() == d2.array()).all());  // dx is per image: no reduction
+}
+
+TEST_CASE("conv2d and dense: shape errors name the layer and both shapes", "[nn]") {
+  Conv2dOptions o;
+  o.inChannels = 3;
+  o.outChannels = 4;
+  Conv2d<float> conv("encoder/conv7", o);
+  ConvWorkspace<float> ws;
+  Tensor<float> x(1, 8, 8, 5), y;
+  CHECK_THROWS_AS(conv.forward(x, y, ws), SizeError);
+  try {
+    conv.forward(x, y, ws);
+  } catch (const SizeError& e) {
+    const std::string m = e.what();
+    CHECK(m.find("encoder/conv7") != std::string::npos);
+    CHECK(m.find("expected 3, got 5") != std::string::npos);
+  }
+  Tensor<float> good(1, 8, 8, 3), dyBad(1, 7, 8, 4);
+  conv.forward(good, y, ws);
+  CHECK_THROWS_AS(conv.backward(good, y, dyBad, nullptr, ws), SizeError);
+  Dense<float> dense("dyn/fc1", 4, 2);
+  Tensor<float> v(3, 1, 1, 5), out;
+  try {
+    dense.forward(v, out);
+    FAIL("no throw");
+  } catch (const SizeError& e) {
+    const std::string m = e.what();
+    CHECK(m.find("dyn/fc1") != std::string::npos);
+    CHECK(m.find("[n=3, h=1, w=1, c=4]") != std::string::npos);
+    CHECK(m.find("[n=3, h=1, w=1, c=5]") != std::string::npos);
+  }
+  Conv2dOptions v5;
+  v5.inChannels = 1;
+  v5.outChannels = 1;
+  v5.kernel = 5;
+  v5.padding = Padding::Valid;
+  Conv2d<float> big("valid5", v5);
+  Tensor<float> small(1, 3, 3, 1);
+  CHECK_THROWS_AS(big.forward(small, y, ws), SizeError);
+}
+
+TEST_CASE("dense: gradient check with each activation", "[nn][grad]") {
+  for (Activation act : {Activation::None, Activation::Relu, Activation::LeakyRelu, Activation::Softplus,
+                         Activation::Tanh}) {
+    Rng rng(kSeed + std::uint64_t(act));
+    Dense<double> d("fc", 5, 4, act);
+    d.initialize(rng);
+    for (Eigen::Index i = 0; i < d.bias.value.size(); ++i) d.bias.value[i] = rng.uniform(-0.5, 0.5);
+    Tensor<double> x = randomTensor<double>({3, 1, 1, 5}, rng), y, dx;
+    d.forward(x, y);
+    const Tensor<double> r = randomTensor<double>(y.shape(), rng);
+    auto loss = [&] {
+      Tensor<double> yy;
+      d.forward(x, yy);
+      return dot(yy, r);
+    };
+    Tensor<double> dy = r;
+    d.backward(x, y, dy, &dx);
+    INFO("activation " << activationName(act));
+    checkGradient("dx", x.data(), x.size(), loss, toVector(dx));
+    checkGradient("dW", d.weight.value.data(), d.weight.size(), loss, toVector(d.weight.grad));
+    checkGradient("db", d.bias.value.data(), d.bias.size(), loss, toVector(d.bias.grad));
+  }
+}
+
+TEST_CASE("activations: values and stable softplus", "[nn]") {
+  Eigen::ArrayXd z(5);
+  z << -100, -1, 0, 1, 100;
+  Eigen::ArrayXd y = z;
+  activationForward(Activation::Softplus, 0.2, y);
+  CHECK(y[0] == Approx(std::exp(-100.0)).epsilon(1e-9));
+  CHECK(y[2] == Approx(std::log(2.0)));
+  CHECK(y[4] == Approx(100.0));
+  y = z;
+  activationForward(Activation::LeakyRelu, 0.2, y);
+  CHECK(y[1] == Approx(-0.2));
+  CHECK(y[3] == Approx(1.0));
+}
+
+TEST_CASE("tensor ops: coordinate channels", "[nn]") {
+  Tensor<float> x(1, 3, 5, 1), y;
+  x.setConstant(7);
+  addCoordChannels(x, y);
+  REQUIRE(y.c() == 3);
+  CHECK(y(0, 0, 0, 1) == Approx(-1));  // x left
+  CHECK(y(0, 0, 4, 1) == Approx(1));   // x right
+  CHECK(y(0, 0, 2, 1) == Approx(0));
+  CHECK(y(0, 0, 0, 2) == Approx(1));   // y top
+  CHECK(y(0, 2, 0, 2) == Approx(-1));  // y bottom
+  CHECK(y(0, 1, 3, 0) == 7);
+}
+
+TEST_CASE("tensor ops: gradient checks (concat, coords, resize, pool, add)", "[nn][grad]") {
+  Rng rng(kSeed);
+  SECTION("concat + coord channels") {
+    Tensor<double> a = randomTensor<double>({2, 3, 4, 2}, rng), b = randomTensor<double>({2, 3, 4, 3}, rng);
+    Tensor<double> cat, y;
+    concatChannels<double>({&a, nullptr, &b}, cat);
+    addCoordChannels(cat, y);
+    const Tensor<double> r = randomTensor<double>(y.shape(), rng);
+    auto loss = [&] {
+      Tensor<double> c2, y2;
+      concatChannels<double>({&a, &b}, c2);
+      addCoordChannels(c2, y2);
+      return dot(y2, r);
+    };
+    Tensor<double> dcat, da, db;
+    addCoordChannelsBackward(r, dcat);
+    concatChannelsBackward<double>(dcat, {{&da, 2}, {&db, 3}});
+    checkGradient("da", a.data(), a.size(), loss, toVector(da));
+    checkGradient("db", b.data(), b.size(), loss, toVector(db));
+    Tensor<double> wrong(1, 3, 4, 2);
+    CHECK_THROWS_AS(concatChannels<double>({&a, &wrong}, cat), SizeError);
+  }
+  SECTION("bilinear resize, align corners") {
+    Tensor<double> x(1, 2, 2, 1), y;
+    x[0] = 0;
+    x[1] = 1;
+    x[2] = 2;
+    x[3] = 3;
+    resizeBilinear(x, 3, 3, y);
+    CHECK(y(0, 1, 1, 0) == Approx(1.5));
+    CHECK(y(0, 0, 1, 0) == Approx(0.5));
+    CHECK(y(0, 2, 2, 0) == Approx(3));
+    Tensor<double> z = randomTensor<double>({2, 3, 4, 2}, rng);
+    resizeBilinear(z, 6, 8, y);
+    CHECK(y(1, 5, 7, 1) == Approx(z(1, 2, 3, 1)));  // corners aligned
+    const Tensor<double> r = randomTensor<double>(y.shape(), rng);
+    auto loss = [&] {
+      Tensor<double> yy;
+      resizeBilinear(z, 6, 8, yy);
+      return dot(yy, r);
+    };
+    Tensor<double> dz;
+    resizeBilinearBackward(r, z.shape(), dz);
+    checkGradient("resize", z.data(), z.size(), loss, toVector(dz));
+  }
+  SECTION("average pooling") {
+    Tensor<double> x = randomTensor<double>({2, 4, 6, 3}, rng), y;
+    avgPool(x, 2, y);
+    CHECK(y(1, 1, 2, 0) == Approx((x(1, 2, 4, 0) + x(1, 2, 5, 0) + x(1, 3, 4, 0) + x(1, 3, 5, 0)) / 4));
+    const Tensor<double> r = randomTensor<double>(y.shape(), rng);
+    auto loss = [&] {
+      Tensor<double> yy;
+      avgPool(x, 2, yy);
+      return dot(yy, r);
+    };
+    Tensor<double> dx;
+    avgPoolBackward(r, 2, dx);
+    checkGradient("avgPool", x.data(), x.size(), loss, toVector(dx));
+    CHECK_THROWS_AS(avgPool(x, 4, y), SizeError);
+  }
+  SECTION("add") {
+    Tensor<double> a = randomTensor<double>({1, 2, 2, 2}, rng), b = randomTensor<double>({1, 2, 2, 2}, rng), y;
+    add(a, b, y);
+    CHECK(y[5] == Approx(a[5] + b[5]));
+    Tensor<double> c(1, 2, 2, 3);
+    CHECK_THROWS_AS(add(a, c, y), SizeError);
+  }
+}
+
+TEST_CASE("keypoint ops: centre of mass and intensity", "[nn]") {
+  Tensor<double> maps(1, 5, 5, 2), kp;
+  maps.setZero();
+  maps(0, 0, 4, 0) = 2.0;  // top right: (1, 1)
+  maps(0, 2, 1, 1) = 1.0;  // row 2 (y = 0), column 1 (x = -0.5)
+  maps(0, 4, 1, 1) = 1.0;  // row 4 (y = -1)
+  heatmapsToKeypoints(maps, kp);
+  CHECK(kp(0, 0, 0, 0) == Approx(1.0).epsilon(1e-5));
+  CHECK(kp(0, 0, 0, 1) == Approx(1.0).epsilon(1e-5));
+  CHECK(kp(0, 0, 1, 0) == Approx(-0.5).epsilon(1e-5));
+  CHECK(kp(0, 0, 1, 1) == Approx(-0.5).epsilon(1e-5));
+  CHECK(kp(0, 0, 0, 2) == Approx(1.0).epsilon(1e-4));  // equal means: both 1 (up to eps)
+  CHECK(kp(0, 0, 1, 2) == Approx(1.0).epsilon(1e-4));
+  maps(0, 0, 4, 0) = 4.0;
+  heatmapsToKeypoints(maps, kp);
+  CHECK(kp(0, 0, 1, 2) == Approx(0.5).epsilon(1e-5));
+
+  Tensor<double> g;
+  Tensor<double> one(1, 1, 1, 3);
+  one[0] = 0.0;
+  one[1] = 0.0;
+  one[2] = 0.7;
+  keypointsToGaussianMaps(one, 5, 5, 1.5, g);
+  CHECK(g(0, 2, 2, 0) == Approx(0.7));  // peak at the centre pixel
+  CHECK(g(0, 2, 3, 0) < g(0, 2, 2, 0));
+  CHECK(g(0, 1, 2, 0) == Approx(g(0, 2, 1, 0)));
+}
+
+TEST_CASE("keypoint ops: gradient checks", "[nn][grad]") {
+  Rng rng(kSeed);
+  SECTION("heatmapsToKeypoints") {
+    Tensor<double> maps = randomTensor<double>({2, 4, 5, 3}, rng, 0.05, 1.0), kp;
+    heatmapsToKeypoints(maps, kp);
+    const Tensor<double> r = randomTensor<double>(kp.shape(), rng);
+    auto loss = [&] {
+      Tensor<double> k2;
+      heatmapsToKeypoints(maps, k2);
+      return dot(k2, r);
+    };
+    Tensor<double> dm;
+    heatmapsToKeypointsBackward(maps, kp, r, dm);
+    checkGradient("heatmaps", maps.data(), maps.size(), loss, toVector(dm));
+  }
+  SECTION("keypointsToGaussianMaps") {
+    Tensor<double> kp = randomTensor<double>({2, 1, 3, 3}, rng, -0.9, 0.9), maps;
+    keypointsToGaussianMaps(kp, 6, 6, 3.0, maps);
+    const Tensor<double> r = randomTensor<double>(maps.shape(), rng);
+    auto loss = [&] {
+      Tensor<double> m2;
+      keypointsToGaussianMaps(kp, 6, 6, 3.0, m2);
+      return dot(m2, r);
+    };
+    Tensor<double> dkp;
+    keypointsToGaussianMapsBackward(kp, 3.0, r, dkp);
+    checkGradient("gaussian maps", kp.data(), kp.size(), loss, toVector(dkp));
+  }
+}
+
+TEST_CASE("losses: values and gradient checks", "[nn][grad]") {
+  Rng rng(kSeed);
+  Tensor<double> p = randomTensor<double>({2, 3, 3, 2}, rng), t = randomTensor<double>({2, 3, 3, 2}, rng);
+  Tensor<double> g(p.shape());
+  SECTION("sum of squares and MSE") {
+    g.setZero();
+    const double l = sumSquaresLoss(p, t, &g);
+    CHECK(l == Approx((p.array() - t.array()).square().sum() / 2));
+    checkGradient("sumSquares", p.data(), p.size(), [&] { return sumSquaresLoss(p, t, nullptr); }, toVector(g));
+    g.setZero();
+    mseLoss(p, t, &g);
+    checkGradient("mse", p.data(), p.size(), [&] { return mseLoss(p, t, nullptr); }, toVector(g));
+    Tensor<double> wrong(1, 3, 3, 2);
+    CHECK_THROWS_AS(mseLoss(p, wrong, nullptr), SizeError);
+  }
+  SECTION("L1") {
+    g.setZero();
+    const double l = l1Loss(p, 0.3, &g);
+    CHECK(l == Approx(0.3 * p.array().abs().sum() / 2));
+    checkGradient("l1", p.data(), p.size(), [&] { return l1Loss(p, 0.3, nullptr); }, toVector(g));
+  }
+  SECTION("temporal separation") {
+    Tensor<double> traj = randomTensor<double>({2, 4, 3, 3}, rng, -0.3, 0.3), gt(traj.shape());
+    gt.setZero();
+    const double l = temporalSeparationLoss(traj, 0.2, 1.5, &gt);
+    CHECK(l > 0);
+    CHECK(l <= 1.5);
+    checkGradient("separation", traj.data(), traj.size(),
+                  [&] { return temporalSeparationLoss(traj, 0.2, 1.5, nullptr); }, toVector(gt));
+    // Keypoints moving identically are not separated: loss is the maximum.
+    Tensor<double> same(1, 3, 2, 3);
+    for (int s = 0; s < 3; ++s)
+      for (int k = 0; k < 2; ++k) {
+        same(0, s, k, 0) = 0.1 * s + 0.5 * k;  // offset does not matter after centring
+        same(0, s, k, 1) = -0.2 * s;
+        same(0, s, k, 2) = 1;
+      }
+    CHECK(temporalSeparationLoss(same, 0.2, 1.0, nullptr) == Approx(1.0));
+  }
+  SECTION("weight decay") {
+    Parameter<double> w("w", {3, 2}, true), b("b", {2}, false);
+    for (int i = 0; i < 6; ++i) w.value[i] = rng.uniform(-1, 1);
+    b.value.setOnes();
+    ParameterList<double> ps{&w, &b};
+    const double l = weightDecayLoss(ps, 0.1, true);
+    CHECK(l == Approx(0.1 * w.value.squaredNorm()));
+    CHECK(b.grad.isZero());
+    checkGradient("decay", w.value.data(), w.size(), [&] { return weightDecayLoss(ps, 0.1, false); },
+                  toVector(w.grad));
+  }
+}
+
+TEST_CASE("initialisers: seeded and bounded", "[nn]") {
+  Parameter<float> a("a", {3, 3, 8, 16}, true), b("b", {3, 3, 8, 16}, true);
+  Rng r1(7), r2(7);
+  initHeUniform(a, 72, r1);
+  initHeUniform(b, 72, r2);
+  CHECK(a.value == b.value);
+  const float bound = std::sqrt(6.0f / 72);
+  CHECK(a.value.cwiseAbs().maxCoeff() <= bound);
+  CHECK(a.value.cwiseAbs().maxCoeff() > 0.9f * bound);
+  initGlorotUniform(b, 72, 144, r2);
+  CHECK(b.value.cwiseAbs().maxCoeff() <= std::sqrt(6.0f / 216));
+  CHECK_THROWS_AS(initHeUniform(a, 0, r1), ValueError);
+}
+
+TEST_CASE("adam: first step, convergence and clipping", "[nn]") {
+  Parameter<double> x("x", {2}, true);
+  x.value << 3, -2;
+  AdamOptions o;
+  o.learningRate = 0.1;
+  Adam<double> adam({&x}, o);
+  x.grad << 10, -0.001;
+  adam.step();
+  // The first Adam step moves every coordinate by the learning rate.
+  CHECK(x.value[0] == Approx(2.9).epsilon(1e-6));
+  CHECK(x.value[1] == Approx(-1.9).epsilon(1e-3));
+  for (int i = 0; i < 500; ++i) {
+    x.grad = 2 * x.value;  // minimise |x|^2
+    adam.step();
+  }
+  CHECK(x.value.norm() < 1e-2);
+
+  Parameter<double> y("y", {2}, true);
+  AdamOptions c;
+  c.learningRate = 1;
+  c.beta1 = 0;
+  c.beta2 = 0;
+  c.epsilon = 1e-12;
+  c.clipNorm = 0.5;
+  Adam<double> clipped({&y}, c);
+  y.grad << 3, 4;  // norm 5, scaled to 0.5: (0.3, 0.4); beta = 0 step = sign
+  clipped.step();
+  CHECK(y.value[0] == Approx(-1.0));
+  CHECK(y.grad[0] == 3);  // gradients are left as they are
+  AdamOptions bad;
+  bad.beta1 = 1.0;
+  CHECK_THROWS_AS(Adam<double>({&y}, bad), ValueError);
+}
+
+namespace {
+KeypointAutoencoderConfig tinyConfig() {
+  KeypointAutoencoderConfig c;
+  c.imageSize = 8;
+  c.featureMapSize = 4;
+  c.inputChannels = 2;
+  c.numKeypoints = 2;
+  c.initialFilters = 2;
+  c.layersPerScale = 1;
+  c.keypointSigma = 2.0;
+  c.heatmapSparsityWeight = 0.05;
+  c.separationWeight = 0.5;
+  c.separationSigma = 0.3;
+  c.weightDecay = 0.01;
+  c.seed = kSeed;
+  return c;
+}
+}  // namespace
+
+TEST_CASE("keypoint autoencoder: end-to-end gradient check (double)", "[nn][grad]") {
+  for (bool multimodal : {false, true}) {
+    KeypointAutoencoderConfig cfg = tinyConfig();
+    if (multimodal) {
+      cfg.encoderExtraChannels = 1;
+      cfg.decoderExtraChannels = 1;
+    }
+    KeypointAutoencoder<double> model(cfg);
+    Rng rng(kSeed + 1);
+    const Tensor<double> target = randomTensor<double>({2, 8, 8, 2}, rng, 0, 1);
+    const Tensor<double> reference = randomTensor<double>({2, 8, 8, 2}, rng, 0, 1);
+    const Tensor<double> encT = randomTensor<double>({2, 8, 8, 1}, rng, 0, 1);
+    const Tensor<double> encR = randomTensor<double>({2, 8, 8, 1}, rng, 0, 1);
+    const Tensor<double> dec = randomTensor<double>({2, 4, 4, 1}, rng, 0, 1);
+    Tensor<double> projected = randomTensor<double>({2, 1, 2, 3}, rng, -0.5, 0.5);
+    TrainExtras<double> extras;
+    if (multimodal) {
+      extras.encoderExtraTarget = &encT;
+      extras.encoderExtraReference = &encR;
+      extras.decoderExtra = &dec;
+      // Kinematic-consistency style loss on the (x, y) of the target keypoints.
+      extras.keypointLoss = [&](const Tensor<double>& kpT, const Tensor<double>&, Tensor<double>& dT,
+                                Tensor<double>&) {
+        double l = 0;
+        for (int i = 0; i < kpT.n(); ++i)
+          for (int k = 0; k < kpT.w(); ++k)
+            for (int c = 0; c < 2; ++c) {
+              const double d = kpT(i, 0, k, c) - projected(i, 0, k, c);
+              l += d * d;
+              dT(i, 0, k, c) += 2 * d;
+            }
+        return l;
+      };
+    }
+    const LossParts<double> parts = model.computeGradients(target, reference, extras);
+    CHECK(parts.reconstruction > 0);
+    CHECK(parts.sparsity > 0);
+    CHECK(parts.separation > 0);
+    CHECK(parts.weightDecay > 0);
+    if (multimodal) CHECK(parts.keypoint > 0);
+    CHECK(parts.total == Approx(parts.reconstruction + parts.sparsity + parts.separation + parts.weightDecay +
+                                parts.keypoint));
+    std::vector<std::vector<double>> grads;
+    for (auto* p : model.parameters()) grads.push_back(toVector(p->grad));
+    auto loss = [&] { return model.evaluate(target, reference, extras).total; };
+    for (std::size_t k = 0; k < model.parameters().size(); ++k) {
+      auto* p = model.parameters()[k];
+      INFO("parameter " << p->name << (multimodal ? " (multimodal)" : ""));
+      checkGradient(p->name, p->value.data(), p->size(), loss, grads[k], 2e-5);
+    }
+  }
+}
+
+TEST_CASE("keypoint autoencoder: architecture at 64x64", "[nn]") {
+  KeypointAutoencoderConfig cfg;
+  cfg.inputChannels = 4;
+  KeypointAutoencoder<float> model(cfg);
+  // Two encoders of ~0.48 M and a decoder of ~0.45 M parameters.
+  CHECK(model.parameterCount() > 1000000);
+  CHECK(model.parameterCount() < 1600000);
+  const double gflop = 2 * model.macsPerTrainingImage() / 1e9;
+  CHECK(gflop > 1.8);
+  CHECK(gflop < 2.6);
+  Tensor<float> img(1, 64, 64, 4);
+  img.setConstant(0.5f);
+  const Tensor<float>& kp = model.keypoints(img);
+  REQUIRE(kp.shape() == (Shape{1, 1, 3, 3}));
+  for (int k = 0; k < 3; ++k) {
+    CHECK(std::abs(kp(0, 0, k, 0)) <= 1);
+    CHECK(std::abs(kp(0, 0, k, 1)) <= 1);
+    CHECK(kp(0, 0, k, 2) <= 1.0f + 1e-5f);
+  }
+  Tensor<float> wrong(1, 64, 64, 3);
+  CHECK_THROWS_AS(model.keypoints(wrong), SizeError);
+  KeypointAutoencoderConfig badCfg;
+  badCfg.imageSize = 48;
+  CHECK_THROWS_AS(KeypointAutoencoder<float>(badCfg), ValueError);
+}
+
+namespace {
+std::string tempPath(const std::string& name) {
+  return std::string(KINEGRAD_BINARY_DIR) + "/test_nn_" + name;
+}
+std::vector<unsigned char> readAll(const std::string& path) {
+  std::ifstream f(path, std::ios::binary);
+  return std::vector<unsigned char>((std::istreambuf_iterator<char>(f)), std::istreambuf_iterator<char>());
+}
+void writeAll(const std::string& path, const std::vector<unsigned char>& b) {
+  std::ofstream f(path, std::ios::binary);
+  f.write(reinterpret_cast<const char*>(b.data()), std::streamsize(b.size()));
+}
+void requireFileError(KeypointAutoencoder<float>& model, const std::string& path, const std::string& needle) {
+  std::vector<Eigen::VectorXf> before;
+  for (auto* p : model.parameters()) before.push_back(p->value);
+  try {
+    model.load(path);
+    FAIL("expected FileError for " << needle);
+  } catch (const FileError& e) {
+    INFO(e.what());
+    CHECK(std::string(e.what()).find(needle) != std::string::npos);
+  }
+  for (std::size_t i = 0; i < before.size(); ++i) CHECK(model.parameters()[i]->value == before[i]);
+}
+}  // namespace
+
+TEST_CASE("weight files: round trip and every failure leaves the model unchanged", "[nn][io]") {
+  KeypointAutoencoderConfig cfg = tinyConfig();
+  KeypointAutoencoder<float> a(cfg);
+  cfg.seed = 99;
+  KeypointAutoencoder<float> b(cfg);
+  const std::string path = tempPath("weights.kgw");
+  a.save(path);
+  CHECK_FALSE(std::ifstream(path + ".tmp").good());  // renamed into place
+  b.load(path);
+  for (std::size_t i = 0; i < a.parameters().size(); ++i) CHECK(a.parameters()[i]->value == b.parameters()[i]->value);
+  const std::vector<unsigned char> good = readAll(path);
+  REQUIRE(good.size() > 64);
+  CHECK(std::string(good.begin(), good.begin() + 8) == "KGWEIGHT");
+
+  KeypointAutoencoder<float> c(cfg);  // seed 99, differs from a
+  const std::string bad = tempPath("bad.kgw");
+  SECTION("truncated") {
+    writeAll(bad, std::vector<unsigned char>(good.begin(), good.begin() + std::ptrdiff_t(good.size() / 2)));
+    requireFileError(c, bad, "truncated");
+  }
+  SECTION("flipped byte in the data") {
+    auto x = good;
+    x[x.size() - 10] ^= 0x40;  // inside the last tensor's values
+    writeAll(bad, x);
+    requireFileError(c, bad, "checksum mismatch");
+  }
+  SECTION("wrong version") {
+    auto x = good;
+    x[8] = 7;
+    writeAll(bad, x);
+    requireFileError(c, bad, "unsupported version 7 (expected 1)");
+  }
+  SECTION("bad magic") {
+    auto x = good;
+    x[0] = 'X';
+    writeAll(bad, x);
+    requireFileError(c, bad, "bad magic");
+  }
+  SECTION("missing file") { requireFileError(c, tempPath("does_not_exist.kgw"), "cannot open"); }
+  SECTION("wrong shape") {
+    KeypointAutoencoderConfig other = tinyConfig();
+    other.initialFilters = 3;
+    KeypointAutoencoder<float> d(other);
+    d.save(bad);
+    requireFileError(c, bad, "model expects");
+  }
+  SECTION("names that do not match") {
+    Parameter<float> p1("a", {2}, true), p2("b", {3}, true), p3("c", {3}, true);
+    p1.value << 1, 2;
+    saveWeights<float>(bad, {&p1, &p2});
+    CHECK_THROWS_WITH(loadWeights<float>(bad, {&p1, &p3}), Catch::Contains("tensor 'c' missing from the file"));
+    CHECK_THROWS_WITH(loadWeights<float>(bad, {&p1}), Catch::Contains("'b' in the file is not a parameter"));
+    Parameter<double> q("a", {2}, true);
+    ParameterList<double> qs{&q};
+    Parameter<double> q2("b", {3}, true);
+    qs.push_back(&q2);
+    loadWeights(bad, qs);  // float file into a double model
+    CHECK(q.value[1] == 2.0);
+  }
+  std::remove(bad.c_str());
+  std::remove(path.c_str());
+}
+
+namespace {
+// A 16x16 single-channel image with a Gaussian blob at (bx, by) in [-1, 1].
+void drawBlob(Tensor<float>& t, int i, double bx, double by) {
+  for (int r = 0; r < 16; ++r)
+    for (int c = 0; c < 16; ++c) {
+      const double x = gridCoordinate(c, 16, -1, 1), y = gridCoordinate(r, 16, 1, -1);
+      t(i, r, c, 0) = float(std::exp(-((x - bx) * (x - bx) + (y - by) * (y - by)) / (2 * 0.15 * 0.15)));
+    }
+}
+}  // namespace
+
+TEST_CASE("keypoint autoencoder: smoke training on a moving blob", "[nn][train]") {
+  KeypointAutoencoderConfig cfg;
+  cfg.imageSize = 16;
+  cfg.featureMapSize = 8;
+  cfg.inputChannels = 1;
+  cfg.numKeypoints = 1;
+  cfg.initialFilters = 8;
+  cfg.layersPerScale = 1;
+  cfg.keypointSigma = 1.5;
+  cfg.seed = kSeed;
+  KeypointAutoencoder<float> model(cfg);
+  AdamOptions ao;
+  ao.learningRate = 3e-3;
+  ao.clipNorm = 10;
+  Adam<float> adam(model.parameters(), ao);
+  Rng rng(kSeed);
+  const int n = 8;
+  Tensor<float> target(n, 16, 16, 1), reference(n, 16, 16, 1);
+  auto sample = [&] {
+    for (int i = 0; i < n; ++i) {
+      drawBlob(target, i, rng.uniform(-0.7, 0.7), rng.uniform(-0.7, 0.7));
+      drawBlob(reference, i, rng.uniform(-0.7, 0.7), rng.uniform(-0.7, 0.7));
+    }
+  };
+  double first = 0, last = 0;
+  const int steps = 150;
+  for (int s = 0; s < steps; ++s) {
+    sample();
+    const double l = model.trainStep(target, reference, adam).reconstruction;
+    if (s < 10) first += l / 10;
+    if (s >= steps - 10) last += l / 10;
+  }
+  INFO("seed " << kSeed << ": reconstruction loss " << first << " -> " << last);
+  CHECK(last < 0.5 * first);
+  // The keypoint follows the blob: high correlation of x and of y.
+  const int m = 24;
+  Tensor<float> probe(m, 16, 16, 1);
+  std::vector<double> bx(m), by(m);
+  for (int i = 0; i < m; ++i) {
+    bx[std::size_t(i)] = rng.uniform(-0.6, 0.6);
+    by[std::size_t(i)] = rng.uniform(-0.6, 0.6);
+    drawBlob(probe, i, bx[std::size_t(i)], by[std::size_t(i)]);
+  }
+  const Tensor<float>& kp = model.keypoints(probe);
+  auto corr = [&](const std::vector<double>& truth, int ch) {
+    double ma = 0, mb = 0;
+    for (int i = 0; i < m; ++i) {
+      ma += truth[std::size_t(i)] / m;
+      mb += kp(i, 0, 0, ch) / m;
+    }
+    double sab = 0, saa = 0, sbb = 0;
+    for (int i = 0; i < m; ++i) {
+      const double a = truth[std::size_t(i)] - ma, b = kp(i, 0, 0, ch) - mb;
+      sab += a * b;
+      saa += a * a;
+      sbb += b * b;
+    }
+    return sab / std::sqrt(saa * sbb + 1e-12);
+  };
+  const double cx = corr(bx, 0), cy = corr(by, 1);
+  INFO("keypoint/blob correlation x " << cx << ", y " << cy);
+  CHECK(cx > 0.9);
+  CHECK(cy > 0.9);
+}
