@@ -2,11 +2,13 @@
 // Forward kinematics of every link and extra frame.
 
 #include <cmath>
+#include <vector>
 
 #include "kinegrad/errors.hpp"
 #include "kinegrad/scalar.hpp"
 #include "kinegrad/kinematics/data.hpp"
 #include "kinegrad/kinematics/model.hpp"
+#include "kinegrad/spatial/sincos.hpp"
 
 namespace kinegrad {
 namespace detail {
@@ -41,7 +43,8 @@ RigidTransform<S> jointTransform(const Joint<S>& j, const RigidTransform<S>& par
     case JointType::Revolute:
     case JointType::Continuous: break;
   }
-  const S c = cos(value), s = sin(value);
+  S s, c;
+  sinCos(value, s, c);
   RigidTransform<S> out;
   out.t = parent_T_joint.t;
   const Matrix3<S>& P = parent_T_joint.R;
@@ -95,23 +98,146 @@ void updateFramePlacements(const Model<S>& model, Data<S>& data) {
   }
 }
 
+namespace detail {
+
+/// world_T_joint = world_T_parent · parent_T_joint, using the origin's structure.
+template <class S>
+inline void composeJointOrigin(const Joint<S>& j, const RigidTransform<S>& world_T_parent,
+                               RigidTransform<S>& world_T_joint) {
+  const Matrix3<S>& Rp = world_T_parent.R;
+  switch (j.origin_rotation_kind) {
+    case RotationKind::Identity: world_T_joint.R = Rp; break;
+    case RotationKind::SignedPermutation:
+      for (int c = 0; c < 3; ++c) {
+        if (j.origin_sign[c] > 0)
+          world_T_joint.R.col(c) = Rp.col(j.origin_perm[c]);
+        else
+          world_T_joint.R.col(c) = -Rp.col(j.origin_perm[c]);
+      }
+      break;
+    case RotationKind::General: world_T_joint.R.noalias() = Rp * j.parent_T_joint.R; break;
+  }
+  world_T_joint.t.noalias() = Rp * j.parent_T_joint.t;
+  world_T_joint.t += world_T_parent.t;
+}
+
+/// world_T_child = world_T_joint · motion(value), written in place.
+template <class S>
+inline void applyJointMotion(const Joint<S>& j, const RigidTransform<S>& world_T_joint, const S& value,
+                             RigidTransform<S>& world_T_child) {
+  using std::cos;
+  using std::sin;
+  const Matrix3<S>& P = world_T_joint.R;
+  Matrix3<S>& R = world_T_child.R;
+  if (j.type == JointType::Fixed) {
+    world_T_child = world_T_joint;
+    return;
+  }
+  if (j.type == JointType::Prismatic) {
+    R = P;
+    switch (j.axis_kind) {
+      case AxisKind::X: world_T_child.t = world_T_joint.t + value * P.col(0); break;
+      case AxisKind::Y: world_T_child.t = world_T_joint.t + value * P.col(1); break;
+      case AxisKind::Z: world_T_child.t = world_T_joint.t + value * P.col(2); break;
+      case AxisKind::General: world_T_child.t = world_T_joint.t + P * (j.axis * value); break;
+    }
+    return;
+  }
+  S s, c;
+  sinCos(value, s, c);
+  world_T_child.t = world_T_joint.t;
+  switch (j.axis_kind) {
+    case AxisKind::X:
+      R.col(0) = P.col(0);
+      R.col(1) = c * P.col(1) + s * P.col(2);
+      R.col(2) = c * P.col(2) - s * P.col(1);
+      break;
+    case AxisKind::Y:
+      R.col(0) = c * P.col(0) - s * P.col(2);
+      R.col(1) = P.col(1);
+      R.col(2) = s * P.col(0) + c * P.col(2);
+      break;
+    case AxisKind::Z:
+      R.col(0) = c * P.col(0) + s * P.col(1);
+      R.col(1) = c * P.col(1) - s * P.col(0);
+      R.col(2) = P.col(2);
+      break;
+    case AxisKind::General: R.noalias() = P * rotationAboutAxis(j.axis, value); break;
+  }
+}
+
+/// The FK recursion on data.joint_value (already filled).
+template <class S>
+__attribute__((flatten)) inline void forwardRecursion(const Model<S>& model, Data<S>& data) {
+  data.world_T_link[0] = RigidTransform<S>::Identity();
+  const Joint<S>* joints = model.joints().data();
+  RigidTransform<S>* world_T_link = data.world_T_link.data();
+  RigidTransform<S>* world_T_joint = data.world_T_joint.data();
+  const S* values = data.joint_value.data();
+  const int nj = model.numJoints();
+  for (int ji = 0; ji < nj; ++ji) {
+    const Joint<S>& j = joints[ji];
+    composeJointOrigin(j, world_T_link[j.parent_link], world_T_joint[ji]);
+    applyJointMotion(j, world_T_joint[ji], values[ji], world_T_link[j.child_link]);
+  }
+  updateFramePlacements(model, data);
+}
+}  // namespace detail
+
+/// forwardKinematics without any check of q or data (size, finiteness): for hot
+/// loops that validated their inputs once. Same results as forwardKinematics for
+/// valid inputs; undefined behaviour for a wrong-size q or another model's Data.
+template <class S, class Derived>
+void forwardKinematicsUnchecked(const Model<S>& model, Data<S>& data, const Eigen::MatrixBase<Derived>& q) {
+  computeJointValues(model, q, data.joint_value);
+  detail::forwardRecursion(model, data);
+}
+
 /// Computes data.world_T_link, data.world_T_joint and data.world_T_frame for configuration q
 /// (size model.nq(), finite; throws SizeError / ValueError otherwise). The world frame is the root link.
 template <class S, class Derived>
 void forwardKinematics(const Model<S>& model, Data<S>& data, const Eigen::MatrixBase<Derived>& q) {
   detail::checkModelData(model, data, "forwardKinematics");
   detail::checkConfiguration(model, q, "forwardKinematics");
-  computeJointValues(model, q, data.joint_value);
-  data.world_T_link[0] = RigidTransform<S>::Identity();
+  forwardKinematicsUnchecked(model, data, q);
+}
+
+/// The pose world_T_link of one link for configuration q, without a Data
+/// (composes only the joints on the path from the root). Checks q like forwardKinematics.
+template <class S, class Derived>
+__attribute__((flatten)) RigidTransform<S> linkPlacement(const Model<S>& model, const Eigen::MatrixBase<Derived>& q, int link) {
+  detail::checkConfiguration(model, q, "linkPlacement");
+  KINEGRAD_CHECK(link >= 0 && link < model.numLinks(), LookupError, "linkPlacement: link index: expected 0..",
+                 model.numLinks() - 1, ", got ", link);
   const auto& joints = model.joints();
-  for (int ji = 0; ji < model.numJoints(); ++ji) {
-    const Joint<S>& j = joints[ji];
-    const RigidTransform<S>& world_T_parent = data.world_T_link[j.parent_link];
-    data.world_T_joint[ji] = world_T_parent * j.parent_T_joint;
-    data.world_T_link[j.child_link] =
-        world_T_parent * detail::jointTransform(j, j.parent_T_joint, data.joint_value[ji]);
+  const auto& links = model.links();
+  // The path root → link, collected leaf-first (on the stack for trees up to 64 deep).
+  int path_buffer[64];
+  std::vector<int> path_heap;
+  int* path = path_buffer;
+  int depth = 0;
+  for (int ji = links[link].parent_joint; ji >= 0; ji = links[joints[ji].parent_link].parent_joint) {
+    if (depth == 64 && path == path_buffer) {
+      path_heap.assign(path_buffer, path_buffer + 64);
+      path = nullptr;
+    }
+    if (path) {
+      path[depth] = ji;
+    } else {
+      path_heap.push_back(ji);
+    }
+    ++depth;
   }
-  updateFramePlacements(model, data);
+  if (!path) path = path_heap.data();
+  RigidTransform<S> world_T_link, world_T_joint;
+  for (int k = depth - 1; k >= 0; --k) {
+    const Joint<S>& j = joints[path[k]];
+    S value(0);
+    if (j.q_index >= 0) value = j.isMimic() ? S(j.multiplier * S(q[j.q_index]) + j.offset) : S(q[j.q_index]);
+    detail::composeJointOrigin(j, world_T_link, world_T_joint);
+    detail::applyJointMotion(j, world_T_joint, value, world_T_link);
+  }
+  return world_T_link;
 }
 
 }  // namespace kinegrad

@@ -20,6 +20,7 @@
 //   reuse their master's coordinate; fixed joints have q_index = -1.
 
 #include <Eigen/Core>
+#include <array>
 #include <limits>
 #include <string>
 #include <vector>
@@ -43,6 +44,11 @@ inline const char* toString(JointType type) {
 
 /// Which coordinate axis a joint axis is (lets FK use the 4-multiply rotation).
 enum class AxisKind { X, Y, Z, General };
+
+/// Structure of a joint's origin rotation parent_T_joint.R that FK exploits:
+/// URDF origins with rpy in multiples of 90° are signed permutations, and
+/// composing with them only moves columns (no multiplications).
+enum class RotationKind { Identity, SignedPermutation, General };
 
 /// A visual primitive, in double: used by the scene renderer, ignored by kinematics.
 struct Visual {
@@ -73,6 +79,11 @@ struct Joint {
   RigidTransform<S> parent_T_joint;            // URDF <origin>
   Vector3<S> axis = Vector3<S>::UnitZ();       // unit, in the joint frame
   AxisKind axis_kind = AxisKind::Z;            // X/Y/Z when axis is exactly +unit
+  /// Set by ModelBuilder. For SignedPermutation, column k of parent_T_joint.R is
+  /// origin_sign[k] · e_{origin_perm[k]}.
+  RotationKind origin_rotation_kind = RotationKind::General;
+  std::array<signed char, 3> origin_perm{{0, 1, 2}};
+  std::array<signed char, 3> origin_sign{{1, 1, 1}};
   int q_index = -1;                            // driving coordinate, -1 if fixed
   S multiplier = S(1);                         // value = multiplier·q[q_index] + offset
   S offset = S(0);
@@ -96,6 +107,9 @@ struct Joint {
     j.parent_T_joint = parent_T_joint.template cast<NS>();
     j.axis = axis.template cast<NS>();
     j.axis_kind = axis_kind;
+    j.origin_rotation_kind = origin_rotation_kind;
+    j.origin_perm = origin_perm;
+    j.origin_sign = origin_sign;
     j.q_index = q_index;
     j.multiplier = NS(multiplier);
     j.offset = NS(offset);

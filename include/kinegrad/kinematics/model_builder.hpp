@@ -3,8 +3,11 @@
 // and produces an immutable Model. The URDF loader is a thin layer over it;
 // tests and users can build robots in code with it too.
 
+#include <Eigen/LU>
+#include <array>
 #include <cmath>
 #include <map>
+#include <type_traits>
 #include <string>
 #include <vector>
 
@@ -138,6 +141,7 @@ class ModelBuilder {
       j.parent_link = new_link_of[link_index_.at(s.parent)];
       j.child_link = new_link_of[link_index_.at(s.child)];
       j.parent_T_joint = s.parent_T_joint;
+      classifyOriginRotation(j);
       j.velocity_limit = s.velocity_limit;
       j.effort_limit = s.effort_limit;
       if (j.isMoving()) {
@@ -213,6 +217,40 @@ class ModelBuilder {
   template <class... Args>
   void check(bool cond, const Args&... args) const {
     if (!cond) KINEGRAD_THROW(FileError, context_.empty() ? "" : context_ + ": ", "robot '", name_, "': ", args...);
+  }
+  // Detects an identity or signed-permutation origin rotation (plain scalars
+  // only: a dual rotation may carry derivatives). A rotation within 1e-12 of a
+  // signed permutation is snapped to it exactly, so rpy = (π/2, 0, π) costs no
+  // multiplications in FK; the change is below 1e-12 per entry.
+  static void classifyOriginRotation(Joint<S>& j) {
+    j.origin_rotation_kind = RotationKind::General;
+    if constexpr (std::is_arithmetic<S>::value) {
+      Matrix3<S>& R = j.parent_T_joint.R;
+      std::array<signed char, 3> perm{{0, 1, 2}}, sign{{1, 1, 1}};
+      for (int c = 0; c < 3; ++c) {
+        int hits = 0;
+        for (int r = 0; r < 3; ++r) {
+          const double x = static_cast<double>(R(r, c));
+          if (std::abs(std::abs(x) - 1.0) <= 1e-12) {
+            ++hits;
+            perm[c] = static_cast<signed char>(r);
+            sign[c] = x > 0 ? 1 : -1;
+          } else if (std::abs(x) > 1e-12) {
+            return;
+          }
+        }
+        if (hits != 1) return;
+      }
+      if (perm[0] == perm[1] || perm[0] == perm[2] || perm[1] == perm[2]) return;
+      Matrix3<S> P = Matrix3<S>::Zero();
+      for (int c = 0; c < 3; ++c) P(perm[c], c) = S(sign[c]);
+      if (P.determinant() < S(0.5)) return;  // a reflection is not a rotation
+      R = P;
+      j.origin_perm = perm;
+      j.origin_sign = sign;
+      const bool identity = perm[0] == 0 && perm[1] == 1 && perm[2] == 2 && sign[0] > 0 && sign[1] > 0 && sign[2] > 0;
+      j.origin_rotation_kind = identity ? RotationKind::Identity : RotationKind::SignedPermutation;
+    }
   }
   static AxisKind axisKind(const Vector3<S>& a) {
     if (toDouble(a.x()) == 1.0 && toDouble(a.y()) == 0.0 && toDouble(a.z()) == 0.0) return AxisKind::X;

@@ -1,0 +1,247 @@
+#pragma once
+// Analytic Jacobians of link frames, extra frames, points and point sets.
+//
+// All functions read the poses that forwardKinematics(model, data, q) left in
+// `data` (call it first, with the same q); they never modify `data`.
+//
+// Layout: a frame Jacobian is 6×nq with rows (vx, vy, vz, ωx, ωy, ωz) and one
+// column per configuration coordinate, in configuration order
+// (model.coordinateName(i)). A mimic joint adds multiplier × its column to its
+// master's coordinate (the chain rule); fixed joints contribute nothing.
+// What (v, ω) mean is chosen by ReferenceFrame:
+//  - WorldAligned: v is the velocity of the frame origin, v and ω in world axes
+//    (d/dt of world_T_frame.t, and the world angular velocity). The default.
+//  - Local: the same twist expressed in the frame's own axes: v_local = Rᵀ v, ω_local = Rᵀ ω.
+//  - World: the spatial twist: ω in world axes and v the velocity of the body
+//    point that currently coincides with the world origin, v_O = v − ω × p.
+// A point Jacobian is 3×nq: ∂(world position)/∂q of a point fixed to a link;
+// a point-set Jacobian stacks K of them into 3K×nq (rows 3k..3k+2 for point k),
+// which is what a camera projection chains onto.
+
+#include <Eigen/Core>
+#include <vector>
+
+#include "kinegrad/errors.hpp"
+#include "kinegrad/kinematics/data.hpp"
+#include "kinegrad/kinematics/forward_kinematics.hpp"
+#include "kinegrad/kinematics/model.hpp"
+
+namespace kinegrad {
+
+template <class S>
+using Matrix6X = Eigen::Matrix<S, 6, Eigen::Dynamic>;
+template <class S>
+using Matrix3X = Eigen::Matrix<S, 3, Eigen::Dynamic>;
+
+/// Where a frame Jacobian's reference point is and in which axes it is expressed.
+enum class ReferenceFrame {
+  WorldAligned,  ///< reference point at the frame origin, world axes
+  Local,         ///< reference point at the frame origin, frame axes
+  World          ///< reference point at the world origin, world axes (spatial twist)
+};
+
+inline const char* toString(ReferenceFrame rf) {
+  switch (rf) {
+    case ReferenceFrame::WorldAligned: return "world-aligned";
+    case ReferenceFrame::Local: return "local";
+    case ReferenceFrame::World: return "world";
+  }
+  return "unknown";
+}
+
+namespace detail {
+
+template <class S>
+void checkLinkIndex(const Model<S>& model, int link, const char* fn) {
+  KINEGRAD_CHECK(link >= 0 && link < model.numLinks(), LookupError, fn, ": link index: expected 0..",
+                 model.numLinks() - 1, ", got ", link);
+}
+
+template <class S>
+void checkFrameIndex(const Model<S>& model, int frame, const char* fn) {
+  KINEGRAD_CHECK(frame >= 0 && frame < model.numFrames(), LookupError, fn, ": frame index: expected 0..",
+                 model.numFrames() - 1, ", got ", frame);
+}
+
+/// The world direction of a joint's axis (the axis is fixed in the joint frame
+/// and unchanged by the joint's own rotation).
+template <class S>
+Vector3<S> worldAxis(const Joint<S>& j, const RigidTransform<S>& world_T_joint) {
+  switch (j.axis_kind) {
+    case AxisKind::X: return world_T_joint.R.col(0);
+    case AxisKind::Y: return world_T_joint.R.col(1);
+    case AxisKind::Z: return world_T_joint.R.col(2);
+    case AxisKind::General: break;
+  }
+  return world_T_joint.R * j.axis;
+}
+
+/// Adds into J (6×nq or its top 3 rows, zeroed by the caller) the world-aligned
+/// columns of every joint supporting `link`, reference point p_world.
+/// Rows = 6 writes (v; ω), Rows = 3 writes v only. J's columns start at J.col(0).
+template <int Rows, class S, class JD>
+void accumulateSupport(const Model<S>& model, const Data<S>& data, int link, const Vector3<S>& p_world,
+                       Eigen::MatrixBase<JD>& J) {
+  const auto& joints = model.joints();
+  const auto& links = model.links();
+  for (int ji = links[link].parent_joint; ji >= 0; ji = links[joints[ji].parent_link].parent_joint) {
+    const Joint<S>& j = joints[ji];
+    if (j.q_index < 0) continue;
+    const RigidTransform<S>& wTj = data.world_T_joint[ji];
+    const Vector3<S> a = worldAxis(j, wTj);
+    Vector3<S> v;
+    Vector3<S> w;
+    if (j.type == JointType::Prismatic) {
+      v = a;
+      w.setZero();
+    } else {
+      v = a.cross(p_world - wTj.t);
+      w = a;
+    }
+    if (j.isMimic()) {
+      v *= j.multiplier;
+      w *= j.multiplier;
+    }
+    J.template block<3, 1>(0, j.q_index) += v;
+    if constexpr (Rows == 6) J.template block<3, 1>(3, j.q_index) += w;
+  }
+}
+
+template <class S>
+void convertReference(const RigidTransform<S>& world_T_frame, ReferenceFrame rf, Matrix6X<S>& J) {
+  switch (rf) {
+    case ReferenceFrame::WorldAligned: return;
+    case ReferenceFrame::Local: {
+      const Matrix3<S> Rt = world_T_frame.R.transpose();
+      J.template topRows<3>() = (Rt * J.template topRows<3>()).eval();
+      J.template bottomRows<3>() = (Rt * J.template bottomRows<3>()).eval();
+      return;
+    }
+    case ReferenceFrame::World: {
+      // v_O = v_p − ω × p = v_p + p × ω.
+      const Vector3<S>& p = world_T_frame.t;
+      for (Eigen::Index c = 0; c < J.cols(); ++c) {
+        const Vector3<S> w = J.template block<3, 1>(3, c);
+        J.template block<3, 1>(0, c) += p.cross(w);
+      }
+      return;
+    }
+  }
+}
+
+template <class S>
+void frameLikeJacobian(const Model<S>& model, const Data<S>& data, int link, const RigidTransform<S>& world_T_frame,
+                       ReferenceFrame rf, Matrix6X<S>& J) {
+  J.setZero(6, model.nq());
+  accumulateSupport<6>(model, data, link, world_T_frame.t, J);
+  convertReference(world_T_frame, rf, J);
+}
+
+}  // namespace detail
+
+/// 6×nq Jacobian of link `link`'s frame (see the file comment for the layout).
+/// Needs forwardKinematics(model, data, q) first.
+template <class S>
+void linkJacobian(const Model<S>& model, const Data<S>& data, int link, ReferenceFrame rf, Matrix6X<S>& J_link_q) {
+  detail::checkModelData(model, data, "linkJacobian");
+  detail::checkLinkIndex(model, link, "linkJacobian");
+  detail::frameLikeJacobian(model, data, link, data.world_T_link[link], rf, J_link_q);
+}
+
+template <class S>
+Matrix6X<S> linkJacobian(const Model<S>& model, const Data<S>& data, int link,
+                         ReferenceFrame rf = ReferenceFrame::WorldAligned) {
+  Matrix6X<S> J;
+  linkJacobian(model, data, link, rf, J);
+  return J;
+}
+
+/// 6×nq Jacobian of extra frame `frame` (model.frames()); needs forwardKinematics first.
+template <class S>
+void frameJacobian(const Model<S>& model, const Data<S>& data, int frame, ReferenceFrame rf, Matrix6X<S>& J_frame_q) {
+  detail::checkModelData(model, data, "frameJacobian");
+  detail::checkFrameIndex(model, frame, "frameJacobian");
+  detail::frameLikeJacobian(model, data, model.frames()[frame].parent_link, data.world_T_frame[frame], rf, J_frame_q);
+}
+
+template <class S>
+Matrix6X<S> frameJacobian(const Model<S>& model, const Data<S>& data, int frame,
+                          ReferenceFrame rf = ReferenceFrame::WorldAligned) {
+  Matrix6X<S> J;
+  frameJacobian(model, data, frame, rf, J);
+  return J;
+}
+
+/// World position of the point p_link fixed to link `link` (given in link
+/// coordinates), and optionally its 3×nq Jacobian J_p_q = ∂p_world/∂q.
+/// Needs forwardKinematics first.
+template <class S, class P>
+Vector3<S> pointPosition(const Model<S>& model, const Data<S>& data, int link, const Eigen::MatrixBase<P>& p_link,
+                         Matrix3X<S>* J_p_q = nullptr) {
+  detail::checkModelData(model, data, "pointPosition");
+  detail::checkLinkIndex(model, link, "pointPosition");
+  KINEGRAD_CHECK(p_link.rows() == 3 && p_link.cols() == 1, SizeError, "pointPosition: p_link: expected 3x1, got ",
+                 p_link.rows(), "x", p_link.cols());
+  const Vector3<S> p_world = data.world_T_link[link] * p_link.template cast<S>();
+  if (J_p_q) {
+    J_p_q->setZero(3, model.nq());
+    detail::accumulateSupport<3>(model, data, link, p_world, *J_p_q);
+  }
+  return p_world;
+}
+
+/// 3×nq Jacobian of the point p_link fixed to link `link`; needs forwardKinematics first.
+template <class S, class P>
+void pointJacobian(const Model<S>& model, const Data<S>& data, int link, const Eigen::MatrixBase<P>& p_link,
+                   Matrix3X<S>& J_p_q) {
+  pointPosition(model, data, link, p_link, &J_p_q);
+}
+
+/// K points, point k fixed to link links[k] at points_link.col(k) (link
+/// coordinates). Writes their world positions (3×K) and, if requested, the
+/// stacked 3K×nq Jacobian (rows 3k..3k+2 belong to point k). Needs forwardKinematics first.
+template <class S, class P>
+void pointSetPositions(const Model<S>& model, const Data<S>& data, const std::vector<int>& links,
+                       const Eigen::MatrixBase<P>& points_link, Matrix3X<S>& world_points,
+                       MatrixX<S>* J_points_q = nullptr) {
+  detail::checkModelData(model, data, "pointSetPositions");
+  const Eigen::Index K = static_cast<Eigen::Index>(links.size());
+  KINEGRAD_CHECK(points_link.rows() == 3 && points_link.cols() == K, SizeError,
+                 "pointSetPositions: points_link: expected 3x", K, " (one column per link index), got ",
+                 points_link.rows(), "x", points_link.cols());
+  for (Eigen::Index k = 0; k < K; ++k) detail::checkLinkIndex(model, links[k], "pointSetPositions");
+  world_points.resize(3, K);
+  if (J_points_q) J_points_q->setZero(3 * K, model.nq());
+  for (Eigen::Index k = 0; k < K; ++k) {
+    const int l = links[static_cast<size_t>(k)];
+    const Vector3<S> p = data.world_T_link[l] * points_link.col(k).template cast<S>();
+    world_points.col(k) = p;
+    if (J_points_q) {
+      auto rows = J_points_q->middleRows(3 * k, 3);
+      detail::accumulateSupport<3>(model, data, l, p, rows);
+    }
+  }
+}
+
+/// The same for the origins of extra frames: world positions (3×K) of
+/// model.frames()[frames[k]] and their stacked 3K×nq Jacobian.
+template <class S>
+void framePositions(const Model<S>& model, const Data<S>& data, const std::vector<int>& frames,
+                    Matrix3X<S>& world_points, MatrixX<S>* J_points_q = nullptr) {
+  detail::checkModelData(model, data, "framePositions");
+  const Eigen::Index K = static_cast<Eigen::Index>(frames.size());
+  for (Eigen::Index k = 0; k < K; ++k) detail::checkFrameIndex(model, frames[k], "framePositions");
+  world_points.resize(3, K);
+  if (J_points_q) J_points_q->setZero(3 * K, model.nq());
+  for (Eigen::Index k = 0; k < K; ++k) {
+    const int f = frames[static_cast<size_t>(k)];
+    const Vector3<S>& p = data.world_T_frame[f].t;
+    world_points.col(k) = p;
+    if (J_points_q) {
+      auto rows = J_points_q->middleRows(3 * k, 3);
+      detail::accumulateSupport<3>(model, data, model.frames()[f].parent_link, p, rows);
+    }
+  }
+}
+
+}  // namespace kinegrad
