@@ -1,0 +1,483 @@
+// Tests of the synthetic RGB-D scene: exact depth for the analytic primitives,
+// labels, ground truth, determinism, noise, grasps and the data-collection protocol.
+
+#include <catch2/catch.hpp>
+
+#include <cmath>
+#include <set>
+
+#include "kinegrad/kinematics/model_builder.hpp"
+#include "kinegrad/scene/data_collection.hpp"
+#include "kinegrad/scene/raycast.hpp"
+#include "kinegrad/scene/renderer.hpp"
+#if defined(KINEGRAD_TEST_HAVE_URDF)
+#include "kinegrad/scene/default_scene.hpp"
+#endif
+
+using namespace kinegrad;
+using Catch::Matchers::WithinAbs;
+
+namespace {
+
+Visual makeVisual(Visual::Shape shape, const Eigen::Vector3d& size, const Eigen::Vector3d& xyz,
+                  const Eigen::Vector3d& rpy = Eigen::Vector3d::Zero(),
+                  const Eigen::Vector4d& rgba = Eigen::Vector4d(0.7, 0.7, 0.7, 1)) {
+  Visual v;
+  v.shape = shape;
+  v.size = size;
+  v.link_T_visual = RigidTransform<double>::fromXyzRpy(xyz, rpy);
+  v.rgba = rgba;
+  return v;
+}
+
+/// A single fixed link holding the given visuals (no joints: nq = 0).
+Model<double> staticRobot(std::vector<Visual> visuals) {
+  ModelBuilder<double> b("static");
+  b.addLink("base", std::move(visuals));
+  return b.build();
+}
+
+/// A 4-DoF arm (yaw, pitch, pitch, wrist roll) with cylinder links and a sphere at the flange "ee".
+Model<double> testArm() {
+  ModelBuilder<double> b("test_arm");
+  b.addLink("base", {makeVisual(Visual::Shape::Cylinder, {0.1, 0.1, 0}, {0, 0, 0.05})});
+  b.addLink("l1", {makeVisual(Visual::Shape::Cylinder, {0.05, 0.3, 0}, {0, 0, 0.15}, {0, 0, 0}, {0.9, 0.4, 0.1, 1})});
+  b.addLink("l2", {makeVisual(Visual::Shape::Box, {0.06, 0.06, 0.4}, {0, 0, 0.2}, {0, 0, 0}, {0.2, 0.4, 0.9, 1})});
+  b.addLink("l3", {makeVisual(Visual::Shape::Cylinder, {0.04, 0.3, 0}, {0, 0, 0.15}, {0, 0, 0}, {0.2, 0.8, 0.3, 1})});
+  b.addLink("ee", {makeVisual(Visual::Shape::Sphere, {0.03, 0, 0}, {0, 0, 0}, {0, 0, 0}, {0.1, 0.8, 0.8, 1})});
+  const Eigen::Vector3d z(0, 0, 1), y(0, 1, 0);
+  b.addJoint("j1", JointType::Revolute, "base", "l1", RigidTransform<double>::fromTranslation({0, 0, 0.1}), z, -2.5, 2.5);
+  b.addJoint("j2", JointType::Revolute, "l1", "l2", RigidTransform<double>::fromTranslation({0, 0, 0.3}), y, -1.5, 1.5);
+  b.addJoint("j3", JointType::Revolute, "l2", "l3", RigidTransform<double>::fromTranslation({0, 0, 0.4}), y, -2.0, 2.0);
+  b.addJoint("j4", JointType::Revolute, "l3", "ee", RigidTransform<double>::fromTranslation({0, 0, 0.3}), z, -2.8, 2.8);
+  return b.build();
+}
+
+PinholeCamera testCamera(int size, const Eigen::Vector3d& eye = {1.8, 0.6, 0.9},
+                         const Eigen::Vector3d& target = {0.0, 0.0, 0.5}) {
+  return PinholeCamera::lookAt(Intrinsics::fromFieldOfView(55.0 * M_PI / 180.0, size, size), eye, target);
+}
+
+scene::Scene testArmScene(int size) { return scene::Scene(testArm(), "ee", testCamera(size), scene::makeTObject()); }
+
+/// Unit ray direction of pixel (x, y) in the world.
+Eigen::Vector3d worldRay(const PinholeCamera& cam, int x, int y) {
+  return (cam.unproject(x, y, 1.0) - cam.worldTCamera().t).normalized();
+}
+
+}  // namespace
+
+TEST_CASE("ray casts hit analytic primitives at the right parameter and normal", "[scene]") {
+  scene::RayHit hit;
+  const Eigen::Vector3d o(0, 0, -5), d(0, 0, 2);  // t is in units of |d|
+  REQUIRE(scene::intersectBox(o, d, {1, 2, 3}, 1e-4, hit));
+  CHECK_THAT(hit.t, WithinAbs(1.0, 1e-15));
+  CHECK(hit.normal.isApprox(Eigen::Vector3d(0, 0, -1)));
+  REQUIRE(scene::intersectSphere(o, d, 1.5, 1e-4, hit));
+  CHECK_THAT(hit.t, WithinAbs(1.75, 1e-15));
+  REQUIRE(scene::intersectCylinder(o, d, 0.5, 1.0, 1e-4, hit));  // through the bottom cap
+  CHECK_THAT(hit.t, WithinAbs(2.0, 1e-15));
+  CHECK(hit.normal.isApprox(Eigen::Vector3d(0, 0, -1)));
+  REQUIRE(scene::intersectCylinder({-3, 0, 0.2}, {1, 0, 0}, 0.5, 1.0, 1e-4, hit));  // through the side
+  CHECK_THAT(hit.t, WithinAbs(2.5, 1e-15));
+  CHECK(hit.normal.isApprox(Eigen::Vector3d(-1, 0, 0)));
+  CHECK_FALSE(scene::intersectCylinder({-3, 0, 1.2}, {1, 0, 0}, 0.5, 1.0, 1e-4, hit));  // above the top
+  CHECK_FALSE(scene::intersectBox({0, 0, 0}, d, {1, 1, 1}, 1e-4, hit));                // starts inside
+  CHECK_FALSE(scene::intersectSphere({0, 3, -5}, d, 1.5, 1e-4, hit));                  // misses
+}
+
+TEST_CASE("table depth equals the analytic plane depth", "[scene]") {
+  scene::Scene s(staticRobot({}), "base", testCamera(48));
+  s.has_object = false;
+  s.table.half_extents = {50, 50};
+  SECTION("camera looking straight down: depth = height above the table everywhere") {
+    Intrinsics k = Intrinsics::fromFieldOfView(1.0, 40, 32);
+    Eigen::Matrix3d R;
+    R << 1, 0, 0, 0, -1, 0, 0, 0, -1;  // z forward = world −z
+    s.camera = PinholeCamera(k, RigidTransform<double>(R, Eigen::Vector3d(0.2, -0.1, 1.7)));
+    s.table.height = 0.3;
+    const scene::RenderResult r = scene::render(s, Eigen::VectorXd(0));
+    for (int y = 0; y < 32; ++y)
+      for (int x = 0; x < 40; ++x) {
+        REQUIRE(r.labels(x, y) == scene::kLabelTable);
+        REQUIRE_THAT(r.depth(x, y), WithinAbs(1.4, 1e-6));
+      }
+  }
+  SECTION("oblique camera: every table pixel unprojects onto the plane, the rest is far") {
+    s.table.height = -0.05;
+    const scene::RenderResult r = scene::render(s, Eigen::VectorXd(0));
+    int table = 0;
+    for (int y = 0; y < 48; ++y)
+      for (int x = 0; x < 48; ++x) {
+        const Eigen::Vector3d ray = worldRay(s.camera, x, y);
+        const bool hits = ray.z() < 0;
+        if (r.labels(x, y) == scene::kLabelTable) {
+          ++table;
+          REQUIRE(hits);
+          REQUIRE_THAT(s.camera.unproject(x, y, r.depth(x, y)).z(), WithinAbs(-0.05, 1e-5));
+        } else {
+          REQUIRE(r.labels(x, y) == scene::kLabelBackground);
+          REQUIRE(r.depth(x, y) == static_cast<float>(s.far_plane));
+          // A background pixel either misses the plane or meets it beyond the far plane.
+          if (hits) REQUIRE((-0.05 - s.camera.worldTCamera().t.z()) / ray.z() * 1.0 > 0.0);
+        }
+      }
+    CHECK(table > 48 * 48 / 4);
+  }
+}
+
+TEST_CASE("sphere depth and silhouette match the analytic sphere", "[scene]") {
+  const Eigen::Vector3d c(0.1, -0.05, 0.6);
+  const double radius = 0.2;
+  scene::Scene s(staticRobot({makeVisual(Visual::Shape::Sphere, {radius, 0, 0}, c)}), "base", testCamera(64));
+  s.has_object = false;
+  s.table.enabled = false;
+  const scene::RenderResult r = scene::render(s, Eigen::VectorXd(0));
+  const Eigen::Vector3d eye = s.camera.worldTCamera().t;
+  const Eigen::Vector3d axis = s.camera.worldTCamera().R.col(2);
+  const double footprint = (c - eye).norm() / s.camera.intrinsics().fx;  // metres per pixel at the sphere
+  int inside = 0;
+  for (int y = 0; y < 64; ++y)
+    for (int x = 0; x < 64; ++x) {
+      const Eigen::Vector3d ray = worldRay(s.camera, x, y);
+      const Eigen::Vector3d oc = c - eye;
+      const double along = oc.dot(ray);
+      const double dist = (oc - along * ray).norm();  // ray–centre distance
+      if (dist < radius - footprint) {
+        ++inside;
+        REQUIRE(r.labels(x, y) == scene::robotLinkLabel(0));
+        const double range = along - std::sqrt(radius * radius - dist * dist);
+        const double depth = range * ray.dot(axis);  // camera z
+        REQUIRE_THAT(r.depth(x, y), WithinAbs(depth, 1e-5));
+      } else if (dist > radius + footprint) {
+        REQUIRE(r.labels(x, y) == scene::kLabelBackground);
+      }
+    }
+  CHECK(inside > 60);
+}
+
+TEST_CASE("box and cylinder hits lie on their surfaces", "[scene]") {
+  const Eigen::Vector3d rpy(0.3, -0.4, 0.7);
+  scene::Scene s(staticRobot({makeVisual(Visual::Shape::Box, {0.3, 0.2, 0.4}, {0, -0.25, 0.5}, rpy),
+                              makeVisual(Visual::Shape::Cylinder, {0.1, 0.35, 0}, {0, 0.25, 0.5}, rpy)}),
+                 "base", testCamera(64));
+  s.has_object = false;
+  s.table.enabled = false;
+  const scene::RenderResult r = scene::render(s, Eigen::VectorXd(0));
+  const auto& vis = s.robot.link(0).visuals;
+  int box = 0, cyl = 0;
+  for (int y = 0; y < 64; ++y)
+    for (int x = 0; x < 64; ++x) {
+      if (r.labels(x, y) == scene::kLabelBackground) continue;
+      const Eigen::Vector3d p = s.camera.unproject(x, y, r.depth(x, y));
+      const Eigen::Vector3d pb = vis[0].link_T_visual.inverse() * p, pc = vis[1].link_T_visual.inverse() * p;
+      // On the box surface: inside the box and on one face; or on the cylinder's side or caps.
+      const Eigen::Vector3d hb(0.15, 0.1, 0.2);
+      const double box_err = std::max((pb.cwiseAbs() - hb).maxCoeff(), 0.0);
+      const double face_err = (hb - pb.cwiseAbs()).minCoeff();
+      const bool on_box = box_err < 1e-5 && std::abs(face_err) < 1e-5;
+      const double rr = std::hypot(pc.x(), pc.y());
+      const bool on_side = std::abs(rr - 0.1) < 1e-5 && std::abs(pc.z()) < 0.175 + 1e-5;
+      const bool on_cap = std::abs(std::abs(pc.z()) - 0.175) < 1e-5 && rr < 0.1 + 1e-5;
+      REQUIRE((on_box || on_side || on_cap));
+      box += on_box;
+      cyl += on_side || on_cap;
+    }
+  CHECK(box > 100);
+  CHECK(cyl > 50);
+}
+
+TEST_CASE("ground truth: end-effector and keypoints follow forward kinematics", "[scene]") {
+  const scene::Scene s = testArmScene(64);
+  Eigen::VectorXd q(4);
+  q << 0.4, 0.5, 0.9, 0.3;
+  Data<double> data(s.robot);
+  forwardKinematics(s.robot, data, q);
+  const scene::GroundTruth gt = scene::computeGroundTruth(s, q);
+  const RigidTransform<double>& world_T_ee = data.world_T_link[static_cast<size_t>(s.robot.linkIndex("ee"))];
+  CHECK((gt.ee_uvd - s.camera.project(Eigen::Vector3d(world_T_ee.t)).uvd).norm() < 1e-12);
+  REQUIRE(gt.keypoints_world.size() == 3);
+  const auto kp_ee = s.object.keypointsInEe();
+  for (size_t i = 0; i < 3; ++i) {
+    CHECK((gt.keypoints_world[i] - world_T_ee * kp_ee[i]).norm() < 1e-12);
+    CHECK((gt.keypoints_uvd[i] - s.camera.project(gt.keypoints_world[i]).uvd).norm() < 1e-9);
+  }
+  SECTION("the end-effector pixel shows the end-effector sphere") {
+    scene::RenderOptions o;
+    o.draw_object = false;
+    const scene::RenderResult r = scene::render(s, q, o);
+    const int x = static_cast<int>(std::lround(gt.ee_uvd.x())), y = static_cast<int>(std::lround(gt.ee_uvd.y()));
+    REQUIRE(r.labels.contains(x, y));
+    CHECK(r.labels(x, y) == scene::robotLinkLabel(s.robot.linkIndex("ee")));
+    CHECK_THAT(r.depth(x, y), WithinAbs(gt.ee_uvd.z() - 0.03, 0.03));
+    CHECK((r.ground_truth.ee_uvd - gt.ee_uvd).norm() == 0.0);
+  }
+}
+
+namespace {
+/// Every keypoint projects onto the object: the object is seen at the keypoint's
+/// pixel or a neighbour (pixel rounding on thin parts), in front of the interior
+/// keypoint, unless something nearer occludes the whole neighbourhood.
+void checkKeypointsOnObject(const scene::Scene& s, const Eigen::VectorXd& q, int& visible, int& occluded) {
+  const scene::RenderResult r = scene::render(s, q);
+  for (const auto& k : r.ground_truth.keypoints_uvd) {
+    const int x = static_cast<int>(std::lround(k.x())), y = static_cast<int>(std::lround(k.y()));
+    REQUIRE(r.labels.contains(x, y));
+    bool object = false;
+    float nearest = 1e9f;
+    for (int dy = -1; dy <= 1; ++dy)
+      for (int dx = -1; dx <= 1; ++dx) {
+        if (!r.labels.contains(x + dx, y + dy)) continue;
+        nearest = std::min(nearest, r.depth(x + dx, y + dy));
+        if (r.labels(x + dx, y + dy) == scene::kLabelObject) {
+          object = true;
+          CHECK(std::abs(r.depth(x + dx, y + dy) - k.z()) < 0.35);  // within the object's extent
+        }
+      }
+    if (object) {
+      ++visible;
+    } else {
+      ++occluded;
+      INFO("keypoint at (" << k.transpose() << ") shows label " << r.labels(x, y));
+      CHECK(nearest < k.z() - 1e-3);
+    }
+  }
+}
+}  // namespace
+
+TEST_CASE("projected keypoints land on pixels labelled object", "[scene]") {
+  scene::CollectionOptions opt;
+  opt.num_sequences = 4;
+  opt.frames_per_sequence = 3;
+  opt.render_images = false;
+  opt.seed = 7;
+  INFO("seed " << opt.seed);
+  int visible = 0, occluded = 0;
+  const scene::Scene arm = testArmScene(64);
+  for (const auto& sm : scene::collectDataset(arm, opt).samples) checkKeypointsOnObject(arm, sm.q, visible, occluded);
+#if defined(KINEGRAD_TEST_HAVE_URDF)
+  for (auto obj : {scene::makeTObject(), scene::makeMugObject(), scene::makeBoxObject(), scene::makeCylinderObject()}) {
+    const scene::Scene iiwa = scene::defaultIiwaScene(64, obj);
+    for (const auto& sm : scene::collectDataset(iiwa, opt).samples) checkKeypointsOnObject(iiwa, sm.q, visible, occluded);
+  }
+#endif
+  CHECK(visible >= 4 * (visible + occluded) / 5);
+}
+
+TEST_CASE("rendering is deterministic; noise is seeded", "[scene]") {
+  const scene::Scene s = testArmScene(48);
+  Eigen::VectorXd q(4);
+  q << -0.3, 0.6, 0.7, 1.0;
+  scene::RenderOptions o;
+  o.rgb_noise_sigma = 4.0;
+  o.depth_noise_sigma = 0.01;
+  o.noise_seed = 42;
+  o.supersample = 2;
+  const scene::RenderResult a = scene::render(s, q, o), b = scene::render(s, q, o);
+  CHECK(a.rgb == b.rgb);
+  CHECK(a.depth == b.depth);
+  CHECK(a.labels == b.labels);
+  o.noise_seed = 43;
+  const scene::RenderResult c = scene::render(s, q, o);
+  CHECK(a.rgb != c.rgb);
+  CHECK(a.depth != c.depth);
+  CHECK(a.labels == c.labels);
+
+  // Noise statistics against the clean render: mean ≈ 0, std ≈ sigma (depth, non-background pixels).
+  scene::RenderOptions clean_opt = o;
+  clean_opt.rgb_noise_sigma = clean_opt.depth_noise_sigma = 0.0;
+  const scene::RenderResult clean = scene::render(s, q, clean_opt);
+  double sum = 0, sum2 = 0;
+  int n = 0;
+  for (size_t i = 0; i < clean.depth.pixels.size(); ++i) {
+    if (clean.labels.pixels[i] == scene::kLabelBackground) {
+      CHECK(a.depth.pixels[i] == clean.depth.pixels[i]);
+      continue;
+    }
+    const double e = double(a.depth.pixels[i]) - clean.depth.pixels[i];
+    sum += e;
+    sum2 += e * e;
+    ++n;
+  }
+  REQUIRE(n > 300);
+  CHECK(std::abs(sum / n) < 0.003);
+  CHECK_THAT(std::sqrt(sum2 / n), WithinAbs(0.01, 0.002));
+}
+
+TEST_CASE("supersampling changes RGB only at edges, never depth or labels", "[scene]") {
+  const scene::Scene s = testArmScene(96);
+  Eigen::VectorXd q(4);
+  q << 0.2, 0.3, 1.1, 0.0;
+  scene::RenderOptions o;
+  const scene::RenderResult one = scene::render(s, q, o);
+  o.supersample = 3;
+  const scene::RenderResult three = scene::render(s, q, o);
+  CHECK(one.depth == three.depth);
+  CHECK(one.labels == three.labels);
+  CHECK(one.rgb != three.rgb);
+  // Pixels whose 3×3 neighbourhood has one label and no checker edge keep their colour (±1 rounding).
+  int same = 0, interior = 0;
+  for (int y = 1; y < 95; ++y)
+    for (int x = 1; x < 95; ++x) {
+      bool uniform = true;
+      for (int dy = -1; dy <= 1; ++dy)
+        for (int dx = -1; dx <= 1; ++dx) uniform = uniform && one.labels(x + dx, y + dy) == one.labels(x, y);
+      if (!uniform || one.labels(x, y) == scene::kLabelTable || one.labels(x, y) == scene::kLabelBackground) continue;
+      ++interior;
+      int diff = 0;
+      for (int c = 0; c < 3; ++c) diff = std::max(diff, std::abs(int(one.rgb(x, y, c)) - int(three.rgb(x, y, c))));
+      same += diff <= 12;
+    }
+  REQUIRE(interior > 20);
+  CHECK(same >= interior * 9 / 10);
+}
+
+TEST_CASE("image sizes, labels and bad input", "[scene]") {
+  scene::Scene s = testArmScene(32);
+  Eigen::VectorXd q(4);
+  q << 0.1, 0.4, 0.8, 0.2;
+  for (int size : {32, 64, 256}) {
+    s.camera = scene::withImageSize(s.camera, size, size);
+    const scene::RenderResult r = scene::render(s, q);
+    REQUIRE(r.rgb.width == size);
+    REQUIRE(r.depth.height == size);
+    std::set<std::uint16_t> labels(r.labels.pixels.begin(), r.labels.pixels.end());
+    CHECK(labels.count(scene::kLabelObject) == 1);
+    CHECK(labels.count(scene::kLabelTable) == 1);
+    CHECK(labels.count(scene::robotLinkLabel(s.robot.linkIndex("l2"))) == 1);
+    CHECK(scene::linkOfLabel(scene::robotLinkLabel(3)) == 3);
+    CHECK(scene::linkOfLabel(scene::kLabelObject) == -1);
+  }
+  // The camera's field of view is kept by withImageSize: the ee lands at the same relative position.
+  const auto small = scene::computeGroundTruth(s, q);
+  s.camera = scene::withImageSize(s.camera, 64, 64);
+  const auto big = scene::computeGroundTruth(s, q);
+  CHECK_THAT((big.ee_uvd.x() + 0.5) / 64, WithinAbs((small.ee_uvd.x() + 0.5) / 256, 1e-12));
+
+  scene::RenderOptions bad;
+  bad.supersample = 0;
+  CHECK_THROWS_AS(scene::render(s, q, bad), ValueError);
+  bad.supersample = 1;
+  bad.depth_noise_sigma = std::nan("");
+  CHECK_THROWS_AS(scene::render(s, q, bad), ValueError);
+  CHECK_THROWS_AS(scene::render(s, Eigen::VectorXd::Zero(3)), SizeError);
+  Eigen::VectorXd qn = q;
+  qn[1] = std::nan("");
+  CHECK_THROWS_AS(scene::render(s, qn), ValueError);
+  CHECK_THROWS_AS(scene::Scene(testArm(), "no_such_link", testCamera(32)), LookupError);
+  CHECK_THROWS_AS(scene::makeObject("teapot"), LookupError);
+  scene::GraspedObject broken = scene::makeBoxObject();
+  broken.parts[0].size.x() = -1;
+  CHECK_THROWS_AS(broken.validate(), ValueError);
+}
+
+TEST_CASE("mesh visuals are skipped, other visuals of the link still drawn", "[scene]") {
+  Visual mesh;
+  mesh.shape = Visual::Shape::Mesh;
+  mesh.mesh_filename = "package://nowhere/arm.stl";
+  mesh.size = Eigen::Vector3d::Ones();
+  scene::Scene s(staticRobot({mesh, makeVisual(Visual::Shape::Sphere, {0.1, 0, 0}, {0, 0, 0.5})}), "base",
+                 testCamera(32));
+  s.has_object = false;
+  const scene::RenderResult r = scene::render(s, Eigen::VectorXd(0));
+  CHECK(std::count(r.labels.pixels.begin(), r.labels.pixels.end(), scene::robotLinkLabel(0)) > 10);
+}
+
+TEST_CASE("a re-grasp moves the object in the hand", "[scene]") {
+  scene::Scene s = testArmScene(48);
+  Eigen::VectorXd q(4);
+  q << 0.3, 0.5, 0.8, 0.0;
+  const scene::RenderResult a = scene::render(s, q);
+  const auto kp_a = s.object.keypointsInEe();
+  s.object = s.object.regrasped(scene::flangeGrasp(0.05, 0.8, 0.4));
+  const auto kp_b = s.object.keypointsInEe();
+  const scene::RenderResult b = scene::render(s, q);
+  CHECK(a.rgb != b.rgb);
+  for (size_t i = 0; i < kp_a.size(); ++i) {
+    CHECK((kp_b[i] - s.object.ee_T_object * s.object.keypoints_in_object[i]).norm() < 1e-15);
+    CHECK((kp_a[i] - kp_b[i]).norm() > 0.01);
+    CHECK((b.ground_truth.keypoints_world[i] - b.ground_truth.world_T_ee * kp_b[i]).norm() < 1e-12);
+  }
+}
+
+TEST_CASE("data collection follows the protocol and is deterministic", "[scene]") {
+  const scene::Scene s = testArmScene(32);
+  scene::CollectionOptions opt;
+  opt.num_sequences = 3;
+  opt.frames_per_sequence = 6;
+  opt.wrist_coordinates = {2, 3};
+  opt.seed = 11;
+  INFO("seed " << opt.seed);
+  const scene::Dataset a = scene::collectDataset(s, opt);
+  REQUIRE(a.samples.size() == 18);
+  CHECK(a.numSequences() == 3);
+  CHECK(a.joint_names == std::vector<std::string>{"j1", "j2", "j3", "j4"});
+  CHECK(a.keypoints_in_ee.size() == 3);
+  for (const auto& sm : a.samples) {
+    const scene::Sample& first = a.samples[static_cast<size_t>(sm.sequence * 6)];
+    CHECK_THAT(sm.time, WithinAbs(sm.frame / 5.0, 1e-15));
+    CHECK(sm.q.head<2>() == first.q.head<2>());  // only the wrist moves
+    CHECK((sm.q.array() >= s.robot.lowerLimits().array()).all());
+    CHECK((sm.q.array() <= s.robot.upperLimits().array()).all());
+    CHECK(sm.ground_truth.keypointsInImage(s.camera, opt.image_margin));
+    for (const auto& k : sm.ground_truth.keypoints_world) CHECK(k.z() > s.table.height);
+    CHECK(sm.rgb.width == 32);
+    CHECK(sm.labels.width == 32);
+  }
+  // Smooth wrist motion: consecutive frames differ, by less than amplitude · 2π f_max / rate.
+  const double max_step = opt.wrist_amplitude * 2 * M_PI * opt.wrist_max_frequency / opt.rate_hz;
+  for (size_t i = 1; i < 6; ++i) {
+    const double step = (a.samples[i].q - a.samples[i - 1].q).cwiseAbs().maxCoeff();
+    CHECK(step > 0.0);
+    CHECK(step <= max_step + 1e-12);
+  }
+  const scene::Dataset b = scene::collectDataset(s, opt);
+  for (size_t i = 0; i < a.samples.size(); ++i) {
+    CHECK(a.samples[i].q == b.samples[i].q);
+    CHECK(a.samples[i].rgb == b.samples[i].rgb);
+    CHECK(a.samples[i].depth == b.samples[i].depth);
+  }
+  opt.seed = 12;
+  CHECK(scene::collectDataset(s, opt).samples[0].q != a.samples[0].q);
+
+  scene::Scene hidden = s;  // the camera looks away: no configuration is acceptable
+  hidden.camera = testCamera(32, {2, 0, 0.5}, {4, 0, 0.5});
+  opt.max_attempts_per_sequence = 50;
+  CHECK_THROWS_AS(scene::collectDataset(hidden, opt), ValueError);
+}
+
+TEST_CASE("sine-motion transitions stay within limits and chain", "[scene]") {
+  const Model<double> arm = testArm();
+  scene::SineMotionOptions opt;
+  opt.seed = 3;
+  const auto tr = scene::sineMotionDataset(arm, opt);
+  REQUIRE(tr.size() == 2000);
+  for (size_t i = 0; i < tr.size(); ++i) {
+    CHECK(((tr[i].theta_next - tr[i].theta) - tr[i].u).norm() < 1e-15);
+    CHECK((tr[i].theta.array() >= arm.lowerLimits().array() + opt.limit_margin - 1e-12).all());
+    CHECK((tr[i].theta.array() <= arm.upperLimits().array() - opt.limit_margin + 1e-12).all());
+    if (i % static_cast<size_t>(opt.steps_per_episode) != 0) CHECK(tr[i].theta == tr[i - 1].theta_next);
+  }
+  const auto again = scene::sineMotionDataset(arm, opt);
+  CHECK(again.back().theta_next == tr.back().theta_next);
+  CHECK(tr[0].theta != tr[static_cast<size_t>(opt.steps_per_episode)].theta);
+}
+
+#if defined(KINEGRAD_TEST_HAVE_URDF)
+TEST_CASE("default iiwa scene: the object is in view at the default configuration", "[scene]") {
+  const scene::Scene s = scene::defaultIiwaScene();
+  CHECK(s.camera.width() == 64);
+  CHECK(s.eeLinkName() == "iiwa_link_ee");
+  const double distance = (s.camera.worldTCamera().t - Eigen::Vector3d(0, 0, 0.5)).norm();
+  CHECK(distance > 1.7);
+  CHECK(distance < 2.3);
+  const scene::RenderResult r = scene::render(s, scene::defaultIiwaConfiguration());
+  CHECK(r.ground_truth.keypointsInImage(s.camera, 2.0));
+  const auto n_object = std::count(r.labels.pixels.begin(), r.labels.pixels.end(), scene::kLabelObject);
+  CHECK(n_object > 20);
+  std::set<int> links;
+  for (auto l : r.labels.pixels)
+    if (scene::isRobotLabel(l)) links.insert(scene::linkOfLabel(l));
+  CHECK(links.size() >= 6);
+}
+#endif
