@@ -8,7 +8,8 @@
 // and the arm and object are above the table; from each, hold the arm and move
 // only the wrist joints in a smooth sinusoidal motion, recording at 5 Hz. A
 // start configuration is kept only if the whole wrist motion keeps the object
-// in view and above the table. Everything is seeded and deterministic.
+// in view and above the table and, when images are rendered, every frame shows
+// the object on at least `min_object_fraction` of its pixels. Everything is seeded and deterministic.
 //
 // Also the "sine motion" transitions (θ_t, u_t, θ_{t+1}) used to train the
 // paper's neural dynamics baselines: every joint follows its own sinusoid within
@@ -89,6 +90,9 @@ struct CollectionOptions {
   double image_margin = 2.0;
   /// Link origins and keypoints must be at least this far above the table (m); the base link is exempt.
   double min_height_above_table = 0.05;
+  /// With render_images: every frame must show the object on at least this fraction of
+  /// its pixels (12 pixels at 64×64; rejects poses where the arm hides the object).
+  double min_object_fraction = 0.003;
   /// Give up (ValueError) after this many rejected start configurations per sequence.
   int max_attempts_per_sequence = 20000;
   /// Render RGB-D and labels (false: joint angles and ground truth only).
@@ -173,6 +177,7 @@ inline Dataset collectDataset(const Scene& scene, const CollectionOptions& opt =
   Data<double> data(model);
   std::vector<Eigen::VectorXd> qs(static_cast<size_t>(T));
   std::vector<GroundTruth> gts(static_cast<size_t>(T));
+  std::vector<RenderResult> frames(static_cast<size_t>(opt.render_images ? T : 0));
   for (int seq = 0; seq < opt.num_sequences; ++seq) {
     Rng rng = Rng::forStream(opt.seed, static_cast<std::uint64_t>(seq));
     bool found = false;
@@ -210,6 +215,17 @@ inline Dataset collectDataset(const Scene& scene, const CollectionOptions& opt =
         ok = configurationAcceptable(scene, data, gts[static_cast<size_t>(f)], opt);
         qs[static_cast<size_t>(f)] = q;
       }
+      // Rendered frames (only for candidates that passed the cheap kinematic checks).
+      for (int f = 0; f < T && ok && opt.render_images; ++f) {
+        RenderOptions ro = opt.render;
+        ro.noise_seed = opt.render.noise_seed ^ (static_cast<std::uint64_t>(seq) * 1000003ULL + static_cast<std::uint64_t>(f));
+        forwardKinematics(model, data, qs[static_cast<size_t>(f)]);
+        frames[static_cast<size_t>(f)] = render(scene, data, ro);
+        if (scene.has_object && opt.min_object_fraction > 0) {
+          const auto& lp = frames[static_cast<size_t>(f)].labels.pixels;
+          ok = double(std::count(lp.begin(), lp.end(), kLabelObject)) >= opt.min_object_fraction * double(lp.size());
+        }
+      }
       found = ok;
     }
     KINEGRAD_CHECK(found, ValueError, "collectDataset: no acceptable start configuration for sequence ", seq, " after ",
@@ -224,10 +240,7 @@ inline Dataset collectDataset(const Scene& scene, const CollectionOptions& opt =
       s.has_ground_truth = true;
       s.ground_truth = gts[static_cast<size_t>(f)];
       if (opt.render_images) {
-        RenderOptions ro = opt.render;
-        ro.noise_seed = opt.render.noise_seed ^ (static_cast<std::uint64_t>(seq) * 1000003ULL + static_cast<std::uint64_t>(f));
-        forwardKinematics(model, data, s.q);
-        RenderResult r = render(scene, data, ro);
+        RenderResult& r = frames[static_cast<size_t>(f)];
         s.rgb = std::move(r.rgb);
         s.depth = std::move(r.depth);
         if (opt.keep_labels) s.labels = std::move(r.labels);
