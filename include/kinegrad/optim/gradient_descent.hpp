@@ -27,6 +27,7 @@ struct GradientDescentOptions {
   double backtrack_factor = 0.5;      ///< α ← factor · α after a failed trial
   int max_backtracks = 50;            ///< LineSearchFailed after this many failed trials
   double step_growth = 2.0;           ///< next iteration's first trial = growth · last accepted α
+  bool barzilai_borwein = false;      ///< line search: first trial α = sᵀs / sᵀy (s = dx, y = dg) when positive
   double gradient_tolerance = 1e-10;  ///< GradientTooSmall: max |P(x − g) − x| <= tol
   double parameter_tolerance = 0;     ///< StepTooSmall: |dx| <= tol (|x| + tol); 0 disables
   double function_tolerance = 0;      ///< CostChangeTooSmall: |d cost| <= tol · |cost|; 0 disables
@@ -50,7 +51,7 @@ Summary gradientDescent(F&& f, Eigen::VectorXd& x, const GradientDescentOptions&
   Summary s;
   options.bounds.project(x);
   double cost = 0;
-  Eigen::VectorXd g(n), x_new(n), g_new(n);
+  Eigen::VectorXd g(n), x_new(n), g_new(n), last_s, last_y;
   if (!detail::evaluateFirstOrder(f, x, cost, g, s)) return s;
   s.initial_cost = s.final_cost = cost;
   double alpha = options.step_size;
@@ -76,6 +77,10 @@ Summary gradientDescent(F&& f, Eigen::VectorXd& x, const GradientDescentOptions&
       options.bounds.project(x_new);
     } else {
       alpha = std::min(alpha * options.step_growth, std::numeric_limits<double>::max());
+      if (options.barzilai_borwein && it > 0) {
+        const double sy = last_s.dot(last_y);
+        if (sy > 0) alpha = last_s.squaredNorm() / sy;
+      }
       bool accepted = false;
       for (int b = 0; b <= options.max_backtracks; ++b, alpha *= options.backtrack_factor) {
         x_new = x - alpha * g;
@@ -101,6 +106,10 @@ Summary gradientDescent(F&& f, Eigen::VectorXd& x, const GradientDescentOptions&
       return s;
     }
     const double dx = (x_new - x).norm(), xn = x.norm();
+    if (options.barzilai_borwein) {
+      last_s = x_new - x;
+      last_y = g_new - g;
+    }
     const double dcost = std::abs(cost - c_eval);
     x.swap(x_new);
     g.swap(g_new);

@@ -1,0 +1,270 @@
+#pragma once
+// Action optimisation over a horizon (the paper's planner), feedforward
+// execution, a receding-horizon (MPC) loop, and the placing-task API.
+//
+// Joint limits: with `respect_limits` every iterate of the optimiser is
+// projected so that the whole predicted trajectory stays within
+// [lower + margin, upper − margin]: θ_t is clamped in order and u_{t−1} =
+// θ_t − θ_{t−1} (a Euclidean projection in θ-space, a linear change of
+// variables of u). The soft penalty of HorizonCost can be added on top.
+
+#include <Eigen/Core>
+#include <algorithm>
+#include <cmath>
+#include <functional>
+#include <string>
+#include <vector>
+
+#include "kinegrad/control/keypoint_model.hpp"
+#include "kinegrad/control/rollout.hpp"
+#include "kinegrad/optim/adam.hpp"
+#include "kinegrad/optim/gradient_descent.hpp"
+
+namespace kinegrad {
+namespace control {
+
+enum class ActionOptimizer { GradientDescent, Adam };
+
+struct ActionOptimizationOptions {
+  ActionOptimizer optimizer = ActionOptimizer::GradientDescent;
+  /// Gradient descent from u = 0 as in the paper; the backtracking line search
+  /// (with Barzilai-Borwein first trials) makes it independent of the pixel
+  /// scale of the cost and copes with its poor conditioning.
+  optim::GradientDescentOptions gradient_descent = defaultGradientDescent();
+  optim::AdamOptions adam = defaultAdam();
+  RolloutGradient gradient = RolloutGradient::StructuredDual;
+  bool respect_limits = true;   ///< project every iterate into the joint limits
+  double limit_margin = 0;      ///< stay this far inside the limits (rad or m)
+
+  static optim::GradientDescentOptions defaultGradientDescent() {
+    optim::GradientDescentOptions o;
+    o.line_search = true;
+    o.barzilai_borwein = true;
+    o.step_size = 1e-6;
+    o.max_iterations = 3000;
+    o.gradient_tolerance = 1e-9;
+    o.function_tolerance = 1e-12;
+    o.cost_threshold = 1e-8;  // px²
+    return o;
+  }
+  static optim::AdamOptions defaultAdam() {
+    optim::AdamOptions o;
+    o.learning_rate = 0.005;  // rad per step early on
+    o.max_iterations = 3000;
+    o.gradient_tolerance = 1e-9;
+    o.cost_threshold = 1e-8;
+    o.keep_best = true;
+    return o;
+  }
+};
+
+struct ActionPlan {
+  Eigen::MatrixXd actions;            ///< nq × T
+  Rollout predicted;                  ///< θ_0 … θ_T and z_0 … z_T under the actions
+  Eigen::VectorXd final_pixel_error;  ///< per keypoint |(u, v)_T − goal| in pixels
+  double max_pixel_error = 0;
+  optim::Summary summary;
+};
+
+/// Clamps the trajectory θ_t = θ_0 + Σ u into [lower, upper] in order and rewrites the actions.
+inline void projectActionsToLimits(const Eigen::VectorXd& lower, const Eigen::VectorXd& upper,
+                                   const Eigen::VectorXd& theta0, Eigen::MatrixXd& actions) {
+  Eigen::VectorXd prev = theta0;
+  for (Eigen::Index t = 0; t < actions.cols(); ++t) {
+    const Eigen::VectorXd next = (prev + actions.col(t)).cwiseMax(lower).cwiseMin(upper);
+    actions.col(t) = next - prev;
+    prev = next;
+  }
+}
+
+namespace detail {
+
+inline Eigen::VectorXd pixelErrors(const Eigen::Matrix3Xd& z, const Eigen::Matrix3Xd& goal) {
+  Eigen::VectorXd e(z.cols());
+  for (Eigen::Index k = 0; k < z.cols(); ++k) e[k] = (z.col(k).head<2>() - goal.col(k).head<2>()).norm();
+  return e;
+}
+
+inline void limitsWithMargin(const KeypointModel& km, double margin, Eigen::VectorXd& lo, Eigen::VectorXd& hi) {
+  lo = km.model().lowerLimits().array() + margin;
+  hi = km.model().upperLimits().array() - margin;
+  for (int i = 0; i < km.nq(); ++i)
+    if (lo[i] > hi[i]) lo[i] = hi[i] = 0.5 * (km.model().lowerLimits()[i] + km.model().upperLimits()[i]);
+}
+
+}  // namespace detail
+
+/// Optimises the actions (nq × horizon) from θ_0 for `cost`, starting from
+/// `initial_actions` (or u = 0). Non-convergence is reported in plan.summary.
+inline ActionPlan optimizeActions(const KeypointModel& km, KeypointModel::Workspace& ws, const Eigen::VectorXd& theta0,
+                                  const HorizonCost& cost, int horizon, const ActionOptimizationOptions& options = {},
+                                  const Eigen::MatrixXd* initial_actions = nullptr) {
+  const char* fn = "optimizeActions";
+  KINEGRAD_CHECK(horizon >= 1, ValueError, fn, ": horizon must be >= 1, got ", horizon);
+  KINEGRAD_CHECK(theta0.size() == km.nq(), SizeError, fn, ": theta0: expected ", km.nq(), ", got ", theta0.size());
+  KINEGRAD_CHECK(theta0.allFinite(), ValueError, fn, ": theta0 is not finite");
+  cost.validate(km.numKeypoints(), fn);
+  const int nq = km.nq();
+  Eigen::VectorXd lo, hi;
+  detail::limitsWithMargin(km, options.limit_margin, lo, hi);
+  if (options.respect_limits)
+    for (int i = 0; i < nq; ++i)
+      KINEGRAD_CHECK(theta0[i] >= lo[i] - 1e-12 && theta0[i] <= hi[i] + 1e-12, ValueError, fn, ": theta0[", i,
+                     "] (joint '", km.model().coordinateName(i), "') = ", theta0[i], " is outside the limits [", lo[i],
+                     ", ", hi[i], "]");
+  Eigen::MatrixXd U = Eigen::MatrixXd::Zero(nq, horizon);
+  if (initial_actions) {
+    KINEGRAD_CHECK(initial_actions->rows() == nq && initial_actions->cols() == horizon, SizeError, fn,
+                   ": initial_actions: expected ", nq, "x", horizon, ", got ", initial_actions->rows(), "x",
+                   initial_actions->cols());
+    U = *initial_actions;
+  }
+  Eigen::VectorXd x = Eigen::Map<Eigen::VectorXd>(U.data(), U.size());
+  Eigen::MatrixXd A(nq, horizon), G(nq, horizon);
+  auto f = [&](const Eigen::VectorXd& v, Eigen::VectorXd* g) {
+    A = Eigen::Map<const Eigen::MatrixXd>(v.data(), nq, horizon);
+    const double c = rolloutCost(km, ws, theta0, A, cost, g ? &G : nullptr, options.gradient);
+    if (g) *g = Eigen::Map<const Eigen::VectorXd>(G.data(), G.size());
+    return c;
+  };
+  optim::FeasibleSet feasible;
+  if (options.respect_limits) {
+    feasible.projection = [&](Eigen::VectorXd& v) {
+      Eigen::Map<Eigen::MatrixXd> M(v.data(), nq, horizon);
+      Eigen::MatrixXd tmp = M;
+      projectActionsToLimits(lo, hi, theta0, tmp);
+      M = tmp;
+    };
+  }
+  ActionPlan plan;
+  if (options.optimizer == ActionOptimizer::GradientDescent) {
+    optim::GradientDescentOptions o = options.gradient_descent;
+    if (options.respect_limits) o.bounds.projection = feasible.projection;
+    plan.summary = optim::gradientDescent(f, x, o);
+  } else {
+    optim::AdamOptions o = options.adam;
+    if (options.respect_limits) o.bounds.projection = feasible.projection;
+    plan.summary = optim::adam(f, x, o);
+  }
+  plan.actions = Eigen::Map<const Eigen::MatrixXd>(x.data(), nq, horizon);
+  plan.predicted = rollout(km, ws, theta0, plan.actions);
+  plan.final_pixel_error = detail::pixelErrors(plan.predicted.keypoints.back(), cost.goal);
+  plan.max_pixel_error = plan.final_pixel_error.maxCoeff();
+  return plan;
+}
+
+/// The keypoints the model predicts at configuration θ: a goal for placing
+/// (e.g. from a demonstration or a random reachable configuration).
+inline Eigen::Matrix3Xd goalKeypointsAt(const KeypointModel& km, const Eigen::VectorXd& theta) {
+  auto ws = km.makeWorkspace();
+  bool ok = true;
+  const Eigen::Matrix3Xd z = km.keypoints(ws, theta, nullptr, &ok);
+  KINEGRAD_CHECK(ok, ValueError, "goalKeypointsAt: a keypoint is behind the camera at this configuration");
+  return z;
+}
+
+struct PlacingOptions {
+  int horizon = 10;                       ///< T
+  bool use_depth = false;                 ///< also match the goal depth
+  double depth_weight = 1e4;              ///< px² per m² when use_depth (1 cm ~ 1 px)
+  bool all_steps = false;                 ///< cost at every step (default: the final step, as in the paper)
+  double action_weight = 0;
+  ActionOptimizationOptions optimization;
+};
+
+/// The placing task: move the held object so that its keypoints reach `goal`
+/// (3×K; from a goal image's detected keypoints, or goalKeypointsAt). Returns the
+/// optimised actions, the predicted trajectory and the final predicted pixel error.
+inline ActionPlan placeObject(const KeypointModel& km, const Eigen::VectorXd& theta0, const Eigen::Matrix3Xd& goal,
+                              const PlacingOptions& options = {}) {
+  HorizonCost cost;
+  cost.goal = goal;
+  cost.weights = Eigen::Vector3d(1, 1, options.use_depth ? options.depth_weight : 0);
+  cost.all_steps = options.all_steps;
+  cost.action_weight = options.action_weight;
+  auto ws = km.makeWorkspace();
+  return optimizeActions(km, ws, theta0, cost, options.horizon, options.optimization);
+}
+
+/// Executes the actions on the "world" without feedback (the paper's
+/// feedforward execution). step(θ, u) returns the measured next configuration.
+using StepFunction = std::function<Eigen::VectorXd(const Eigen::VectorXd& theta, const Eigen::VectorXd& action)>;
+
+inline std::vector<Eigen::VectorXd> executeFeedforward(const Eigen::VectorXd& theta0, const Eigen::MatrixXd& actions,
+                                                       const StepFunction& step) {
+  KINEGRAD_CHECK(static_cast<bool>(step), ValueError, "executeFeedforward: the step function is empty");
+  std::vector<Eigen::VectorXd> states{theta0};
+  for (Eigen::Index t = 0; t < actions.cols(); ++t) states.push_back(step(states.back(), actions.col(t)));
+  return states;
+}
+
+struct MpcOptions {
+  int horizon = 10;             ///< planning horizon T
+  bool shrink_horizon = true;   ///< plan over max(1, T − step) steps, so the goal is due at step T
+  int max_steps = 40;           ///< executed steps at most
+  double tolerance_px = 0.5;    ///< converged when every keypoint predicted at the measured state is this close
+  bool warm_start = true;       ///< start each plan from the previous one, shifted by a step
+  ActionOptimizationOptions optimization;
+};
+
+struct MpcResult {
+  std::vector<Eigen::VectorXd> states;   ///< measured θ_0 … θ_n
+  std::vector<Eigen::VectorXd> actions;  ///< applied u_0 … u_{n−1}
+  Eigen::VectorXd final_pixel_error;     ///< per keypoint, predicted at the last measured state
+  double max_pixel_error = 0;
+  bool converged = false;
+  int steps = 0;
+  std::string message;
+};
+
+/// Receding-horizon control: plan from the measured state, apply the first
+/// action through `step` (which may inject noise), repeat.
+inline MpcResult runMpc(const KeypointModel& km, const Eigen::VectorXd& theta0, const HorizonCost& cost,
+                        const StepFunction& step, const MpcOptions& options = {}) {
+  KINEGRAD_CHECK(static_cast<bool>(step), ValueError, "runMpc: the step function is empty");
+  KINEGRAD_CHECK(options.horizon >= 1 && options.max_steps >= 0, ValueError,
+                 "runMpc: horizon must be >= 1 and max_steps >= 0, got ", options.horizon, ", ", options.max_steps);
+  cost.validate(km.numKeypoints(), "runMpc");
+  auto ws = km.makeWorkspace();
+  MpcResult res;
+  res.states.push_back(theta0);
+  Eigen::MatrixXd warm;
+  auto measure = [&](const Eigen::VectorXd& theta) {
+    bool ok = true;
+    const Eigen::Matrix3Xd z = km.keypoints(ws, theta, nullptr, &ok);
+    res.final_pixel_error = detail::pixelErrors(z, cost.goal);
+    res.max_pixel_error = ok ? res.final_pixel_error.maxCoeff() : std::numeric_limits<double>::infinity();
+  };
+  measure(theta0);
+  for (int i = 0; i < options.max_steps; ++i) {
+    if (res.max_pixel_error <= options.tolerance_px) break;
+    const int T = options.shrink_horizon ? std::max(1, options.horizon - i) : options.horizon;
+    const Eigen::VectorXd& theta = res.states.back();
+    Eigen::MatrixXd init;
+    if (options.warm_start && warm.cols() > 0) {
+      // Drop the executed action, pad with zeros.
+      init = Eigen::MatrixXd::Zero(km.nq(), T);
+      const int keep = std::min<int>(T, static_cast<int>(warm.cols()) - 1);
+      if (keep > 0) init.leftCols(keep) = warm.middleCols(1, keep);
+    }
+    const ActionPlan plan =
+        optimizeActions(km, ws, theta, cost, T, options.optimization, init.cols() ? &init : nullptr);
+    warm = plan.actions;
+    const Eigen::VectorXd u = plan.actions.col(0);
+    res.actions.push_back(u);
+    res.states.push_back(step(theta, u));
+    KINEGRAD_CHECK(res.states.back().size() == km.nq() && res.states.back().allFinite(), ValueError,
+                   "runMpc: the step function returned a state of size ", res.states.back().size(),
+                   " (expected ", km.nq(), ") or with NaN");
+    ++res.steps;
+    measure(res.states.back());
+  }
+  res.converged = res.max_pixel_error <= options.tolerance_px;
+  res.message = res.converged ? "converged after " + std::to_string(res.steps) + " steps"
+                              : "not converged after " + std::to_string(res.steps) + " steps (max error " +
+                                    std::to_string(res.max_pixel_error) + " px)";
+  return res;
+}
+
+}  // namespace control
+}  // namespace kinegrad
