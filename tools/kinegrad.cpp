@@ -13,6 +13,7 @@
 #include <charconv>
 #include <cmath>
 #include <cstdio>
+#include <cstdlib>
 #include <exception>
 #include <iostream>
 #include <limits>
@@ -210,8 +211,12 @@ Json infoJson(const kinegrad::Model<double>& m) {
 
 std::string formatLimit(double x) {
   if (!std::isfinite(x)) return x > 0 ? "inf" : "-inf";
+  // The shortest of %.15g..%.17g that reads back as the same double.
   char buf[64];
-  std::snprintf(buf, sizeof buf, "%.17g", x);
+  for (int precision = 15; precision <= 17; ++precision) {
+    std::snprintf(buf, sizeof buf, "%.*g", precision, x);
+    if (std::strtod(buf, nullptr) == x) break;
+  }
   return buf;
 }
 
