@@ -388,15 +388,34 @@ KINEGRAD_AD_INLINE bool isExactZero(const T& x) {
   }
 }
 
-// r = c * x with 0 * inf := 0: when c (a derivative factor) is not finite, lanes
-// that are exactly zero stay zero instead of turning into NaN.
+// a * b with 0 * (anything) := 0, recursively through nested duals (so the
+// value part of a nested lane follows the same rule as a plain lane).
+template <typename T>
+T singularProduct(const T& a, const T& b) {
+  if constexpr (std::is_arithmetic<T>::value) {
+    return (a == T(0) || b == T(0)) ? T(0) : T(a * b);
+  } else {
+    T r;
+    r.a = singularProduct(a.a, b.a);
+    const int n = std::max(a.v.size(), b.v.size());
+    r.v.resize(n);
+    for (int i = 0; i < n; ++i)
+      r.v[i] = singularProduct(a.a, b.v.lane(i)) + singularProduct(b.a, a.v.lane(i));
+    return r;
+  }
+}
+
+// r = c * x where c is a derivative factor that is infinite at a singular
+// point: lanes that are exactly zero stay zero instead of turning into NaN.
 template <typename T, int N>
 KINEGRAD_AD_INLINE void scaleSingular(DualLanes<T, N>& r, const DualLanes<T, N>& x, const T& c) {
   if (KINEGRAD_AD_LIKELY(std::isfinite(value(c)))) {
     DualLanes<T, N>::scale(r, x, c);
   } else {
-    DualLanes<T, N>::copy(r, x);
-    for (int i = 0; i < r.size(); ++i) r[i] = isExactZero(x[i]) ? T(0) : T(c * x[i]);
+    DualLanes<T, N> out;  // zeroed, padding included
+    out.resize(x.size());
+    for (int i = 0; i < x.size(); ++i) out[i] = singularProduct(c, x[i]);
+    r = out;
   }
 }
 
@@ -733,7 +752,7 @@ KINEGRAD_AD_INLINE Dual<T, N> expm1(const Dual<T, N>& x) {
 template <typename T, int N>
 KINEGRAD_AD_INLINE Dual<T, N> log(const Dual<T, N>& x) {
   using std::log;
-  return detail::chainSingular(T(log(x.a)), x, T(T(1) / x.a));
+  return detail::chainSingular(T(log(x.a)), x, T(T(1) / (x.a + T(0))));
 }
 
 // log1p(x)' = x' / (1 + x)
@@ -756,7 +775,8 @@ template <typename T, int N>
 KINEGRAD_AD_INLINE Dual<T, N> sqrt(const Dual<T, N>& x) {
   using std::sqrt;
   const T s = sqrt(x.a);
-  return detail::chainSingular(s, x, T(T(0.5) / s));
+  // s + 0 turns sqrt(-0) = -0 into +0, so the slope at 0 is +inf for either zero.
+  return detail::chainSingular(s, x, T(T(0.5) / (s + T(0))));
 }
 
 // cbrt(x)' = x' / (3 cbrt(x)^2)   (x = 0: slope +inf, zero lanes stay zero)
