@@ -198,24 +198,26 @@ class Conv2d {
     const Shape os = outputShape(x.shape());
     y.resize(os);
     const ConvGeometry g = convGeometry(x.h(), x.w(), opt_.kernel, opt_.stride, opt_.padding);
-    const int nt = chunkThreads(x.n());
-    ws.reserveThreads(nt);
     const ConstMatrixMap<T> W(weight.value.data(), opt_.outChannels, kd());
     const int P = g.outH * g.outW;
-    const int pb = blockPixels(ws, g);
-    parallelChunks(x.n(), [&](int t, int begin, int end) {
+    const int pb = pointwise() ? std::min(P, 1024) : blockPixels(ws, g);
+    const int blocks = (P + pb - 1) / pb;
+    // Work items are (image, pixel block): a single image still uses all
+    // threads. Items write disjoint outputs, so no reduction is needed.
+    const int items = x.n() * blocks;
+    const double work = double(x.n()) * P * kd() * opt_.outChannels;
+    ws.reserveThreads(chunkThreads(items, work));
+    parallelChunks(items, work, [&](int t, int begin, int end) {
       auto& s = ws.thread(t);
-      for (int i = begin; i < end; ++i) {
-        MatrixMap<T> Y = y.imageMat(i);
+      for (int item = begin; item < end; ++item) {
+        const int i = item / blocks, p0 = (item % blocks) * pb, p1 = std::min(P, p0 + pb);
+        auto Y = y.imageMat(i).middleCols(p0, p1 - p0);
         if (pointwise()) {
-          Y.noalias() = W * x.imageMat(i);
+          Y.noalias() = W * x.imageMat(i).middleCols(p0, p1 - p0);
         } else {
-          for (int p0 = 0; p0 < P; p0 += pb) {
-            const int p1 = std::min(P, p0 + pb);
-            MatrixMap<T> cols = s.patches.matrix(kd(), p1 - p0);
-            detail::im2col(x.image(i), opt_.inChannels, g, opt_.kernel, opt_.stride, p0, p1, cols.data());
-            Y.middleCols(p0, p1 - p0).noalias() = W * cols;
-          }
+          MatrixMap<T> cols = s.patches.matrix(kd(), p1 - p0);
+          detail::im2col(x.image(i), opt_.inChannels, g, opt_.kernel, opt_.stride, p0, p1, cols.data());
+          Y.noalias() = W * cols;
         }
         Y.colwise() += bias.value;
         activationForward(opt_.activation, opt_.slope, Y.array());
@@ -236,13 +238,14 @@ class Conv2d {
       dx->setZero();
     }
     const ConvGeometry g = convGeometry(x.h(), x.w(), opt_.kernel, opt_.stride, opt_.padding);
-    const int nt = chunkThreads(x.n());
-    ws.reserveThreads(nt);
     const int cout = opt_.outChannels;
+    const double work = 3.0 * x.n() * g.outH * g.outW * kd() * cout;
+    const int nt = chunkThreads(x.n(), work);
+    ws.reserveThreads(nt);
     const ConstMatrixMap<T> W(weight.value.data(), cout, kd());
     const int P = g.outH * g.outW;
     const int pb = blockPixels(ws, g);
-    parallelChunks(x.n(), [&](int t, int begin, int end) {
+    parallelChunks(x.n(), work, [&](int t, int begin, int end) {
       auto& s = ws.thread(t);
       MatrixMap<T> gW = s.gradW.matrix(cout, kd());
       MatrixMap<T> gB = s.gradB.matrix(cout, 1);

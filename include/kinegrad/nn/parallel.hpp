@@ -37,14 +37,26 @@ inline int numThreads() {
 /// Sets the number of threads nn ops use; 0 restores the default.
 inline void setNumThreads(int n) { detail::configuredThreads() = n < 0 ? 0 : n; }
 
+/// Below this many multiply-adds per thread a parallel region costs more than it saves.
+constexpr double kMinWorkPerThread = 2e5;
+
+/// Threads parallelChunks uses for `count` items of total cost `work`.
+inline int chunkThreads(int count, double work) {
+  const int byWork = int(std::min(1e6, work / kMinWorkPerThread));
+  return std::max(1, std::min({numThreads(), count, byWork}));
+}
+
 /// Runs body(thread, begin, end) over [0, count) split in contiguous static
-/// chunks, on min(numThreads(), count) threads. With one chunk it runs inline
-/// and lets Eigen's GEMM use the threads instead (single-image inference).
+/// chunks, on min(numThreads(), count) threads. The nn module does its own
+/// threading, so it sets Eigen's GEMM threads to 1 (a global Eigen setting):
+/// "1 thread" then really means one core.
+/// `work` (e.g. multiply-adds) limits the threads to one per
+/// kMinWorkPerThread units, so tiny ops do not pay for a parallel region.
 template <class Body>
-void parallelChunks(int count, Body&& body) {
-  const int nt = std::max(1, std::min(numThreads(), count));
+void parallelChunks(int count, double work, Body&& body) {
+  Eigen::setNbThreads(1);
+  const int nt = chunkThreads(count, work);
   if (nt == 1) {
-    Eigen::setNbThreads(numThreads());
     body(0, 0, count);
     return;
   }
@@ -61,8 +73,6 @@ void parallelChunks(int count, Body&& body) {
 #endif
 }
 
-/// Threads parallelChunks would use for `count` items.
-inline int chunkThreads(int count) { return std::max(1, std::min(numThreads(), count)); }
 
 }  // namespace nn
 }  // namespace kinegrad

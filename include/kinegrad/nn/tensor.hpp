@@ -73,7 +73,9 @@ class Tensor {
     KINEGRAD_CHECK(n >= 0 && h >= 0 && w >= 0 && c >= 0, SizeError,
                    "Tensor::resize: negative dimension in [", n, ", ", h, ", ", w, ", ", c, "]");
     shape_ = Shape{n, h, w, c};
-    data_.resize(std::size_t(shape_.size()));
+    // Grow only: shrinking keeps the capacity, and growing back within it
+    // neither allocates nor zero-fills.
+    if (std::size_t(shape_.size()) > data_.size()) data_.resize(std::size_t(shape_.size()));
   }
   void resize(const Shape& s) { resize(s.n, s.h, s.w, s.c); }
 

@@ -1,0 +1,160 @@
+// Benchmarks of the nn module (see docs/benchmarks.md, "Neural network").
+//
+//  * BM_PeakFma: the machine's single-core FMA peak (independent FMA chains
+//    in registers), the baseline the convolution GFLOP/s are compared with.
+//  * BM_Conv3x3: one 3x3 leaky-ReLU convolution, forward + backward (weights
+//    and input gradient), at each size of the keypoint encoder, batch 16.
+//  * BM_TrainStep: one full training step of the 64x64 RGB-D keypoint
+//    autoencoder (pair mode, K = 3, batch 16) at 1 and 2 threads, images/s,
+//    against PyTorch 1.13 (oneDNN, channels-last) figures measured on this
+//    machine: 21.5 images/s (1 thread), 41 images/s (2 threads).
+//  * BM_KeypointInference: keypoints of one image, against PyTorch's 4.3 ms.
+#include <benchmark/benchmark.h>
+
+#include <chrono>
+
+#include "kinegrad/nn/nn.hpp"
+
+using namespace kinegrad::nn;
+
+namespace {
+
+constexpr double kTorchImagesPerSecond1 = 21.5;
+constexpr double kTorchImagesPerSecond2 = 41.0;
+constexpr double kTorchInferenceMs = 4.3;
+
+// 12 independent chains of 16-float FMAs (GCC vector extension; compiles to
+// vfmadd on AVX-512, to narrower FMAs or mul+add elsewhere).
+typedef float v16f __attribute__((vector_size(64)));
+
+double measurePeakGflops() {
+  v16f a[12];
+  for (int i = 0; i < 12; ++i)
+    for (int j = 0; j < 16; ++j) a[i][j] = 1.0f + 1e-3f * float(i + j);
+  v16f b, c;
+  for (int j = 0; j < 16; ++j) {
+    b[j] = 0.99999f;
+    c[j] = 1e-6f;
+  }
+  const long iters = 20000000;
+  const auto t0 = std::chrono::steady_clock::now();
+  for (long k = 0; k < iters; ++k) {
+    for (int i = 0; i < 12; ++i) a[i] = a[i] * b + c;
+    asm volatile("" : "+v"(b));  // keep the loop from being folded
+  }
+  const double s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  float sum = 0;
+  for (int i = 0; i < 12; ++i)
+    for (int j = 0; j < 16; ++j) sum += a[i][j];
+  benchmark::DoNotOptimize(sum);
+  return double(iters) * 12 * 16 * 2 / s / 1e9;
+}
+
+double peakGflops() {
+  static const double peak = [] {
+    double best = 0;
+    for (int r = 0; r < 3; ++r) best = std::max(best, measurePeakGflops());
+    return best;
+  }();
+  return peak;
+}
+
+void BM_PeakFma(benchmark::State& state) {
+  for (auto _ : state) benchmark::DoNotOptimize(measurePeakGflops());
+  state.counters["GFLOPs"] = peakGflops();
+}
+BENCHMARK(BM_PeakFma)->Iterations(3)->Unit(benchmark::kMillisecond);
+
+Tensor<float> randomImages(int n, int s, int c, std::uint64_t seed) {
+  Rng rng(seed);
+  Tensor<float> t(n, s, s, c);
+  for (std::ptrdiff_t i = 0; i < t.size(); ++i) t[i] = float(rng.uniform());
+  return t;
+}
+
+// args: input size, cin, cout, stride, threads
+void BM_Conv3x3(benchmark::State& state) {
+  const int size = int(state.range(0)), cin = int(state.range(1)), cout = int(state.range(2));
+  const int stride = int(state.range(3)), threads = int(state.range(4)), batch = 16;
+  setNumThreads(threads);
+  Conv2dOptions o;
+  o.inChannels = cin;
+  o.outChannels = cout;
+  o.stride = stride;
+  o.activation = Activation::LeakyRelu;
+  Conv2d<float> conv("bench", o);
+  Rng rng(1);
+  conv.initialize(rng);
+  ConvWorkspace<float> ws;
+  const Tensor<float> x = randomImages(batch, size, cin, 2);
+  Tensor<float> y, dy, dx;
+  for (auto _ : state) {
+    conv.forward(x, y, ws);
+    dy.resize(y.shape());
+    dy.array() = y.array() * 0.01f;
+    conv.backward(x, y, dy, &dx, ws);
+    benchmark::DoNotOptimize(dx.data());
+  }
+  // forward + weight gradient + input gradient: 3 GEMMs of 2 * MACs each.
+  const double flop = 3 * 2 * conv.macsPerImage(x.shape()) * batch;
+  const double gflops = flop * double(state.iterations()) / 1e9;
+  state.counters["GFLOPs"] = benchmark::Counter(gflops, benchmark::Counter::kIsRate);
+  state.counters["peak"] = peakGflops() * threads;
+  state.SetLabel(std::to_string(size) + "px " + std::to_string(cin) + "->" + std::to_string(cout) + " stride " +
+                 std::to_string(stride));
+  setNumThreads(0);
+}
+BENCHMARK(BM_Conv3x3)
+    ->Args({64, 32, 32, 1, 1})
+    ->Args({64, 32, 64, 2, 1})
+    ->Args({32, 64, 64, 1, 1})
+    ->Args({32, 64, 128, 2, 1})
+    ->Args({16, 128, 128, 1, 1})
+    ->Args({64, 32, 32, 1, 2})
+    ->Args({16, 128, 128, 1, 2})
+    ->Unit(benchmark::kMillisecond)
+    ->UseRealTime();
+
+KeypointAutoencoderConfig benchConfig() {
+  KeypointAutoencoderConfig cfg;
+  cfg.imageSize = 64;
+  cfg.inputChannels = 4;  // RGB-D
+  cfg.numKeypoints = 3;
+  cfg.heatmapSparsityWeight = 0.01;
+  cfg.separationWeight = 0.1;
+  cfg.weightDecay = 1e-5;
+  return cfg;
+}
+
+void BM_TrainStep(benchmark::State& state) {
+  const int threads = int(state.range(0)), batch = 16;
+  setNumThreads(threads);
+  KeypointAutoencoder<float> model(benchConfig());
+  Adam<float> adam(model.parameters(), AdamOptions{});
+  const Tensor<float> target = randomImages(batch, 64, 4, 3), reference = randomImages(batch, 64, 4, 4);
+  model.trainStep(target, reference, adam);  // warm-up: allocates the workspaces
+  for (auto _ : state) benchmark::DoNotOptimize(model.trainStep(target, reference, adam).total);
+  const double ips = double(batch) * double(state.iterations());
+  state.counters["images/s"] = benchmark::Counter(ips, benchmark::Counter::kIsRate);
+  const double torch = threads == 1 ? kTorchImagesPerSecond1 : kTorchImagesPerSecond2;
+  state.counters["torch_images/s"] = torch;
+  state.counters["GFLOP/img"] = 2 * model.macsPerTrainingImage() / 1e9;
+  state.counters["params"] = double(model.parameterCount());
+  setNumThreads(0);
+}
+BENCHMARK(BM_TrainStep)->Arg(1)->Arg(2)->Unit(benchmark::kMillisecond)->UseRealTime()->MinTime(3.0);
+
+void BM_KeypointInference(benchmark::State& state) {
+  setNumThreads(int(state.range(0)));
+  KeypointAutoencoder<float> model(benchConfig());
+  const Tensor<float> image = randomImages(1, 64, 4, 5);
+  model.keypoints(image);
+  for (auto _ : state) benchmark::DoNotOptimize(model.keypoints(image).data());
+  state.counters["torch_ms"] = kTorchInferenceMs;
+  setNumThreads(0);
+}
+BENCHMARK(BM_KeypointInference)->Arg(1)->Arg(2)->Unit(benchmark::kMillisecond)->UseRealTime();
+
+}  // namespace
+
+BENCHMARK_MAIN();
