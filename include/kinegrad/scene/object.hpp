@@ -156,7 +156,7 @@ inline GraspedObject makeTObject(double stem_length = 0.22, double bar_length = 
 /// A mug held by its base: a cylindrical body along object z and a C-shaped
 /// handle (three boxes) on its +x side. Keypoints: the top centre, the rim point
 /// opposite the handle and the middle of the handle. Centre line: the body axis.
-inline GraspedObject makeMugObject(double radius = 0.045, double height = 0.12) {
+inline GraspedObject makeMugObject(double radius = 0.06, double height = 0.16) {
   GraspedObject o;
   o.name = "mug";
   const Eigen::Vector3d body_rgb(0.95, 0.25, 0.65), handle_rgb(0.55, 0.95, 0.20);

@@ -167,7 +167,10 @@ inline void renderPass(const Scene& scene, const std::vector<Primitive>& prims, 
   const Intrinsics& k = cam.intrinsics();
   const int W = k.width, H = k.height;
   const float far = static_cast<float>(scene.far_plane);
-  std::vector<double> zbuf(static_cast<size_t>(W) * H, scene.far_plane);
+  // Scratch z-buffer reused across calls on this thread: fresh pages for every
+  // frame cost more than the ray casting (page faults) at 128×128 and up.
+  thread_local std::vector<double> zbuf;
+  zbuf.assign(static_cast<size_t>(W) * H, scene.far_plane);
   // Background.
   for (int y = 0; y < H; ++y) {
     const double s = H > 1 ? double(y) / (H - 1) : 0.0;
@@ -233,8 +236,9 @@ inline void renderPass(const Scene& scene, const std::vector<Primitive>& prims, 
 
 }  // namespace detail
 
-/// Renders the scene from a Data on which forwardKinematics(scene.robot, data, q) has run.
-inline RenderResult render(const Scene& scene, const Data<double>& data, const RenderOptions& options = {}) {
+/// Renders the scene from a Data on which forwardKinematics(scene.robot, data, q) has run,
+/// into `out` (its buffers are reused when the size matches: no allocation per frame).
+inline void render(const Scene& scene, const Data<double>& data, const RenderOptions& options, RenderResult& out) {
   KINEGRAD_CHECK(options.supersample >= 1 && options.supersample <= 8, ValueError,
                  "render: supersample must be in [1, 8], got ", options.supersample);
   KINEGRAD_CHECK(std::isfinite(options.rgb_noise_sigma) && options.rgb_noise_sigma >= 0 &&
@@ -270,13 +274,25 @@ inline RenderResult render(const Scene& scene, const Data<double>& data, const R
   }
 
   const size_t n = static_cast<size_t>(W) * H;
-  std::vector<float> depth(n), colour(3 * n), sub_colour, acc;
-  std::vector<std::uint16_t> labels(n);
+  auto resize = [](auto& img, int w, int h, int c) {
+    img.width = w;
+    img.height = h;
+    img.channels = c;
+    img.pixels.resize(static_cast<size_t>(w) * h * c);
+  };
+  resize(out.rgb, W, H, 3);
+  resize(out.depth, W, H, 1);
+  resize(out.labels, W, H, 1);
+  std::vector<float>& depth = out.depth.pixels;
+  std::vector<std::uint16_t>& labels = out.labels.pixels;
+  thread_local std::vector<float> colour, sub_colour, acc, sub_depth;
+  thread_local std::vector<std::uint16_t> sub_labels;
+  colour.resize(3 * n);
   const int s = options.supersample;
   detail::renderPass(scene, prims, options.draw_table, 0.0, 0.0, depth, labels, colour);
   if (s > 1) {
-    std::vector<float> sub_depth(n);
-    std::vector<std::uint16_t> sub_labels(n);
+    sub_depth.resize(n);
+    sub_labels.resize(n);
     sub_colour.resize(3 * n);
     acc.assign(3 * n, 0.0f);
     for (int j = 0; j < s; ++j)
@@ -289,27 +305,29 @@ inline RenderResult render(const Scene& scene, const Data<double>& data, const R
     for (size_t c = 0; c < 3 * n; ++c) colour[c] = acc[c] * inv;
   }
 
-  RenderResult out;
-  out.rgb = RgbImage(W, H, 3);
-  out.depth = DepthImage(W, H, 1);
-  out.labels = LabelImage(W, H, 1);
   Rng rng = Rng::forStream(options.noise_seed, 1);
   for (size_t c = 0; c < 3 * n; ++c) {
     double val = 255.0 * colour[c];
     if (options.rgb_noise_sigma > 0) val += options.rgb_noise_sigma * rng.normal();
-    out.rgb.pixels[c] = static_cast<std::uint8_t>(std::lround(std::min(255.0, std::max(0.0, val))));
+    out.rgb.pixels[c] = static_cast<std::uint8_t>(std::min(255.0, std::max(0.0, val)) + 0.5);  // round half up
   }
-  Rng drng = Rng::forStream(options.noise_seed, 2);
-  for (size_t i = 0; i < n; ++i) {
-    float d = depth[i];
-    if (options.depth_noise_sigma > 0 && labels[i] != kLabelBackground)
-      d = static_cast<float>(std::max(1e-4, d + options.depth_noise_sigma * drng.normal()));
-    out.depth.pixels[i] = d;
+  if (options.depth_noise_sigma > 0) {
+    Rng drng = Rng::forStream(options.noise_seed, 2);
+    for (size_t i = 0; i < n; ++i)
+      if (labels[i] != kLabelBackground)
+        depth[i] = static_cast<float>(std::max(1e-4, depth[i] + options.depth_noise_sigma * drng.normal()));
   }
-  out.labels.pixels = std::move(labels);
   out.ground_truth = computeGroundTruth(scene, data);
+}
+
+/// Renders the scene from a Data on which forwardKinematics(scene.robot, data, q) has run.
+inline RenderResult render(const Scene& scene, const Data<double>& data, const RenderOptions& options = {}) {
+  RenderResult out;
+  render(scene, data, options, out);
   return out;
 }
+
+
 
 /// Renders the scene at configuration q (size robot.nq(), finite).
 inline RenderResult render(const Scene& scene, const Eigen::VectorXd& q, const RenderOptions& options = {}) {
