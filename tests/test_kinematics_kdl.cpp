@@ -29,7 +29,7 @@
 TEST_CASE("FK and Jacobians agree with Orocos KDL", "[kinematics][kdl]") {
   KGTEST_SEEDED_RNG(rng);
   const std::string dir = std::string(KINEGRAD_SOURCE_DIR);
-  for (const std::string path : {dir + "/data/robots/iiwa14.urdf", dir + "/tests/support/urdf/planar2.urdf",
+  for (const std::string& path : {dir + "/data/robots/iiwa14.urdf", dir + "/tests/support/urdf/planar2.urdf",
                                  dir + "/tests/support/urdf/tree_gripper.urdf",
                                  dir + "/tests/support/urdf/oblique_prismatic.urdf"}) {
     INFO("robot " << path);

@@ -372,7 +372,7 @@ TEST_CASE("kinegrad reports bad input on one stderr line with exit code 1 or 2",
     REQUIRE(!r.err.empty());
     CHECK(r.err.find('\n') == r.err.size() - 1);
   }
-  for (const std::string sub : {"info", "fk", "jacobian"}) {
+  for (const std::string& sub : std::vector<std::string>{"info", "fk", "jacobian"}) {
     const RunResult r = runCli(sub + " --help");
     CHECK(r.code == 0);
     CHECK(r.out.find("usage: kinegrad " + sub) != std::string::npos);
