@@ -11,13 +11,21 @@
 //  * BM_KeypointInference: keypoints of one image, against PyTorch's 4.3 ms.
 #include <benchmark/benchmark.h>
 
-#include <chrono>
+#include <ctime>
 
 #include "kinegrad/nn/nn.hpp"
 
 using namespace kinegrad::nn;
 
 namespace {
+
+// CPU seconds used by the calling thread: with other jobs sharing the cores
+// this still measures the work, where wall time measures the contention.
+double threadCpuSeconds() {
+  timespec ts;
+  clock_gettime(CLOCK_THREAD_CPUTIME_ID, &ts);
+  return double(ts.tv_sec) + 1e-9 * double(ts.tv_nsec);
+}
 
 constexpr double kTorchImagesPerSecond1 = 21.5;
 constexpr double kTorchImagesPerSecond2 = 41.0;
@@ -37,12 +45,12 @@ double measurePeakGflops() {
     c[j] = 1e-6f;
   }
   const long iters = 20000000;
-  const auto t0 = std::chrono::steady_clock::now();
+  const double t0 = threadCpuSeconds();
   for (long k = 0; k < iters; ++k) {
     for (int i = 0; i < 12; ++i) a[i] = a[i] * b + c;
     asm volatile("" : "+v"(b));  // keep the loop from being folded
   }
-  const double s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  const double s = threadCpuSeconds() - t0;  // CPU time: robust to other jobs on the core
   float sum = 0;
   for (int i = 0; i < 12; ++i)
     for (int j = 0; j < 16; ++j) sum += a[i][j];
@@ -88,6 +96,7 @@ void BM_Conv3x3(benchmark::State& state) {
   ConvWorkspace<float> ws;
   const Tensor<float> x = randomImages(batch, size, cin, 2);
   Tensor<float> y, dy, dx;
+  const double cpu0 = threadCpuSeconds();
   for (auto _ : state) {
     conv.forward(x, y, ws);
     dy.resize(y.shape());
@@ -97,9 +106,13 @@ void BM_Conv3x3(benchmark::State& state) {
   }
   // forward + weight gradient + input gradient: 3 GEMMs of 2 * MACs each.
   const double flop = 3 * 2 * conv.macsPerImage(x.shape()) * batch;
-  const double gflops = flop * double(state.iterations()) / 1e9;
-  state.counters["GFLOPs"] = benchmark::Counter(gflops, benchmark::Counter::kIsRate);
-  state.counters["peak"] = peakGflops() * threads;
+  const double cpu = threadCpuSeconds() - cpu0;
+  const double gflop = flop * double(state.iterations()) / 1e9;
+  state.counters["GFLOPs"] = benchmark::Counter(gflop, benchmark::Counter::kIsRate);
+  // Per CPU-second of the calling thread (x threads), and its share of the FMA peak.
+  const double gflopsCpu = gflop / cpu * threads;
+  state.counters["GFLOPs_cpu"] = gflopsCpu;
+  state.counters["of_peak"] = gflopsCpu / (peakGflops() * threads);
   state.SetLabel(std::to_string(size) + "px " + std::to_string(cin) + "->" + std::to_string(cout) + " stride " +
                  std::to_string(stride));
   setNumThreads(0);
@@ -133,8 +146,13 @@ void BM_TrainStep(benchmark::State& state) {
   Adam<float> adam(model.parameters(), AdamOptions{});
   const Tensor<float> target = randomImages(batch, 64, 4, 3), reference = randomImages(batch, 64, 4, 4);
   model.trainStep(target, reference, adam);  // warm-up: allocates the workspaces
+  const double cpu0 = threadCpuSeconds();
   for (auto _ : state) benchmark::DoNotOptimize(model.trainStep(target, reference, adam).total);
+  const double cpu = threadCpuSeconds() - cpu0;
   const double ips = double(batch) * double(state.iterations());
+  // Images per CPU-second of the calling thread, times the threads: the
+  // uncontended images/s if the threads scale evenly.
+  state.counters["images/cpu_s"] = ips / cpu * threads;
   state.counters["images/s"] = benchmark::Counter(ips, benchmark::Counter::kIsRate);
   const double torch = threads == 1 ? kTorchImagesPerSecond1 : kTorchImagesPerSecond2;
   state.counters["torch_images/s"] = torch;
@@ -149,7 +167,9 @@ void BM_KeypointInference(benchmark::State& state) {
   KeypointAutoencoder<float> model(benchConfig());
   const Tensor<float> image = randomImages(1, 64, 4, 5);
   model.keypoints(image);
+  const double cpu0 = threadCpuSeconds();
   for (auto _ : state) benchmark::DoNotOptimize(model.keypoints(image).data());
+  state.counters["cpu_ms"] = (threadCpuSeconds() - cpu0) * 1e3 / double(state.iterations());
   state.counters["torch_ms"] = kTorchInferenceMs;
   setNumThreads(0);
 }

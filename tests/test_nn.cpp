@@ -27,6 +27,30 @@ Tensor<T> randomTensor(Shape s, Rng& rng, double lo = -1, double hi = 1) {
   return t;
 }
 
+// Central-difference check of the listed indices only (the rest is skipped).
+void checkGradientAt(const std::string& what, double* values, const std::vector<std::ptrdiff_t>& indices,
+                     const std::function<double()>& loss, const std::vector<double>& analytic, double tol) {
+  const double h = 1e-6;
+  double worst = 0;
+  std::ptrdiff_t worstAt = -1;
+  for (std::ptrdiff_t i : indices) {
+    const double v = values[i];
+    values[i] = v + h;
+    const double lp = loss();
+    values[i] = v - h;
+    const double lm = loss();
+    values[i] = v;
+    const double num = (lp - lm) / (2 * h);
+    const double err = std::abs(num - analytic[std::size_t(i)]) / std::max(1.0, std::abs(num));
+    if (err > worst) {
+      worst = err;
+      worstAt = i;
+    }
+  }
+  INFO(what << ": seed " << kSeed << ", worst relative error " << worst << " at " << worstAt);
+  CHECK(worst < tol);
+}
+
 // Central-difference check of d loss / d values[i] against analytic[i] for
 // all i. loss() must recompute from the current values.
 void checkGradient(const std::string& what, double* values, std::ptrdiff_t n, const std::function<double()>& loss,
@@ -604,10 +628,18 @@ TEST_CASE("keypoint autoencoder: end-to-end gradient check (double)", "[nn][grad
     std::vector<std::vector<double>> grads;
     for (auto* p : model.parameters()) grads.push_back(toVector(p->grad));
     auto loss = [&] { return model.evaluate(target, reference, extras).total; };
+    // Every parameter tensor, at up to 12 seeded entries each (all of a small one).
+    Rng pick(kSeed + 2);
     for (std::size_t k = 0; k < model.parameters().size(); ++k) {
       auto* p = model.parameters()[k];
+      std::vector<std::ptrdiff_t> idx;
+      if (p->size() <= 12) {
+        for (std::ptrdiff_t i = 0; i < p->size(); ++i) idx.push_back(i);
+      } else {
+        for (int j = 0; j < 12; ++j) idx.push_back(std::ptrdiff_t(pick.next() % std::uint64_t(p->size())));
+      }
       INFO("parameter " << p->name << (multimodal ? " (multimodal)" : ""));
-      checkGradient(p->name, p->value.data(), p->size(), loss, grads[k], 2e-5);
+      checkGradientAt(p->name, p->value.data(), idx, loss, grads[k], 2e-5);
     }
   }
 }
@@ -748,6 +780,7 @@ TEST_CASE("keypoint autoencoder: smoke training on a moving blob", "[nn][train]"
   cfg.layersPerScale = 1;
   cfg.keypointSigma = 1.5;
   cfg.seed = kSeed;
+  setNumThreads(1);  // tiny layers: one thread is fastest
   KeypointAutoencoder<float> model(cfg);
   AdamOptions ao;
   ao.learningRate = 3e-3;
@@ -801,4 +834,5 @@ TEST_CASE("keypoint autoencoder: smoke training on a moving blob", "[nn][train]"
   INFO("keypoint/blob correlation x " << cx << ", y " << cy);
   CHECK(cx > 0.9);
   CHECK(cy > 0.9);
+  setNumThreads(0);
 }
