@@ -6,11 +6,12 @@
 // floating-point type or itself a Dual, so Dual<Dual<double, M>, N> carries
 // second derivatives.
 //
-// Layout and speed: for arithmetic T and fixed N the lanes live in a plain
-// array padded to the SIMD width (N = 7 doubles are stored as 8, N = 3 as 4;
-// see detail::paddedLaneCount). Every lane loop runs over the padded count, so
-// the compiler emits full-width vector code at -O2 as well as at -march=native,
-// and every scalar operation is force-inlined. Padding lanes are never read
+// Layout and speed: for arithmetic T and fixed N the lanes are padded to the
+// SIMD width (N = 7 doubles are stored as 8, N = 3 as 4; see
+// detail::paddedLaneCount) and held as one GCC/Clang vector-extension value
+// (detail::LaneStore), so each lane kernel is whole-register code at -O2 as
+// well as at -march=native; every scalar operation is force-inlined. Nested
+// duals and other sizes use plain arrays with loops. Padding lanes are never read
 // back: they may hold any value (including NaN after a singular operation)
 // without affecting the N real lanes. Dynamic N stores the lanes in an
 // Eigen::VectorX; a Dynamic dual with zero lanes (a constant such as
@@ -41,6 +42,7 @@
 #include <limits>
 #include <ostream>
 #include <type_traits>
+#include <utility>
 
 #include <Eigen/Core>
 
@@ -114,9 +116,123 @@ struct UninitializedTag {};
 template <typename T, int N, bool IsDynamic = (N == Eigen::Dynamic)>
 class DualLanes;
 
+namespace detail {
+
+// Arithmetic lanes whose padded size is a multiple of 16 bytes are stored as
+// GCC/Clang vector-extension chunks (up to 64 bytes each), so every lane
+// kernel is a handful of whole-register operations at any -O level and any
+// target: one zmm op with AVX-512, two ymm with AVX2, four xmm with SSE2.
+// The chunk type keeps the alignment of T, so Dual<double, 7> is 72 bytes
+// whatever the chunk width (the layout does not depend on the target).
+template <typename T, int Storage>
+constexpr int laneChunkBytes() {
+  if constexpr (!std::is_arithmetic<T>::value) {
+    return 0;
+  } else {
+    // One chunk when possible: a single vector value is kept in registers
+    // even at -O2, where loops over several chunks are not unrolled.
+    constexpr int widest = 64;
+    constexpr int bytes = Storage * static_cast<int>(sizeof(T));
+    if (widest >= 64 && bytes % 64 == 0) return 64;
+    if (widest >= 32 && bytes % 32 == 0) return 32;
+    if (bytes % 16 == 0) return 16;
+    return 0;
+  }
+}
+
+#if defined(__GNUC__) || defined(__clang__)
+template <typename T, int Bytes>
+struct LaneChunk {
+  typedef T type __attribute__((vector_size(Bytes), aligned(alignof(T))));
+};
+#define KINEGRAD_AD_HAVE_VECTOR_LANES 1
+#else
+#define KINEGRAD_AD_HAVE_VECTOR_LANES 0
+#endif
+
+template <typename T, int Storage, int ChunkBytes = laneChunkBytes<T, Storage>(),
+          bool Vector = (KINEGRAD_AD_HAVE_VECTOR_LANES && ChunkBytes > 0)>
+struct LaneStore;
+
+// Plain array (nested duals, odd byte sizes).
+template <typename T, int Storage, int ChunkBytes>
+struct LaneStore<T, Storage, ChunkBytes, false> {
+  T lane[Storage];
+  KINEGRAD_AD_INLINE T* data() { return lane; }
+  KINEGRAD_AD_INLINE const T* data() const { return lane; }
+  KINEGRAD_AD_INLINE void zero() {
+    for (int i = 0; i < Storage; ++i) lane[i] = T(0);
+  }
+  static KINEGRAD_AD_INLINE void scale(LaneStore& r, const LaneStore& x, const T& c) {
+    for (int i = 0; i < Storage; ++i) r.lane[i] = c * x.lane[i];
+  }
+  static KINEGRAD_AD_INLINE void combine(LaneStore& r, const LaneStore& x, const T& cx, const LaneStore& y,
+                                         const T& cy) {
+    for (int i = 0; i < Storage; ++i) r.lane[i] = cx * x.lane[i] + cy * y.lane[i];
+  }
+  static KINEGRAD_AD_INLINE void add(LaneStore& r, const LaneStore& x, const LaneStore& y) {
+    for (int i = 0; i < Storage; ++i) r.lane[i] = x.lane[i] + y.lane[i];
+  }
+  static KINEGRAD_AD_INLINE void sub(LaneStore& r, const LaneStore& x, const LaneStore& y) {
+    for (int i = 0; i < Storage; ++i) r.lane[i] = x.lane[i] - y.lane[i];
+  }
+  static KINEGRAD_AD_INLINE void negate(LaneStore& r, const LaneStore& x) {
+    for (int i = 0; i < Storage; ++i) r.lane[i] = -x.lane[i];
+  }
+};
+
+#if KINEGRAD_AD_HAVE_VECTOR_LANES
+template <typename T, int Storage, int ChunkBytes>
+struct LaneStore<T, Storage, ChunkBytes, true> {
+  static constexpr int kPerChunk = ChunkBytes / static_cast<int>(sizeof(T));
+  static constexpr int kChunks = Storage / kPerChunk;
+  using Chunk = typename LaneChunk<T, ChunkBytes>::type;
+  Chunk chunk[kChunks];
+  // Vector types may alias their element type (GCC and Clang).
+  KINEGRAD_AD_INLINE T* data() { return reinterpret_cast<T*>(chunk); }
+  KINEGRAD_AD_INLINE const T* data() const { return reinterpret_cast<const T*>(chunk); }
+  KINEGRAD_AD_INLINE void zero() {
+    for (int k = 0; k < kChunks; ++k) chunk[k] = Chunk{};
+  }
+  // Explicit broadcast: lets GCC build the splat in registers at -O2.
+  // (Through an out-parameter: vectors passed by value trip -Wpsabi.)
+  template <int... I>
+  static KINEGRAD_AD_INLINE void splat(Chunk& out, T c, std::integer_sequence<int, I...>) {
+    out = Chunk{((void)I, c)...};
+  }
+  static KINEGRAD_AD_INLINE void splat(Chunk& out, T c) {
+    splat(out, c, std::make_integer_sequence<int, kPerChunk>());
+  }
+  static KINEGRAD_AD_INLINE void scale(LaneStore& r, const LaneStore& x, const T& c) {
+    Chunk b;
+    splat(b, c);
+    for (int k = 0; k < kChunks; ++k) r.chunk[k] = x.chunk[k] * b;
+  }
+  static KINEGRAD_AD_INLINE void combine(LaneStore& r, const LaneStore& x, const T& cx, const LaneStore& y,
+                                         const T& cy) {
+    Chunk bx, by;
+    splat(bx, cx);
+    splat(by, cy);
+    for (int k = 0; k < kChunks; ++k) r.chunk[k] = x.chunk[k] * bx + y.chunk[k] * by;
+  }
+  static KINEGRAD_AD_INLINE void add(LaneStore& r, const LaneStore& x, const LaneStore& y) {
+    for (int k = 0; k < kChunks; ++k) r.chunk[k] = x.chunk[k] + y.chunk[k];
+  }
+  static KINEGRAD_AD_INLINE void sub(LaneStore& r, const LaneStore& x, const LaneStore& y) {
+    for (int k = 0; k < kChunks; ++k) r.chunk[k] = x.chunk[k] - y.chunk[k];
+  }
+  static KINEGRAD_AD_INLINE void negate(LaneStore& r, const LaneStore& x) {
+    for (int k = 0; k < kChunks; ++k) r.chunk[k] = -x.chunk[k];
+  }
+};
+#endif
+
+}  // namespace detail
+
 template <typename T, int N>
 class DualLanes<T, N, false> {
   static_assert(N > 0, "kinegrad::Dual: the lane count must be positive or Eigen::Dynamic");
+  using Store = detail::LaneStore<T, detail::paddedLaneCount<T, N>()>;
 
  public:
   static constexpr int kSize = N;
@@ -124,62 +240,60 @@ class DualLanes<T, N, false> {
   using VectorType = Eigen::Matrix<T, N, 1>;
 
   /// All lanes zero.
-  KINEGRAD_AD_INLINE DualLanes() : lane_{} {}
+  KINEGRAD_AD_INLINE DualLanes() { store_.zero(); }
   /// Lanes left unset: every producer writes all kStorage lanes.
   KINEGRAD_AD_INLINE explicit DualLanes(detail::UninitializedTag) {}
   template <typename Derived>
-  DualLanes(const Eigen::MatrixBase<Derived>& v) : lane_{} {  // NOLINT: implicit on purpose
+  DualLanes(const Eigen::MatrixBase<Derived>& v) {  // NOLINT: implicit on purpose
+    store_.zero();
     *this = v;
   }
   template <typename Derived>
   DualLanes& operator=(const Eigen::MatrixBase<Derived>& v) {
     KINEGRAD_CHECK(v.size() == N, SizeError, "Dual::v: expected ", N, " lanes, got ", v.size());
-    for (int i = 0; i < N; ++i) lane_[i] = v(i);
-    for (int i = N; i < kStorage; ++i) lane_[i] = T(0);
+    for (int i = 0; i < N; ++i) store_.data()[i] = v(i);
+    for (int i = N; i < kStorage; ++i) store_.data()[i] = T(0);
     return *this;
   }
 
   static constexpr int size() { return N; }
-  KINEGRAD_AD_INLINE T& operator[](int i) { return lane_[i]; }
-  KINEGRAD_AD_INLINE const T& operator[](int i) const { return lane_[i]; }
-  KINEGRAD_AD_INLINE T& operator()(int i) { return lane_[i]; }
-  KINEGRAD_AD_INLINE const T& operator()(int i) const { return lane_[i]; }
+  KINEGRAD_AD_INLINE T& operator[](int i) { return store_.data()[i]; }
+  KINEGRAD_AD_INLINE const T& operator[](int i) const { return store_.data()[i]; }
+  KINEGRAD_AD_INLINE T& operator()(int i) { return store_.data()[i]; }
+  KINEGRAD_AD_INLINE const T& operator()(int i) const { return store_.data()[i]; }
   /// Lane i by value (zero beyond the end, like the Dynamic case).
-  KINEGRAD_AD_INLINE T lane(int i) const { return i < N ? lane_[i] : T(0); }
-  T* data() { return lane_; }
-  const T* data() const { return lane_; }
-  void setZero() {
-    for (int i = 0; i < kStorage; ++i) lane_[i] = T(0);
-  }
+  KINEGRAD_AD_INLINE T lane(int i) const { return i < N ? store_.data()[i] : T(0); }
+  T* data() { return store_.data(); }
+  const T* data() const { return store_.data(); }
+  void setZero() { store_.zero(); }
   void resize(int n) {
     KINEGRAD_CHECK(n == N, SizeError, "Dual::v.resize: expected ", N, " lanes, got ", n);
   }
-  Eigen::Map<VectorType> matrix() { return Eigen::Map<VectorType>(lane_); }
-  Eigen::Map<const VectorType> matrix() const { return Eigen::Map<const VectorType>(lane_); }
+  Eigen::Map<VectorType> matrix() { return Eigen::Map<VectorType>(data()); }
+  Eigen::Map<const VectorType> matrix() const { return Eigen::Map<const VectorType>(data()); }
 
   // Fused lane kernels: r = c x, r = cx x + cy y, r = x + y, r = x - y, r = -x.
+  // They run over all kStorage lanes (padding included).
   static KINEGRAD_AD_INLINE void scale(DualLanes& r, const DualLanes& x, const T& c) {
-    for (int i = 0; i < kStorage; ++i) r.lane_[i] = c * x.lane_[i];
+    Store::scale(r.store_, x.store_, c);
   }
   static KINEGRAD_AD_INLINE void combine(DualLanes& r, const DualLanes& x, const T& cx,
                                          const DualLanes& y, const T& cy) {
-    for (int i = 0; i < kStorage; ++i) r.lane_[i] = cx * x.lane_[i] + cy * y.lane_[i];
+    Store::combine(r.store_, x.store_, cx, y.store_, cy);
   }
   static KINEGRAD_AD_INLINE void add(DualLanes& r, const DualLanes& x, const DualLanes& y) {
-    for (int i = 0; i < kStorage; ++i) r.lane_[i] = x.lane_[i] + y.lane_[i];
+    Store::add(r.store_, x.store_, y.store_);
   }
   static KINEGRAD_AD_INLINE void sub(DualLanes& r, const DualLanes& x, const DualLanes& y) {
-    for (int i = 0; i < kStorage; ++i) r.lane_[i] = x.lane_[i] - y.lane_[i];
+    Store::sub(r.store_, x.store_, y.store_);
   }
-  static KINEGRAD_AD_INLINE void negate(DualLanes& r, const DualLanes& x) {
-    for (int i = 0; i < kStorage; ++i) r.lane_[i] = -x.lane_[i];
-  }
+  static KINEGRAD_AD_INLINE void negate(DualLanes& r, const DualLanes& x) { Store::negate(r.store_, x.store_); }
   static KINEGRAD_AD_INLINE void copy(DualLanes& r, const DualLanes& x) { r = x; }
   static KINEGRAD_AD_INLINE void zero(DualLanes& r, const DualLanes&) { r.setZero(); }
   static KINEGRAD_AD_INLINE void zero(DualLanes& r, const DualLanes&, const DualLanes&) { r.setZero(); }
 
  private:
-  T lane_[kStorage];
+  Store store_;
 };
 
 template <typename T, int N>
@@ -983,9 +1097,12 @@ struct NumTraits<kinegrad::Dual<T, N>> {
     IsInteger = 0,
     IsSigned = 1,
     RequireInitialization = 1,
-    ReadCost = (N == Eigen::Dynamic ? 8 : N + 1) * NumTraits<T>::ReadCost,
-    AddCost = (N == Eigen::Dynamic ? 8 : N + 1) * NumTraits<T>::AddCost,
-    MulCost = (N == Eigen::Dynamic ? 16 : 2 * N + 1) * NumTraits<T>::MulCost
+    // Costs as for a plain scalar (as ceres::Jet does): Eigen then fully
+    // unrolls small fixed-size products of duals, which is what makes them
+    // fast. Dynamic lanes allocate, so there the true cost is reported.
+    ReadCost = N == Eigen::Dynamic ? Eigen::HugeCost : 1,
+    AddCost = N == Eigen::Dynamic ? Eigen::HugeCost : 1,
+    MulCost = N == Eigen::Dynamic ? Eigen::HugeCost : 3
   };
   static inline Real epsilon() { return Real(NumTraits<T>::epsilon()); }
   static inline Real dummy_precision() { return Real(NumTraits<T>::dummy_precision()); }

@@ -1,0 +1,16 @@
+# Optional ceres::Jet comparison for bench_ad (and bench_ad_O2): header-only use
+# of ceres/jet.h, so only the include directories of Ceres::ceres are needed.
+find_package(Ceres QUIET)
+if(TARGET Ceres::ceres)
+  get_target_property(_kg_ceres_inc Ceres::ceres INTERFACE_INCLUDE_DIRECTORIES)
+  foreach(_kg_t ${name} ${name}_O2)
+    if(TARGET ${_kg_t})
+      if(_kg_ceres_inc)
+        target_include_directories(${_kg_t} SYSTEM PRIVATE ${_kg_ceres_inc})
+      endif()
+      target_compile_definitions(${_kg_t} PRIVATE KINEGRAD_BENCH_HAVE_CERES=1)
+    endif()
+  endforeach()
+else()
+  message(STATUS "bench_ad: Ceres not found, ceres::Jet is left out of the comparison")
+endif()
