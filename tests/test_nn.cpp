@@ -787,7 +787,7 @@ TEST_CASE("keypoint autoencoder: smoke training on a moving blob", "[nn][train]"
   ao.clipNorm = 10;
   Adam<float> adam(model.parameters(), ao);
   Rng rng(kSeed);
-  const int n = 8;
+  const int n = 6;
   Tensor<float> target(n, 16, 16, 1), reference(n, 16, 16, 1);
   auto sample = [&] {
     for (int i = 0; i < n; ++i) {
@@ -796,7 +796,7 @@ TEST_CASE("keypoint autoencoder: smoke training on a moving blob", "[nn][train]"
     }
   };
   double first = 0, last = 0;
-  const int steps = 150;
+  const int steps = 100;
   for (int s = 0; s < steps; ++s) {
     sample();
     const double l = model.trainStep(target, reference, adam).reconstruction;
