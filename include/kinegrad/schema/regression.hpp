@@ -63,14 +63,19 @@ struct RegressionOptions {
   double outlier_threshold = 4.0;
   double rank_tolerance = 1e-10;    ///< point k is undetermined if λ_min/λ_max of its 3×3 information < tol
   /// Solver settings. For LM/GN the loss and block size are set from the fields above.
-  /// GD: step_size <= 0 selects α = 1/λ_max(JᵀJ) at the start (the Lipschitz step).
+  /// GD: step_size <= 0 selects α = 1/λ_max(JᵀJ) at the start (the Lipschitz step); with
+  /// line_search (the default) it is the first trial step.
   optim::LeastSquaresOptions least_squares;
   optim::GradientDescentOptions gradient_descent = defaultGradientDescent();
   optim::AdamOptions adam = defaultAdam();
 
   static optim::GradientDescentOptions defaultGradientDescent() {
     optim::GradientDescentOptions o;
-    o.step_size = 0;  // automatic
+    o.step_size = 0;  // automatic: 1/λ_max at the start
+    // The curvature grows as points approach the camera, so a fixed 1/λ_max step
+    // can diverge on some datasets; the Armijo backtracking (first trial = the
+    // last accepted step · 2) keeps the paper's plain descent direction safe.
+    o.line_search = true;
     o.max_iterations = 2000;
     o.gradient_tolerance = 1e-9;
     return o;
