@@ -164,6 +164,14 @@ TEST_CASE("bad URDF input raises FileError naming the file and the problem", "[u
   };
   const std::string good = robotWith(kGoodJoint);
   CHECK_NOTHROW(kgurdf::loadModelFromString(good));
+  {
+    // The URDF specification defaults absent lower/upper attributes to 0 (urdfdom agrees).
+    const auto m = kgurdf::loadModelFromString(
+        replaced(replaced(good, "revolute", "prismatic"), "lower=\"-1\" upper=\"1\" ", ""));
+    REQUIRE(m.nq() == 1);
+    CHECK(m.lowerLimits()[0] == 0.0);
+    CHECK(m.upperLimits()[0] == 0.0);
+  }
   const std::vector<Case> cases{
       {"empty", "", {"empty"}},
       {"blank", "  \n ", {"empty"}},
@@ -209,8 +217,6 @@ TEST_CASE("bad URDF input raises FileError naming the file and the problem", "[u
        {"cycle"}},
       {"revolute without limit",
        replaced(good, "<limit lower=\"-1\" upper=\"1\" effort=\"1\" velocity=\"1\"/>", ""), {"no position limits"}},
-      {"prismatic without lower/upper",
-       replaced(replaced(good, "revolute", "prismatic"), "lower=\"-1\" upper=\"1\" ", ""), {"no position limits"}},
       {"lower > upper", replaced(good, "lower=\"-1\"", "lower=\"2\""), {"lower limit 2 > upper limit 1"}},
       {"unknown geometry", robotWith(kGoodJoint, "<link name=\"c\"><visual><geometry><cone/></geometry></visual></link>"),
        {"unknown geometry <cone>"}},

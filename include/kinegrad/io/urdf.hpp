@@ -16,7 +16,7 @@
 //    with the expected count (no "1.0abc", NaN, inf or 1e999);
 //  - links: names present and unique; joints: names unique, a known type,
 //    parent/child present and existing, at most one parent per link, one root;
-//  - revolute and prismatic joints need <limit lower=".." upper="..">;
+//  - revolute and prismatic joints need a <limit> (absent lower/upper are 0, as in the spec);
 //    a moving joint needs a non-zero axis (it is normalised);
 //  - `floating` and `planar` joints are rejected: kinegrad models only
 //    revolute, continuous, prismatic and fixed joints;
@@ -258,9 +258,10 @@ class Validator {
           failAt(limit, "joint '", name, "': <limit> needs effort and velocity attributes");
       }
       if (type == "revolute" || type == "prismatic") {
-        if (!limit || !limit->Attribute("lower") || !limit->Attribute("upper"))
-          failAt(limit ? limit : j, type, " joint '", name, "' has no position limits (<limit lower=\"..\" upper=\"..\">)");
-        const double lo = numbers(limit, "lower", 1)[0], hi = numbers(limit, "upper", 1)[0];
+        if (!limit) failAt(j, type, " joint '", name, "' has no position limits (<limit lower=\"..\" upper=\"..\">)");
+        // As in the URDF specification (and urdfdom), an absent lower/upper attribute is 0.
+        const double lo = limit->Attribute("lower") ? numbers(limit, "lower", 1)[0] : 0.0;
+        const double hi = limit->Attribute("upper") ? numbers(limit, "upper", 1)[0] : 0.0;
         if (lo > hi) failAt(limit, "joint '", name, "' has lower limit ", lo, " > upper limit ", hi);
       }
       checkNumbers(j->FirstChildElement("dynamics"), {{"damping", 1}, {"friction", 1}});
@@ -295,6 +296,33 @@ class Validator {
  private:
   std::string context_;
 };
+
+/// urdfdom splits number lists on ' ' only and rejects a single number with
+/// trailing blanks; XML allows any whitespace (tabs, newlines) in attribute
+/// values. After validation, rewrite the numeric attributes urdfdom parses with
+/// single spaces and no leading/trailing blanks.
+inline void normaliseNumberWhitespace(TiXmlElement* e) {
+  static const std::set<std::string> numeric{
+      "xyz", "rpy", "size", "scale", "rgba", "radius", "length", "value", "ixx", "ixy", "ixz", "iyy", "iyz", "izz",
+      "lower", "upper", "effort", "velocity", "multiplier", "offset", "damping", "friction", "rising", "falling",
+      "reference_position", "soft_lower_limit", "soft_upper_limit", "k_position", "k_velocity"};
+  for (TiXmlAttribute* a = e->FirstAttribute(); a; a = a->Next()) {
+    if (!numeric.count(a->Name())) continue;
+    std::string out;
+    bool pending_space = false;
+    for (char ch : std::string(a->Value())) {
+      if (std::isspace(static_cast<unsigned char>(ch))) {
+        pending_space = !out.empty();
+      } else {
+        if (pending_space) out += ' ';
+        pending_space = false;
+        out += ch;
+      }
+    }
+    a->SetValue(out);
+  }
+  for (TiXmlElement* c = e->FirstChildElement(); c; c = c->NextSiblingElement()) normaliseNumberWhitespace(c);
+}
 
 inline Eigen::Vector3d toEigen(const ::urdf::Vector3& v) { return Eigen::Vector3d(v.x, v.y, v.z); }
 
@@ -370,6 +398,14 @@ inline Model<double> loadValidated(const std::string& xml, const std::string& co
   KINEGRAD_CHECK(root != nullptr, FileError, context, ": not valid XML: no root element");
   Validator validator(context);
   const std::vector<std::string> joint_order = validator.validate(root);
+  normaliseNumberWhitespace(doc.RootElement());
+  // An <axis/> without xyz means the default axis (1 0 0); urdfdom would leave it zero.
+  for (TiXmlElement* j = doc.RootElement()->FirstChildElement("joint"); j; j = j->NextSiblingElement("joint"))
+    for (TiXmlElement* a = j->FirstChildElement("axis"); a; a = a->NextSiblingElement("axis"))
+      if (!a->Attribute("xyz")) a->SetAttribute("xyz", "1 0 0");
+  TiXmlPrinter printer;
+  doc.Accept(&printer);
+  const std::string normalised_xml = printer.CStr();
 
   ::urdf::ModelInterfaceSharedPtr model;
   std::string urdfdom_messages;
@@ -378,7 +414,7 @@ inline Model<double> loadValidated(const std::string& xml, const std::string& co
     CapturingOutputHandler handler;
     console_bridge::useOutputHandler(&handler);
     try {
-      model = ::urdf::parseURDF(xml);
+      model = ::urdf::parseURDF(normalised_xml);
     } catch (const std::exception& e) {
       handler.messages += e.what();
       model.reset();
