@@ -1,32 +1,29 @@
 find_package(benchmark REQUIRED)
-# One executable per benchmarks/bench_<area>.cpp. Benchmarks are built in
-# Release with -O3 -march=native by default; KINEGRAD_BENCH_PORTABLE=ON builds
-# a second, plain -O2 copy of each to check that speed does not hinge on AVX.
+# One executable per benchmarks/bench_<area>.cpp, built with -O3 -march=native.
+# KINEGRAD_BENCH_PORTABLE=ON also builds a plain -O2 copy (<name>_O2) of each,
+# to check that speed does not hinge on AVX. Optional extra dependencies of a
+# benchmark go in benchmarks/<name>.cmake (included with ${name} set).
 file(GLOB KINEGRAD_BENCH_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/bench_*.cpp)
 option(KINEGRAD_BENCH_PORTABLE "Also build -O2 (no -march=native) copies of the benchmarks" ON)
-foreach(src ${KINEGRAD_BENCH_SOURCES})
-  get_filename_component(name ${src} NAME_WE)
-  add_executable(${name} ${src})
-  target_link_libraries(${name} PRIVATE kinegrad::kinegrad kinegrad_project_flags benchmark::benchmark)
-  target_compile_options(${name} PRIVATE -O3 -march=native)
-  target_compile_definitions(${name} PRIVATE KINEGRAD_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+
+function(kinegrad_add_benchmark target src)
+  add_executable(${target} ${src})
+  target_link_libraries(${target} PRIVATE kinegrad::kinegrad kinegrad_project_flags benchmark::benchmark)
+  target_compile_options(${target} PRIVATE ${ARGN})
+  target_compile_definitions(${target} PRIVATE KINEGRAD_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
   if(KINEGRAD_HAVE_URDF)
-    target_link_libraries(${name} PRIVATE kinegrad::urdf)
+    target_link_libraries(${target} PRIVATE kinegrad::urdf)
   endif()
   if(KINEGRAD_HAVE_IO)
-    target_link_libraries(${name} PRIVATE kinegrad::io)
+    target_link_libraries(${target} PRIVATE kinegrad::io)
   endif()
+endfunction()
+
+foreach(src ${KINEGRAD_BENCH_SOURCES})
+  get_filename_component(name ${src} NAME_WE)
+  kinegrad_add_benchmark(${name} ${src} -O3 -march=native)
   if(KINEGRAD_BENCH_PORTABLE)
-    add_executable(${name}_O2 ${src})
-    target_link_libraries(${name}_O2 PRIVATE kinegrad::kinegrad kinegrad_project_flags benchmark::benchmark)
-    target_compile_options(${name}_O2 PRIVATE -O2)
-    target_compile_definitions(${name}_O2 PRIVATE KINEGRAD_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
-    if(KINEGRAD_HAVE_URDF)
-      target_link_libraries(${name}_O2 PRIVATE kinegrad::urdf)
-    endif()
-    if(KINEGRAD_HAVE_IO)
-      target_link_libraries(${name}_O2 PRIVATE kinegrad::io)
-    endif()
+    kinegrad_add_benchmark(${name}_O2 ${src} -O2)
   endif()
   if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/${name}.cmake)
     include(${CMAKE_CURRENT_SOURCE_DIR}/${name}.cmake)
