@@ -2,7 +2,9 @@
 # (${PROJECT_BINARY_DIR}/tools/kinegrad); make sure it is built first.
 if(TARGET kinegrad_cli)
   add_dependencies(kinegrad_tests kinegrad_cli)
-  if(TARGET kg_test_urdf)
-    add_dependencies(kg_test_urdf kinegrad_cli)
-  endif()
+  foreach(t kg_test_urdf kg_test_urdf_real)
+    if(TARGET ${t})
+      add_dependencies(${t} kinegrad_cli)
+    endif()
+  endforeach()
 endif()

@@ -18,6 +18,7 @@
 #include <iostream>
 #include <limits>
 #include <nlohmann/json.hpp>
+#include <sstream>
 #include <string>
 #include <vector>
 
@@ -71,24 +72,34 @@ const char* kJacobianHelp =
     "Prints {\"frame\": LINK, \"jacobian\": [6 rows of n]}: rows (vx, vy, vz, wx, wy, wz) in world axes,\n"
     "reference point at the link origin, one column per configuration coordinate (mimic joints folded in).\n";
 
+/// A whole token that is a decimal number (optional sign), e.g. "-0.5", "1e-3", "+.5".
+bool parseNumber(const std::string& token, double& v) {
+  const char* first = token.c_str();
+  if (*first == '+' && first[1] != '-') ++first;
+  const char* last = token.c_str() + token.size();
+  const auto res = std::from_chars(first, last, v);
+  return !token.empty() && res.ec == std::errc() && res.ptr == last;
+}
+
+/// Values separated by commas and/or whitespace ("1,2,3", "1, 2, 3", "1 2 3").
 std::vector<double> parseNumberList(const std::string& text, const std::string& option) {
   std::vector<double> out;
-  if (text.empty()) return out;
+  if (text.find_first_not_of(" \t\r\n") == std::string::npos) return out;
   size_t start = 0;
   for (;;) {
     const size_t comma = text.find(',', start);
-    std::string token = text.substr(start, comma == std::string::npos ? std::string::npos : comma - start);
-    const size_t b = token.find_first_not_of(" \t");
-    const size_t e = token.find_last_not_of(" \t");
-    token = b == std::string::npos ? std::string() : token.substr(b, e - b + 1);
-    const char* first = token.c_str();
-    if (*first == '+') ++first;
-    const char* last = token.c_str() + token.size();
-    double v = 0;
-    const auto res = std::from_chars(first, last, v);
-    if (token.empty() || res.ec != std::errc() || res.ptr != last || !std::isfinite(v))
-      throw UsageError(option + ": '" + token + "' is not a finite number");
-    out.push_back(v);
+    const std::string field = text.substr(start, comma == std::string::npos ? std::string::npos : comma - start);
+    std::istringstream words(field);
+    std::string token;
+    int count = 0;
+    while (words >> token) {
+      double v = 0;
+      if (!parseNumber(token, v) || !std::isfinite(v))
+        throw UsageError(option + ": '" + token + "' is not a finite number");
+      out.push_back(v);
+      ++count;
+    }
+    if (count == 0) throw UsageError(option + ": '' is not a finite number (empty value between commas)");
     if (comma == std::string::npos) break;
     start = comma + 1;
   }
@@ -128,6 +139,9 @@ Args parseArgs(int argc, char** argv, bool accept_q, bool accept_frame, bool acc
       a.json = true;
     } else if (accept_q && value("--q", a.q_text)) {
       a.have_q = true;
+      // `--q 0.1 -0.2 0.3`: following arguments that are numbers belong to --q.
+      double v = 0;
+      while (arg == "--q" && i + 1 < argc && parseNumber(argv[i + 1], v)) a.q_text += std::string(" ") + argv[++i];
     } else if (accept_frame && value("--frame", a.frame)) {
       a.have_frame = true;
     } else if (!arg.empty() && arg[0] == '-' && arg.size() > 1) {
@@ -323,9 +337,10 @@ std::string oneLine(std::string s) {
 int main(int argc, char** argv) {
   const std::string command = argc > 1 ? argv[1] : "";
   try {
-    if (command.empty() || command == "--help" || command == "-h" || command == "help") {
-      (command.empty() ? std::cerr : std::cout) << kMainHelp;
-      return command.empty() ? 2 : 0;
+    if (command.empty()) throw UsageError("missing command (try kinegrad --help)");
+    if (command == "--help" || command == "-h" || command == "help") {
+      std::cout << kMainHelp;
+      return 0;
     }
     if (command == "info") return cmdInfo(argc, argv);
     if (command == "fk") return cmdFk(argc, argv);

@@ -34,6 +34,7 @@
 #include <cctype>
 #include <charconv>
 #include <cmath>
+#include <filesystem>
 #include <fstream>
 #include <map>
 #include <mutex>
@@ -472,6 +473,8 @@ inline Model<double> loadModelFromString(const std::string& xml, const std::stri
 /// Loads a URDF file. Throws FileError (message starting with the path) when the
 /// file cannot be read or its content is invalid.
 inline Model<double> loadModelFromFile(const std::string& path) {
+  std::error_code ec;
+  KINEGRAD_CHECK(!std::filesystem::is_directory(path, ec), FileError, path, ": is a directory, not a URDF file");
   std::ifstream in(path, std::ios::binary);
   KINEGRAD_CHECK(in.good(), FileError, path, ": cannot open the file for reading");
   std::ostringstream ss;
