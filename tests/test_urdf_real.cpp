@@ -52,7 +52,7 @@ using kinegrad::Model;
 
 const std::vector<std::string>& realRobots() {
   static const std::vector<std::string> names{"ur10_like.urdf", "panda_like.urdf", "tiago_like.urdf",
-                                              "kinova_robotiq.urdf"};
+                                              "kinova_robotiq.urdf", "baxter_like.urdf"};
   return names;
 }
 
@@ -188,6 +188,12 @@ TEST_CASE("real-world URDFs load with the documented link, joint and configurati
   CHECK(elbow.parent_T_joint.t == Eigen::Vector3d(-0.612, 0, 0));
   const auto& wrist1 = ur.joint(ur.jointIndex("wrist_1_joint"));  // a newline inside xyz
   CHECK(wrist1.parent_T_joint.t == Eigen::Vector3d(-0.5723, 0, 0.163941));
+  // pi/2 to 16 digits is snapped to an exact permutation; to 12 digits (1e-13 off) it is not,
+  // so FK stays within 1e-12 of references that never snap (KDL, below).
+  const Model<double> baxter = kinegrad::urdf::loadModelFromFile(realPath("baxter_like.urdf"));
+  CHECK(baxter.joint(baxter.jointIndex("left_w0")).origin_rotation_kind == kinegrad::RotationKind::SignedPermutation);
+  CHECK(baxter.joint(baxter.jointIndex("left_s1")).origin_rotation_kind == kinegrad::RotationKind::General);
+  CHECK(baxter.link(0).name == "base");  // declared last
   const Model<double> tiago = kinegrad::urdf::loadModelFromFile(realPath("tiago_like.urdf"));
   CHECK(tiago.joint(tiago.jointIndex("caster_front_right_2_joint")).axis == Eigen::Vector3d::UnitX());
   CHECK(tiago.link(tiago.findLink("base_link")).visuals.size() == 1);

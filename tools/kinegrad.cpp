@@ -276,7 +276,7 @@ int cmdInfo(int argc, char** argv) {
   }
   const kinegrad::Model<double> m = kinegrad::urdf::loadModelFromFile(a.robot);
   if (a.json) {
-    std::cout << infoJson(m).dump(2) << "\n";
+    std::cout << infoJson(m).dump(2, ' ', false, Json::error_handler_t::replace) << "\n";
   } else {
     std::cout << infoText(m);
   }
@@ -298,7 +298,7 @@ int cmdFk(int argc, char** argv) {
     const auto& T = d.world_T_link[i];
     links[m.link(i).name] = {{"position", {T.t.x(), T.t.y(), T.t.z()}}, {"rotation", rotationJson(T.R)}};
   }
-  std::cout << Json{{"links", links}}.dump(2) << "\n";
+  std::cout << Json{{"links", links}}.dump(2, ' ', false, Json::error_handler_t::replace) << "\n";
   return 0;
 }
 
@@ -322,7 +322,7 @@ int cmdJacobian(int argc, char** argv) {
     for (int c = 0; c < J.cols(); ++c) row.push_back(J(r, c));
     rows.push_back(row);
   }
-  std::cout << Json{{"frame", a.frame}, {"jacobian", rows}}.dump(2) << "\n";
+  std::cout << Json{{"frame", a.frame}, {"jacobian", rows}}.dump(2, ' ', false, Json::error_handler_t::replace) << "\n";
   return 0;
 }
 
@@ -336,6 +336,7 @@ std::string oneLine(std::string s) {
 
 int main(int argc, char** argv) {
   const std::string command = argc > 1 ? argv[1] : "";
+  const std::string prefix = command.empty() ? std::string("kinegrad") : "kinegrad " + command;
   try {
     if (command.empty()) throw UsageError("missing command (try kinegrad --help)");
     if (command == "--help" || command == "-h" || command == "help") {
@@ -350,13 +351,13 @@ int main(int argc, char** argv) {
 #endif
     throw UsageError("unknown command '" + command + "' (try kinegrad --help)");
   } catch (const UsageError& e) {
-    std::cerr << "kinegrad " << command << ": error: " << oneLine(e.what()) << "\n";
+    std::cerr << prefix << ": error: " << oneLine(e.what()) << "\n";
     return 2;
   } catch (const kinegrad::Error& e) {
-    std::cerr << "kinegrad " << command << ": error: " << oneLine(e.what()) << "\n";
+    std::cerr << prefix << ": error: " << oneLine(e.what()) << "\n";
     return 1;
   } catch (const std::exception& e) {
-    std::cerr << "kinegrad " << command << ": error: " << oneLine(e.what()) << "\n";
+    std::cerr << prefix << ": error: " << oneLine(e.what()) << "\n";
     return 1;
   }
 }

@@ -219,9 +219,11 @@ class ModelBuilder {
     if (!cond) KINEGRAD_THROW(FileError, context_.empty() ? "" : context_ + ": ", "robot '", name_, "': ", args...);
   }
   // Detects an identity or signed-permutation origin rotation (plain scalars
-  // only: a dual rotation may carry derivatives). A rotation within 1e-12 of a
+  // only: a dual rotation may carry derivatives). A rotation within 1e-14 of a
   // signed permutation is snapped to it exactly, so rpy = (π/2, 0, π) costs no
-  // multiplications in FK; the change is below 1e-12 per entry.
+  // multiplications in FK; the change is below 1e-14 per entry (pi/2 written to
+  // 14+ digits snaps; 12-13 digits, ~1e-13 off, stay general so FK agrees with
+  // references that do not snap, such as KDL, to well below 1e-12).
   static void classifyOriginRotation(Joint<S>& j) {
     j.origin_rotation_kind = RotationKind::General;
     if constexpr (std::is_arithmetic<S>::value) {
@@ -231,11 +233,11 @@ class ModelBuilder {
         int hits = 0;
         for (int r = 0; r < 3; ++r) {
           const double x = static_cast<double>(R(r, c));
-          if (std::abs(std::abs(x) - 1.0) <= 1e-12) {
+          if (std::abs(std::abs(x) - 1.0) <= 1e-14) {
             ++hits;
             perm[c] = static_cast<signed char>(r);
             sign[c] = x > 0 ? 1 : -1;
-          } else if (std::abs(x) > 1e-12) {
+          } else if (std::abs(x) > 1e-14) {
             return;
           }
         }
