@@ -69,8 +69,11 @@ if(KINEGRAD_OPENMP)
   endif()
 endif()
 if(KINEGRAD_SANITIZE)
+  # GCC 12's -Wmaybe-uninitialized gives false positives under ASan (in std::regex
+  # and Eigen), so that warning alone is not made an error in sanitizer builds.
   target_compile_options(kinegrad_project_flags INTERFACE
-    -fsanitize=address,undefined -fno-sanitize-recover=undefined -fno-omit-frame-pointer)
+    -fsanitize=address,undefined -fno-sanitize-recover=undefined -fno-omit-frame-pointer
+    -Wno-maybe-uninitialized)
   target_link_options(kinegrad_project_flags INTERFACE -fsanitize=address,undefined)
 endif()
 

@@ -1,9 +1,13 @@
 find_package(Catch2 2 REQUIRED)
 include(Catch)
 
-# One Catch2 main, compiled once.
+# One Catch2 main, compiled once. It is Catch2's code, not ours: it gets the
+# sanitizer flags but not our warning flags.
 add_library(kinegrad_test_main OBJECT support/catch_main.cpp)
-target_link_libraries(kinegrad_test_main PUBLIC Catch2::Catch2 kinegrad_project_flags)
+target_link_libraries(kinegrad_test_main PUBLIC Catch2::Catch2)
+if(KINEGRAD_SANITIZE)
+  target_compile_options(kinegrad_test_main PRIVATE -fsanitize=address,undefined -fno-omit-frame-pointer)
+endif()
 
 # Each test_<area>.cpp is one translation unit. They all link into the single
 # `kinegrad_tests` binary that CTest runs; `kg_test_<area>` builds one area
