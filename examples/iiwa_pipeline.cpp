@@ -158,22 +158,44 @@ Eigen::VectorXd pickGoal(const scene::Scene& sc, const Eigen::VectorXd& home, st
 /// Plans with the schema `links` from `home` to the ground-truth goal keypoints, executes the
 /// plan feedforward in the scene (perfect joint tracking, clamped to the limits) and measures
 /// the achieved keypoints from the scene's ground truth.
+///
+/// Planning is control::placeObject's problem (final-step pixel cost, T = 10, gradient descent
+/// from u = 0). A first-order method can stall in a local minimum (against a joint limit, say),
+/// so when the *predicted* error stays above kReplanPx it restarts from seeded random actions
+/// and keeps the plan with the lowest predicted cost — judged by the model only, never by the
+/// scene's ground truth.
 struct PlacingRun {
   control::ActionPlan plan;
+  int restarts = 0;
   std::vector<Eigen::VectorXd> executed;
   scene::GroundTruth achieved;
   Eigen::VectorXd actual_error;  // px per keypoint, from the scene
   double seconds = 0;
 };
 
+constexpr double kReplanPx = 0.1;
+constexpr int kMaxRestarts = 8;
+
 PlacingRun place(const scene::Scene& sc, const schema::VirtualLinks& links, const Eigen::VectorXd& home,
-                 const Eigen::Matrix3Xd& goal) {
+                 const Eigen::Matrix3Xd& goal, std::uint64_t seed) {
   PlacingRun run;
   const Clock::time_point t0 = Clock::now();
   const control::KeypointModel km(sc.robot, sc.camera, links);
   control::PlacingOptions opt;
   opt.horizon = 10;
   run.plan = control::placeObject(km, home, goal, opt);
+  control::HorizonCost cost;  // the cost placeObject minimises
+  cost.goal = goal;
+  auto ws = km.makeWorkspace();
+  scene::Rng rng(seed);
+  const int nq = sc.robot.nq();
+  while (!(run.plan.max_pixel_error <= kReplanPx) && run.restarts < kMaxRestarts) {
+    ++run.restarts;
+    Eigen::MatrixXd init(nq, opt.horizon);
+    for (int i = 0; i < nq; ++i) init.row(i).setConstant(rng.uniform(-0.8, 0.8) / opt.horizon);
+    control::ActionPlan p = control::optimizeActions(km, ws, home, cost, opt.horizon, opt.optimization, &init);
+    if (p.summary.final_cost < run.plan.summary.final_cost) run.plan = std::move(p);
+  }
   Eigen::VectorXd lo, hi;
   limits(sc.robot, 0.0, lo, hi);
   run.executed = control::executeFeedforward(home, run.plan.actions, [&](const Eigen::VectorXd& q, const Eigen::VectorXd& u) {
@@ -187,9 +209,12 @@ PlacingRun place(const scene::Scene& sc, const schema::VirtualLinks& links, cons
 
 void printPlacing(const PlacingRun& run, const Eigen::Matrix3Xd& goal, const schema::VirtualLinks& links) {
   const control::ActionPlan& p = run.plan;
-  std::printf("  planner: gradient descent from u = 0, T = %d: %s after %d iterations, cost %.3g -> %.3g px^2 (%.2f s)\n",
-              int(p.actions.cols()), optim::toString(p.summary.status), p.summary.iterations, p.summary.initial_cost,
-              p.summary.final_cost, run.seconds);
+  std::printf("  planner: gradient descent, T = %d, from u = 0%s: %s after %d iterations, cost %.3g -> %.3g px^2 "
+              "(%.2f s)\n",
+              int(p.actions.cols()),
+              run.restarts ? (" + " + std::to_string(run.restarts) + " restart(s) from random actions").c_str() : "",
+              optim::toString(p.summary.status), p.summary.iterations, p.summary.initial_cost, p.summary.final_cost,
+              run.seconds);
   const Eigen::Matrix3Xd& zp = p.predicted.keypoints.back();
   std::printf("  %-12s %-20s %-20s %-20s %s\n", "point", "goal (u, v) px", "predicted", "achieved (scene)",
               "error predicted / achieved [px]");
@@ -344,7 +369,7 @@ int main(int argc, char** argv) {
                 "(attempt %d)\n  q_home = (%s)\n  q_goal = (", attempts, "0.3, 1.2, 0, 0.6, 0, -0.5, 0.6");
     for (Eigen::Index i = 0; i < q_goal.size(); ++i) std::printf("%s%.3f", i ? ", " : "", q_goal[i]);
     std::printf("); goal keypoints projected from the scene's true object there\n");
-    const PlacingRun run = place(sc256, links, home, goal);
+    const PlacingRun run = place(sc256, links, home, goal, seed + 2);
     printPlacing(run, goal, links);
     const double placing_error = run.actual_error.maxCoeff();
     double world_error = 0;
@@ -407,8 +432,8 @@ int main(int argc, char** argv) {
     const scene::Scene sc_re256 = scene::defaultIiwaScene(256, sc_re.object);
     const scene::GroundTruth gt_goal_re = scene::computeGroundTruth(sc_re256, q_goal);
     const Eigen::Matrix3Xd goal_re = toMatrix(gt_goal_re.keypoints_uvd);
-    const PlacingRun stale = place(sc_re256, fit.links, home, goal_re);
-    const PlacingRun fresh = place(sc_re256, fit_re.links, home, goal_re);
+    const PlacingRun stale = place(sc_re256, fit.links, home, goal_re, seed + 3);
+    const PlacingRun fresh = place(sc_re256, fit_re.links, home, goal_re, seed + 4);
     std::printf("  placing the re-grasped object at the same goal configuration: achieved max error with the "
                 "stale schema %.2f px, with the re-learned schema %.4f px (predicted %.4f px)\n",
                 stale.actual_error.maxCoeff(), fresh.actual_error.maxCoeff(), fresh.plan.max_pixel_error);
