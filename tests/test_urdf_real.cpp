@@ -202,6 +202,38 @@ TEST_CASE("real-world URDFs load with the documented link, joint and configurati
         "package://tiago_like_description/meshes/base/base.stl");
 }
 
+TEST_CASE("URDF text that urdfdom alone would reject but the URDF spec allows", "[urdf][real]") {
+  const std::string head = "<?xml version=\"1.0\"?>\n<!-- comment -->\n<robot name=\"r\">";
+  const std::string arm =
+      "<link name=\"a\"><visual><geometry><box size=\"1\t1\n1\"/></geometry><material name=\"black\"/></visual></link>"
+      "<joint name=\"j\" type=\"revolute\"><parent link=\"a\"/><child link=\"b\"/>"
+      "<origin xyz=\"\t0.1 0 \r\n 0.2 \" rpy=\" 0\t0.5\t0 \"/><axis xyz=\" 0 0 1\"/>"
+      "<limit lower=\" -1.5 \" upper=\"1.5\n\" effort=\"\t10\" velocity=\" 2 \"/>"
+      "<dynamics damping=\" 0.1 \"/></joint><link name=\"b\"/>";
+  const std::string black = "<material name=\"black\"><color rgba=\"0 0 0 1\"/></material>";
+  // Whitespace other than single spaces inside numeric attributes.
+  const Model<double> m = kinegrad::urdf::loadModelFromString(head + black + arm + "</robot>");
+  REQUIRE(m.nq() == 1);
+  CHECK(m.lowerLimits()[0] == -1.5);
+  CHECK(m.upperLimits()[0] == 1.5);
+  CHECK(m.joint(0).parent_T_joint.t == Eigen::Vector3d(0.1, 0, 0.2));
+  CHECK(m.joint(0).velocity_limit == 2.0);
+  CHECK(m.link(0).visuals.at(0).size == Eigen::Vector3d(1, 1, 1));
+  // The same robot-level material defined twice (as xacro-assembled files often do).
+  const Model<double> twice = kinegrad::urdf::loadModelFromString(head + black + black + arm + "</robot>");
+  CHECK(twice.link(0).visuals.at(0).rgba == Eigen::Vector4d(0, 0, 0, 1));
+  // ...but two different definitions under one name stay an error.
+  const std::string white = "<material name=\"black\"><color rgba=\"1 1 1 1\"/></material>";
+  CHECK_THROWS_AS(kinegrad::urdf::loadModelFromString(head + black + white + arm + "</robot>"), kinegrad::FileError);
+  // A directory is named as such.
+  try {
+    kinegrad::urdf::loadModelFromFile(std::string(KINEGRAD_SOURCE_DIR));
+    FAIL("loading a directory did not throw");
+  } catch (const kinegrad::FileError& e) {
+    CHECK(std::string(e.what()).find("directory") != std::string::npos);
+  }
+}
+
 #if defined(KINEGRAD_TEST_HAVE_KDL)
 namespace {
 

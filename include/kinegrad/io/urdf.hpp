@@ -21,6 +21,10 @@
 //  - `floating` and `planar` joints are rejected: kinegrad models only
 //    revolute, continuous, prismatic and fixed joints;
 //  - mimic joints must name an existing joint; cycles are found by ModelBuilder.
+// urdfdom then parses a lightly normalised copy, where it is stricter than the
+// spec: whitespace in numeric attributes collapsed to single spaces, `<axis/>`
+// without xyz given the default "1 0 0", verbatim repeats of a robot-level
+// <material> dropped.
 // Joints keep their file order (siblings are ordered as in the file). Meshes are
 // never opened: a mesh visual only records its file name and scale.
 // urdfdom's console output is captured (and reported if it still fails), never printed.
@@ -404,6 +408,20 @@ inline Model<double> loadValidated(const std::string& xml, const std::string& co
   for (TiXmlElement* j = doc.RootElement()->FirstChildElement("joint"); j; j = j->NextSiblingElement("joint"))
     for (TiXmlElement* a = j->FirstChildElement("axis"); a; a = a->NextSiblingElement("axis"))
       if (!a->Attribute("xyz")) a->SetAttribute("xyz", "1 0 0");
+  // Files assembled by xacro often define the same robot-level material twice
+  // (arm and gripper both define "black"); urdfdom rejects any repeated name. Drop
+  // exact repeats; a name defined twice with different content is still an error.
+  {
+    std::map<std::string, std::string> materials;
+    for (TiXmlElement* m = doc.RootElement()->FirstChildElement("material"); m;) {
+      TiXmlElement* next = m->NextSiblingElement("material");
+      TiXmlPrinter p;
+      m->Accept(&p);
+      const auto inserted = materials.emplace(m->Attribute("name"), p.CStr());
+      if (!inserted.second && inserted.first->second == p.CStr()) doc.RootElement()->RemoveChild(m);
+      m = next;
+    }
+  }
   TiXmlPrinter printer;
   doc.Accept(&printer);
   const std::string normalised_xml = printer.CStr();
