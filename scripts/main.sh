@@ -7,7 +7,10 @@ bash scripts/install_deps.sh
 build="${KINEGRAD_BUILD_DIR:-build}"
 jobs="${KINEGRAD_JOBS:-$(nproc)}"
 cmake -S . -B "$build" -DCMAKE_BUILD_TYPE=Release -DKINEGRAD_BUILD_EXAMPLES=ON -DKINEGRAD_BUILD_TOOLS=ON
-target="${KINEGRAD_MAIN_TARGET:-fit_and_place}"
+target="${KINEGRAD_MAIN_TARGET:-iiwa_pipeline}"
 cmake --build "$build" -j "$jobs" --target "$target"
-mkdir -p "${KINEGRAD_OUT:-out}"
-"$build/examples/$target" "$@"
+out="${KINEGRAD_OUT:-out}"
+mkdir -p "$out"
+exe="$(cd "$build/examples" && pwd)/$target"
+cd "$out"
+"$exe" "$@"
