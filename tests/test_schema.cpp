@@ -250,6 +250,76 @@ TEST_CASE("outliers are flagged and a robust loss resists them; masked keypoints
   CHECK((uv.links.phi - phi).norm() < 0.02);
 }
 
+TEST_CASE("the block-diagonal LM/GN agrees with the dense generic solver (losses, masks, uv only)", "[schema]") {
+  const Model<double> m = robots::iiwa14();
+  const PinholeCamera cam = testCamera();
+  const unsigned seed = 7;
+  INFO("seed " << seed);
+  std::mt19937 rng(seed);
+  const Eigen::Matrix3Xd phi = truePhi();
+  KeypointDataset ds = makeDataset(m, cam, phi, 18, rng, 0.5, 0.002);
+  ds[2].z(0, 0) += 50;  // a bad detection, so the robust losses matter
+  ds[6].visible = {false, true, true};
+  ds[6].z(0, 0) = std::numeric_limits<double>::quiet_NaN();
+  struct Case {
+    RegressionMethod method;
+    optim::RobustLoss loss;
+    bool use_depth;
+  };
+  const Case cases[] = {
+      {RegressionMethod::LevenbergMarquardt, optim::RobustLoss::trivial(), true},
+      {RegressionMethod::GaussNewton, optim::RobustLoss::trivial(), true},
+      {RegressionMethod::LevenbergMarquardt, optim::RobustLoss::cauchy(3.0), true},
+      {RegressionMethod::GaussNewton, optim::RobustLoss::huber(2.0), true},
+      {RegressionMethod::LevenbergMarquardt, optim::RobustLoss::huber(2.0), false},
+  };
+  for (const Case& c : cases) {
+    RegressionOptions o;
+    o.method = c.method;
+    o.loss = c.loss;
+    o.use_depth = c.use_depth;
+    o.sigma = Eigen::Vector3d(0.5, 0.5, 0.002);
+    o.true_phi = phi;
+    std::vector<double> costs_blk, costs_dense;
+    o.block_normal_equations = true;
+    o.least_squares.callback = [&](const optim::IterationInfo& info) {
+      costs_blk.push_back(info.cost);
+      return true;
+    };
+    const RegressionResult blk = fitVirtualLinks(m, cam, ds, o);
+    o.block_normal_equations = false;
+    o.least_squares.callback = [&](const optim::IterationInfo& info) {
+      costs_dense.push_back(info.cost);
+      return true;
+    };
+    const RegressionResult dense = fitVirtualLinks(m, cam, ds, o);
+    INFO("method " << static_cast<int>(c.method) << ", loss " << optim::toString(c.loss.kind) << ", depth "
+                   << c.use_depth << "; block: " << blk.summary.message << " after " << blk.summary.iterations
+                   << ", dense: " << dense.summary.message << " after " << dense.summary.iterations);
+    CHECK(blk.summary.status == dense.summary.status);
+    // The same iterates: the cost per accepted step agrees until the rounding-level tail
+    // (the robust fits stop on |d cost| <= 1e-14 cost, where rounding decides the step count).
+    const size_t common = std::min(costs_blk.size(), costs_dense.size());
+    REQUIRE(common >= 3);
+    for (size_t i = 0; i < common; ++i) CHECK(costs_blk[i] == Approx(costs_dense[i]).epsilon(1e-10));
+    if (c.loss.kind == optim::RobustLoss::Kind::Trivial) {
+      CHECK(blk.summary.iterations == dense.summary.iterations);
+      CHECK(blk.summary.cost_evaluations == dense.summary.cost_evaluations);
+    }
+    CHECK(blk.summary.final_cost == Approx(dense.summary.final_cost).epsilon(1e-9));
+    CHECK(blk.summary.initial_cost == Approx(dense.summary.initial_cost).epsilon(1e-12));
+    CHECK((blk.links.phi - dense.links.phi).cwiseAbs().maxCoeff() < 1e-9);
+    CHECK((blk.covariance - dense.covariance).cwiseAbs().maxCoeff() <= 1e-6 * dense.covariance.cwiseAbs().maxCoeff());
+    CHECK(blk.reduced_chi_square == Approx(dense.reduced_chi_square).epsilon(1e-8));
+    CHECK(blk.outlier_samples == dense.outlier_samples);
+    REQUIRE(blk.observations.size() == dense.observations.size());
+    for (size_t i = 0; i < blk.observations.size(); ++i)
+      CHECK((blk.observations[i].residual - dense.observations[i].residual).norm() < 1e-6);
+    REQUIRE(blk.mse_to_truth.size() == dense.mse_to_truth.size());
+    CHECK(blk.mse_to_truth.back() == Approx(dense.mse_to_truth.back()).epsilon(1e-6));
+  }
+}
+
 TEST_CASE("bad regression input gives clear errors", "[schema]") {
   const Model<double> m = robots::iiwa14();
   const PinholeCamera cam = testCamera();

@@ -62,6 +62,9 @@ struct RegressionOptions {
   /// for the fit when outliers are expected: the flags are then reliable.
   double outlier_threshold = 4.0;
   double rank_tolerance = 1e-10;    ///< point k is undetermined if λ_min/λ_max of its 3×3 information < tol
+  /// LM/GN: solve the block-diagonal normal equations (K 3×3 blocks, no m×3K Jacobian;
+  /// the same iterates as the dense solver). false: the generic dense optim::solveLeastSquares.
+  bool block_normal_equations = true;
   /// Solver settings. For LM/GN the loss and block size are set from the fields above.
   /// GD: step_size <= 0 selects α = 1/λ_max(JᵀJ) at the start (the Lipschitz step); with
   /// line_search (the default) it is the first trial step.
@@ -151,7 +154,171 @@ struct RegressionProblem {
     }
     return ok;
   }
+
+  /// The normal equations in block form: φ_k moves only keypoint k's observations, so
+  /// JᵀJ is block diagonal with K 3×3 blocks and no m×3K Jacobian is ever formed.
+  struct Normal {
+    std::vector<Eigen::Matrix3d> A;  ///< per point: Σ ρ'_i J_iᵀ J_i (IRLS-weighted, as in solveLeastSquares)
+    std::vector<Eigen::Vector3d> g;  ///< per point: Σ ρ'_i J_iᵀ r_i
+    Eigen::VectorXd r;               ///< m residuals W(h − z), not loss-weighted
+    double cost = 0;                 ///< ½ Σ ρ(|r_i|²)
+  };
+
+  /// Fills ne at x (A, g only when `jacobian`). False when a point is not in front of the camera.
+  bool evaluateBlocks(const Eigen::VectorXd& x, const optim::RobustLoss& loss, Normal& ne, bool jacobian) const {
+    const int rows = rows_per_obs;
+    ne.r.resize(numResiduals());
+    if (jacobian) {
+      ne.A.assign(static_cast<size_t>(K), Eigen::Matrix3d::Zero());
+      ne.g.assign(static_cast<size_t>(K), Eigen::Vector3d::Zero());
+    }
+    ne.cost = 0;
+    const bool trivial = loss.kind == optim::RobustLoss::Kind::Trivial;
+    Eigen::Matrix3d J_uvd_p, J_r_phi;
+    for (size_t i = 0; i < obs.size(); ++i) {
+      const Obs& o = obs[i];
+      const RigidTransform<double>& T = world_T_parent[static_cast<size_t>(o.sample)];
+      const Eigen::Vector3d p = T.R * x.segment<3>(3 * o.keypoint) + T.t;
+      const Projection<double> pr = camera->project<double>(p, jacobian ? &J_uvd_p : nullptr);
+      if (!pr.in_front) return false;
+      Eigen::Vector3d e = (pr.uvd - o.z).cwiseProduct(w);
+      if (rows == 2) e[2] = 0;
+      ne.r.segment(static_cast<Eigen::Index>(i) * rows, rows) = e.head(rows);
+      const double sq = e.squaredNorm();
+      ne.cost += 0.5 * (trivial ? sq : loss.rho(sq));
+      if (!jacobian) continue;
+      J_r_phi.noalias() = w.asDiagonal() * J_uvd_p * T.R;
+      if (rows == 2) J_r_phi.row(2).setZero();
+      const double wt = trivial ? 1.0 : loss.weight(sq);
+      ne.A[static_cast<size_t>(o.keypoint)].noalias() += wt * (J_r_phi.transpose() * J_r_phi);
+      ne.g[static_cast<size_t>(o.keypoint)].noalias() += wt * (J_r_phi.transpose() * e);
+    }
+    return true;
+  }
 };
+
+/// optim::solveLeastSquares on the block-diagonal normal equations: the same
+/// iterates, λ rule, stopping rules and Summary (test_schema checks they agree),
+/// with K 3×3 LDLT solves per step instead of a dense 3K×3K one. `ne` holds the
+/// evaluation at x on entry when `ne_at_x` (saves one evaluation), and on exit when
+/// the function returns true.
+inline bool solveBlockLeastSquares(const RegressionProblem& prob, Eigen::VectorXd& x,
+                                   const optim::LeastSquaresOptions& options, RegressionProblem::Normal& ne,
+                                   bool ne_at_x, optim::Summary& s) {
+  using optim::Status;
+  const bool lm = options.method == optim::LeastSquaresMethod::LevenbergMarquardt;
+  const size_t K = static_cast<size_t>(prob.K);
+  RegressionProblem::Normal trial;
+  std::vector<Eigen::LDLT<Eigen::Matrix3d>> ldlt(K);
+  Eigen::VectorXd dx(x.size()), x_new(x.size()), x_old(x.size());
+  double gmax = 0;
+  auto evaluate = [&](const Eigen::VectorXd& at, double& cost, bool reuse) -> bool {
+    const bool ok = reuse || prob.evaluateBlocks(at, options.loss, ne, true);
+    ++s.cost_evaluations;
+    ++s.gradient_evaluations;
+    if (!ok || !ne.r.allFinite()) {
+      s.status = Status::NonFiniteCost;
+      s.message = ok ? "a residual is not finite" : "the residual function could not evaluate";
+      return false;
+    }
+    gmax = 0;
+    for (size_t k = 0; k < K; ++k) {
+      if (!ne.A[k].allFinite() || !ne.g[k].allFinite()) {
+        s.status = Status::NonFiniteGradient;
+        s.message = "the Jacobian is not finite";
+        return false;
+      }
+      gmax = std::max(gmax, ne.g[k].lpNorm<Eigen::Infinity>());
+    }
+    cost = ne.cost;
+    return true;
+  };
+  auto finish = [&](Status st, const std::string& msg, double cost) {
+    s.status = st;
+    s.message = msg;
+    s.final_cost = cost;
+    s.final_gradient_max_norm = gmax;
+    return true;
+  };
+  double cost = 0;
+  if (!evaluate(x, cost, ne_at_x)) return false;
+  s.initial_cost = cost;
+  if (options.callback && !options.callback(optim::IterationInfo{0, cost, &x}))
+    return finish(Status::StoppedByCallback, "the callback asked to stop", cost);
+  double lambda = options.initial_lambda, nu = 2;
+  for (int it = 0;; ++it) {
+    if (gmax <= options.gradient_tolerance)
+      return finish(Status::GradientTooSmall, "max |J^T r| <= gradient_tolerance", cost);
+    if (cost <= options.cost_threshold) return finish(Status::CostBelowThreshold, "cost <= cost_threshold", cost);
+    if (it >= options.max_iterations)
+      return finish(Status::MaxIterations, "reached max_iterations = " + std::to_string(options.max_iterations), cost);
+    double dmin = std::numeric_limits<double>::infinity(), dmax = 0;
+    for (size_t k = 0; k < K; ++k) {
+      Eigen::Matrix3d M = ne.A[k];
+      if (lm) M.diagonal() += lambda * ne.A[k].diagonal().cwiseMax(1e-6).cwiseMin(1e32);
+      ldlt[k].compute(M);
+      if (ldlt[k].info() != Eigen::Success)
+        return finish(Status::LinearSolverFailed, "LDLT of the normal equations failed", cost);
+      const Eigen::Vector3d d = ldlt[k].vectorD().cwiseAbs();
+      dmin = std::min(dmin, d.minCoeff());
+      dmax = std::max(dmax, d.maxCoeff());
+      dx.segment<3>(3 * static_cast<Eigen::Index>(k)) = ldlt[k].solve(-ne.g[k]);
+    }
+    if (!lm && !(dmin > 1e-12 * std::max(dmax, 1e-300)))
+      return finish(Status::LinearSolverFailed,
+                    "the Gauss-Newton normal equations are singular (rank-deficient Jacobian)", cost);
+    if (!dx.allFinite()) return finish(Status::LinearSolverFailed, "the normal equations gave a non-finite step", cost);
+    if (dx.norm() <= options.parameter_tolerance * (x.norm() + options.parameter_tolerance))
+      return finish(Status::StepTooSmall, "|dx| <= parameter_tolerance", cost);
+    double step = 1, new_cost = 0;
+    bool accepted = false;
+    for (int halving = 0; halving < (lm ? 1 : 20) && !accepted; ++halving, step *= 0.5) {
+      x_new = x + step * dx;
+      const bool ok = prob.evaluateBlocks(x_new, options.loss, trial, false);
+      ++s.cost_evaluations;
+      if (!ok || !trial.r.allFinite()) {
+        s.iterations = it;
+        return finish(Status::NonFiniteCost, "a residual is not finite at a trial step; x is the last finite iterate",
+                      cost);
+      }
+      new_cost = trial.cost;
+      accepted = new_cost < cost;
+    }
+    if (!accepted) {
+      if (!lm) return finish(Status::LineSearchFailed, "no Gauss-Newton step fraction decreased the cost", cost);
+      lambda *= nu;
+      nu *= 2;
+      if (!std::isfinite(lambda) || lambda > 1e32)
+        return finish(Status::StepTooSmall, "LM damping grew without bound: no decrease possible", cost);
+      continue;
+    }
+    if (lm) {
+      double predicted = 0;
+      for (size_t k = 0; k < K; ++k) {
+        const Eigen::Vector3d d = dx.segment<3>(3 * static_cast<Eigen::Index>(k));
+        predicted -= ne.g[k].dot(d) + 0.5 * d.dot(ne.A[k] * d);
+      }
+      const double rho = predicted > 0 ? (cost - new_cost) / predicted : 1;
+      const double t = 2 * rho - 1;
+      lambda *= std::max(1.0 / 3.0, 1 - t * t * t);
+      nu = 2;
+    }
+    const double old_cost = cost;
+    x_old = x;
+    x = x_new;
+    s.iterations = it + 1;
+    if (!evaluate(x, cost, false)) {
+      x = x_old;
+      s.final_cost = old_cost;
+      s.message += "; x is the last finite iterate";
+      return false;
+    }
+    if (options.callback && !options.callback(optim::IterationInfo{it + 1, cost, &x}))
+      return finish(Status::StoppedByCallback, "the callback asked to stop", cost);
+    if (std::abs(old_cost - cost) <= options.function_tolerance * old_cost)
+      return finish(Status::CostChangeTooSmall, "|d cost| <= function_tolerance * cost", cost);
+  }
+}
 
 }  // namespace detail
 
@@ -180,6 +347,8 @@ inline RegressionResult fitVirtualLinks(const Model<double>& model, const Pinhol
   prob.rows_per_obs = options.use_depth ? 3 : 2;
   prob.w = options.sigma.cwiseInverse();
   Data<double> data(model);
+  prob.world_T_parent.reserve(dataset.size());
+  prob.obs.reserve(dataset.size() * static_cast<size_t>(K));
   std::vector<int> count(static_cast<size_t>(K), 0);
   for (size_t t = 0; t < dataset.size(); ++t) {
     const KeypointSample& s = dataset[t];
@@ -216,10 +385,11 @@ inline RegressionResult fitVirtualLinks(const Model<double>& model, const Pinhol
   } else {
     x.setZero();
   }
-  // Start: every prediction in front of the camera, and every point determined.
-  Eigen::VectorXd r;
-  Eigen::MatrixXd J;
-  if (!prob.evaluate(x, r, &J)) {
+  // Start: every prediction in front of the camera, and every point determined
+  // (the rank check is on the unweighted JᵀJ blocks).
+  const bool trivial_loss = options.loss.kind == optim::RobustLoss::Kind::Trivial;
+  detail::RegressionProblem::Normal ne;
+  if (!prob.evaluateBlocks(x, optim::RobustLoss::trivial(), ne, true)) {
     int behind = 0;
     for (size_t i = 0; i < prob.obs.size(); ++i) {
       const auto& o = prob.obs[i];
@@ -231,17 +401,16 @@ inline RegressionResult fitVirtualLinks(const Model<double>& model, const Pinhol
                    behind == static_cast<int>(prob.obs.size()) ? " (all of them: is the camera looking at the robot?)"
                                                                : "; give an initial_phi in front of the camera");
   }
-  {
-    const Eigen::MatrixXd A = J.transpose() * J;
-    for (int k = 0; k < K; ++k) {
-      Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> es(A.block<3, 3>(3 * k, 3 * k));
-      const Eigen::Vector3d ev = es.eigenvalues();
-      KINEGRAD_CHECK(ev[0] > options.rank_tolerance * ev[2] && ev[2] > 0, ValueError, fn, ": keypoint ", k,
-                     " is not determined by the data (information eigenvalues ", ev.transpose(),
-                     "): rank-deficient; add samples with different orientations of the parent link",
-                     options.use_depth ? "" : " or use depth");
-    }
+  for (int k = 0; k < K; ++k) {
+    Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> es(ne.A[static_cast<size_t>(k)], Eigen::EigenvaluesOnly);
+    const Eigen::Vector3d ev = es.eigenvalues();
+    KINEGRAD_CHECK(ev[0] > options.rank_tolerance * ev[2] && ev[2] > 0, ValueError, fn, ": keypoint ", k,
+                   " is not determined by the data (information eigenvalues ", ev.transpose(),
+                   "): rank-deficient; add samples with different orientations of the parent link",
+                   options.use_depth ? "" : " or use depth");
   }
+  // From here on ne is loss-weighted; `ne_at_x` says whether it is the evaluation at x.
+  bool ne_at_x = trivial_loss || prob.evaluateBlocks(x, options.loss, ne, true);
 
   RegressionResult res;
   auto record = [&](const Eigen::VectorXd& at) {
@@ -253,13 +422,14 @@ inline RegressionResult fitVirtualLinks(const Model<double>& model, const Pinhol
     return prob.evaluate(at, rr, JJ);
   };
   // ½ Σ ρ(|W r|²) and its gradient Σ ρ' Jᵀ r, for the first-order methods.
+  detail::RegressionProblem::Normal ne_cost;
   auto cost = [&](const Eigen::VectorXd& at, Eigen::VectorXd* g) {
-    Eigen::VectorXd rr;
-    Eigen::MatrixXd JJ;
-    if (!prob.evaluate(at, rr, g ? &JJ : nullptr)) return std::numeric_limits<double>::quiet_NaN();
-    const double c = optim::detail::robustCost(options.loss, prob.rows_per_obs, rr, g ? &JJ : nullptr, true);
-    if (g) *g = JJ.transpose() * rr;
-    return c;
+    if (!prob.evaluateBlocks(at, options.loss, ne_cost, g != nullptr)) return std::numeric_limits<double>::quiet_NaN();
+    if (g) {
+      g->resize(3 * K);
+      for (int k = 0; k < K; ++k) g->segment<3>(3 * k) = ne_cost.g[static_cast<size_t>(k)];
+    }
+    return ne_cost.cost;
   };
   optim::IterationCallback user_cb;
   switch (options.method) {
@@ -275,19 +445,23 @@ inline RegressionResult fitVirtualLinks(const Model<double>& model, const Pinhol
         record(*info.x);
         return user_cb ? user_cb(info) : true;
       };
-      res.summary = optim::solveLeastSquares(residuals, x, o).summary;
+      if (options.block_normal_equations) {
+        KINEGRAD_CHECK(o.initial_lambda >= 0, ValueError, "solveLeastSquares: initial_lambda must be >= 0, got ",
+                       o.initial_lambda);
+        o.loss.validate();
+        ne_at_x = detail::solveBlockLeastSquares(prob, x, o, ne, ne_at_x, res.summary);
+      } else {
+        res.summary = optim::solveLeastSquares(residuals, x, o).summary;
+        ne_at_x = false;
+      }
       break;
     }
     case RegressionMethod::GradientDescent: {
       optim::GradientDescentOptions o = options.gradient_descent;
       if (o.step_size <= 0) {
-        Eigen::VectorXd rw = r;
-        Eigen::MatrixXd Jw = J;
-        optim::detail::robustCost(options.loss, prob.rows_per_obs, rw, &Jw, true);
-        const Eigen::MatrixXd A = Jw.transpose() * Jw;
         double lmax = 0;
         for (int k = 0; k < K; ++k)
-          lmax = std::max(lmax, Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d>(A.block<3, 3>(3 * k, 3 * k),
+          lmax = std::max(lmax, Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d>(ne.A[static_cast<size_t>(k)],
                                                                                Eigen::EigenvaluesOnly)
                                     .eigenvalues()[2]);
         o.step_size = 1.0 / lmax;
@@ -298,6 +472,7 @@ inline RegressionResult fitVirtualLinks(const Model<double>& model, const Pinhol
         return user_cb ? user_cb(info) : true;
       };
       res.summary = optim::gradientDescent(cost, x, o);
+      ne_at_x = false;
       break;
     }
     case RegressionMethod::Adam: {
@@ -308,6 +483,7 @@ inline RegressionResult fitVirtualLinks(const Model<double>& model, const Pinhol
         return user_cb ? user_cb(info) : true;
       };
       res.summary = optim::adam(cost, x, o);
+      ne_at_x = false;
       break;
     }
   }
@@ -317,15 +493,13 @@ inline RegressionResult fitVirtualLinks(const Model<double>& model, const Pinhol
   res.links.phi = Eigen::Map<const Eigen::Matrix3Xd>(x.data(), 3, K);
   res.num_residuals = prob.numResiduals();
   const int n = 3 * K;
-  if (prob.evaluate(x, r, &J)) {
-    Eigen::VectorXd rw = r;
-    Eigen::MatrixXd Jw = J;
-    const double c = optim::detail::robustCost(options.loss, prob.rows_per_obs, rw, &Jw, true);
-    const Eigen::MatrixXd A = Jw.transpose() * Jw;
+  if (ne_at_x || prob.evaluateBlocks(x, options.loss, ne, true)) {
+    const Eigen::VectorXd& r = ne.r;
+    const double c = ne.cost;
     // A is block diagonal (φ_k only moves keypoint k): invert 3×3 blocks.
     res.covariance = Eigen::MatrixXd::Zero(n, n);
     for (int k = 0; k < K; ++k) {
-      Eigen::LDLT<Eigen::Matrix3d> ldlt(A.block<3, 3>(3 * k, 3 * k));
+      Eigen::LDLT<Eigen::Matrix3d> ldlt(ne.A[static_cast<size_t>(k)]);
       res.covariance.block<3, 3>(3 * k, 3 * k) =
           ldlt.info() == Eigen::Success ? Eigen::Matrix3d(ldlt.solve(Eigen::Matrix3d::Identity()))
                                         : Eigen::Matrix3d::Constant(std::numeric_limits<double>::infinity());
@@ -334,6 +508,7 @@ inline RegressionResult fitVirtualLinks(const Model<double>& model, const Pinhol
     res.reduced_chi_square = dof > 0 ? 2 * c / dof : std::numeric_limits<double>::quiet_NaN();
     res.scaled_covariance = res.covariance * res.reduced_chi_square;
     res.links.covariance = res.covariance;
+    res.observations.reserve(prob.obs.size());
     double sq_px = 0;
     std::vector<bool> flagged(dataset.size(), false);
     for (size_t i = 0; i < prob.obs.size(); ++i) {
@@ -351,6 +526,7 @@ inline RegressionResult fitVirtualLinks(const Model<double>& model, const Pinhol
     }
     // Robust scale: median |W r| relative to the median of a chi distribution with 2 or 3 dof.
     std::vector<double> norms;
+    norms.reserve(res.observations.size());
     for (const auto& orr : res.observations) norms.push_back(orr.normalised);
     double scale = 1;
     if (!norms.empty()) {
