@@ -408,7 +408,7 @@ int main(int argc, char** argv) {
     schema::RegressionResult fit_re = schema::fitVirtualLinks(sc_re.robot, ds_re.camera(), obs_re.data, ro);
     const double t_re_fit = secondsSince(t0);
     fit_re.links.names = fit.links.names;
-    std::printf("\n   re-grasp: flangeGrasp(offset 0.05 m, roll 0.6, pitch 0.35); recollected %d x %d = %zu frames "
+    std::printf("\n4b. re-grasp: flangeGrasp(offset 0.05 m, roll 0.6, pitch 0.35); recollected %d x %d = %zu frames "
                 "in %.2f s (%zu bad, %d missed detections)\n",
                 ds_re.numSequences(), re_opt.frames_per_sequence, ds_re.samples.size(), t_re_collect,
                 obs_re.corrupted.size(), obs_re.missed);
