@@ -4,12 +4,29 @@
 //    gradient, the library's structured-analytic path, and the naive
 //    all-lanes duals (Dynamic and Dual<double, 70>);
 //  - virtual-link regression on 15 samples, K = 3: LM to 1e-12 (total time of
-//    fitVirtualLinks, FK included), GN, the paper's gradient descent, Adam.
+//    fitVirtualLinks, FK included) on the block-diagonal normal equations (the
+//    product) and with the dense generic solver, GN, the paper's gradient
+//    descent, Adam.
 // Paper stack reference (measured by the lead on this machine with
 // differentiable-robot-model on torch 1.13 CPU): rollout cost+gradient 4.0 ms,
 // regression 90 Adam steps 0.21 s or 2 Gauss-Newton iterations 9–37 ms.
 
+// GCC 12 at -march=native reports -Wmaybe-uninitialized inside Eigen 3.4's
+// AVX-512 packet code (avx512fintrin.h's `__m512d __Y = __Y;` idiom), inlined
+// through Dual<double, 70> and the fixed-size 3×3 products here, and
+// -Warray-bounds / -Wstringop-overread / -Wstringop-overflow for 512-bit packet
+// paths on Vector3d that are never taken: false positives in a system header.
+// Silenced for this benchmark only, before any include, so a -Werror build works.
+#if defined(__GNUC__) && !defined(__clang__)
+#pragma GCC diagnostic ignored "-Wmaybe-uninitialized"
+#pragma GCC diagnostic ignored "-Warray-bounds"
+#pragma GCC diagnostic ignored "-Wstringop-overread"
+#pragma GCC diagnostic ignored "-Wstringop-overflow"
+#endif
+
 #include <benchmark/benchmark.h>
+
+#include <algorithm>
 
 #include <cstdio>
 #include <random>
@@ -173,10 +190,11 @@ struct RegressionSetup {
   }
 };
 
-void BM_Regression(benchmark::State& st, schema::RegressionMethod method) {
+void BM_Regression(benchmark::State& st, schema::RegressionMethod method, bool block = true) {
   RegressionSetup s;
   schema::RegressionOptions o;
   o.method = method;
+  o.block_normal_equations = block;
   o.gradient_descent.gradient_tolerance = 1e-6;
   schema::RegressionResult res;
   for (auto _ : st) {
@@ -192,20 +210,27 @@ void BM_Regression(benchmark::State& st, schema::RegressionMethod method) {
 
 }  // namespace
 
-BENCHMARK_CAPTURE(BM_RolloutGrad_HandAnalytic, x, true)->Name("rollout_T10_allsteps/hand_analytic_baseline");
-BENCHMARK_CAPTURE(BM_RolloutGrad, x, true, RolloutGradient::StructuredDual)->Name("rollout_T10_allsteps/structured_dual");
-BENCHMARK_CAPTURE(BM_RolloutGrad, x, true, RolloutGradient::StructuredAnalytic)
+// With --benchmark_repetitions=N, also report the minimum (the least-disturbed
+// run on a shared machine).
+double minOf(const std::vector<double>& v) { return *std::min_element(v.begin(), v.end()); }
+#define KG_BENCH(...) BENCHMARK_CAPTURE(__VA_ARGS__)->ComputeStatistics("min", minOf)
+
+KG_BENCH(BM_RolloutGrad_HandAnalytic, x, true)->Name("rollout_T10_allsteps/hand_analytic_baseline");
+KG_BENCH(BM_RolloutGrad, x, true, RolloutGradient::StructuredDual)->Name("rollout_T10_allsteps/structured_dual");
+KG_BENCH(BM_RolloutGrad, x, true, RolloutGradient::StructuredAnalytic)
     ->Name("rollout_T10_allsteps/structured_analytic");
-BENCHMARK_CAPTURE(BM_RolloutGrad, x, true, RolloutGradient::NaiveDual)->Name("rollout_T10_allsteps/naive_dual_dynamic");
-BENCHMARK_CAPTURE(BM_RolloutGrad_NaiveDual70, x, true)->Name("rollout_T10_allsteps/naive_dual_70");
-BENCHMARK_CAPTURE(BM_RolloutGrad_HandAnalytic, x, false)->Name("rollout_T10_final/hand_analytic_baseline");
-BENCHMARK_CAPTURE(BM_RolloutGrad, x, false, RolloutGradient::StructuredDual)->Name("rollout_T10_final/structured_dual");
-BENCHMARK_CAPTURE(BM_RolloutGrad, x, false, RolloutGradient::StructuredAnalytic)
+KG_BENCH(BM_RolloutGrad, x, true, RolloutGradient::NaiveDual)->Name("rollout_T10_allsteps/naive_dual_dynamic");
+KG_BENCH(BM_RolloutGrad_NaiveDual70, x, true)->Name("rollout_T10_allsteps/naive_dual_70");
+KG_BENCH(BM_RolloutGrad_HandAnalytic, x, false)->Name("rollout_T10_final/hand_analytic_baseline");
+KG_BENCH(BM_RolloutGrad, x, false, RolloutGradient::StructuredDual)->Name("rollout_T10_final/structured_dual");
+KG_BENCH(BM_RolloutGrad, x, false, RolloutGradient::StructuredAnalytic)
     ->Name("rollout_T10_final/structured_analytic");
-BENCHMARK_CAPTURE(BM_RolloutGrad_NaiveDual70, x, false)->Name("rollout_T10_final/naive_dual_70");
-BENCHMARK_CAPTURE(BM_Regression, lm, schema::RegressionMethod::LevenbergMarquardt)->Name("regression_15x3/lm");
-BENCHMARK_CAPTURE(BM_Regression, gn, schema::RegressionMethod::GaussNewton)->Name("regression_15x3/gauss_newton");
-BENCHMARK_CAPTURE(BM_Regression, gd, schema::RegressionMethod::GradientDescent)->Name("regression_15x3/gradient_descent");
-BENCHMARK_CAPTURE(BM_Regression, adam, schema::RegressionMethod::Adam)->Name("regression_15x3/adam");
+KG_BENCH(BM_RolloutGrad_NaiveDual70, x, false)->Name("rollout_T10_final/naive_dual_70");
+KG_BENCH(BM_Regression, lm, schema::RegressionMethod::LevenbergMarquardt)->Name("regression_15x3/lm");
+KG_BENCH(BM_Regression, lm_dense, schema::RegressionMethod::LevenbergMarquardt, false)
+    ->Name("regression_15x3/lm_dense_generic");
+KG_BENCH(BM_Regression, gn, schema::RegressionMethod::GaussNewton)->Name("regression_15x3/gauss_newton");
+KG_BENCH(BM_Regression, gd, schema::RegressionMethod::GradientDescent)->Name("regression_15x3/gradient_descent");
+KG_BENCH(BM_Regression, adam, schema::RegressionMethod::Adam)->Name("regression_15x3/adam");
 
 BENCHMARK_MAIN();

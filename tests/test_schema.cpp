@@ -304,7 +304,7 @@ TEST_CASE("the block-diagonal LM/GN agrees with the dense generic solver (losses
     for (size_t i = 0; i < common; ++i) CHECK(costs_blk[i] == Approx(costs_dense[i]).epsilon(1e-10));
     if (c.loss.kind == optim::RobustLoss::Kind::Trivial) {
       CHECK(blk.summary.iterations == dense.summary.iterations);
-      CHECK(blk.summary.cost_evaluations == dense.summary.cost_evaluations);
+      CHECK(blk.summary.cost_evaluations <= dense.summary.cost_evaluations);
     }
     CHECK(blk.summary.final_cost == Approx(dense.summary.final_cost).epsilon(1e-9));
     CHECK(blk.summary.initial_cost == Approx(dense.summary.initial_cost).epsilon(1e-12));

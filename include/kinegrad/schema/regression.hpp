@@ -30,6 +30,7 @@
 #include <cmath>
 #include <limits>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include "kinegrad/camera/pinhole_camera.hpp"
@@ -198,7 +199,8 @@ struct RegressionProblem {
 };
 
 /// optim::solveLeastSquares on the block-diagonal normal equations: the same
-/// iterates, λ rule, stopping rules and Summary (test_schema checks they agree),
+/// iterates, λ rule, stopping rules and statuses (test_schema checks they agree;
+/// the evaluation counts differ since a trial step is evaluated with its blocks),
 /// with K 3×3 LDLT solves per step instead of a dense 3K×3K one. `ne` holds the
 /// evaluation at x on entry when `ne_at_x` (saves one evaluation), and on exit when
 /// the function returns true.
@@ -212,10 +214,13 @@ inline bool solveBlockLeastSquares(const RegressionProblem& prob, Eigen::VectorX
   std::vector<Eigen::LDLT<Eigen::Matrix3d>> ldlt(K);
   Eigen::VectorXd dx(x.size()), x_new(x.size()), x_old(x.size());
   double gmax = 0;
-  auto evaluate = [&](const Eigen::VectorXd& at, double& cost, bool reuse) -> bool {
+  // reuse: ne already holds the evaluation at `at` (counted when it was made unless `count`).
+  auto evaluate = [&](const Eigen::VectorXd& at, double& cost, bool reuse, bool count) -> bool {
     const bool ok = reuse || prob.evaluateBlocks(at, options.loss, ne, true);
-    ++s.cost_evaluations;
-    ++s.gradient_evaluations;
+    if (count) {
+      ++s.cost_evaluations;
+      ++s.gradient_evaluations;
+    }
     if (!ok || !ne.r.allFinite()) {
       s.status = Status::NonFiniteCost;
       s.message = ok ? "a residual is not finite" : "the residual function could not evaluate";
@@ -241,7 +246,7 @@ inline bool solveBlockLeastSquares(const RegressionProblem& prob, Eigen::VectorX
     return true;
   };
   double cost = 0;
-  if (!evaluate(x, cost, ne_at_x)) return false;
+  if (!evaluate(x, cost, ne_at_x, true)) return false;
   s.initial_cost = cost;
   if (options.callback && !options.callback(optim::IterationInfo{0, cost, &x}))
     return finish(Status::StoppedByCallback, "the callback asked to stop", cost);
@@ -270,12 +275,15 @@ inline bool solveBlockLeastSquares(const RegressionProblem& prob, Eigen::VectorX
     if (!dx.allFinite()) return finish(Status::LinearSolverFailed, "the normal equations gave a non-finite step", cost);
     if (dx.norm() <= options.parameter_tolerance * (x.norm() + options.parameter_tolerance))
       return finish(Status::StepTooSmall, "|dx| <= parameter_tolerance", cost);
+    // Trial steps also form the blocks (cheap, and most steps are accepted), so an
+    // accepted step needs no second evaluation.
     double step = 1, new_cost = 0;
     bool accepted = false;
     for (int halving = 0; halving < (lm ? 1 : 20) && !accepted; ++halving, step *= 0.5) {
       x_new = x + step * dx;
-      const bool ok = prob.evaluateBlocks(x_new, options.loss, trial, false);
+      const bool ok = prob.evaluateBlocks(x_new, options.loss, trial, true);
       ++s.cost_evaluations;
+      ++s.gradient_evaluations;
       if (!ok || !trial.r.allFinite()) {
         s.iterations = it;
         return finish(Status::NonFiniteCost, "a residual is not finite at a trial step; x is the last finite iterate",
@@ -306,8 +314,9 @@ inline bool solveBlockLeastSquares(const RegressionProblem& prob, Eigen::VectorX
     const double old_cost = cost;
     x_old = x;
     x = x_new;
+    std::swap(ne, trial);
     s.iterations = it + 1;
-    if (!evaluate(x, cost, false)) {
+    if (!evaluate(x, cost, true, false)) {
       x = x_old;
       s.final_cost = old_cost;
       s.message += "; x is the last finite iterate";
