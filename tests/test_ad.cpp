@@ -618,7 +618,7 @@ TEST_CASE("dual vectors: norm, normalized, dot, cross", "[ad][eigen]") {
   const auto f = [](const auto& q) {
     using S = typename std::decay_t<decltype(q)>::Scalar;
     const Eigen::Matrix<S, 3, 1> a = q.template head<3>(), b = q.template tail<3>();
-    Eigen::Matrix<S, 9, 1> out;
+    Eigen::Matrix<S, 8, 1> out;  // 8 outputs: a 9th row was left unset
     out << a.norm(), a.normalized(), a.dot(b), a.cross(b).stableNorm(), a.squaredNorm(), b.normalized()(2);
     return out;
   };

@@ -10,7 +10,9 @@
 // SIMD width (N = 7 doubles are stored as 8, N = 3 as 4; see
 // detail::paddedLaneCount) and held as one GCC/Clang vector-extension value
 // (detail::LaneStore), so each lane kernel is whole-register code at -O2 as
-// well as at -march=native; every scalar operation is force-inlined. Nested
+// well as at -march=native; every scalar operation is force-inlined. The
+// lanes are declared before the value (see Dual::v) and seeds are loaded, not
+// poked lane by lane, so no lane load waits on a failed store forwarding. Nested
 // duals and other sizes use plain arrays with loops. Padding lanes are never read
 // back: they may hold any value (including NaN after a singular operation)
 // without affecting the N real lanes. Dynamic N stores the lanes in an
@@ -37,8 +39,10 @@
 //    value or any lane NaN / infinite.
 
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <cstddef>
+#include <cstring>
 #include <limits>
 #include <ostream>
 #include <type_traits>
@@ -163,6 +167,9 @@ struct LaneStore<T, Storage, ChunkBytes, false> {
   KINEGRAD_AD_INLINE void zero() {
     for (int i = 0; i < Storage; ++i) lane[i] = T(0);
   }
+  KINEGRAD_AD_INLINE void unit(int k) {
+    for (int i = 0; i < Storage; ++i) lane[i] = T(i == k ? 1 : 0);
+  }
   static KINEGRAD_AD_INLINE void scale(LaneStore& r, const LaneStore& x, const T& c) {
     for (int i = 0; i < Storage; ++i) r.lane[i] = c * x.lane[i];
   }
@@ -193,6 +200,20 @@ struct LaneStore<T, Storage, ChunkBytes, true> {
   KINEGRAD_AD_INLINE const T* data() const { return reinterpret_cast<const T*>(chunk); }
   KINEGRAD_AD_INLINE void zero() {
     for (int k = 0; k < kChunks; ++k) chunk[k] = Chunk{};
+  }
+  // Lane `lane` one, all others zero: one load of a window onto the constant
+  // {0, ..., 0, 1, 0, ..., 0}. Writing the one through data() and reading the
+  // lanes back as a vector stalls on store-to-load forwarding (measured: ~9% of
+  // a 7-lane Jacobian at -O2); element-wise vector constructors and vector
+  // compares are assembled through memory at -O2 and stall the same way.
+  static constexpr std::array<T, 2 * Storage - 1> unitWindow() {
+    std::array<T, 2 * Storage - 1> w{};
+    w[Storage - 1] = T(1);
+    return w;
+  }
+  static constexpr std::array<T, 2 * Storage - 1> kUnitWindow = unitWindow();
+  KINEGRAD_AD_INLINE void unit(int lane) {
+    std::memcpy(static_cast<void*>(chunk), kUnitWindow.data() + (Storage - 1 - lane), sizeof(chunk));
   }
   // Explicit broadcast: lets GCC build the splat in registers at -O2.
   // (Through an out-parameter: vectors passed by value trip -Wpsabi.)
@@ -266,6 +287,8 @@ class DualLanes<T, N, false> {
   T* data() { return store_.data(); }
   const T* data() const { return store_.data(); }
   void setZero() { store_.zero(); }
+  /// Lane `lane` one, all others (padding included) zero.
+  KINEGRAD_AD_INLINE void setUnit(int lane) { store_.unit(lane); }
   void resize(int n) {
     KINEGRAD_CHECK(n == N, SizeError, "Dual::v.resize: expected ", N, " lanes, got ", n);
   }
@@ -391,25 +414,30 @@ struct Dual {
   using Lanes = DualLanes<T, N>;
   static constexpr int kLanes = N;                              ///< N (may be Eigen::Dynamic)
 
-  T a;      ///< value
+  // The lanes come first: a copy of a Dual is then split by the compiler into
+  // whole lane vectors plus the value, so later vector loads of the lanes are
+  // forwarded from the copy's stores. With the value first, a 72-byte copy was
+  // moved as bytes [0, 64) + [64, 72) and every lane load straddled the two
+  // stores (store-to-load forwarding failure; measured at -O3 and at -O2).
   Lanes v;  ///< derivatives (N lanes)
+  T a;      ///< value
 
   /// Zero value, zero derivatives.
-  KINEGRAD_AD_INLINE Dual() : a(0), v() {}
+  KINEGRAD_AD_INLINE Dual() : v(), a(0) {}
   /// A constant: value `value`, zero derivatives. Implicit, so plain scalars
   /// mix with duals and Eigen's Scalar(0), Scalar(1) work.
-  KINEGRAD_AD_INLINE Dual(const T& value) : a(value), v() {}  // NOLINT: implicit on purpose
+  KINEGRAD_AD_INLINE Dual(const T& value) : v(), a(value) {}  // NOLINT: implicit on purpose
   /// An independent variable: value `value`, derivative 1 in lane `lane`
   /// (fixed N only; Dynamic needs the lane count, see the 3-argument form).
-  KINEGRAD_AD_INLINE Dual(const T& value, int lane) : a(value), v() {
+  KINEGRAD_AD_INLINE Dual(const T& value, int lane) : v(detail::UninitializedTag{}), a(value) {
     static_assert(N != Eigen::Dynamic,
                   "Dual<T, Eigen::Dynamic>(value, lane) needs the lane count: Dual(value, lane, lanes)");
     KINEGRAD_ASSERT(lane >= 0 && lane < N, "Dual(value, lane): lane out of range");
-    v[lane] = T(1);
+    v.setUnit(lane);
   }
   /// An independent variable with `lanes` derivative lanes, 1 in lane `lane`.
   /// For fixed N, `lanes` must equal N.
-  Dual(const T& value, int lane, int lanes) : a(value), v() {
+  Dual(const T& value, int lane, int lanes) : v(), a(value) {
     KINEGRAD_CHECK(lanes >= 0 && (N == Eigen::Dynamic || lanes == N), SizeError,
                    "Dual(value, lane, lanes): lanes: expected ", N == Eigen::Dynamic ? lanes : N,
                    ", got ", lanes);
@@ -419,15 +447,15 @@ struct Dual {
     v[lane] = T(1);
   }
   /// Value and derivative lanes.
-  KINEGRAD_AD_INLINE Dual(const T& value, const Lanes& lanes) : a(value), v(lanes) {}
+  KINEGRAD_AD_INLINE Dual(const T& value, const Lanes& lanes) : v(lanes), a(value) {}
   template <typename Derived>
-  Dual(const T& value, const Eigen::MatrixBase<Derived>& lanes) : a(value), v(lanes) {}
+  Dual(const T& value, const Eigen::MatrixBase<Derived>& lanes) : v(lanes), a(value) {}
   /// Constant from a plain number for nested duals (e.g. 2.0 or 0 into
   /// Dual<Dual<double, 3>, 3>), which would otherwise need two conversions.
   template <typename R, typename = std::enable_if_t<std::is_arithmetic<R>::value && detail::IsDual<T>::value>>
-  KINEGRAD_AD_INLINE Dual(const R& value) : a(Real(value)), v() {}  // NOLINT: implicit on purpose
+  KINEGRAD_AD_INLINE Dual(const R& value) : v(), a(Real(value)) {}  // NOLINT: implicit on purpose
   /// Internal: value set, lanes to be written by the caller.
-  KINEGRAD_AD_INLINE Dual(detail::UninitializedTag tag) : a(), v(tag) {}
+  KINEGRAD_AD_INLINE Dual(detail::UninitializedTag tag) : v(tag), a() {}
 
   KINEGRAD_AD_INLINE Dual& operator+=(const Dual& y) {
     a += y.a;
