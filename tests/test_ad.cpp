@@ -640,7 +640,7 @@ TEST_CASE("dual rotations: Quaternion and AngleAxis", "[ad][eigen]") {
       const Eigen::Matrix<S, 3, 1> point = q.template segment<3>(7);
       const Eigen::AngleAxis<S> back(qa);                     // from a quaternion
       const Eigen::AngleAxis<S> fromR(qc.toRotationMatrix());  // from a rotation matrix
-      Eigen::Matrix<S, 16, 1> out;
+      Eigen::Matrix<S, 14, 1> out;
       out << qc * point, qc.coeffs(), back.angle(), back.axis(), fromR.angle(),
           Eigen::Quaternion<S>(qc.toRotationMatrix()).angularDistance(qb) - S(0) * fromR.axis()(0),
           qa.slerp(S(0.3), qb).w();
