@@ -1,12 +1,17 @@
 #!/usr/bin/env bash
 # Installs the Debian packages kinegrad needs, when missing (apt-get as root, sudo otherwise).
-# Usage: scripts/install_deps.sh [--bench]
+# Usage: scripts/install_deps.sh [--bench] [--experiments]
+#   --experiments  gnuplot-nox, which examples/keypoint_experiments' summarise step drives for its PNG plots
 set -euo pipefail
 pkgs=(g++ cmake make libeigen3-dev liburdfdom-dev catch2 nlohmann-json3-dev libstb-dev
       liborocos-kdl-dev libkdl-parser-dev)
-if [[ "${1:-}" == "--bench" ]]; then
-  pkgs+=(libbenchmark-dev libceres-dev)
-fi
+for arg in "$@"; do
+  case "$arg" in
+    --bench) pkgs+=(libbenchmark-dev libceres-dev) ;;
+    --experiments) pkgs+=(gnuplot-nox) ;;
+    *) echo "usage: scripts/install_deps.sh [--bench] [--experiments]" >&2; exit 2 ;;
+  esac
+done
 missing=()
 for p in "${pkgs[@]}"; do
   if ! dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed"; then

@@ -31,6 +31,10 @@
 #include "cmd_render.hpp"
 #define KINEGRAD_CLI_HAVE_RENDER 1
 #endif
+#if __has_include("cmd_keypoints.hpp")
+#include "cmd_keypoints.hpp"
+#define KINEGRAD_CLI_HAVE_KEYPOINTS 1
+#endif
 
 namespace {
 
@@ -50,6 +54,10 @@ const char* kMainHelp =
     "  jacobian ROBOT.urdf --frame LINK --q v1,...    6xn Jacobian of a link frame (JSON)\n"
 #if defined(KINEGRAD_CLI_HAVE_RENDER)
     "  render ...                                     render a synthetic scene (see kinegrad render --help)\n"
+#endif
+#if defined(KINEGRAD_CLI_HAVE_KEYPOINTS)
+    "  train-keypoints DATASET_DIR --out DET.kgw ...  train the keypoint detector (see --help)\n"
+    "  keypoints DET.kgw RGB.png DEPTH.png [--json]   detect keypoints in one RGB-D frame\n"
 #endif
     "\n"
     "q lists the independent joints in configuration order (the order of `kinegrad info --json`).\n"
@@ -348,6 +356,10 @@ int main(int argc, char** argv) {
     if (command == "jacobian") return cmdJacobian(argc, argv);
 #if defined(KINEGRAD_CLI_HAVE_RENDER)
     if (command == "render") return kinegrad_cmd_render(argc - 1, argv + 1);
+#endif
+#if defined(KINEGRAD_CLI_HAVE_KEYPOINTS)
+    if (command == "train-keypoints") return kinegrad_cmd_train_keypoints(argc - 1, argv + 1);
+    if (command == "keypoints") return kinegrad_cmd_keypoints(argc - 1, argv + 1);
 #endif
     throw UsageError("unknown command '" + command + "' (try kinegrad --help)");
   } catch (const UsageError& e) {

@@ -14,8 +14,8 @@
 //
 // Pixel convention (as PinholeCamera): pixel (0, 0) is centred at (u, v) = (0, 0)
 // and covers [-0.5, 0.5)²; u grows to the right, v down. The network's [-1, 1]
-// grid maps the image's outer pixel edges to ±1: u = (x + 1) W / 2 − 0.5,
-// v = (1 − y) H / 2 − 0.5.
+// grid (nn/keypoint_ops.hpp) puts ±1 at the centres of the outer pixels (align
+// corners): u = (x + 1)(W − 1) / 2, v = (1 − y)(H − 1) / 2.
 //
 // Depth of a keypoint: the median of the valid depths (finite, > 0 and closer
 // than the far plane less kBackgroundMargin) in the (2r+1)² window around the
@@ -37,7 +37,13 @@
 // docs/nn_weights.md); KeypointDetector::load validates all of it before use.
 
 #include <Eigen/Core>
+#include <Eigen/SVD>
+#include <algorithm>
+#include <chrono>
+#include <cmath>
 #include <cstdint>
+#include <cstdio>
+#include <cstring>
 #include <functional>
 #include <limits>
 #include <memory>
@@ -47,7 +53,14 @@
 #include "kinegrad/camera/pinhole_camera.hpp"
 #include "kinegrad/errors.hpp"
 #include "kinegrad/kinematics/model.hpp"
+#include "kinegrad/kinematics/data.hpp"
+#include "kinegrad/kinematics/forward_kinematics.hpp"
+#include "kinegrad/nn/adam.hpp"
+#include "kinegrad/nn/losses.hpp"
+#include "kinegrad/nn/parallel.hpp"
+#include "kinegrad/nn/weights_file.hpp"
 #include "kinegrad/optim/solver_types.hpp"
+#include "kinegrad/perception/detector_network.hpp"
 #include "kinegrad/scene/data_collection.hpp"  // Dataset, Sample (data types; moving to data/)
 #include "kinegrad/scene/image.hpp"
 
@@ -71,7 +84,7 @@ struct DetectorOptions {
   bool use_depth = true;         ///< RGB-D input (4 channels); false: RGB only
   int initial_filters = 8;       ///< F: encoder channels at full resolution (doubling per level)
   int feature_map_size = 16;     ///< heat-map side; image_size / feature_map_size a power of 2
-  int layers_per_scale = 1;      ///< extra 3×3 convolutions per scale
+  int layers_per_scale = 0;      ///< extra 3×3 convolutions per scale (0: the fast default, see docs/experiments.md)
   double keypoint_sigma = 1.5;   ///< decoder Gaussian-map width (feature-map pixels)
   bool kinematic_branch = false; ///< has the o_kin input (trained multimodal)
   FusionVariant fusion = FusionVariant::FeatureAdd;
@@ -106,11 +119,6 @@ struct EndEffectorPixel {
 /// Throws ValueError when q has the wrong size or is not finite, or the end-effector is behind the camera.
 inline EndEffectorPixel endEffectorPixel(const Model<double>& robot, int ee_link, const PinholeCamera& camera,
                                   const Eigen::VectorXd& q);
-
-namespace detail {
-template <class T>
-class DetectorNetwork;
-}
 
 /// A trained keypoint encoder and everything inference needs. Movable, not copyable;
 /// detect() is not thread-safe (it reuses the network's buffers).
@@ -168,11 +176,11 @@ struct TrainDetectorOptions {
   DetectorOptions network;            ///< architecture and normalisation (kinematic_branch is set from `multimodal`)
   bool multimodal = false;            ///< o_kin + L_kin (needs the robot); false: the vision-only baseline
   double proprio_share = 1.0;         ///< fraction of training samples carrying joint angles (multimodal only)
-  int steps = 1500;                   ///< Adam steps
+  int steps = 800;                    ///< Adam steps
   int batch_size = 8;                 ///< (reference, target) pairs per step
-  double learning_rate = 2e-3;        ///< Adam step size (cosine-decayed to 10 % over the run)
+  double learning_rate = 3e-3;        ///< Adam step size (cosine-decayed to 10 % over the run)
   double clip_norm = 1.0;             ///< per-tensor gradient-norm clip (0: off)
-  double sparsity_weight = 0.02;      ///< λ_spa: heat-map L1 sparsity
+  double sparsity_weight = 0.002;     ///< λ_spa: heat-map L1 sparsity (per-image sum, batch mean)
   double separation_weight = 0.5;     ///< λ_sep: temporal separation
   double separation_sigma = 0.1;      ///< its length scale (grid units)
   double kinematic_weight = 0.5;      ///< λ_kin
@@ -200,6 +208,644 @@ struct TrainDetectorResult {
 /// an empty data set, missing images, mismatched sizes, or bad options.
 inline TrainDetectorResult trainDetector(const scene::Dataset& dataset, const TrainDetectorOptions& options,
                                   const Model<double>* robot = nullptr);
+
+// ---------------------------------------------------------------------------
+// Implementation
+
+constexpr double kPiDetector = 3.14159265358979323846;  // (kinegrad::kPi after the port.hpp merge)
+
+inline void DetectorOptions::validate() const {
+  KINEGRAD_CHECK(image_size >= 4 && image_size <= 4096, ValueError, "DetectorOptions: image_size must be in 4..4096, got ",
+                 image_size);
+  KINEGRAD_CHECK(num_keypoints >= 1 && num_keypoints <= 64, ValueError,
+                 "DetectorOptions: num_keypoints must be in 1..64, got ", num_keypoints);
+  KINEGRAD_CHECK(initial_filters >= 1 && initial_filters <= 256, ValueError,
+                 "DetectorOptions: initial_filters must be in 1..256, got ", initial_filters);
+  KINEGRAD_CHECK(layers_per_scale >= 0 && layers_per_scale <= 8, ValueError,
+                 "DetectorOptions: layers_per_scale must be in 0..8, got ", layers_per_scale);
+  int fm = feature_map_size;
+  while (fm > 0 && fm < image_size) fm *= 2;
+  KINEGRAD_CHECK(feature_map_size >= 2 && fm == image_size, ValueError,
+                 "DetectorOptions: image_size / feature_map_size must be a power of two, got ", image_size, " / ",
+                 feature_map_size);
+  KINEGRAD_CHECK(std::isfinite(keypoint_sigma) && keypoint_sigma > 0 && std::isfinite(kinematic_sigma) &&
+                     kinematic_sigma > 0,
+                 ValueError, "DetectorOptions: keypoint_sigma and kinematic_sigma must be positive, got ",
+                 keypoint_sigma, ", ", kinematic_sigma);
+  KINEGRAD_CHECK(std::isfinite(depth_near) && std::isfinite(depth_far) && 0 <= depth_near && depth_near < depth_far,
+                 ValueError, "DetectorOptions: need 0 <= depth_near < depth_far, got ", depth_near, ", ", depth_far);
+  KINEGRAD_CHECK(depth_window_radius >= 0 && depth_window_radius <= 16, ValueError,
+                 "DetectorOptions: depth_window_radius must be in 0..16, got ", depth_window_radius);
+  KINEGRAD_CHECK(std::isfinite(far_plane) && far_plane > 0, ValueError,
+                 "DetectorOptions: far_plane must be positive, got ", far_plane);
+}
+
+inline EndEffectorPixel endEffectorPixel(const Model<double>& robot, int ee_link, const PinholeCamera& camera,
+                                         const Eigen::VectorXd& q) {
+  KINEGRAD_CHECK(q.size() == robot.nq(), SizeError, "endEffectorPixel: q: expected ", robot.nq(), " values, got ",
+                 q.size());
+  KINEGRAD_CHECK(q.allFinite(), ValueError, "endEffectorPixel: q is not finite");
+  KINEGRAD_CHECK(ee_link >= 0 && ee_link < robot.numLinks(), LookupError, "endEffectorPixel: link index ", ee_link,
+                 " out of range [0, ", robot.numLinks(), ")");
+  Data<double> data(robot);
+  forwardKinematics(robot, data, q);
+  const Projection<double> p = camera.project(Eigen::Vector3d(data.world_T_link[size_t(ee_link)].t));
+  KINEGRAD_CHECK(p.in_front, ValueError, "endEffectorPixel: the end-effector is behind the camera");
+  return EndEffectorPixel{p.uvd.x(), p.uvd.y(), p.uvd.z()};
+}
+
+inline double lookupDepth(const DepthImage& depth, double u, double v, int radius, double far_plane) {
+  KINEGRAD_CHECK(depth.channels == 1 && !depth.empty(), SizeError, "lookupDepth: expected a 1-channel depth image, got ",
+                 depth.channels, " channel(s), ", depth.width, "x", depth.height);
+  if (!std::isfinite(u) || !std::isfinite(v)) return std::numeric_limits<double>::quiet_NaN();
+  const int cx = int(std::lround(u)), cy = int(std::lround(v));
+  double window[33 * 33];
+  int n = 0;
+  const int r = std::min(std::max(radius, 0), 16);
+  for (int y = cy - r; y <= cy + r; ++y)
+    for (int x = cx - r; x <= cx + r; ++x) {
+      if (!depth.contains(x, y)) continue;
+      const double d = depth(x, y);
+      if (std::isfinite(d) && d > 0 && d < far_plane - kBackgroundMargin) window[n++] = d;
+    }
+  if (n == 0) return std::numeric_limits<double>::quiet_NaN();
+  // Median (the lower middle value for an even count: always a measured depth).
+  std::nth_element(window, window + (n - 1) / 2, window + n);
+  return window[(n - 1) / 2];
+}
+
+namespace detail {
+
+inline EncoderShape encoderShape(const DetectorOptions& o) {
+  EncoderShape s;
+  s.image_size = o.image_size;
+  s.channels = o.inputChannels();
+  s.num_keypoints = o.num_keypoints;
+  s.initial_filters = o.initial_filters;
+  s.feature_map_size = o.feature_map_size;
+  s.layers_per_scale = o.layers_per_scale;
+  s.kinematic_branch = o.kinematic_branch;
+  s.feature_add = o.fusion == FusionVariant::FeatureAdd;
+  return s;
+}
+
+/// Depth as the network and L_kin see it: holes (≤ 0, NaN) and background → depth_far, then clamped.
+inline double clampedDepth(double d, const DetectorOptions& o) {
+  if (!(d > 0) || !(d < o.far_plane - kBackgroundMargin)) return o.depth_far;
+  return std::min(std::max(d, o.depth_near), o.depth_far);
+}
+
+/// Checks one frame's images; `what` names the frame in messages.
+inline void checkFrame(const RgbImage& rgb, const DepthImage& depth, const DetectorOptions& o, const std::string& what) {
+  KINEGRAD_CHECK(!rgb.empty() && rgb.channels == 3, SizeError, what, ": RGB image: expected 3 channels, got ",
+                 rgb.empty() ? 0 : rgb.channels, rgb.empty() ? " (no image)" : "");
+  KINEGRAD_CHECK(rgb.width == o.image_size && rgb.height == o.image_size, SizeError, what,
+                 ": RGB image: expected ", o.image_size, "x", o.image_size, " (the detector's camera), got ", rgb.width,
+                 "x", rgb.height);
+  KINEGRAD_CHECK(rgb.pixels.size() == size_t(rgb.width) * size_t(rgb.height) * 3, SizeError, what,
+                 ": RGB image: pixel buffer has ", rgb.pixels.size(), " values, expected ",
+                 size_t(rgb.width) * size_t(rgb.height) * 3);
+  KINEGRAD_CHECK(!depth.empty() && depth.channels == 1, SizeError, what, ": depth image: expected 1 channel, got ",
+                 depth.empty() ? 0 : depth.channels, depth.empty() ? " (no image)" : "");
+  KINEGRAD_CHECK(depth.width == o.image_size && depth.height == o.image_size, SizeError, what,
+                 ": depth image: expected ", o.image_size, "x", o.image_size, ", got ", depth.width, "x",
+                 depth.height);
+  KINEGRAD_CHECK(depth.pixels.size() == size_t(depth.width) * size_t(depth.height), SizeError, what,
+                 ": depth image: pixel buffer has ", depth.pixels.size(), " values, expected ",
+                 size_t(depth.width) * size_t(depth.height));
+  for (float d : depth.pixels)
+    KINEGRAD_CHECK(!std::isinf(d) || d > 0, ValueError, what, ": depth image contains -inf");
+}
+
+/// Writes frame (rgb, depth) as image i of x ([n, S, S, C]: rgb / 255 − 0.5, depth mapped from
+/// [near, far] to [-0.5, 0.5]) and, when given, its clamped depth in metres into image i of depth_metres.
+template <class T>
+void fillInput(const RgbImage& rgb, const DepthImage& depth, const DetectorOptions& o, nn::Tensor<T>& x, int i,
+               nn::Tensor<T>* depth_metres = nullptr) {
+  const int S = o.image_size;
+  const double span = o.depth_far - o.depth_near;
+  for (int r = 0; r < S; ++r)
+    for (int c = 0; c < S; ++c) {
+      for (int ch = 0; ch < 3; ++ch) x(i, r, c, ch) = T(rgb(c, r, ch) / 255.0 - 0.5);
+      const double d = clampedDepth(depth(c, r), o);
+      if (o.use_depth) x(i, r, c, 3) = T((d - o.depth_near) / span - 0.5);
+      if (depth_metres) (*depth_metres)(i, r, c, 0) = T(d);
+    }
+}
+
+/// o_kin of image i at the end-effector pixel (input pixels), at the encoder's map size.
+template <class T>
+void fillKinematicMap(const EndEffectorPixel& ee, const DetectorOptions& o, int map_size, nn::Tensor<T>& out, int i) {
+  // Align-corners grids: input pixel u ↔ map pixel u (m − 1) / (S − 1).
+  const double s = double(map_size - 1) / double(o.image_size - 1);
+  const double sigma = o.kinematic_sigma * double(map_size) / double(o.feature_map_size);
+  renderBlob(ee.u * s, ee.v * s, sigma, map_size, out, i);
+}
+
+/// Grid coordinates (align corners) of input pixel (u, v).
+inline KinematicTarget kinematicTarget(const EndEffectorPixel& ee, int image_size) {
+  KinematicTarget t;
+  t.x = 2.0 * ee.u / (image_size - 1) - 1.0;
+  t.y = 1.0 - 2.0 * ee.v / (image_size - 1);
+  t.depth = ee.depth;
+  t.present = true;
+  return t;
+}
+
+// The configuration tensor: each double d stored as the float pair (hi, lo),
+// hi = float(d), lo = float(d − hi) (about 48 significant bits; integers exact).
+constexpr double kDetectorFileVersion = 1;
+constexpr const char* kConfigTensorName = "detector/config";
+constexpr int kConfigValues = 36;
+
+inline std::vector<double> encodeConfig(const DetectorOptions& o, const PinholeCamera& cam) {
+  const Intrinsics& k = cam.intrinsics();
+  const RigidTransform<double>& T = cam.worldTCamera();
+  std::vector<double> v = {kDetectorFileVersion,
+                           double(o.image_size),
+                           double(o.num_keypoints),
+                           o.use_depth ? 1.0 : 0.0,
+                           double(o.initial_filters),
+                           double(o.feature_map_size),
+                           double(o.layers_per_scale),
+                           o.keypoint_sigma,
+                           o.kinematic_branch ? 1.0 : 0.0,
+                           o.fusion == FusionVariant::FeatureAdd ? 0.0 : 1.0,
+                           o.kinematic_sigma,
+                           o.depth_near,
+                           o.depth_far,
+                           double(o.depth_window_radius),
+                           o.far_plane,
+                           k.fx,
+                           k.fy,
+                           k.cx,
+                           k.cy,
+                           double(k.width),
+                           double(k.height)};
+  for (int r = 0; r < 3; ++r)
+    for (int c = 0; c < 3; ++c) v.push_back(T.R(r, c));
+  for (int r = 0; r < 3; ++r) v.push_back(T.t[r]);
+  v.resize(kConfigValues, 0.0);  // reserved
+  return v;
+}
+
+inline std::vector<unsigned char> readAllBytes(const std::string& path) {
+  std::FILE* f = std::fopen(path.c_str(), "rb");
+  KINEGRAD_CHECK(f != nullptr, FileError, path, ": cannot open detector file");
+  std::vector<unsigned char> bytes;
+  unsigned char buf[65536];
+  std::size_t n;
+  while ((n = std::fread(buf, 1, sizeof buf, f)) > 0) bytes.insert(bytes.end(), buf, buf + n);
+  const bool failed = std::ferror(f) != 0;
+  std::fclose(f);
+  KINEGRAD_CHECK(!failed, FileError, path, ": read error");
+  return bytes;
+}
+
+/// The configuration values from the first tensor of a detector file (checksum verified first).
+inline std::vector<double> readConfig(const std::string& path, const std::vector<unsigned char>& bytes) {
+  KINEGRAD_CHECK(bytes.size() >= 24 && std::memcmp(bytes.data(), nn::kWeightsMagic, 8) == 0, FileError, path,
+                 ": not a kinegrad detector file (bad magic; expected \"KGWEIGHT\")");
+  std::uint64_t stored = 0;
+  for (int i = 0; i < 8; ++i) stored |= std::uint64_t(bytes[bytes.size() - 8 + std::size_t(i)]) << (8 * i);
+  KINEGRAD_CHECK(stored == nn::fnv1a64(bytes.data(), bytes.size() - 8), FileError, path,
+                 ": checksum mismatch (file corrupt or truncated)");
+  nn::detail::ByteReader r(path, bytes.data(), bytes.size() - 8);
+  r.bytes(8, "magic");
+  const std::uint32_t version = r.u32("version");
+  KINEGRAD_CHECK(version == nn::kWeightsVersion, FileError, path, ": unsupported weight-file version ", version);
+  KINEGRAD_CHECK(r.u32("tensor count") >= 1, FileError, path, ": no tensors (not a detector file)");
+  const std::uint32_t len = r.u32("name length");
+  KINEGRAD_CHECK(len == std::strlen(kConfigTensorName), FileError, path, ": first tensor is not '", kConfigTensorName,
+                 "' (a plain weight file, not a detector file?)");
+  const unsigned char* name = r.bytes(len, "name");
+  KINEGRAD_CHECK(std::memcmp(name, kConfigTensorName, len) == 0, FileError, path, ": first tensor is not '",
+                 kConfigTensorName, "' (a plain weight file, not a detector file?)");
+  KINEGRAD_CHECK(r.u32("rank") == 2 && r.u32("dimension") == std::uint32_t(kConfigValues) && r.u32("dimension") == 2,
+                 FileError, path, ": '", kConfigTensorName, "' has the wrong shape (expected [", kConfigValues, ", 2])");
+  const unsigned char* p = r.bytes(std::size_t(kConfigValues) * 8, "configuration values");
+  std::vector<double> v(kConfigValues);
+  for (int i = 0; i < kConfigValues; ++i) {
+    float f[2];
+    for (int h = 0; h < 2; ++h) {
+      std::uint32_t u = 0;
+      for (int b = 0; b < 4; ++b) u |= std::uint32_t(p[std::size_t(8 * i + 4 * h + b)]) << (8 * b);
+      std::memcpy(&f[h], &u, 4);
+    }
+    v[size_t(i)] = double(f[0]) + double(f[1]);
+    KINEGRAD_CHECK(std::isfinite(v[size_t(i)]), FileError, path, ": configuration value ", i, " is not finite");
+  }
+  return v;
+}
+
+inline int configInteger(const std::string& path, double v, const char* what) {
+  KINEGRAD_CHECK(v == std::floor(v) && std::abs(v) < 1e6, FileError, path, ": configuration: ", what,
+                 " must be an integer, got ", v);
+  return int(v);
+}
+
+inline void decodeConfig(const std::string& path, const std::vector<double>& v, DetectorOptions& o, Intrinsics& k,
+                         RigidTransform<double>& T) {
+  KINEGRAD_CHECK(v[0] == kDetectorFileVersion, FileError, path, ": unsupported detector file version ", v[0],
+                 " (expected ", kDetectorFileVersion, ")");
+  o.image_size = configInteger(path, v[1], "image_size");
+  o.num_keypoints = configInteger(path, v[2], "num_keypoints");
+  o.use_depth = configInteger(path, v[3], "use_depth") != 0;
+  o.initial_filters = configInteger(path, v[4], "initial_filters");
+  o.feature_map_size = configInteger(path, v[5], "feature_map_size");
+  o.layers_per_scale = configInteger(path, v[6], "layers_per_scale");
+  o.keypoint_sigma = v[7];
+  o.kinematic_branch = configInteger(path, v[8], "kinematic_branch") != 0;
+  const int fusion = configInteger(path, v[9], "fusion");
+  KINEGRAD_CHECK(fusion == 0 || fusion == 1, FileError, path, ": configuration: unknown fusion variant ", fusion);
+  o.fusion = fusion == 0 ? FusionVariant::FeatureAdd : FusionVariant::InputConcat;
+  o.kinematic_sigma = v[10];
+  o.depth_near = v[11];
+  o.depth_far = v[12];
+  o.depth_window_radius = configInteger(path, v[13], "depth_window_radius");
+  o.far_plane = v[14];
+  k.fx = v[15];
+  k.fy = v[16];
+  k.cx = v[17];
+  k.cy = v[18];
+  k.width = configInteger(path, v[19], "camera width");
+  k.height = configInteger(path, v[20], "camera height");
+  for (int r = 0; r < 3; ++r)
+    for (int c = 0; c < 3; ++c) T.R(r, c) = v[size_t(21 + 3 * r + c)];
+  for (int r = 0; r < 3; ++r) T.t[r] = v[size_t(30 + r)];
+  // Rotations lose ~1e-15 in the float pair; re-orthonormalise so the camera check passes exactly.
+  Eigen::JacobiSVD<Eigen::Matrix3d> svd(T.R, Eigen::ComputeFullU | Eigen::ComputeFullV);
+  T.R = svd.matrixU() * svd.matrixV().transpose();
+}
+
+}  // namespace detail
+
+inline KeypointDetector::KeypointDetector(const DetectorOptions& options, const PinholeCamera& camera,
+                                          std::uint64_t seed)
+    : options_((options.validate(), options)), camera_(camera) {
+  KINEGRAD_CHECK(camera.width() == options.image_size && camera.height() == options.image_size, SizeError,
+                 "KeypointDetector: camera is ", camera.width(), "x", camera.height(), ", expected ", options.image_size,
+                 "x", options.image_size, " (DetectorOptions::image_size)");
+  net_ = std::make_unique<detail::DetectorNetwork<float>>(detail::encoderShape(options));
+  nn::Rng rng(seed);
+  net_->encoder.initialize(rng);
+}
+inline KeypointDetector::KeypointDetector(KeypointDetector&&) noexcept = default;
+inline KeypointDetector& KeypointDetector::operator=(KeypointDetector&&) noexcept = default;
+inline KeypointDetector::~KeypointDetector() = default;
+
+inline std::vector<std::vector<DetectedKeypoint>> KeypointDetector::detectBatch(
+    const std::vector<const RgbImage*>& rgb, const std::vector<const DepthImage*>& depth,
+    const std::vector<EndEffectorPixel>* ee) {
+  const int n = int(rgb.size());
+  KINEGRAD_CHECK(depth.size() == rgb.size(), SizeError, "KeypointDetector::detect: expected ", rgb.size(),
+                 " depth images, got ", depth.size());
+  KINEGRAD_CHECK(!ee || ee->size() == rgb.size(), SizeError, "KeypointDetector::detect: expected ", rgb.size(),
+                 " end-effector pixels, got ", ee ? ee->size() : 0);
+  KINEGRAD_CHECK(!ee || options_.kinematic_branch, ValueError,
+                 "KeypointDetector::detect: an end-effector pixel was given, but this detector was trained "
+                 "vision-only (no kinematic input)");
+  std::vector<std::vector<DetectedKeypoint>> out(static_cast<size_t>(n));
+  if (n == 0) return out;
+  const int S = options_.image_size, K = options_.num_keypoints;
+  nn::Tensor<float> x(n, S, S, options_.inputChannels()), kin;
+  for (int i = 0; i < n; ++i) {
+    KINEGRAD_CHECK(rgb[size_t(i)] && depth[size_t(i)], ValueError, "KeypointDetector::detect: frame ", i,
+                   ": null image");
+    detail::checkFrame(*rgb[size_t(i)], *depth[size_t(i)], options_,
+                       n == 1 ? std::string("KeypointDetector::detect") : "KeypointDetector::detect: frame " + std::to_string(i));
+    detail::fillInput(*rgb[size_t(i)], *depth[size_t(i)], options_, x, i);
+  }
+  const int m = net_->encoder.kinematicMapSize();
+  if (ee && m > 0) {
+    kin.resize(n, m, m, 1);
+    for (int i = 0; i < n; ++i) {
+      const EndEffectorPixel& e = (*ee)[size_t(i)];
+      KINEGRAD_CHECK(std::isfinite(e.u) && std::isfinite(e.v) && std::isfinite(e.depth), ValueError,
+                     "KeypointDetector::detect: end-effector pixel ", i, " is not finite");
+      detail::fillKinematicMap(e, options_, m, kin, i);
+    }
+  }
+  const nn::Tensor<float>& kp = net_->encoder.forward(x, ee && m > 0 ? &kin : nullptr, net_->ws);
+  for (int i = 0; i < n; ++i) {
+    out[size_t(i)].resize(size_t(K));
+    for (int k = 0; k < K; ++k) {
+      DetectedKeypoint& d = out[size_t(i)][size_t(k)];
+      d.u = (double(kp(i, 0, k, 0)) + 1.0) * 0.5 * (S - 1);
+      d.v = (1.0 - double(kp(i, 0, k, 1))) * 0.5 * (S - 1);
+      d.intensity = double(kp(i, 0, k, 2));
+      d.depth = lookupDepth(*depth[size_t(i)], d.u, d.v, options_.depth_window_radius, options_.far_plane);
+      d.valid = std::isfinite(d.depth);
+    }
+  }
+  return out;
+}
+
+inline std::vector<DetectedKeypoint> KeypointDetector::detect(const RgbImage& rgb, const DepthImage& depth,
+                                                              const EndEffectorPixel* ee) {
+  std::vector<EndEffectorPixel> e;
+  if (ee) e.push_back(*ee);
+  return detectBatch({&rgb}, {&depth}, ee ? &e : nullptr).front();
+}
+
+inline void KeypointDetector::save(const std::string& path) const {
+  const std::vector<double> v = detail::encodeConfig(options_, camera_);
+  nn::Parameter<float> config(detail::kConfigTensorName, {detail::kConfigValues, 2}, false);
+  for (int i = 0; i < detail::kConfigValues; ++i) {
+    const float hi = float(v[size_t(i)]);
+    config.value[2 * i] = hi;
+    config.value[2 * i + 1] = float(v[size_t(i)] - double(hi));
+  }
+  nn::ParameterList<float> params{&config};
+  params.insert(params.end(), net_->params.begin(), net_->params.end());
+  nn::saveWeights(path, params);
+}
+
+inline KeypointDetector KeypointDetector::load(const std::string& path) {
+  const std::vector<unsigned char> bytes = detail::readAllBytes(path);
+  const std::vector<double> v = detail::readConfig(path, bytes);
+  DetectorOptions o;
+  Intrinsics k;
+  RigidTransform<double> T;
+  detail::decodeConfig(path, v, o, k, T);
+  std::unique_ptr<KeypointDetector> det;
+  try {
+    o.validate();
+    det = std::make_unique<KeypointDetector>(o, PinholeCamera(k, T));
+  } catch (const FileError&) {
+    throw;
+  } catch (const Error& e) {
+    KINEGRAD_THROW(FileError, path, ": invalid configuration: ", e.what());
+  }
+  nn::Parameter<float> config(detail::kConfigTensorName, {detail::kConfigValues, 2}, false);
+  nn::ParameterList<float> params{&config};
+  params.insert(params.end(), det->net_->params.begin(), det->net_->params.end());
+  nn::decodeWeights(path, bytes, params);  // every name, shape and the checksum, before anything is used
+  for (const auto* p : det->net_->params)
+    KINEGRAD_CHECK(p->value.allFinite(), FileError, path, ": tensor '", p->name, "' holds NaN or infinite values");
+  return std::move(*det);
+}
+
+// ---------------------------------------------------------------------------
+// Training
+
+namespace detail {
+
+/// The training set in network form.
+struct TrainingSet {
+  int n = 0;
+  nn::Tensor<float> inputs, depth_metres;          // [N, S, S, C], [N, S, S, 1]
+  std::vector<EndEffectorPixel> ee;                // per frame (multimodal)
+  std::vector<char> proprio;                       // frame carries joint angles
+  std::vector<std::vector<int>> sequences;         // frame indices per sequence (≥ 2 frames)
+};
+
+inline TrainingSet prepareTrainingSet(const scene::Dataset& ds, const TrainDetectorOptions& opt,
+                                      const DetectorOptions& net, const Model<double>* robot) {
+  KINEGRAD_CHECK(!ds.samples.empty(), ValueError, "trainDetector: the data set is empty");
+  const int S = net.image_size;
+  KINEGRAD_CHECK(ds.intrinsics.width == S && ds.intrinsics.height == S, SizeError,
+                 "trainDetector: the data set's camera is ", ds.intrinsics.width, "x", ds.intrinsics.height,
+                 ", the detector's image_size is ", S);
+  TrainingSet t;
+  t.n = int(ds.samples.size());
+  t.inputs.resize(t.n, S, S, net.inputChannels());
+  t.depth_metres.resize(t.n, S, S, 1);
+  int ee_link = -1;
+  if (opt.multimodal) {
+    KINEGRAD_CHECK(robot != nullptr, ValueError,
+                   "trainDetector: multimodal training needs the robot model (for the end-effector's projection)");
+    KINEGRAD_CHECK(robot->nq() == int(ds.joint_names.size()), SizeError, "trainDetector: the robot has ", robot->nq(),
+                   " joint coordinates, the data set ", ds.joint_names.size());
+    ee_link = robot->linkIndex(ds.ee_link);
+  }
+  const PinholeCamera camera = ds.camera();
+  nn::Rng rng(opt.seed ^ 0x9E3779B97F4A7C15ULL);
+  t.ee.resize(size_t(t.n));
+  t.proprio.assign(size_t(t.n), 0);
+  std::vector<std::vector<int>> seqs(size_t(std::max(1, ds.numSequences())));
+  for (int i = 0; i < t.n; ++i) {
+    const scene::Sample& s = ds.samples[size_t(i)];
+    const std::string what = "trainDetector: sample " + std::to_string(i) + " (sequence " + std::to_string(s.sequence) +
+                             ", frame " + std::to_string(s.frame) + ")";
+    checkFrame(s.rgb, s.depth, net, what);
+    fillInput(s.rgb, s.depth, net, t.inputs, i, &t.depth_metres);
+    KINEGRAD_CHECK(s.sequence >= 0, ValueError, what, ": negative sequence index");
+    seqs[size_t(s.sequence)].push_back(i);
+    const bool carries = opt.multimodal && rng.uniform() < opt.proprio_share;
+    if (carries) {
+      KINEGRAD_CHECK(s.q.allFinite(), ValueError, what, ": joint angles are not finite");
+      t.ee[size_t(i)] = endEffectorPixel(*robot, ee_link, camera, s.q);
+      t.proprio[size_t(i)] = 1;
+    }
+  }
+  for (auto& s : seqs)
+    if (s.size() >= 2) t.sequences.push_back(std::move(s));
+  KINEGRAD_CHECK(!t.sequences.empty(), ValueError,
+                 "trainDetector: no sequence has two frames (pairs come from the same sequence)");
+  return t;
+}
+
+inline void checkTrainOptions(const TrainDetectorOptions& o) {
+  KINEGRAD_CHECK(o.steps >= 1 && o.batch_size >= 1, ValueError, "trainDetector: steps and batch_size must be >= 1, got ",
+                 o.steps, ", ", o.batch_size);
+  KINEGRAD_CHECK(std::isfinite(o.proprio_share) && o.proprio_share >= 0 && o.proprio_share <= 1, ValueError,
+                 "trainDetector: proprio_share must be in [0, 1], got ", o.proprio_share);
+  KINEGRAD_CHECK(std::isfinite(o.learning_rate) && o.learning_rate > 0, ValueError,
+                 "trainDetector: learning_rate must be positive, got ", o.learning_rate);
+  for (double w : {o.sparsity_weight, o.separation_weight, o.kinematic_weight, o.weight_decay, o.clip_norm})
+    KINEGRAD_CHECK(std::isfinite(w) && w >= 0, ValueError, "trainDetector: loss weights must be finite and >= 0");
+  KINEGRAD_CHECK(o.separation_sigma > 0 && o.kinematic_depth_scale > 0 && o.progress_every >= 1 &&
+                     o.max_pair_offset >= 0 && o.threads >= 0 && o.plateau_tolerance >= 0,
+                 ValueError, "trainDetector: separation_sigma, kinematic_depth_scale and progress_every must be positive");
+}
+
+}  // namespace detail
+
+inline TrainDetectorResult trainDetector(const scene::Dataset& dataset, const TrainDetectorOptions& options,
+                                         const Model<double>* robot) {
+  using Clock = std::chrono::steady_clock;
+  const auto t0 = Clock::now();
+  detail::checkTrainOptions(options);
+  DetectorOptions netopt = options.network;
+  netopt.kinematic_branch = options.multimodal;
+  netopt.far_plane = dataset.far_plane;
+  netopt.validate();
+  if (options.threads > 0) nn::setNumThreads(options.threads);
+  const detail::TrainingSet data = detail::prepareTrainingSet(dataset, options, netopt, robot);
+
+  TrainDetectorResult result{KeypointDetector(netopt, dataset.camera(), options.seed), optim::Status::MaxIterations,
+                             "", {}, 0};
+  auto& net = result.detector.network();
+  FusedKeypointEncoder<float>& enc = net.encoder;
+  const nn::KeypointAutoencoderConfig& cfg = enc.autoencoderConfig();
+  nn::AppearanceEncoder<float> appearance(cfg);
+  nn::KeypointDecoder<float> decoder(cfg, appearance.outChannels());
+  {
+    nn::Rng rng(options.seed * 7919 + 17);
+    appearance.initialize(rng);
+    decoder.initialize(rng);
+  }
+  nn::ParameterList<float> params = net.params;
+  appearance.parameters(params);
+  decoder.parameters(params);
+  nn::AdamOptions ao;
+  ao.learningRate = options.learning_rate;
+  ao.clipNorm = options.clip_norm;
+  nn::Adam<float> adam(params, ao);
+
+  const int B = options.batch_size, S = netopt.image_size, C = netopt.inputChannels(), K = netopt.num_keypoints;
+  const int m = enc.kinematicMapSize();
+  nn::Tensor<float> pair(2 * B, S, S, C), reference(B, S, S, C), target(B, S, S, C), depth_pair(2 * B, S, S, 1);
+  nn::Tensor<float> kin(m > 0 ? 2 * B : 0, m, m, 1);
+  nn::Tensor<float> kp_target, kp_reference, d_recon, d_heat, traj, d_traj, d_kin, d_kp;
+  std::vector<KinematicTarget> targets(size_t(2 * B));
+  nn::Rng rng(options.seed + 0x5EED);
+  const size_t image_floats = size_t(S) * S * C;
+
+  TrainProgress acc;
+  int acc_steps = 0;
+  for (int step = 1; step <= options.steps; ++step) {
+    // Batch: B pairs (target, reference) from random sequences; rows 0..B-1 targets, B..2B-1 references.
+    for (int b = 0; b < B; ++b) {
+      const std::vector<int>& seq = data.sequences[size_t(rng.uniform() * double(data.sequences.size()))];
+      const int L = int(seq.size());
+      const int a = int(rng.uniform() * L);
+      int c = a;
+      while (c == a) {
+        if (options.max_pair_offset > 0) {
+          const int lo = std::max(0, a - options.max_pair_offset), hi = std::min(L - 1, a + options.max_pair_offset);
+          c = lo + int(rng.uniform() * (hi - lo + 1));
+        } else {
+          c = int(rng.uniform() * L);
+        }
+      }
+      const int frames[2] = {seq[size_t(a)], seq[size_t(c)]};
+      for (int h = 0; h < 2; ++h) {
+        const int row = b + h * B, f = frames[h];
+        std::copy(data.inputs.image(f), data.inputs.image(f) + image_floats, pair.image(row));
+        std::copy(data.depth_metres.image(f), data.depth_metres.image(f) + size_t(S) * S, depth_pair.image(row));
+        nn::Tensor<float>& half = h == 0 ? target : reference;
+        std::copy(data.inputs.image(f), data.inputs.image(f) + image_floats, half.image(b));
+        targets[size_t(row)] = KinematicTarget{};
+        if (m > 0) {
+          if (data.proprio[size_t(f)]) {
+            detail::fillKinematicMap(data.ee[size_t(f)], netopt, m, kin, row);
+            targets[size_t(row)] = detail::kinematicTarget(data.ee[size_t(f)], S);
+          } else {
+            std::fill(kin.image(row), kin.image(row) + size_t(m) * m, 0.0f);
+          }
+        }
+      }
+    }
+    // Cosine decay of the step size to 10 %.
+    const double progress = double(step - 1) / double(std::max(1, options.steps - 1));
+    adam.setLearningRate(options.learning_rate * (0.1 + 0.9 * 0.5 * (1 + std::cos(kPiDetector * progress))));
+
+    nn::zeroGradients(params);
+    const nn::Tensor<float>& kp = enc.forward(pair, m > 0 ? &kin : nullptr, net.ws);
+    kp_target.resize(B, 1, K, 3);
+    kp_reference.resize(B, 1, K, 3);
+    std::copy(kp.data(), kp.data() + kp_target.size(), kp_target.data());
+    std::copy(kp.data() + kp_target.size(), kp.data() + kp.size(), kp_reference.data());
+    const nn::Tensor<float>& features = appearance.forward(reference, net.ws);
+    decoder.setKeypoints(&kp_target, &kp_reference);
+    const nn::Tensor<float>& recon = decoder.forward(kp_target, kp_reference, features, reference, nullptr, net.ws);
+
+    d_recon.resize(recon.shape());
+    d_recon.setZero();
+    const double l_rec = nn::sumSquaresLoss(recon, target, &d_recon);
+    d_heat.resize(enc.heatmaps().shape());
+    d_heat.setZero();
+    const double l_spa = nn::l1Loss(enc.heatmaps(), float(options.sparsity_weight), &d_heat);
+    traj.resize(B, 2, K, 3);
+    for (int i = 0; i < B; ++i)
+      for (int k = 0; k < K; ++k)
+        for (int c = 0; c < 3; ++c) {
+          traj(i, 0, k, c) = kp_reference(i, 0, k, c);
+          traj(i, 1, k, c) = kp_target(i, 0, k, c);
+        }
+    d_traj.resize(traj.shape());
+    d_traj.setZero();
+    const double l_sep =
+        options.separation_weight > 0
+            ? nn::temporalSeparationLoss(traj, options.separation_sigma, float(options.separation_weight), &d_traj)
+            : 0.0;
+    const double l_wd = nn::weightDecayLoss(params, float(options.weight_decay), options.weight_decay > 0);
+    d_kin.resize(kp.shape());
+    d_kin.setZero();
+    const double l_kin = m > 0 ? kinematicConsistencyLoss(kp, targets, depth_pair, options.kinematic_weight,
+                                                          options.kinematic_depth_scale, &d_kin)
+                               : 0.0;
+    const double total = l_rec + l_spa + l_sep + l_wd + l_kin;
+    if (!std::isfinite(total)) {
+      result.status = optim::Status::NonFiniteCost;
+      result.message = "the loss became non-finite at step " + std::to_string(step) +
+                       "; lower the learning rate or check the inputs";
+      break;
+    }
+    decoder.backward(d_recon, net.ws);
+    appearance.backward(decoder.dFeatures(), net.ws);
+    d_kp.resize(kp.shape());
+    for (int i = 0; i < B; ++i)
+      for (int k = 0; k < K; ++k)
+        for (int c = 0; c < 3; ++c) {
+          d_kp(i, 0, k, c) = decoder.dKeypointsTarget()(i, 0, k, c) + d_traj(i, 1, k, c) + d_kin(i, 0, k, c);
+          d_kp(B + i, 0, k, c) =
+              decoder.dKeypointsReference()(i, 0, k, c) + d_traj(i, 0, k, c) + d_kin(B + i, 0, k, c);
+        }
+    enc.backward(d_kp, &d_heat, net.ws);
+    adam.step();
+
+    acc.reconstruction += l_rec;
+    acc.sparsity += l_spa;
+    acc.separation += l_sep;
+    acc.kinematic += l_kin;
+    acc.total += total;
+    ++acc_steps;
+    if (step % options.progress_every == 0 || step == options.steps) {
+      TrainProgress p;
+      p.step = step;
+      p.steps = options.steps;
+      p.reconstruction = acc.reconstruction / acc_steps;
+      p.sparsity = acc.sparsity / acc_steps;
+      p.separation = acc.separation / acc_steps;
+      p.kinematic = acc.kinematic / acc_steps;
+      p.total = acc.total / acc_steps;
+      const double elapsed = std::chrono::duration<double>(Clock::now() - t0).count();
+      p.images_per_second = double(step) * B / std::max(elapsed, 1e-9);
+      p.eta_seconds = elapsed / step * (options.steps - step);
+      result.history.push_back(p);
+      if (options.progress) options.progress(p);
+      acc = TrainProgress{};
+      acc_steps = 0;
+    }
+  }
+  result.seconds = std::chrono::duration<double>(Clock::now() - t0).count();
+  if (result.status == optim::Status::MaxIterations) {
+    // Plateau: mean loss of the last 20 % of reports against the 20 % before.
+    const int h = int(result.history.size()), w = std::max(1, h / 5);
+    if (h < 2 * w || h < 4) {
+      result.message = "too few progress reports (" + std::to_string(h) + ") to judge a plateau";
+    } else {
+      double last = 0, before = 0;
+      for (int i = h - w; i < h; ++i) last += result.history[size_t(i)].total / w;
+      for (int i = h - 2 * w; i < h - w; ++i) before += result.history[size_t(i)].total / w;
+      const double gain = (before - last) / std::max(std::abs(before), 1e-12);
+      char buf[160];
+      std::snprintf(buf, sizeof buf, "loss %.4g -> %.4g over the last %d%% of steps (%.1f%% improvement)", before,
+                    last, 20, 100 * gain);
+      result.message = buf;
+      if (gain < options.plateau_tolerance) {
+        result.status = optim::Status::CostChangeTooSmall;
+        result.message += ": plateau reached";
+      } else {
+        result.message += ": still improving, not converged";
+      }
+    }
+  }
+  return result;
+}
 
 }  // namespace perception
 }  // namespace kinegrad

@@ -1,0 +1,566 @@
+// The detector experiments of issue 10 (arXiv 2011.03882, Sec. V-A): does
+// proprioception help, how much of it is needed, and a contact sheet of
+// detections. Every training is one job; jobs write one JSON result file each
+// (atomically), and `summarise` builds tables and plots from whatever exists.
+//
+//   keypoint_experiments single [--object t|mug|box] [--keypoints K] [--multimodal]
+//                               [--fusion feature-add|input-concat] [--proprio-share P]
+//                               [--steps N] [--filters F] [--seed S] [--threads N] [--save FILE]
+//   keypoint_experiments run --out DIR [--full] [--shard i/N] [--steps N] [--threads N]
+//   keypoint_experiments summarise --out DIR [--markdown FILE] [--figures DIR]
+//   keypoint_experiments sheet --out DIR [--object t] [--figures DIR]
+//
+// `run` without --full is the reduced sweep (12 jobs, K = 3, one seed); --full is
+// K = 2, 3, 4 × T, mug, box × 5 seeds × {vision, multimodal} plus the fusion and
+// proprioception-share jobs. --shard i/N runs jobs j with j mod N = i (0-based), e.g.
+//   parallel keypoint_experiments run --out res --full --shard {}/4 ::: 0 1 2 3
+// Jobs whose result file exists are skipped, so an interrupted sweep resumes.
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <cstdlib>
+#include <filesystem>
+#include <fstream>
+#include <iostream>
+#include <map>
+#include <sstream>
+#include <string>
+#include <vector>
+
+#include <nlohmann/json.hpp>
+
+#include "kinegrad/io/builtin_robots.hpp"
+#include "kinegrad/io/image.hpp"
+#include "kinegrad/perception/detector.hpp"
+#include "kinegrad/perception/scoring.hpp"
+#include "kinegrad/scene/data_collection.hpp"
+#include "kinegrad/scene/default_scene.hpp"
+#include "kinegrad/scene/draw.hpp"
+
+using namespace kinegrad;
+namespace fs = std::filesystem;
+using Json = nlohmann::ordered_json;
+
+namespace {
+
+struct Job {
+  std::string experiment;  // "proprio_helps", "fusion", "proprio_share"
+  std::string object = "t";
+  int keypoints = 3;
+  bool multimodal = false;
+  perception::FusionVariant fusion = perception::FusionVariant::FeatureAdd;
+  double proprio_share = 1.0;
+  int seed = 1;
+
+  std::string id() const {
+    char buf[160];
+    std::snprintf(buf, sizeof buf, "%s_%s_K%d_%s_%s_p%03d_s%d", experiment.c_str(), object.c_str(), keypoints,
+                  multimodal ? "mm" : "vis", perception::toString(fusion), int(std::lround(100 * proprio_share)), seed);
+    return buf;
+  }
+};
+
+/// Defaults: the library's (perception::TrainDetectorOptions).
+struct Settings {
+  int steps = perception::TrainDetectorOptions{}.steps;
+  int filters = perception::DetectorOptions{}.initial_filters;
+  int layers_per_scale = perception::DetectorOptions{}.layers_per_scale;
+  int batch_size = perception::TrainDetectorOptions{}.batch_size;
+  double learning_rate = perception::TrainDetectorOptions{}.learning_rate;
+  double sparsity = perception::TrainDetectorOptions{}.sparsity_weight;
+  double separation = perception::TrainDetectorOptions{}.separation_weight;
+  double kinematic = perception::TrainDetectorOptions{}.kinematic_weight;
+  int threads = 0;
+  int train_sequences = 40;
+  int test_sequences = 10;  // 10 × 25 = 250 held-out frames
+};
+
+std::vector<Job> jobList(bool full) {
+  std::vector<Job> jobs;
+  const std::vector<std::string> objects = {"t", "mug", "box"};
+  const std::vector<int> ks = full ? std::vector<int>{2, 3, 4} : std::vector<int>{3};
+  const int seeds = full ? 5 : 1;
+  for (int K : ks)
+    for (const auto& o : objects)
+      for (int s = 1; s <= seeds; ++s)
+        for (bool mm : {false, true}) {
+          Job j;
+          j.experiment = "proprio_helps";
+          j.object = o;
+          j.keypoints = K;
+          j.multimodal = mm;
+          j.seed = s;
+          jobs.push_back(j);
+        }
+  for (int s = 1; s <= (full ? 3 : 1); ++s) {
+    Job j;
+    j.experiment = "fusion";
+    j.multimodal = true;
+    j.fusion = perception::FusionVariant::InputConcat;
+    j.seed = s;
+    jobs.push_back(j);
+  }
+  for (int s = 1; s <= (full ? 3 : 1); ++s)
+    for (double p : {0.0, 0.25, 0.5, 0.75}) {  // 1.0 is the multimodal proprio_helps job
+      Job j;
+      j.experiment = "proprio_share";
+      j.multimodal = true;
+      j.proprio_share = p;
+      j.seed = s;
+      jobs.push_back(j);
+    }
+  return jobs;
+}
+
+scene::Scene objectScene(const std::string& object) { return scene::defaultIiwaScene(64, scene::makeObject(object)); }
+
+/// Train and test sets of one object (cached per process).
+const std::pair<scene::Dataset, scene::Dataset>& datasets(const std::string& object, const Settings& st) {
+  static std::map<std::string, std::pair<scene::Dataset, scene::Dataset>> cache;
+  auto it = cache.find(object);
+  if (it != cache.end()) return it->second;
+  const scene::Scene sc = objectScene(object);
+  scene::CollectionOptions train;
+  train.num_sequences = st.train_sequences;
+  train.seed = 1000;
+  train.render.noise_seed = 1;
+  scene::CollectionOptions test = train;
+  test.num_sequences = st.test_sequences;
+  test.seed = 2000;  // held out: other start configurations
+  test.render.noise_seed = 2;
+  return cache.emplace(object, std::make_pair(scene::collectDataset(sc, train), scene::collectDataset(sc, test)))
+      .first->second;
+}
+
+Json scoresJson(const perception::DetectorScores& s) {
+  Json phi = Json::array();
+  for (const auto& p : s.fixed_points_in_ee) phi.push_back({p.x(), p.y(), p.z()});
+  return Json{{"on_object", s.on_object},         {"rigid_rms_px", s.rigid_rms_px},
+              {"distinct_m", s.distinct_m},       {"centre_line_px", s.centre_line_px},
+              {"centre_line_px_sd", s.centre_line_px_sd}, {"valid_depth", s.valid_depth},
+              {"rigid_rms_px_per_keypoint", s.rigid_rms_px_per_keypoint}, {"fixed_points_in_ee", phi}};
+}
+
+perception::TrainDetectorOptions trainOptions(const Job& j, const Settings& st) {
+  perception::TrainDetectorOptions o;
+  o.network.num_keypoints = j.keypoints;
+  o.network.initial_filters = st.filters;
+  o.network.layers_per_scale = st.layers_per_scale;
+  o.batch_size = st.batch_size;
+  o.learning_rate = st.learning_rate;
+  o.sparsity_weight = st.sparsity;
+  o.separation_weight = st.separation;
+  o.kinematic_weight = st.kinematic;
+  o.network.fusion = j.fusion;
+  o.multimodal = j.multimodal;
+  o.proprio_share = j.proprio_share;
+  o.steps = st.steps;
+  o.seed = std::uint64_t(j.seed);
+  o.threads = st.threads;
+  return o;
+}
+
+/// Trains and scores one job; returns its result document.
+Json runJob(const Job& j, const Settings& st, const std::string& save_detector, bool verbose) {
+  const auto& [train, test] = datasets(j.object, st);
+  const Model<double> robot = robots::iiwa14();
+  perception::TrainDetectorOptions o = trainOptions(j, st);
+  if (verbose)
+    o.progress = [](const perception::TrainProgress& p) {
+      std::fprintf(stderr, "\rstep %d/%d  loss %.4f (rec %.4f spa %.4f sep %.4f kin %.4f)  %.1f img/s  ETA %.0f s   ",
+                   p.step, p.steps, p.total, p.reconstruction, p.sparsity, p.separation, p.kinematic,
+                   p.images_per_second, p.eta_seconds);
+      if (p.step == p.steps) std::fprintf(stderr, "\n");
+    };
+  perception::TrainDetectorResult r = perception::trainDetector(train, o, &robot);
+  if (!save_detector.empty()) r.detector.save(save_detector);
+  std::vector<int> all(test.samples.size());
+  for (size_t i = 0; i < all.size(); ++i) all[i] = int(i);
+  const PinholeCamera cam = test.camera();
+  Json res{{"job", j.id()},
+           {"experiment", j.experiment},
+           {"object", j.object},
+           {"keypoints", j.keypoints},
+           {"multimodal", j.multimodal},
+           {"fusion", perception::toString(j.fusion)},
+           {"proprio_share", j.proprio_share},
+           {"seed", j.seed},
+           {"steps", o.steps},
+           {"filters", o.network.initial_filters},
+           {"layers_per_scale", o.network.layers_per_scale},
+           {"learning_rate", o.learning_rate},
+           {"loss_weights", {{"sparsity", o.sparsity_weight}, {"separation", o.separation_weight},
+                             {"kinematic", o.kinematic_weight}}},
+           {"batch_size", o.batch_size},
+           {"train_frames", train.samples.size()},
+           {"test_frames", test.samples.size()},
+           {"seconds", r.seconds},
+           {"status", optim::toString(r.status)},
+           {"converged", r.converged()},
+           {"message", r.message}};
+  res["test_vision"] = scoresJson(perception::scoreDetections(perception::detectOnSamples(r.detector, test, all), cam));
+  if (j.multimodal)
+    res["test_with_kinematics"] =
+        scoresJson(perception::scoreDetections(perception::detectOnSamples(r.detector, test, all, true), cam));
+  Json curve = Json::array();
+  for (const auto& p : r.history)
+    curve.push_back({{"step", p.step}, {"total", p.total}, {"reconstruction", p.reconstruction},
+                     {"sparsity", p.sparsity}, {"separation", p.separation}, {"kinematic", p.kinematic}});
+  res["loss_curve"] = curve;
+  return res;
+}
+
+std::string arg(const std::vector<std::string>& a, const std::string& name, const std::string& def = "") {
+  for (size_t i = 0; i + 1 < a.size(); ++i)
+    if (a[i] == name) return a[i + 1];
+  return def;
+}
+bool flag(const std::vector<std::string>& a, const std::string& name) {
+  return std::find(a.begin(), a.end(), name) != a.end();
+}
+
+Settings settings(const std::vector<std::string>& a) {
+  Settings st;
+  st.steps = std::stoi(arg(a, "--steps", std::to_string(st.steps)));
+  st.filters = std::stoi(arg(a, "--filters", std::to_string(st.filters)));
+  st.threads = std::stoi(arg(a, "--threads", "0"));
+  st.layers_per_scale = std::stoi(arg(a, "--layers", std::to_string(st.layers_per_scale)));
+  st.batch_size = std::stoi(arg(a, "--batch", std::to_string(st.batch_size)));
+  st.learning_rate = std::stod(arg(a, "--lr", std::to_string(st.learning_rate)));
+  st.sparsity = std::stod(arg(a, "--sparsity", std::to_string(st.sparsity)));
+  st.separation = std::stod(arg(a, "--separation", std::to_string(st.separation)));
+  st.kinematic = std::stod(arg(a, "--kin-weight", std::to_string(st.kinematic)));
+  st.train_sequences = std::stoi(arg(a, "--train-sequences", std::to_string(st.train_sequences)));
+  return st;
+}
+
+void printScores(const char* what, const Json& s) {
+  std::printf("  %-22s on object %5.1f %%  rigid %.2f px  distinct %.3f m  centre line %.2f ± %.2f px  valid depth %.0f %%\n",
+              what, 100 * s["on_object"].get<double>(), s["rigid_rms_px"].get<double>(),
+              s["distinct_m"].get<double>(), s["centre_line_px"].get<double>(), s["centre_line_px_sd"].get<double>(),
+              100 * s["valid_depth"].get<double>());
+}
+
+int cmdSingle(const std::vector<std::string>& a) {
+  Job j;
+  j.experiment = "single";
+  j.object = arg(a, "--object", "t");
+  j.keypoints = std::stoi(arg(a, "--keypoints", "3"));
+  j.multimodal = flag(a, "--multimodal");
+  j.fusion = arg(a, "--fusion", "feature-add") == "input-concat" ? perception::FusionVariant::InputConcat
+                                                                 : perception::FusionVariant::FeatureAdd;
+  j.proprio_share = std::stod(arg(a, "--proprio-share", "1"));
+  j.seed = std::stoi(arg(a, "--seed", "1"));
+  const Settings st = settings(a);
+  const auto t0 = std::chrono::steady_clock::now();
+  datasets(j.object, st);
+  const double tdata = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  const Json r = runJob(j, st, arg(a, "--save"), true);
+  std::printf("%s: data %.1f s, training %.1f s (%s: %s)\n", j.id().c_str(), tdata, r["seconds"].get<double>(),
+              r["status"].get<std::string>().c_str(), r["message"].get<std::string>().c_str());
+  printScores("vision only:", r["test_vision"]);
+  if (r.contains("test_with_kinematics")) printScores("with o_kin:", r["test_with_kinematics"]);
+  if (!arg(a, "--json").empty()) io::writeFileAtomic(arg(a, "--json"), r.dump(1) + "\n");
+  return 0;
+}
+
+int cmdRun(const std::vector<std::string>& a) {
+  const std::string out = arg(a, "--out");
+  if (out.empty()) throw std::runtime_error("run: --out DIR is required");
+  int shard = 0, shards = 1;
+  const std::string sh = arg(a, "--shard", "0/1");
+  if (std::sscanf(sh.c_str(), "%d/%d", &shard, &shards) != 2 || shards < 1 || shard < 0 || shard >= shards)
+    throw std::runtime_error("run: --shard expects i/N with 0 <= i < N, got '" + sh + "'");
+  const Settings st = settings(a);
+  fs::create_directories(fs::path(out) / "results");
+  fs::create_directories(fs::path(out) / "detectors");
+  const std::vector<Job> jobs = jobList(flag(a, "--full"));
+  for (size_t i = size_t(shard); i < jobs.size(); i += size_t(shards)) {
+    const Job& j = jobs[i];
+    const fs::path file = fs::path(out) / "results" / (j.id() + ".json");
+    if (fs::exists(file)) {
+      std::fprintf(stderr, "[%zu/%zu] %s: done before, skipped\n", i + 1, jobs.size(), j.id().c_str());
+      continue;
+    }
+    std::fprintf(stderr, "[%zu/%zu] %s\n", i + 1, jobs.size(), j.id().c_str());
+    const Json r = runJob(j, st, (fs::path(out) / "detectors" / (j.id() + ".kgw")).string(), true);
+    io::writeFileAtomic(file.string(), r.dump(1) + "\n");
+  }
+  return 0;
+}
+
+// ---------------------------------------------------------------------------
+// summarise
+
+struct Stat {
+  double mean = 0, sd = 0;
+  int n = 0;
+};
+Stat stat(const std::vector<double>& v) {
+  Stat s;
+  s.n = int(v.size());
+  if (v.empty()) return s;
+  for (double x : v) s.mean += x / v.size();
+  for (double x : v) s.sd += (x - s.mean) * (x - s.mean);
+  s.sd = v.size() > 1 ? std::sqrt(s.sd / (v.size() - 1)) : 0.0;
+  return s;
+}
+std::string pm(const Stat& s, const char* fmt = "%.2f") {
+  if (s.n == 0) return "–";
+  char a[64], b[64];
+  std::snprintf(a, sizeof a, fmt, s.mean);
+  std::snprintf(b, sizeof b, fmt, s.sd);
+  return std::string(a) + " ± " + b;
+}
+
+/// The four scores of one test block, collected over seeds.
+struct Metrics {
+  std::vector<double> on, rig, dis, cl;
+  void add(const Json& s) {
+    on.push_back(100 * s["on_object"].get<double>());
+    rig.push_back(s["rigid_rms_px"].get<double>());
+    dis.push_back(100 * s["distinct_m"].get<double>());
+    cl.push_back(s["centre_line_px"].get<double>());
+  }
+  /// "| on | rigid | distinct | centre line |" cells.
+  std::string cells() const {
+    return pm(stat(on), "%.1f") + " | " + pm(stat(rig)) + " | " + pm(stat(dis), "%.1f") + " | " + pm(stat(cl));
+  }
+};
+
+std::vector<Json> loadResults(const std::string& out) {
+  std::vector<Json> rs;
+  const fs::path dir = fs::path(out) / "results";
+  if (!fs::exists(dir)) return rs;
+  std::vector<fs::path> files;
+  for (const auto& e : fs::directory_iterator(dir))
+    if (e.path().extension() == ".json") files.push_back(e.path());
+  std::sort(files.begin(), files.end());
+  for (const auto& f : files) {
+    std::ifstream in(f);
+    try {
+      rs.push_back(Json::parse(in));
+    } catch (const std::exception& e) {
+      std::fprintf(stderr, "summarise: skipping %s: %s\n", f.string().c_str(), e.what());
+    }
+  }
+  return rs;
+}
+
+bool runGnuplot(const std::string& script) {
+  const std::string path = (fs::temp_directory_path() / ("kg_plot_" + std::to_string(std::rand()) + ".gp")).string();
+  {
+    std::ofstream f(path);
+    f << script;
+  }
+  const int rc = std::system(("gnuplot " + path + " 2>&1").c_str());
+  fs::remove(path);
+  return rc == 0;
+}
+
+int cmdSummarise(const std::vector<std::string>& a) {
+  const std::string out = arg(a, "--out");
+  if (out.empty()) throw std::runtime_error("summarise: --out DIR is required");
+  const std::string markdown = arg(a, "--markdown", (fs::path(out) / "experiments_detector.md").string());
+  const std::string figures = arg(a, "--figures", (fs::path(out) / "figures").string());
+  fs::create_directories(figures);
+  const std::vector<Json> rs = loadResults(out);
+  std::ostringstream md;
+  md << "<!-- generated by `keypoint_experiments summarise --out " << out << "` from " << rs.size()
+     << " result files -->\n\n";
+
+  // Table 1: vision-only vs multimodal per (object, K), mean ± sd over seeds, vision-only test.
+  md << "### Does proprioception help? (held-out frames, detection from vision alone)\n\n"
+        "| object | K | detector | seeds | on object (%) | rigid (px) | distinct (cm) | centre line (px) | train (s) |\n"
+        "|---|---|---|---|---|---|---|---|---|\n";
+  std::map<std::string, std::vector<double>> bars;  // "object K mode" → per-seed on-object etc.
+  std::ostringstream bar_data;
+  for (const std::string obj : {"t", "mug", "box"})
+    for (int K : {2, 3, 4})
+      for (bool mm : {false, true}) {
+        Metrics v;
+        std::vector<double> sec;
+        for (const Json& r : rs) {
+          if (r["experiment"] != "proprio_helps" || r["object"] != obj || r["keypoints"] != K || r["multimodal"] != mm)
+            continue;
+          v.add(r["test_vision"]);
+          sec.push_back(r["seconds"].get<double>());
+        }
+        if (v.on.empty()) continue;
+        md << "| " << obj << " | " << K << " | " << (mm ? "multimodal" : "vision-only") << " | " << v.on.size()
+           << " | " << v.cells() << " | " << pm(stat(sec), "%.0f") << " |\n";
+        const Stat a1 = stat(v.on), a2 = stat(v.rig), a3 = stat(v.dis), a4 = stat(v.cl);
+        bar_data << "\"" << obj << " K=" << K << "\" " << (mm ? 1 : 0) << " " << a1.mean << " " << a1.sd << " "
+                 << a2.mean << " " << a2.sd << " " << a3.mean << " " << a3.sd << " " << a4.mean << " " << a4.sd
+                 << "\n";
+      }
+
+  // Table 2: fusion variants (multimodal, T, K = 3).
+  md << "\n### Fusion of o_kin: feature-map addition vs input concatenation (T, K = 3, multimodal)\n\n"
+        "| fusion | seeds | on object (%) | rigid (px) | distinct (cm) | centre line (px) | on object with o_kin (%) |\n"
+        "|---|---|---|---|---|---|---|\n";
+  for (const std::string fu : {"feature-add", "input-concat"}) {
+    Metrics v;
+    std::vector<double> onk;
+    for (const Json& r : rs) {
+      if (!r["multimodal"].get<bool>() || r["object"] != "t" || r["keypoints"] != 3 || r["fusion"] != fu ||
+          r["proprio_share"].get<double>() != 1.0)
+        continue;
+      v.add(r["test_vision"]);
+      onk.push_back(100 * r["test_with_kinematics"]["on_object"].get<double>());
+    }
+    if (v.on.empty()) continue;
+    md << "| " << fu << " | " << v.on.size() << " | " << v.cells() << " | " << pm(stat(onk), "%.1f") << " |\n";
+  }
+
+  // Table 3: proprioception share, tested without and with o_kin.
+  md << "\n### How much proprioception is needed? (T, K = 3, feature-add; tested without / with o_kin)\n\n"
+        "| share (%) | seeds | on object (%) | rigid (px) | distinct (cm) | centre line (px) | with o_kin: on object (%) | with o_kin: rigid (px) | with o_kin: centre line (px) |\n"
+        "|---|---|---|---|---|---|---|---|---|\n";
+  std::ostringstream share_data;
+  for (double p : {0.0, 0.25, 0.5, 0.75, 1.0}) {
+    Metrics v, k;
+    for (const Json& r : rs) {
+      if (!r["multimodal"].get<bool>() || r["object"] != "t" || r["keypoints"] != 3 || r["fusion"] != "feature-add" ||
+          std::abs(r["proprio_share"].get<double>() - p) > 1e-9)
+        continue;
+      v.add(r["test_vision"]);
+      k.add(r["test_with_kinematics"]);
+    }
+    if (v.on.empty()) continue;
+    md << "| " << int(std::lround(100 * p)) << " | " << v.on.size() << " | " << v.cells() << " | "
+       << pm(stat(k.on), "%.1f") << " | " << pm(stat(k.rig)) << " | " << pm(stat(k.cl)) << " |\n";
+    const std::vector<double>&on = v.on, &onk = k.on, &cl = v.cl, &clk = k.cl;
+    share_data << 100 * p << " " << stat(on).mean << " " << stat(on).sd << " " << stat(onk).mean << " "
+               << stat(onk).sd << " " << stat(cl).mean << " " << stat(cl).sd << " " << stat(clk).mean << " "
+               << stat(clk).sd << "\n";
+  }
+
+  // Plots (gnuplot pngcairo).
+  const std::string bars_file = (fs::path(figures) / "detector_bars.dat").string();
+  const std::string share_file = (fs::path(figures) / "detector_share.dat").string();
+  const std::string curves_file = (fs::path(figures) / "detector_curves.dat").string();
+  io::writeFileAtomic(bars_file, bar_data.str());
+  io::writeFileAtomic(share_file, share_data.str());
+  std::ostringstream curves;
+  int curve_blocks = 0;
+  std::string curve_titles;
+  for (const Json& r : rs) {
+    if (r["experiment"] != "proprio_helps" || r["keypoints"] != 3 || r["seed"] != 1) continue;
+    for (const Json& p : r["loss_curve"]) curves << p["step"].get<int>() << " " << p["total"].get<double>() << "\n";
+    curves << "\n\n";
+    curve_titles += (curve_titles.empty() ? "" : " ") + r["object"].get<std::string>() +
+                    (r["multimodal"].get<bool>() ? "-multimodal" : "-vision");
+    ++curve_blocks;
+  }
+  io::writeFileAtomic(curves_file, curves.str());
+  const std::string common = "set terminal pngcairo size 1100,420 font 'DejaVu Sans,11'\nset grid ytics\n"
+                             "set style data histogram\nset style histogram errorbars gap 1 lw 1\n"
+                             "set style fill solid 0.8 border -1\nset xtics rotate by -30\nset key top left\n";
+  bool ok = true;
+  const char* metrics[4][3] = {{"on_object", "keypoints on the object (%)", "3"},
+                               {"rigid", "rigid: RMS reprojection of the fixed point (px)", "5"},
+                               {"distinct", "distinct: min distance between fixed points (cm)", "7"},
+                               {"centre_line", "distance to the centre line (px)", "9"}};
+  for (const auto& m : metrics) {
+    std::ostringstream gp;
+    gp << common << "set output '" << (fs::path(figures) / (std::string("detector_") + m[0] + ".png")).string()
+       << "'\nset ylabel '" << m[1] << "'\nset title '" << m[1]
+       << ": vision-only vs multimodal, mean ± sd over seeds (held-out frames)'\nset yrange [0:*]\n"
+       << "plot '" << bars_file << "' using (($2==0)?$" << m[2] << ":1/0):(($2==0)?$" << (std::stoi(m[2]) + 1)
+       << ":1/0):xtic(1) title 'vision-only' lc rgb '#888888', '' using (($2==1)?$" << m[2] << ":1/0):(($2==1)?$"
+       << (std::stoi(m[2]) + 1) << ":1/0) title 'multimodal' lc rgb '#d95f02'\n";
+    ok = runGnuplot(gp.str()) && ok;
+  }
+  if (!share_data.str().empty()) {
+    std::ostringstream gp;
+    gp << "set terminal pngcairo size 1100,420 font 'DejaVu Sans,11'\nset grid\nset output '"
+       << (fs::path(figures) / "detector_share.png").string()
+       << "'\nset multiplot layout 1,2 title 'How much proprioception is needed? (T, K = 3)'\n"
+          "set xlabel 'training samples with joint angles (%)'\nset xrange [-5:105]\nset key bottom right\n"
+          "set ylabel 'keypoints on the object (%)'\nset yrange [0:105]\n"
+          "plot '"
+       << share_file << "' using 1:2:3 with yerrorlines lw 2 title 'tested without o_kin', '' using 1:4:5 with "
+       << "yerrorlines lw 2 dt 2 title 'tested with o_kin'\nset ylabel 'distance to the centre line (px)'\n"
+       << "set yrange [0:*]\nset key top right\nplot '" << share_file
+       << "' using 1:6:7 with yerrorlines lw 2 title 'tested without o_kin', '' using 1:8:9 with yerrorlines lw 2 "
+          "dt 2 title 'tested with o_kin'\nunset multiplot\n";
+    ok = runGnuplot(gp.str()) && ok;
+  }
+  if (curve_blocks > 0) {
+    std::ostringstream gp;
+    gp << "set terminal pngcairo size 1100,420 font 'DejaVu Sans,11'\nset grid\nset output '"
+       << (fs::path(figures) / "detector_loss.png").string()
+       << "'\nset title 'training loss (K = 3, seed 1; mean per report period)'\nset xlabel 'Adam step'\n"
+          "set ylabel 'total loss'\nset logscale y\nset key top right\ntitles = '"
+       << curve_titles << "'\nplot for [i=0:" << curve_blocks - 1 << "] '" << curves_file
+       << "' index i using 1:2 with lines lw 2 title word(titles, i+1)\n";
+    ok = runGnuplot(gp.str()) && ok;
+  }
+  io::writeFileAtomic(markdown, md.str());
+  std::printf("%s\nwrote %s and plots in %s%s\n", md.str().c_str(), markdown.c_str(), figures.c_str(),
+              ok ? "" : " (gnuplot failed or missing: scripts/install_deps.sh --experiments)");
+  return 0;
+}
+
+// ---------------------------------------------------------------------------
+// sheet: multimodal top row, vision-only bottom row, on test frames
+
+scene::RgbImage drawDetections(const scene::Sample& s, const std::vector<perception::DetectedKeypoint>& kps, int f) {
+  static const scene::Rgb colours[4] = {{255, 40, 40}, {40, 120, 255}, {255, 230, 0}, {0, 230, 120}};
+  scene::RgbImage img = scene::upscale(s.rgb, f);
+  auto px = [f](double u) { return (u + 0.5) * f - 0.5; };
+  for (size_t k = 0; k < kps.size(); ++k) scene::drawMarker(img, px(kps[k].u), px(kps[k].v), f + 1, colours[k % 4]);
+  return img;
+}
+
+int cmdSheet(const std::vector<std::string>& a) {
+  const std::string out = arg(a, "--out");
+  if (out.empty()) throw std::runtime_error("sheet: --out DIR is required");
+  const std::string object = arg(a, "--object", "t");
+  const std::string figures = arg(a, "--figures", (fs::path(out) / "figures").string());
+  fs::create_directories(figures);
+  Job mm, vis;
+  mm.experiment = vis.experiment = "proprio_helps";
+  mm.object = vis.object = object;
+  mm.multimodal = true;
+  const fs::path dm = fs::path(out) / "detectors" / (mm.id() + ".kgw"), dv = fs::path(out) / "detectors" / (vis.id() + ".kgw");
+  if (!fs::exists(dm) || !fs::exists(dv))
+    throw std::runtime_error("sheet: run the jobs " + mm.id() + " and " + vis.id() + " first (keypoint_experiments run)");
+  perception::KeypointDetector det_mm = perception::KeypointDetector::load(dm.string());
+  perception::KeypointDetector det_vis = perception::KeypointDetector::load(dv.string());
+  const Settings st = settings(a);
+  const scene::Dataset& test = datasets(object, st).second;
+  std::vector<scene::RgbImage> top, bottom;
+  for (int seq = 0; seq < 8 && seq < test.numSequences(); ++seq) {
+    const scene::Sample& s = test.samples[size_t(seq * 25 + 12)];
+    top.push_back(drawDetections(s, det_mm.detect(s.rgb, s.depth), 3));
+    bottom.push_back(drawDetections(s, det_vis.detect(s.rgb, s.depth), 3));
+  }
+  std::vector<scene::RgbImage> tiles = top;
+  tiles.insert(tiles.end(), bottom.begin(), bottom.end());
+  const std::string file = (fs::path(figures) / ("detector_sheet_" + object + ".png")).string();
+  io::writePng(file, scene::contactSheet(tiles, int(top.size())));
+  std::printf("wrote %s (top: multimodal, bottom: vision-only; held-out frames)\n", file.c_str());
+  return 0;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  const std::vector<std::string> a(argv + 1, argv + argc);
+  const std::string cmd = a.empty() ? "" : a[0];
+  try {
+    if (cmd == "single") return cmdSingle(a);
+    if (cmd == "run") return cmdRun(a);
+    if (cmd == "summarise") return cmdSummarise(a);
+    if (cmd == "sheet") return cmdSheet(a);
+  } catch (const std::exception& e) {
+    std::fprintf(stderr, "keypoint_experiments: %s\n", e.what());
+    return 1;
+  }
+  std::fprintf(stderr, "usage: keypoint_experiments single|run|summarise|sheet [options] (see the source's header)\n");
+  return 2;
+}

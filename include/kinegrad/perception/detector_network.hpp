@@ -1,0 +1,256 @@
+#pragma once
+// The detector's keypoint encoder with the kinematic feature map o_kin, and
+// the kinematic-consistency loss L_kin (arXiv 2011.03882, Sec. III).
+//
+//   input x [n, S, S, C] (+ o_kin [n, S, S, 1] for InputConcat) + coordinate channels
+//     → nn::ImageEncoder → f [n, fm, fm, Cf]
+//     → FeatureAdd: f + P o_kin, P a learned 1×1 projection (1 → Cf), o_kin [n, fm, fm, 1]
+//     → 3×3 fusion conv (leaky ReLU) → 1×1 conv K + softplus (heat maps) → keypoints [n, 1, K, 3]
+//
+// The fusion conv sits after the fusion so that the blob is mixed with the
+// visual features before the (linear) heat-map head; without it, f + P o_kin
+// followed by a 1×1 head would be the same as adding a learned multiple of the
+// blob to the heat maps themselves, which pulls every keypoint onto the
+// end-effector (issue 10). The vision-only network has the same layers, minus P.
+//
+// L_kin = λ (1/n) Σ_i m_i Σ_k [(x_ik − x_ee,i)² + (y_ik − y_ee,i)² + ((D_i(x_ik, y_ik) − d_ee,i) / s)²]
+// with (x, y) on the network's [-1, 1] grid, D_i the clamped depth image of
+// frame i (metres, holes and background at depth_far) sampled bilinearly at
+// the keypoint (so its depth term has a gradient: ∂D/∂x = ∂D/∂u (S − 1)/2,
+// ∂D/∂y = −∂D/∂v (S − 1)/2), d_ee the end-effector's depth, s the depth scale
+// (metres per grid unit) and m_i = 1 for frames that carry joint angles.
+
+#include <algorithm>
+#include <cmath>
+#include <string>
+#include <vector>
+
+#include "kinegrad/camera/heatmap.hpp"
+#include "kinegrad/errors.hpp"
+#include "kinegrad/nn/conv2d.hpp"
+#include "kinegrad/nn/keypoint_autoencoder.hpp"
+#include "kinegrad/nn/keypoint_ops.hpp"
+#include "kinegrad/nn/parameter.hpp"
+#include "kinegrad/nn/tensor.hpp"
+#include "kinegrad/nn/tensor_ops.hpp"
+
+namespace kinegrad {
+namespace perception {
+
+/// The end-effector target of L_kin for one frame: grid (x, y), depth (m), and whether the frame has it.
+struct KinematicTarget {
+  double x = 0, y = 0, depth = 0;
+  bool present = false;
+};
+
+namespace detail {
+
+/// The nn/ configuration the encoder, appearance encoder and decoder are built from.
+inline nn::KeypointAutoencoderConfig autoencoderConfig(int image_size, int channels, int num_keypoints,
+                                                       int initial_filters, int feature_map_size, int layers_per_scale,
+                                                       double keypoint_sigma) {
+  nn::KeypointAutoencoderConfig c;
+  c.imageSize = image_size;
+  c.inputChannels = channels;
+  c.numKeypoints = num_keypoints;
+  c.initialFilters = initial_filters;
+  c.featureMapSize = feature_map_size;
+  c.layersPerScale = layers_per_scale;
+  c.keypointSigma = keypoint_sigma;
+  c.validate();
+  return c;
+}
+
+/// Gaussian blob (amplitude 1) at pixel (u, v) of a size × size map, written into channel 0 of image i of `out`.
+template <class T>
+void renderBlob(double u, double v, double sigma, int size, nn::Tensor<T>& out, int i) {
+  Image<double> map;
+  renderGaussianHeatmap(Vector2<double>(u, v), sigma, size, size, map);
+  for (int r = 0; r < size; ++r)
+    for (int c = 0; c < size; ++c) out(i, r, c, 0) = T(map(r, c));
+}
+
+/// Bilinear sample of channel 0 of image i at pixel (u, v) (clamped to the image) and its derivatives.
+template <class T>
+T bilinear(const nn::Tensor<T>& img, int i, double u, double v, double* d_du, double* d_dv) {
+  const int H = img.h(), W = img.w();
+  const double uc = std::min(std::max(u, 0.0), double(W - 1)), vc = std::min(std::max(v, 0.0), double(H - 1));
+  const int u0 = std::min(int(std::floor(uc)), std::max(W - 2, 0)), v0 = std::min(int(std::floor(vc)), std::max(H - 2, 0));
+  const int u1 = std::min(u0 + 1, W - 1), v1 = std::min(v0 + 1, H - 1);
+  const double a = uc - u0, b = vc - v0;
+  const double p00 = double(img(i, v0, u0, 0)), p01 = double(img(i, v0, u1, 0)), p10 = double(img(i, v1, u0, 0)),
+               p11 = double(img(i, v1, u1, 0));
+  // Outside the image the sample is constant (clamped), so its derivative is 0 there.
+  const bool inU = u >= 0 && u <= W - 1, inV = v >= 0 && v <= H - 1;
+  if (d_du) *d_du = inU ? (1 - b) * (p01 - p00) + b * (p11 - p10) : 0.0;
+  if (d_dv) *d_dv = inV ? (1 - a) * (p10 - p00) + a * (p11 - p01) : 0.0;
+  return T((1 - a) * (1 - b) * p00 + a * (1 - b) * p01 + (1 - a) * b * p10 + a * b * p11);
+}
+
+}  // namespace detail
+
+/// L_kin (see the header comment) on keypoints [n, 1, K, 3]; adds dL/dkeypoints to *grad when given.
+template <class T>
+T kinematicConsistencyLoss(const nn::Tensor<T>& keypoints, const std::vector<KinematicTarget>& targets,
+                           const nn::Tensor<T>& depth_metres, double weight, double depth_scale,
+                           nn::Tensor<T>* grad = nullptr) {
+  const int n = keypoints.n(), K = keypoints.w();
+  KINEGRAD_CHECK(int(targets.size()) == n, SizeError, "kinematicConsistencyLoss: expected ", n,
+                 " kinematic targets, got ", targets.size());
+  nn::checkShape("kinematicConsistencyLoss", "depth images", depth_metres.shape(),
+                 nn::Shape{n, depth_metres.h(), depth_metres.w(), 1});
+  KINEGRAD_CHECK(depth_scale > 0, ValueError, "kinematicConsistencyLoss: depth scale must be positive, got ",
+                 depth_scale);
+  if (grad) nn::checkShape("kinematicConsistencyLoss", "gradient", grad->shape(), keypoints.shape());
+  const double su = 0.5 * (depth_metres.w() - 1), sv = 0.5 * (depth_metres.h() - 1);
+  const double scale = weight / std::max(1, n);
+  double loss = 0;
+  for (int i = 0; i < n; ++i) {
+    if (!targets[size_t(i)].present) continue;
+    const KinematicTarget& t = targets[size_t(i)];
+    for (int k = 0; k < K; ++k) {
+      const double x = double(keypoints(i, 0, k, 0)), y = double(keypoints(i, 0, k, 1));
+      double dD_du = 0, dD_dv = 0;
+      const double D = double(detail::bilinear(depth_metres, i, (x + 1) * su, (1 - y) * sv, &dD_du, &dD_dv));
+      const double rx = x - t.x, ry = y - t.y, rd = (D - t.depth) / depth_scale;
+      loss += scale * (rx * rx + ry * ry + rd * rd);
+      if (grad) {
+        (*grad)(i, 0, k, 0) += T(scale * 2 * (rx + rd * dD_du * su / depth_scale));
+        (*grad)(i, 0, k, 1) += T(scale * 2 * (ry - rd * dD_dv * sv / depth_scale));
+      }
+    }
+  }
+  return T(loss);
+}
+
+/// Shape of the encoder's network.
+struct EncoderShape {
+  int image_size = 64, channels = 4, num_keypoints = 3, initial_filters = 8, feature_map_size = 16,
+      layers_per_scale = 1;
+  bool kinematic_branch = false;
+  bool feature_add = true;  ///< FeatureAdd (true) or InputConcat (false)
+};
+
+/// Images (+ o_kin) → heat maps → keypoints, with its backward pass.
+template <class T>
+class FusedKeypointEncoder {
+ public:
+  explicit FusedKeypointEncoder(const EncoderShape& s)
+      : s_(s),
+        cfg_(detail::autoencoderConfig(s.image_size, s.channels, s.num_keypoints, s.initial_filters,
+                                       s.feature_map_size, s.layers_per_scale, 1.5)),
+        encoder_("keypoint_encoder", s.channels + (inputConcat() ? 1 : 0) + 2, cfg_) {
+    const int cf = encoder_.outChannels();
+    if (featureAdd()) projection_ = nn::Conv2d<T>("keypoint_encoder/kinematic_projection", conv(1, cf, 1, nn::Activation::None));
+    fusion_ = nn::Conv2d<T>("keypoint_encoder/fusion", conv(cf, cf, 3, nn::Activation::LeakyRelu));
+    heat_ = nn::Conv2d<T>("keypoint_encoder/heatmaps", conv(cf, s.num_keypoints, 1, nn::Activation::Softplus));
+  }
+  FusedKeypointEncoder(const FusedKeypointEncoder&) = delete;
+  FusedKeypointEncoder& operator=(const FusedKeypointEncoder&) = delete;
+
+  const EncoderShape& shape() const { return s_; }
+  bool featureAdd() const { return s_.kinematic_branch && s_.feature_add; }
+  bool inputConcat() const { return s_.kinematic_branch && !s_.feature_add; }
+  /// Side of the o_kin map this encoder takes: feature-map size (FeatureAdd), image size (InputConcat), 0 (none).
+  int kinematicMapSize() const { return featureAdd() ? s_.feature_map_size : inputConcat() ? s_.image_size : 0; }
+  const nn::KeypointAutoencoderConfig& autoencoderConfig() const { return cfg_; }
+
+  void initialize(nn::Rng& rng) {
+    encoder_.initialize(rng);
+    if (featureAdd()) projection_.initialize(rng);
+    fusion_.initialize(rng);
+    heat_.initialize(rng);
+  }
+  void parameters(nn::ParameterList<T>& out) {
+    encoder_.parameters(out);
+    if (featureAdd()) projection_.parameters(out);
+    fusion_.parameters(out);
+    heat_.parameters(out);
+  }
+
+  /// Keypoints [n, 1, K, 3] of images [n, S, S, C]; `kinematic` is o_kin
+  /// [n, m, m, 1] with m = kinematicMapSize(), or null for o_kin = 0.
+  const nn::Tensor<T>& forward(const nn::Tensor<T>& images, const nn::Tensor<T>* kinematic, nn::ConvWorkspace<T>& ws) {
+    const int n = images.n(), S = s_.image_size;
+    nn::checkShape("FusedKeypointEncoder", "images", images.shape(), nn::Shape{n, S, S, s_.channels});
+    const int m = kinematicMapSize();
+    if (m > 0) {
+      if (kinematic) {
+        nn::checkShape("FusedKeypointEncoder", "kinematic map", kinematic->shape(), nn::Shape{n, m, m, 1});
+        kin_.resize(kinematic->shape());
+        std::copy(kinematic->data(), kinematic->data() + kinematic->size(), kin_.data());
+      } else {
+        kin_.resize(n, m, m, 1);
+        kin_.setZero();
+      }
+    }
+    if (inputConcat()) {
+      nn::concatChannels<T>({&images, &kin_}, joined_);
+      nn::addCoordChannels(joined_, input_);
+    } else {
+      nn::addCoordChannels(images, input_);
+    }
+    const nn::Tensor<T>& f = encoder_.forward(input_, ws);
+    if (featureAdd()) {
+      projection_.forward(kin_, projected_, ws);
+      nn::add(f, projected_, fused_);
+    } else {
+      fused_.resize(f.shape());
+      std::copy(f.data(), f.data() + f.size(), fused_.data());
+    }
+    fusion_.forward(fused_, mixed_, ws);
+    heat_.forward(mixed_, heatmaps_, ws);
+    nn::heatmapsToKeypoints(heatmaps_, keypoints_);
+    return keypoints_;
+  }
+  const nn::Tensor<T>& heatmaps() const { return heatmaps_; }
+  const nn::Tensor<T>& keypoints() const { return keypoints_; }
+
+  /// Parameter gradients (accumulated) from dL/dkeypoints and an optional extra dL/dheatmaps.
+  void backward(const nn::Tensor<T>& d_keypoints, const nn::Tensor<T>* d_heatmaps_extra, nn::ConvWorkspace<T>& ws) {
+    nn::heatmapsToKeypointsBackward(heatmaps_, keypoints_, d_keypoints, d_heat_);
+    if (d_heatmaps_extra) d_heat_.array() += d_heatmaps_extra->array();
+    heat_.backward(mixed_, heatmaps_, d_heat_, &d_mixed_, ws);
+    fusion_.backward(fused_, mixed_, d_mixed_, &d_fused_, ws);
+    if (featureAdd()) {
+      // d(f + P o)/dP: the projection sees the same gradient as the features.
+      d_projected_.resize(d_fused_.shape());
+      std::copy(d_fused_.data(), d_fused_.data() + d_fused_.size(), d_projected_.data());
+      projection_.backward(kin_, projected_, d_projected_, nullptr, ws);
+    }
+    encoder_.backward(input_, d_fused_, ws);
+  }
+
+ private:
+  static nn::Conv2dOptions conv(int in, int out, int k, nn::Activation a) {
+    nn::Conv2dOptions o;
+    o.inChannels = in;
+    o.outChannels = out;
+    o.kernel = k;
+    o.activation = a;
+    return o;
+  }
+
+  EncoderShape s_;
+  nn::KeypointAutoencoderConfig cfg_;
+  nn::ImageEncoder<T> encoder_;
+  nn::Conv2d<T> projection_, fusion_, heat_;
+  nn::Tensor<T> kin_, joined_, input_, projected_, fused_, mixed_, heatmaps_, keypoints_;
+  nn::Tensor<T> d_heat_, d_mixed_, d_fused_, d_projected_;
+};
+
+namespace detail {
+
+/// The detector's network: the encoder and its parameter list (stable addresses).
+template <class T>
+class DetectorNetwork {
+ public:
+  explicit DetectorNetwork(const EncoderShape& s) : encoder(s) { encoder.parameters(params); }
+  FusedKeypointEncoder<T> encoder;
+  nn::ParameterList<T> params;
+  nn::ConvWorkspace<T> ws;
+};
+
+}  // namespace detail
+}  // namespace perception
+}  // namespace kinegrad
