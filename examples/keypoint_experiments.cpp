@@ -33,6 +33,7 @@
 
 #include "kinegrad/io/builtin_robots.hpp"
 #include "kinegrad/io/image.hpp"
+#include "kinegrad/io/detector_file.hpp"
 #include "kinegrad/perception/detector.hpp"
 #include "kinegrad/perception/scoring.hpp"
 #include "kinegrad/scene/data_collection.hpp"
@@ -175,7 +176,7 @@ Json runJob(const Job& j, const Settings& st, const std::string& save_detector, 
       if (p.step == p.steps) std::fprintf(stderr, "\n");
     };
   perception::TrainDetectorResult r = perception::trainDetector(train, o, &robot);
-  if (!save_detector.empty()) r.detector.save(save_detector);
+  if (!save_detector.empty()) io::saveDetector(save_detector, r.detector);
   std::vector<int> all(test.samples.size());
   for (size_t i = 0; i < all.size(); ++i) all[i] = int(i);
   const PinholeCamera cam = test.camera();
@@ -529,8 +530,8 @@ int cmdSheet(const std::vector<std::string>& a) {
   const fs::path dm = fs::path(out) / "detectors" / (mm.id() + ".kgw"), dv = fs::path(out) / "detectors" / (vis.id() + ".kgw");
   if (!fs::exists(dm) || !fs::exists(dv))
     throw std::runtime_error("sheet: run the jobs " + mm.id() + " and " + vis.id() + " first (keypoint_experiments run)");
-  perception::KeypointDetector det_mm = perception::KeypointDetector::load(dm.string());
-  perception::KeypointDetector det_vis = perception::KeypointDetector::load(dv.string());
+  perception::KeypointDetector det_mm = io::loadDetector(dm.string());
+  perception::KeypointDetector det_vis = io::loadDetector(dv.string());
   const Settings st = settings(a);
   const scene::Dataset& test = datasets(object, st).second;
   std::vector<scene::RgbImage> top, bottom;

@@ -15,6 +15,7 @@
 #include <string>
 #include <vector>
 
+#include "kinegrad/io/detector_file.hpp"
 #include "kinegrad/perception/detector.hpp"
 #include "kinegrad/perception/detector_network.hpp"
 #include "kinegrad/perception/scoring.hpp"
@@ -323,8 +324,8 @@ TEST_CASE("perception: detector save/load round trip is bit-identical; corrupt f
     o.depth_window_radius = 2;
     KeypointDetector det(o, testCamera(S), kSeed + 1);
     const std::string path = tempPath(multimodal ? "mm.kgw" : "vis.kgw");
-    det.save(path);
-    KeypointDetector back = KeypointDetector::load(path);
+    io::saveDetector(path, det);
+    KeypointDetector back = io::loadDetector(path);
     CHECK(back.options().kinematic_branch == multimodal);
     CHECK(back.options().fusion == FusionVariant::InputConcat);
     CHECK(back.options().depth_window_radius == 2);
@@ -348,7 +349,7 @@ TEST_CASE("perception: detector save/load round trip is bit-identical; corrupt f
     const std::string p = tempPath("corrupt.kgw");
     writeBytes(p, bytes);
     try {
-      KeypointDetector::load(p);
+      io::loadDetector(p);
     } catch (const FileError& e) {
       return std::string(e.what());
     }
@@ -383,7 +384,7 @@ TEST_CASE("perception: detector save/load round trip is bit-identical; corrupt f
     for (int i = 0; i < 8; ++i) b[b.size() - 8 + size_t(i)] = (unsigned char)(h2 >> (8 * i));
     CHECK_THAT(loadMessage(b), Catch::Contains("num_keypoints must be an integer"));
   }
-  CHECK_THROWS_AS(KeypointDetector::load(tempPath("does_not_exist.kgw")), FileError);
+  CHECK_THROWS_AS(io::loadDetector(tempPath("does_not_exist.kgw")), FileError);
 }
 
 // ---------------------------------------------------------------------------
@@ -636,7 +637,7 @@ TEST_CASE("perception CLI: train-keypoints and keypoints, and their errors", "[p
   const auto j = nlohmann::json::parse(r.out);
   REQUIRE(j["keypoints"].size() == 2);
   // The same numbers as the library on the same (millimetre-quantised) depth.
-  KeypointDetector loaded = KeypointDetector::load(det);
+  KeypointDetector loaded = io::loadDetector(det);
   const auto kps = loaded.detect(ds.samples[0].rgb, io::readDepthPng16(depth));
   for (size_t k = 0; k < 2; ++k) {
     const auto& e = j["keypoints"][k];

@@ -19,6 +19,7 @@
 #include "kinegrad/io/dataset.hpp"
 #include "kinegrad/io/image.hpp"
 #include "kinegrad/io/urdf.hpp"
+#include "kinegrad/io/detector_file.hpp"
 #include "kinegrad/perception/detector.hpp"
 
 namespace kinegrad_keypoints_detail {
@@ -66,6 +67,22 @@ inline kinegrad::scene::RgbImage readRgb(const std::string& path) {
   return io::readPng(path, 3);
 }
 
+/// argv[1..] with "--opt=value" split into "--opt", "value".
+inline std::vector<std::string> splitArgs(int argc, char** argv) {
+  std::vector<std::string> a;
+  for (int i = 1; i < argc; ++i) {
+    const std::string s = argv[i];
+    const size_t eq = s.find('=');
+    if (s.rfind("--", 0) == 0 && eq != std::string::npos) {
+      a.push_back(s.substr(0, eq));
+      a.push_back(s.substr(eq + 1));
+    } else {
+      a.push_back(s);
+    }
+  }
+  return a;
+}
+
 inline kinegrad::scene::DepthImage readDepth(const std::string& path) {
   return endsWith(path, ".pfm") ? kinegrad::io::readDepthPfm(path) : kinegrad::io::readDepthPng16(path);
 }
@@ -74,11 +91,12 @@ inline int train(int argc, char** argv) {
   using namespace kinegrad;
   std::string dataset_dir, out, robot_arg;
   perception::TrainDetectorOptions opt;
-  for (int i = 1; i < argc; ++i) {
-    const std::string arg = argv[i];
+  const std::vector<std::string> args = splitArgs(argc, argv);
+  for (size_t i = 0; i < args.size(); ++i) {
+    const std::string& arg = args[i];
     auto next = [&]() -> std::string {
-      if (i + 1 >= argc) throw Usage(arg + " needs a value");
-      return argv[++i];
+      if (i + 1 >= args.size()) throw Usage(arg + " needs a value");
+      return args[++i];
     };
     if (arg == "--help" || arg == "-h") {
       std::cout << trainHelp();
@@ -151,7 +169,7 @@ inline int train(int argc, char** argv) {
   };
   perception::TrainDetectorResult r = perception::trainDetector(ds, opt, robot_ptr);
   if (r.status == optim::Status::NonFiniteCost) throw std::runtime_error("training failed: " + r.message);
-  r.detector.save(out);
+  kinegrad::io::saveDetector(out, r.detector);
   nlohmann::ordered_json j{{"detector", out},
                            {"keypoints", opt.network.num_keypoints},
                            {"multimodal", opt.multimodal},
@@ -171,8 +189,7 @@ inline int detect(int argc, char** argv) {
   using namespace kinegrad;
   std::vector<std::string> files;
   bool json = false;
-  for (int i = 1; i < argc; ++i) {
-    const std::string arg = argv[i];
+  for (const std::string& arg : splitArgs(argc, argv)) {
     if (arg == "--help" || arg == "-h") {
       std::cout << detectHelp();
       return 0;
@@ -186,7 +203,7 @@ inline int detect(int argc, char** argv) {
   }
   if (files.size() != 3)
     throw Usage("expected DETECTOR.kgw RGB.png DEPTH.png, got " + std::to_string(files.size()) + " file(s)");
-  perception::KeypointDetector det = perception::KeypointDetector::load(files[0]);
+  perception::KeypointDetector det = io::loadDetector(files[0]);
   const scene::RgbImage rgb = readRgb(files[1]);
   const scene::DepthImage depth = readDepth(files[2]);
   const int S = det.imageSize();

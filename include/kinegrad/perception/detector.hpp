@@ -8,8 +8,8 @@
 //   opt.multimodal = true;
 //   auto robot = robots::iiwa14();
 //   auto result = perception::trainDetector(dataset, opt, &robot);
-//   result.detector.save("detector.kgw");
-//   auto det = perception::KeypointDetector::load("detector.kgw");
+//   io::saveDetector("detector.kgw", result.detector);      // io/detector_file.hpp
+//   auto det = io::loadDetector("detector.kgw");
 //   std::vector<perception::DetectedKeypoint> kps = det.detect(rgb, depth);
 //
 // Pixel convention (as PinholeCamera): pixel (0, 0) is centred at (u, v) = (0, 0)
@@ -32,9 +32,8 @@
 //    input as one more channel.
 // Samples without joint angles (and detection from vision alone) use o_kin = 0.
 //
-// The detector file is one checksummed weight file (nn/weights_file.hpp
-// format) whose first tensor, "detector/config", holds the configuration (see
-// docs/nn_weights.md); KeypointDetector::load validates all of it before use.
+// Detector files (one checksummed weight file with the configuration as its
+// first tensor) are read and written by io/detector_file.hpp.
 
 #include <Eigen/Core>
 #include <Eigen/SVD>
@@ -58,7 +57,6 @@
 #include "kinegrad/nn/adam.hpp"
 #include "kinegrad/nn/losses.hpp"
 #include "kinegrad/nn/parallel.hpp"
-#include "kinegrad/nn/weights_file.hpp"
 #include "kinegrad/optim/solver_types.hpp"
 #include "kinegrad/perception/detector_network.hpp"
 #include "kinegrad/scene/data_collection.hpp"  // Dataset, Sample (data types; moving to data/)
@@ -146,12 +144,8 @@ class KeypointDetector {
   int numKeypoints() const { return options_.num_keypoints; }
   int imageSize() const { return options_.image_size; }
 
-  /// One file: configuration + camera + weights (atomic write).
-  void save(const std::string& path) const;
-  /// Validates the whole file (format, checksum, configuration, camera, every tensor) before use;
-  /// FileError naming the file and the problem otherwise.
-  static KeypointDetector load(const std::string& path);
-
+  /// The encoder's parameters (what a detector file stores, io/detector_file.hpp).
+  const nn::ParameterList<float>& parameters() const { return net_->params; }
   detail::DetectorNetwork<float>& network() { return *net_; }
 
  private:
@@ -176,7 +170,7 @@ struct TrainDetectorOptions {
   DetectorOptions network;            ///< architecture and normalisation (kinematic_branch is set from `multimodal`)
   bool multimodal = false;            ///< o_kin + L_kin (needs the robot); false: the vision-only baseline
   double proprio_share = 1.0;         ///< fraction of training samples carrying joint angles (multimodal only)
-  int steps = 800;                    ///< Adam steps
+  int steps = 1500;                   ///< Adam steps (the loss plateaus by then at 64×64; 600–800 for a fast run)
   int batch_size = 8;                 ///< (reference, target) pairs per step
   double learning_rate = 3e-3;        ///< Adam step size (cosine-decayed to 10 % over the run)
   double clip_norm = 1.0;             ///< per-tensor gradient-norm clip (0: off)
@@ -352,132 +346,6 @@ inline KinematicTarget kinematicTarget(const EndEffectorPixel& ee, int image_siz
   return t;
 }
 
-// The configuration tensor: each double d stored as the float pair (hi, lo),
-// hi = float(d), lo = float(d − hi) (about 48 significant bits; integers exact).
-constexpr double kDetectorFileVersion = 1;
-constexpr const char* kConfigTensorName = "detector/config";
-constexpr int kConfigValues = 36;
-
-inline std::vector<double> encodeConfig(const DetectorOptions& o, const PinholeCamera& cam) {
-  const Intrinsics& k = cam.intrinsics();
-  const RigidTransform<double>& T = cam.worldTCamera();
-  std::vector<double> v = {kDetectorFileVersion,
-                           double(o.image_size),
-                           double(o.num_keypoints),
-                           o.use_depth ? 1.0 : 0.0,
-                           double(o.initial_filters),
-                           double(o.feature_map_size),
-                           double(o.layers_per_scale),
-                           o.keypoint_sigma,
-                           o.kinematic_branch ? 1.0 : 0.0,
-                           o.fusion == FusionVariant::FeatureAdd ? 0.0 : 1.0,
-                           o.kinematic_sigma,
-                           o.depth_near,
-                           o.depth_far,
-                           double(o.depth_window_radius),
-                           o.far_plane,
-                           k.fx,
-                           k.fy,
-                           k.cx,
-                           k.cy,
-                           double(k.width),
-                           double(k.height)};
-  for (int r = 0; r < 3; ++r)
-    for (int c = 0; c < 3; ++c) v.push_back(T.R(r, c));
-  for (int r = 0; r < 3; ++r) v.push_back(T.t[r]);
-  v.resize(kConfigValues, 0.0);  // reserved
-  return v;
-}
-
-inline std::vector<unsigned char> readAllBytes(const std::string& path) {
-  std::FILE* f = std::fopen(path.c_str(), "rb");
-  KINEGRAD_CHECK(f != nullptr, FileError, path, ": cannot open detector file");
-  std::vector<unsigned char> bytes;
-  unsigned char buf[65536];
-  std::size_t n;
-  while ((n = std::fread(buf, 1, sizeof buf, f)) > 0) bytes.insert(bytes.end(), buf, buf + n);
-  const bool failed = std::ferror(f) != 0;
-  std::fclose(f);
-  KINEGRAD_CHECK(!failed, FileError, path, ": read error");
-  return bytes;
-}
-
-/// The configuration values from the first tensor of a detector file (checksum verified first).
-inline std::vector<double> readConfig(const std::string& path, const std::vector<unsigned char>& bytes) {
-  KINEGRAD_CHECK(bytes.size() >= 24 && std::memcmp(bytes.data(), nn::kWeightsMagic, 8) == 0, FileError, path,
-                 ": not a kinegrad detector file (bad magic; expected \"KGWEIGHT\")");
-  std::uint64_t stored = 0;
-  for (int i = 0; i < 8; ++i) stored |= std::uint64_t(bytes[bytes.size() - 8 + std::size_t(i)]) << (8 * i);
-  KINEGRAD_CHECK(stored == nn::fnv1a64(bytes.data(), bytes.size() - 8), FileError, path,
-                 ": checksum mismatch (file corrupt or truncated)");
-  nn::detail::ByteReader r(path, bytes.data(), bytes.size() - 8);
-  r.bytes(8, "magic");
-  const std::uint32_t version = r.u32("version");
-  KINEGRAD_CHECK(version == nn::kWeightsVersion, FileError, path, ": unsupported weight-file version ", version);
-  KINEGRAD_CHECK(r.u32("tensor count") >= 1, FileError, path, ": no tensors (not a detector file)");
-  const std::uint32_t len = r.u32("name length");
-  KINEGRAD_CHECK(len == std::strlen(kConfigTensorName), FileError, path, ": first tensor is not '", kConfigTensorName,
-                 "' (a plain weight file, not a detector file?)");
-  const unsigned char* name = r.bytes(len, "name");
-  KINEGRAD_CHECK(std::memcmp(name, kConfigTensorName, len) == 0, FileError, path, ": first tensor is not '",
-                 kConfigTensorName, "' (a plain weight file, not a detector file?)");
-  KINEGRAD_CHECK(r.u32("rank") == 2 && r.u32("dimension") == std::uint32_t(kConfigValues) && r.u32("dimension") == 2,
-                 FileError, path, ": '", kConfigTensorName, "' has the wrong shape (expected [", kConfigValues, ", 2])");
-  const unsigned char* p = r.bytes(std::size_t(kConfigValues) * 8, "configuration values");
-  std::vector<double> v(kConfigValues);
-  for (int i = 0; i < kConfigValues; ++i) {
-    float f[2];
-    for (int h = 0; h < 2; ++h) {
-      std::uint32_t u = 0;
-      for (int b = 0; b < 4; ++b) u |= std::uint32_t(p[std::size_t(8 * i + 4 * h + b)]) << (8 * b);
-      std::memcpy(&f[h], &u, 4);
-    }
-    v[size_t(i)] = double(f[0]) + double(f[1]);
-    KINEGRAD_CHECK(std::isfinite(v[size_t(i)]), FileError, path, ": configuration value ", i, " is not finite");
-  }
-  return v;
-}
-
-inline int configInteger(const std::string& path, double v, const char* what) {
-  KINEGRAD_CHECK(v == std::floor(v) && std::abs(v) < 1e6, FileError, path, ": configuration: ", what,
-                 " must be an integer, got ", v);
-  return int(v);
-}
-
-inline void decodeConfig(const std::string& path, const std::vector<double>& v, DetectorOptions& o, Intrinsics& k,
-                         RigidTransform<double>& T) {
-  KINEGRAD_CHECK(v[0] == kDetectorFileVersion, FileError, path, ": unsupported detector file version ", v[0],
-                 " (expected ", kDetectorFileVersion, ")");
-  o.image_size = configInteger(path, v[1], "image_size");
-  o.num_keypoints = configInteger(path, v[2], "num_keypoints");
-  o.use_depth = configInteger(path, v[3], "use_depth") != 0;
-  o.initial_filters = configInteger(path, v[4], "initial_filters");
-  o.feature_map_size = configInteger(path, v[5], "feature_map_size");
-  o.layers_per_scale = configInteger(path, v[6], "layers_per_scale");
-  o.keypoint_sigma = v[7];
-  o.kinematic_branch = configInteger(path, v[8], "kinematic_branch") != 0;
-  const int fusion = configInteger(path, v[9], "fusion");
-  KINEGRAD_CHECK(fusion == 0 || fusion == 1, FileError, path, ": configuration: unknown fusion variant ", fusion);
-  o.fusion = fusion == 0 ? FusionVariant::FeatureAdd : FusionVariant::InputConcat;
-  o.kinematic_sigma = v[10];
-  o.depth_near = v[11];
-  o.depth_far = v[12];
-  o.depth_window_radius = configInteger(path, v[13], "depth_window_radius");
-  o.far_plane = v[14];
-  k.fx = v[15];
-  k.fy = v[16];
-  k.cx = v[17];
-  k.cy = v[18];
-  k.width = configInteger(path, v[19], "camera width");
-  k.height = configInteger(path, v[20], "camera height");
-  for (int r = 0; r < 3; ++r)
-    for (int c = 0; c < 3; ++c) T.R(r, c) = v[size_t(21 + 3 * r + c)];
-  for (int r = 0; r < 3; ++r) T.t[r] = v[size_t(30 + r)];
-  // Rotations lose ~1e-15 in the float pair; re-orthonormalise so the camera check passes exactly.
-  Eigen::JacobiSVD<Eigen::Matrix3d> svd(T.R, Eigen::ComputeFullU | Eigen::ComputeFullV);
-  T.R = svd.matrixU() * svd.matrixV().transpose();
-}
-
 }  // namespace detail
 
 inline KeypointDetector::KeypointDetector(const DetectorOptions& options, const PinholeCamera& camera,
@@ -546,44 +414,6 @@ inline std::vector<DetectedKeypoint> KeypointDetector::detect(const RgbImage& rg
   std::vector<EndEffectorPixel> e;
   if (ee) e.push_back(*ee);
   return detectBatch({&rgb}, {&depth}, ee ? &e : nullptr).front();
-}
-
-inline void KeypointDetector::save(const std::string& path) const {
-  const std::vector<double> v = detail::encodeConfig(options_, camera_);
-  nn::Parameter<float> config(detail::kConfigTensorName, {detail::kConfigValues, 2}, false);
-  for (int i = 0; i < detail::kConfigValues; ++i) {
-    const float hi = float(v[size_t(i)]);
-    config.value[2 * i] = hi;
-    config.value[2 * i + 1] = float(v[size_t(i)] - double(hi));
-  }
-  nn::ParameterList<float> params{&config};
-  params.insert(params.end(), net_->params.begin(), net_->params.end());
-  nn::saveWeights(path, params);
-}
-
-inline KeypointDetector KeypointDetector::load(const std::string& path) {
-  const std::vector<unsigned char> bytes = detail::readAllBytes(path);
-  const std::vector<double> v = detail::readConfig(path, bytes);
-  DetectorOptions o;
-  Intrinsics k;
-  RigidTransform<double> T;
-  detail::decodeConfig(path, v, o, k, T);
-  std::unique_ptr<KeypointDetector> det;
-  try {
-    o.validate();
-    det = std::make_unique<KeypointDetector>(o, PinholeCamera(k, T));
-  } catch (const FileError&) {
-    throw;
-  } catch (const Error& e) {
-    KINEGRAD_THROW(FileError, path, ": invalid configuration: ", e.what());
-  }
-  nn::Parameter<float> config(detail::kConfigTensorName, {detail::kConfigValues, 2}, false);
-  nn::ParameterList<float> params{&config};
-  params.insert(params.end(), det->net_->params.begin(), det->net_->params.end());
-  nn::decodeWeights(path, bytes, params);  // every name, shape and the checksum, before anything is used
-  for (const auto* p : det->net_->params)
-    KINEGRAD_CHECK(p->value.allFinite(), FileError, path, ": tensor '", p->name, "' holds NaN or infinite values");
-  return std::move(*det);
 }
 
 // ---------------------------------------------------------------------------
