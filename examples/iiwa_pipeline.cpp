@@ -84,7 +84,7 @@ Observations observe(const scene::Dataset& ds, std::uint64_t seed, double bad_fr
       if (rng.uniform() < 0.5) {
         ks.z.col(k).head<2>() = ks.z.col((k + 1) % K).head<2>();
       } else {
-        const double a = rng.uniform(0.0, 2.0 * M_PI), d = rng.uniform(6.0, 15.0);
+        const double a = rng.uniform(0.0, 2.0 * kinegrad::kPi), d = rng.uniform(6.0, 15.0);
         ks.z(0, k) += d * std::cos(a);
         ks.z(1, k) += d * std::sin(a);
       }

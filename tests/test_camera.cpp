@@ -188,7 +188,7 @@ TEST_CASE("projecting arm points chains onto the point-set Jacobian", "[camera]"
   using kinegrad::RigidTransform;
   b.addJoint("j1", JointType::Revolute, "base", "l1", RigidTransform<double>(), Eigen::Vector3d::UnitZ(), -3, 3);
   b.addJoint("j2", JointType::Revolute, "l1", "l2",
-             RigidTransform<double>::fromXyzRpy(Eigen::Vector3d(0, 0, 0.3), Eigen::Vector3d(M_PI / 2, 0, 0)),
+             RigidTransform<double>::fromXyzRpy(Eigen::Vector3d(0, 0, 0.3), Eigen::Vector3d(kinegrad::kPi / 2, 0, 0)),
              Eigen::Vector3d::UnitZ(), -3, 3);
   b.addJoint("j3", JointType::Prismatic, "l2", "l3", RigidTransform<double>::fromTranslation(Eigen::Vector3d(0.3, 0, 0)),
              Eigen::Vector3d(1, 1, 0), -0.2, 0.2);

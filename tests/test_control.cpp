@@ -18,7 +18,7 @@ using namespace kinegrad::control;
 namespace {
 
 PinholeCamera testCamera() {
-  return PinholeCamera::lookAt(Intrinsics::fromFieldOfView(55.0 * M_PI / 180.0, 640, 480),
+  return PinholeCamera::lookAt(Intrinsics::fromFieldOfView(55.0 * kinegrad::kPi / 180.0, 640, 480),
                                Eigen::Vector3d(2.0, 0.4, 1.2), Eigen::Vector3d(0.0, 0.0, 0.6));
 }
 

@@ -81,7 +81,7 @@ Model<double> randomTree(std::mt19937& rng, int n) {
     const Eigen::Vector3d xyz = kgtest::uniformVector(rng, 3, -0.4, 0.4);
     Eigen::Vector3d rpy = kgtest::uniformVector(rng, 3, -3.0, 3.0);
     if (std::uniform_int_distribution<int>(0, 1)(rng))
-      for (int k = 0; k < 3; ++k) rpy[k] = M_PI / 2 * std::uniform_int_distribution<int>(-2, 2)(rng);
+      for (int k = 0; k < 3; ++k) rpy[k] = kinegrad::kPi / 2 * std::uniform_int_distribution<int>(-2, 2)(rng);
     s.parent_T_joint = RigidTransform<double>::fromXyzRpy(xyz, rpy);
     s.axis = randomUnitishAxis(rng);
     s.has_position_limits = true;
@@ -218,7 +218,7 @@ TEST_CASE("forward kinematics of the planar arm matches hand-computed poses", "[
   const Model<double> m = planarArm(1.0, 0.5);
   REQUIRE(m.nq() == 2);
   Data<double> d(m);
-  for (const auto& q2 : {Eigen::Vector2d(0, 0), Eigen::Vector2d(M_PI / 2, 0), Eigen::Vector2d(0.3, -1.1),
+  for (const auto& q2 : {Eigen::Vector2d(0, 0), Eigen::Vector2d(kinegrad::kPi / 2, 0), Eigen::Vector2d(0.3, -1.1),
                          Eigen::Vector2d(-2.0, 2.5)}) {
     kinegrad::forwardKinematics(m, d, q2);
     const double a = q2[0], b = q2[0] + q2[1];
@@ -243,9 +243,9 @@ TEST_CASE("forward kinematics of the planar arm matches hand-computed poses", "[
 TEST_CASE("forward kinematics of prismatic and rotated-origin chains", "[kinematics]") {
   ModelBuilder<double> b("slider");
   b.addLink("base").addLink("carriage").addLink("arm");
-  b.addJoint("slide", JointType::Prismatic, "base", "carriage", xyzRpy(0, 0, 1, 0, 0, M_PI / 2),
+  b.addJoint("slide", JointType::Prismatic, "base", "carriage", xyzRpy(0, 0, 1, 0, 0, kinegrad::kPi / 2),
              Eigen::Vector3d(2, 0, 0), -1, 1);  // non-unit axis along x (normalised)
-  b.addJoint("turn", JointType::Revolute, "carriage", "arm", xyzRpy(0.5, 0, 0, M_PI / 2, 0, 0), Eigen::Vector3d::UnitZ(),
+  b.addJoint("turn", JointType::Revolute, "carriage", "arm", xyzRpy(0.5, 0, 0, kinegrad::kPi / 2, 0, 0), Eigen::Vector3d::UnitZ(),
              -3, 3);
   const Model<double> m = b.build();
   Data<double> d(m);
@@ -255,8 +255,8 @@ TEST_CASE("forward kinematics of prismatic and rotated-origin chains", "[kinemat
   // Arm origin: 0.5 along the carriage x (world y) from the carriage.
   CHECK_THAT(d.world_T_link[2].t, kgtest::isApprox(Eigen::Vector3d(0, 0.75, 1), 1e-15));
   // Arm axes: Rz(90°) · Rx(90°) · Rz(0.4).
-  const Eigen::Matrix3d expected = kinegrad::rotationFromRpy(0.0, 0.0, M_PI / 2) *
-                                   kinegrad::rotationFromRpy(M_PI / 2, 0.0, 0.0) *
+  const Eigen::Matrix3d expected = kinegrad::rotationFromRpy(0.0, 0.0, kinegrad::kPi / 2) *
+                                   kinegrad::rotationFromRpy(kinegrad::kPi / 2, 0.0, 0.0) *
                                    kinegrad::rotationFromRpy(0.0, 0.0, 0.4);
   CHECK_THAT(d.world_T_link[2].R, kgtest::isApprox(expected, 1e-15));
   CHECK_THAT(d.world_T_joint[1].t, kgtest::isApprox(d.world_T_link[2].t, 1e-15));
@@ -265,13 +265,13 @@ TEST_CASE("forward kinematics of prismatic and rotated-origin chains", "[kinemat
 TEST_CASE("90-degree origins are snapped to exact signed permutations", "[kinematics]") {
   ModelBuilder<double> b("perm");
   b.addLink("a").addLink("b").addLink("c");
-  b.addJoint("j1", JointType::Revolute, "a", "b", xyzRpy(0.1, 0.2, 0.3, M_PI / 2, 0, M_PI), Eigen::Vector3d::UnitZ(), -3, 3);
+  b.addJoint("j1", JointType::Revolute, "a", "b", xyzRpy(0.1, 0.2, 0.3, kinegrad::kPi / 2, 0, kinegrad::kPi), Eigen::Vector3d::UnitZ(), -3, 3);
   b.addJoint("j2", JointType::Revolute, "b", "c", xyzRpy(0, 0, 0.1, 0.3, 0, 0), Eigen::Vector3d::UnitZ(), -3, 3);
   const Model<double> m = b.build();
   CHECK(m.joint(0).origin_rotation_kind == kinegrad::RotationKind::SignedPermutation);
   CHECK(m.joint(1).origin_rotation_kind == kinegrad::RotationKind::General);
   const Eigen::Matrix3d R = m.joint(0).parent_T_joint.R;
-  CHECK_THAT(R, kgtest::isApprox(kinegrad::rotationFromRpy(M_PI / 2, 0.0, M_PI), 1e-15));
+  CHECK_THAT(R, kgtest::isApprox(kinegrad::rotationFromRpy(kinegrad::kPi / 2, 0.0, kinegrad::kPi), 1e-15));
   for (int i = 0; i < 9; ++i) CHECK((R.data()[i] == 0.0 || std::abs(R.data()[i]) == 1.0));
   // FK with the permutation shortcut equals the general composition.
   Data<double> d(m);
@@ -294,7 +294,7 @@ TEST_CASE("sinCos agrees with std::sin and std::cos", "[kinematics]") {
     worst = std::max({worst, std::abs(s - std::sin(x)), std::abs(c - std::cos(x))});
   }
   CHECK(worst < 4e-16);
-  for (double x : {0.0, -0.0, M_PI / 4, M_PI / 2, M_PI, -M_PI, 1e6, -3e7}) {
+  for (double x : {0.0, -0.0, kinegrad::kPi / 4, kinegrad::kPi / 2, kinegrad::kPi, -kinegrad::kPi, 1e6, -3e7}) {
     double s, c;
     kinegrad::sinCos(x, s, c);
     CHECK(std::abs(s - std::sin(x)) < 4e-16);

@@ -55,7 +55,7 @@ Model<double> testArm() {
 
 PinholeCamera testCamera(int size, const Eigen::Vector3d& eye = {1.8, 0.6, 0.9},
                          const Eigen::Vector3d& target = {0.0, 0.0, 0.5}) {
-  return PinholeCamera::lookAt(Intrinsics::fromFieldOfView(55.0 * M_PI / 180.0, size, size), eye, target);
+  return PinholeCamera::lookAt(Intrinsics::fromFieldOfView(55.0 * kinegrad::kPi / 180.0, size, size), eye, target);
 }
 
 scene::Scene testArmScene(int size) { return scene::Scene(testArm(), "ee", testCamera(size), scene::makeTObject()); }
@@ -425,7 +425,7 @@ TEST_CASE("data collection follows the protocol and is deterministic", "[scene]"
     CHECK(sm.labels.width == 32);
   }
   // Smooth wrist motion: consecutive frames differ, by less than amplitude · 2π f_max / rate.
-  const double max_step = opt.wrist_amplitude * 2 * M_PI * opt.wrist_max_frequency / opt.rate_hz;
+  const double max_step = opt.wrist_amplitude * 2 * kinegrad::kPi * opt.wrist_max_frequency / opt.rate_hz;
   for (size_t i = 1; i < 6; ++i) {
     const double step = (a.samples[i].q - a.samples[i - 1].q).cwiseAbs().maxCoeff();
     CHECK(step > 0.0);

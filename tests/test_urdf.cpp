@@ -135,7 +135,7 @@ TEST_CASE("the built-in iiwa14 matches data/robots/iiwa14.urdf and its public pa
   CHECK(m.numLinks() == 9);
   CHECK(m.link(0).name == "iiwa_link_0");
   const int ee = m.linkIndex("iiwa_link_ee");
-  const double deg = M_PI / 180;
+  const double deg = kinegrad::kPi / 180;
   const double limits[] = {170, 120, 170, 120, 170, 120, 175};
   for (int i = 0; i < 7; ++i) {
     CHECK(m.coordinateName(i) == "iiwa_joint_" + std::to_string(i + 1));

@@ -131,7 +131,7 @@ inline int run(int argc, char** argv) {
     } else if (arg == "--fov") {
       const double deg = numbers(next(), arg, 1)[0];
       if (!(deg > 0 && deg < 180)) throw Usage("--fov: expected degrees in (0, 180), got " + std::to_string(deg));
-      place.horizontal_fov = deg * M_PI / 180.0;
+      place.horizontal_fov = deg * kinegrad::kPi / 180.0;
     } else if (arg == "--object") {
       object = next();
     } else if (arg == "--ee") {

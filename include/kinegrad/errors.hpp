@@ -1,8 +1,11 @@
 #pragma once
 // kinegrad's exceptions and the boundary-check macro.
 //
-// Every error kinegrad raises derives from kinegrad::Error (itself a
-// std::invalid_argument), so `catch (const kinegrad::Error&)` catches them all.
+// Every error kinegrad raises derives from kinegrad::Error, so
+// `catch (const kinegrad::Error&)` catches them all. Error is a
+// std::runtime_error: bad arguments (SizeError, ValueError, LookupError) and
+// file problems (FileError: malformed content; IoError: the disk or the
+// operating system failed: cannot open, read, write or rename) share it.
 // Checks at API boundaries are always on: they run once per call, not per
 // scalar operation. Hot-path invariants use KINEGRAD_ASSERT, which compiles to
 // nothing under NDEBUG unless KINEGRAD_ASSERT_THROWS is defined (tests define it).
@@ -11,12 +14,14 @@
 #include <stdexcept>
 #include <string>
 
+#include "kinegrad/port.hpp"
+
 namespace kinegrad {
 
 /// Base class of all kinegrad errors.
-class Error : public std::invalid_argument {
+class Error : public std::runtime_error {
  public:
-  explicit Error(const std::string& what) : std::invalid_argument(what) {}
+  explicit Error(const std::string& what) : std::runtime_error(what) {}
 };
 
 /// Wrong vector/matrix/tensor sizes ("expected N, got M").
@@ -37,6 +42,14 @@ class FileError : public Error {
   using Error::Error;
 };
 
+/// The operating system could not open, read, write, sync or rename a file
+/// (missing file, missing folder, permissions, full disk). A FileError, so code
+/// that catches FileError for "this file is unusable" keeps working.
+class IoError : public FileError {
+ public:
+  using FileError::FileError;
+};
+
 /// A name (link, joint, frame, tensor) that does not exist.
 class LookupError : public Error {
  public:
@@ -47,7 +60,7 @@ namespace detail {
 
 // Cold, out-of-line throw helpers keep the checking call sites small.
 template <class E>
-[[noreturn]] __attribute__((noinline, cold)) inline void throwError(const std::string& msg) {
+[[noreturn]] KINEGRAD_NOINLINE KINEGRAD_COLD inline void throwError(const std::string& msg) {
   throw E(msg);
 }
 
@@ -65,7 +78,7 @@ std::string concat(const Args&... args) {
 /// Usage: KINEGRAD_CHECK(q.size() == nq, SizeError, "forwardKinematics: q: expected ", nq, ", got ", q.size());
 #define KINEGRAD_CHECK(cond, ExceptionType, ...)                                        \
   do {                                                                                  \
-    if (__builtin_expect(!(cond), 0))                                                   \
+    if (KINEGRAD_UNLIKELY(!(cond)))                                                      \
       ::kinegrad::detail::throwError<::kinegrad::ExceptionType>(                        \
           ::kinegrad::detail::concat(__VA_ARGS__));                                     \
   } while (false)

@@ -33,7 +33,7 @@ struct Intrinsics {
   }
   /// Intrinsics with the given horizontal field of view (radians) and the principal point at the centre.
   static Intrinsics fromFieldOfView(double horizontal_fov, int width, int height) {
-    KINEGRAD_CHECK(horizontal_fov > 0 && horizontal_fov < M_PI, ValueError,
+    KINEGRAD_CHECK(horizontal_fov > 0 && horizontal_fov < kPi, ValueError,
                    "Intrinsics::fromFieldOfView: field of view must be in (0, pi), got ", horizontal_fov);
     Intrinsics k;
     k.width = width;

@@ -168,7 +168,7 @@ inline void applyJointMotion(const Joint<S>& j, const RigidTransform<S>& world_T
 
 /// The FK recursion on data.joint_value (already filled).
 template <class S>
-__attribute__((flatten)) inline void forwardRecursion(const Model<S>& model, Data<S>& data) {
+KINEGRAD_FLATTEN inline void forwardRecursion(const Model<S>& model, Data<S>& data) {
   data.world_T_link[0] = RigidTransform<S>::Identity();
   const Joint<S>* joints = model.joints().data();
   RigidTransform<S>* world_T_link = data.world_T_link.data();
@@ -205,7 +205,7 @@ void forwardKinematics(const Model<S>& model, Data<S>& data, const Eigen::Matrix
 /// The pose world_T_link of one link for configuration q, without a Data
 /// (composes only the joints on the path from the root). Checks q like forwardKinematics.
 template <class S, class Derived>
-__attribute__((flatten)) RigidTransform<S> linkPlacement(const Model<S>& model, const Eigen::MatrixBase<Derived>& q, int link) {
+KINEGRAD_FLATTEN RigidTransform<S> linkPlacement(const Model<S>& model, const Eigen::MatrixBase<Derived>& q, int link) {
   detail::checkConfiguration(model, q, "linkPlacement");
   KINEGRAD_CHECK(link >= 0 && link < model.numLinks(), LookupError, "linkPlacement: link index: expected 0..",
                  model.numLinks() - 1, ", got ", link);

@@ -115,8 +115,8 @@ inline std::vector<int> wristCoordinates(const Model<double>& model, const std::
 
 /// Finite sampling bounds for coordinate i: the limits less the margin, or ±π for unlimited joints.
 inline void samplingBounds(const Model<double>& model, int i, double margin, double& lo, double& hi) {
-  lo = std::isfinite(model.lowerLimits()[i]) ? model.lowerLimits()[i] + margin : -M_PI;
-  hi = std::isfinite(model.upperLimits()[i]) ? model.upperLimits()[i] - margin : M_PI;
+  lo = std::isfinite(model.lowerLimits()[i]) ? model.lowerLimits()[i] + margin : -kPi;
+  hi = std::isfinite(model.upperLimits()[i]) ? model.upperLimits()[i] - margin : kPi;
   if (lo > hi) lo = hi = 0.5 * (model.lowerLimits()[i] + model.upperLimits()[i]);
 }
 
@@ -197,7 +197,7 @@ inline Dataset collectDataset(const Scene& scene, const CollectionOptions& opt =
         detail::samplingBounds(model, c, opt.limit_margin, lo, hi);
         amp[c] = rng.uniform(0.5, 1.0) * opt.wrist_amplitude;
         freq[c] = rng.uniform(opt.wrist_min_frequency, opt.wrist_max_frequency);
-        phase[c] = rng.uniform(0.0, 2.0 * M_PI);
+        phase[c] = rng.uniform(0.0, 2.0 * kPi);
         // Start at q0: choose the centre so that c + a sin(φ) = q0, then fit in bounds.
         centre[c] = q0[c] - amp[c] * std::sin(phase[c]);
         if (centre[c] - amp[c] < lo || centre[c] + amp[c] > hi) {
@@ -209,7 +209,7 @@ inline Dataset collectDataset(const Scene& scene, const CollectionOptions& opt =
       for (int f = 0; f < T && ok; ++f) {
         const double t = f / opt.rate_hz;
         Eigen::VectorXd q = q0;
-        for (int c : wrist) q[c] = centre[c] + amp[c] * std::sin(2.0 * M_PI * freq[c] * t + phase[c]);
+        for (int c : wrist) q[c] = centre[c] + amp[c] * std::sin(2.0 * kPi * freq[c] * t + phase[c]);
         forwardKinematics(model, data, q);
         gts[static_cast<size_t>(f)] = computeGroundTruth(scene, data);
         ok = configurationAcceptable(scene, data, gts[static_cast<size_t>(f)], opt);
@@ -295,11 +295,11 @@ inline std::vector<Transition> sineMotionDataset(const Model<double>& model, con
       a[j] = half * rng.uniform(opt.min_amplitude_fraction, opt.max_amplitude_fraction);
       c[j] = rng.uniform(lo + a[j], hi - a[j]);
       f[j] = rng.uniform(opt.min_frequency, opt.max_frequency);
-      ph[j] = rng.uniform(0.0, 2.0 * M_PI);
+      ph[j] = rng.uniform(0.0, 2.0 * kPi);
     }
     auto theta = [&](int step) {
       Eigen::VectorXd th(nq);
-      for (int j = 0; j < nq; ++j) th[j] = c[j] + a[j] * std::sin(2.0 * M_PI * f[j] * step * opt.dt + ph[j]);
+      for (int j = 0; j < nq; ++j) th[j] = c[j] + a[j] * std::sin(2.0 * kPi * f[j] * step * opt.dt + ph[j]);
       return th;
     };
     Eigen::VectorXd cur = theta(0);

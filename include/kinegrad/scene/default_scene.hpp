@@ -23,7 +23,7 @@ namespace scene {
 struct DefaultCameraPlacement {
   Eigen::Vector3d eye = Eigen::Vector3d(1.70, 0.90, 1.30);
   Eigen::Vector3d target = Eigen::Vector3d(0.05, 0.0, 0.50);
-  double horizontal_fov = 50.0 * M_PI / 180.0;
+  double horizontal_fov = 50.0 * kPi / 180.0;
 };
 
 /// The default camera for a square image of `image_size` pixels.

@@ -10,6 +10,8 @@
 #include <cmath>
 #include <cstdint>
 
+#include "kinegrad/port.hpp"
+
 namespace kinegrad {
 namespace scene {
 
@@ -46,7 +48,7 @@ class Rng {
     while (u1 <= 0.0) u1 = uniform();
     const double u2 = uniform();
     const double r = std::sqrt(-2.0 * std::log(u1));
-    const double a = 2.0 * M_PI * u2;
+    const double a = 2.0 * kPi * u2;
     spare_ = r * std::sin(a);
     has_spare_ = true;
     return r * std::cos(a);
