@@ -15,6 +15,7 @@
 
 #include "kinegrad/camera/pinhole_camera.hpp"
 #include "kinegrad/io/builtin_robots.hpp"
+#include "kinegrad/robots/iiwa14.hpp"
 #include "kinegrad/kinematics/forward_kinematics.hpp"
 #include "kinegrad/kinematics/jacobian.hpp"
 

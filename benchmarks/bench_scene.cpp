@@ -28,9 +28,10 @@ void BM_Render(benchmark::State& state) {
   const Eigen::VectorXd q = scene::defaultIiwaConfiguration();
   Data<double> data(s.robot);
   scene::RenderResult r;
+  scene::RenderWorkspace ws;
   for (auto _ : state) {
     forwardKinematics(s.robot, data, q);
-    scene::render(s, data, o, r);  // reuses r's buffers
+    scene::render(s, data, o, r, ws);  // reuses r's and ws's buffers
     benchmark::DoNotOptimize(r.rgb.pixels.data());
   }
   state.counters["fps"] = benchmark::Counter(static_cast<double>(state.iterations()), benchmark::Counter::kIsRate);
@@ -56,10 +57,10 @@ void BM_RenderNoBounds(benchmark::State& state) {
   Data<double> data(s.robot);
   forwardKinematics(s.robot, data, q);
   std::vector<scene::detail::Primitive> prims;
-  for (int li = 0; li < s.robot.numLinks(); ++li)
-    for (const Visual& v : s.robot.link(li).visuals)
-      scene::detail::addPrimitive(prims, s.camera, s.light, data.world_T_link[static_cast<size_t>(li)] * v.link_T_visual,
-                                  v.shape, v.size, v.rgba.head<3>(), scene::robotLinkLabel(li));
+  for (const Visual& v : s.geometry.visuals)
+    scene::detail::addPrimitive(prims, s.camera, s.light,
+                                data.world_T_link[static_cast<size_t>(v.parent_link)] * v.link_T_visual, v.shape, v.size,
+                                v.rgba.head<3>(), scene::robotLinkLabel(v.parent_link));
   const RigidTransform<double> world_T_object = data.world_T_link[static_cast<size_t>(s.ee_link)] * s.object.ee_T_object;
   for (const auto& part : s.object.parts)
     scene::detail::addPrimitive(prims, s.camera, s.light, world_T_object * part.object_T_part, part.shape, part.size,
@@ -71,9 +72,10 @@ void BM_RenderNoBounds(benchmark::State& state) {
   }
   const size_t n = static_cast<size_t>(s.camera.width()) * s.camera.height();
   std::vector<float> depth(n), colour(3 * n);
+  std::vector<double> zbuf;
   std::vector<std::uint16_t> labels(n);
   for (auto _ : state) {
-    scene::detail::renderPass(s, prims, true, 0.0, 0.0, depth, labels, colour);
+    scene::detail::renderPass(s, prims, true, 0.0, 0.0, depth, labels, colour, zbuf);
     benchmark::DoNotOptimize(depth.data());
   }
   state.counters["fps"] = benchmark::Counter(static_cast<double>(state.iterations()), benchmark::Counter::kIsRate);
@@ -86,7 +88,7 @@ void BM_CollectDefaultDataset(benchmark::State& state) {
   scene::CollectionOptions opt;
   opt.render_images = state.range(0) != 0;
   for (auto _ : state) {
-    scene::Dataset ds = scene::collectDataset(s, opt);
+    kinegrad::Dataset ds = scene::collectDataset(s, opt);
     benchmark::DoNotOptimize(ds.samples.data());
   }
   state.counters["frames/s"] =

@@ -32,7 +32,7 @@
 #include <random>
 
 #include "kinegrad/control/rollout.hpp"
-#include "kinegrad/io/builtin_robots.hpp"
+#include "kinegrad/robots/iiwa14.hpp"
 #include "kinegrad/schema/regression.hpp"
 
 using namespace kinegrad;

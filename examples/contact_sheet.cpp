@@ -12,7 +12,7 @@
 #include <iostream>
 #include <string>
 
-#include "kinegrad/io/dataset.hpp"
+#include "kinegrad/io/dataset_file.hpp"
 #include "kinegrad/io/image.hpp"
 #include "kinegrad/scene/data_collection.hpp"
 #include "kinegrad/scene/default_scene.hpp"
@@ -23,10 +23,10 @@ using namespace kinegrad;
 namespace {
 
 /// The frame upscaled by `f` with its ground truth drawn on it.
-scene::RgbImage annotate(const scene::Sample& s, int f) {
-  scene::RgbImage img = scene::upscale(s.rgb, f);
+kinegrad::RgbImage annotate(const kinegrad::Sample& s, int f) {
+  kinegrad::RgbImage img = scene::upscale(s.rgb, f);
   auto px = [f](double u) { return (u + 0.5) * f - 0.5; };  // pixel coordinates in the upscaled image
-  const scene::GroundTruth& gt = s.ground_truth;
+  const kinegrad::GroundTruth& gt = s.ground_truth;
   scene::drawLine(img, px(gt.centre_line_uvd[0].x()), px(gt.centre_line_uvd[0].y()), px(gt.centre_line_uvd[1].x()),
                   px(gt.centre_line_uvd[1].y()), {255, 255, 255});
   for (const auto& k : gt.keypoints_uvd) scene::drawMarker(img, px(k.x()), px(k.y()), f + 1, {255, 230, 0});
@@ -46,12 +46,12 @@ int main(int argc, char** argv) {
     opt.num_sequences = 6;
     opt.frames_per_sequence = 25;
     opt.render.supersample = 2;
-    const scene::Dataset ds = scene::collectDataset(sc, opt);
+    const kinegrad::Dataset ds = scene::collectDataset(sc, opt);
     io::writeDataset(out + "/dataset", ds);
 
     const int f = std::max(1, 192 / size);
-    std::vector<scene::RgbImage> rgb, depth, starts;
-    for (const scene::Sample& s : ds.samples) {
+    std::vector<kinegrad::RgbImage> rgb, depth, starts;
+    for (const kinegrad::Sample& s : ds.samples) {
       if (s.sequence == 0 && s.frame % 3 == 0) {
         rgb.push_back(annotate(s, f));
         depth.push_back(scene::upscale(scene::depthToRgb(s.depth, 1.0, 3.5), f));

@@ -12,10 +12,10 @@
 #include <string>
 
 #include "kinegrad/control/action_optimization.hpp"
-#include "kinegrad/io/builtin_robots.hpp"
+#include "kinegrad/robots/iiwa14.hpp"
 #include "kinegrad/scene/default_scene.hpp"
 #include "kinegrad/schema/regression.hpp"
-#include "kinegrad/schema/virtual_links_file.hpp"
+#include "kinegrad/io/virtual_links_file.hpp"
 
 using namespace kinegrad;
 
@@ -88,8 +88,8 @@ int main(int argc, char** argv) {
 
   // Save and reload the extended body schema; plan with the loaded one.
   const std::string path = "fit_and_place_links.txt";
-  schema::saveVirtualLinks(path, fit.links);
-  const schema::VirtualLinks links = schema::loadVirtualLinks(path);
+  io::saveVirtualLinks(path, fit.links);
+  const schema::VirtualLinks links = io::loadVirtualLinks(path);
   std::printf("  saved and reloaded %s\n", path.c_str());
 
   // Placing: a goal image's keypoints, generated at a random reachable configuration.

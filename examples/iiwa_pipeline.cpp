@@ -27,15 +27,15 @@
 #include <vector>
 
 #include "kinegrad/control/action_optimization.hpp"
-#include "kinegrad/io/dataset.hpp"
+#include "kinegrad/io/dataset_file.hpp"
 #include "kinegrad/io/image.hpp"
 #include "kinegrad/scene/data_collection.hpp"
 #include "kinegrad/scene/default_scene.hpp"
 #include "kinegrad/scene/draw.hpp"
-#include "kinegrad/scene/random.hpp"
+#include "kinegrad/random.hpp"
 #include "kinegrad/scene/renderer.hpp"
 #include "kinegrad/schema/regression.hpp"
-#include "kinegrad/schema/virtual_links_file.hpp"
+#include "kinegrad/io/virtual_links_file.hpp"
 
 using namespace kinegrad;
 
@@ -66,12 +66,12 @@ struct Observations {
   int missed = 0;
 };
 
-Observations observe(const scene::Dataset& ds, std::uint64_t seed, double bad_fraction, double miss_fraction) {
+Observations observe(const kinegrad::Dataset& ds, std::uint64_t seed, double bad_fraction, double miss_fraction) {
   Observations obs;
-  scene::Rng rng(seed);
+  kinegrad::Rng rng(seed);
   const int K = static_cast<int>(ds.keypoints_in_ee.size());
   for (size_t t = 0; t < ds.samples.size(); ++t) {
-    const scene::Sample& s = ds.samples[t];
+    const kinegrad::Sample& s = ds.samples[t];
     schema::KeypointSample ks;
     ks.q = s.q;
     ks.z = toMatrix(s.ground_truth.keypoints_uvd);
@@ -114,7 +114,7 @@ void printPhiTable(const schema::RegressionResult& fit, const Eigen::Matrix3Xd& 
 double maxPointError(const Eigen::Matrix3Xd& a, const Eigen::Matrix3Xd& b) { return (a - b).colwise().norm().maxCoeff(); }
 
 /// Pixel distance per keypoint between ground-truth (u, v) and a goal.
-Eigen::VectorXd pixelErrors(const scene::GroundTruth& gt, const Eigen::Matrix3Xd& goal) {
+Eigen::VectorXd pixelErrors(const kinegrad::GroundTruth& gt, const Eigen::Matrix3Xd& goal) {
   Eigen::VectorXd e(goal.cols());
   for (Eigen::Index k = 0; k < goal.cols(); ++k)
     e[k] = (gt.keypoints_uvd[static_cast<size_t>(k)].head<2>() - goal.col(k).head<2>()).norm();
@@ -130,18 +130,18 @@ void limits(const Model<double>& model, double margin, Eigen::VectorXd& lo, Eige
 /// A seeded reachable goal: a configuration near `home`, within the limits, every keypoint
 /// well inside the image, the object visible in the render and moved visibly from home.
 Eigen::VectorXd pickGoal(const scene::Scene& sc, const Eigen::VectorXd& home, std::uint64_t seed, int& attempts) {
-  scene::Rng rng(seed);
+  kinegrad::Rng rng(seed);
   Eigen::VectorXd lo, hi;
   limits(sc.robot, 0.1, lo, hi);
   scene::CollectionOptions accept;
   accept.image_margin = 0.1 * sc.camera.width();
-  const scene::GroundTruth gt_home = scene::computeGroundTruth(sc, home);
+  const kinegrad::GroundTruth gt_home = scene::computeGroundTruth(sc, home);
   Data<double> data(sc.robot);
   for (attempts = 1; attempts <= 10000; ++attempts) {
     Eigen::VectorXd q = home;
     for (Eigen::Index i = 0; i < q.size(); ++i) q[i] = std::min(hi[i], std::max(lo[i], q[i] + rng.uniform(-0.6, 0.6)));
     forwardKinematics(sc.robot, data, q);
-    const scene::GroundTruth gt = scene::computeGroundTruth(sc, data);
+    const kinegrad::GroundTruth gt = scene::computeGroundTruth(sc, data);
     if (!scene::configurationAcceptable(sc, data, gt, accept)) continue;
     double moved = 0;
     for (size_t k = 0; k < gt.keypoints_uvd.size(); ++k)
@@ -168,7 +168,7 @@ struct PlacingRun {
   control::ActionPlan plan;
   int restarts = 0;
   std::vector<Eigen::VectorXd> executed;
-  scene::GroundTruth achieved;
+  kinegrad::GroundTruth achieved;
   Eigen::VectorXd actual_error;  // px per keypoint, from the scene
   double seconds = 0;
 };
@@ -187,7 +187,7 @@ PlacingRun place(const scene::Scene& sc, const schema::VirtualLinks& links, cons
   control::HorizonCost cost;  // the cost placeObject minimises
   cost.goal = goal;
   auto ws = km.makeWorkspace();
-  scene::Rng rng(seed);
+  kinegrad::Rng rng(seed);
   const int nq = sc.robot.nq();
   while (!(run.plan.max_pixel_error <= kReplanPx) && run.restarts < kMaxRestarts) {
     ++run.restarts;
@@ -226,7 +226,7 @@ void printPlacing(const PlacingRun& run, const Eigen::Matrix3Xd& goal, const sch
 }
 
 /// A frame with goal keypoints ("+") and achieved keypoints (squares) drawn.
-scene::RgbImage annotated(const scene::Scene& sc, const Eigen::VectorXd& q, const Eigen::Matrix3Xd* goal,
+kinegrad::RgbImage annotated(const scene::Scene& sc, const Eigen::VectorXd& q, const Eigen::Matrix3Xd* goal,
                           bool draw_achieved) {
   scene::RenderOptions ro;
   ro.supersample = 3;
@@ -257,7 +257,7 @@ int main(int argc, char** argv) {
     // 1. Data collection with the paper's protocol (defaults: 60 sequences x 25 frames at 5 Hz), 64x64.
     const scene::Scene sc = scene::defaultIiwaScene(64);
     Clock::time_point t0 = Clock::now();
-    const scene::Dataset ds = scene::collectDataset(sc);
+    const kinegrad::Dataset ds = scene::collectDataset(sc);
     const double t_collect = secondsSince(t0);
     t0 = Clock::now();
     io::writeDataset(out + "/dataset", ds);
@@ -304,7 +304,7 @@ int main(int argc, char** argv) {
                   1e3 * kMaxFitErrorM, optim::toString(fit.summary.status));
       ok = false;
     }
-    schema::saveVirtualLinks(out + "/virtual_links.txt", fit.links);
+    io::saveVirtualLinks(out + "/virtual_links.txt", fit.links);
     std::printf("  saved the schema to %s/virtual_links.txt\n", out.c_str());
 
     // Gradient descent (the paper's method), from phi = 0, same data and loss.
@@ -346,7 +346,7 @@ int main(int argc, char** argv) {
     // The paper's noise-free setting: exact keypoints, plain least squares.
     {
       schema::KeypointDataset clean;
-      for (const scene::Sample& s : ds.samples) clean.push_back({s.q, toMatrix(s.ground_truth.keypoints_uvd), {}});
+      for (const kinegrad::Sample& s : ds.samples) clean.push_back({s.q, toMatrix(s.ground_truth.keypoints_uvd), {}});
       schema::RegressionOptions co = go;
       co.loss = optim::RobustLoss();
       co.gradient_descent.callback = nullptr;
@@ -362,9 +362,9 @@ int main(int argc, char** argv) {
     const Eigen::VectorXd home = scene::defaultIiwaConfiguration();
     int attempts = 0;
     const Eigen::VectorXd q_goal = pickGoal(sc256, home, seed * 7919 + 17, attempts);
-    const scene::GroundTruth gt_goal = scene::computeGroundTruth(sc256, q_goal);
+    const kinegrad::GroundTruth gt_goal = scene::computeGroundTruth(sc256, q_goal);
     const Eigen::Matrix3Xd goal = toMatrix(gt_goal.keypoints_uvd);  // the goal image's true keypoints
-    const schema::VirtualLinks links = schema::loadVirtualLinks(out + "/virtual_links.txt");
+    const schema::VirtualLinks links = io::loadVirtualLinks(out + "/virtual_links.txt");
     std::printf("\n4. placing (256x256 image) from the home configuration to a seeded goal configuration "
                 "(attempt %d)\n  q_home = (%s)\n  q_goal = (", attempts, "0.3, 1.2, 0, 0.6, 0, -0.5, 0.6");
     for (Eigen::Index i = 0; i < q_goal.size(); ++i) std::printf("%s%.3f", i ? ", " : "", q_goal[i]);
@@ -383,7 +383,7 @@ int main(int argc, char** argv) {
       ok = false;
     }
     {
-      const scene::RgbImage strip = scene::contactSheet(
+      const kinegrad::RgbImage strip = scene::contactSheet(
           {annotated(sc256, home, &goal, true), annotated(sc256, q_goal, &goal, false),
            annotated(sc256, run.executed.back(), &goal, true)},
           3, 4);
@@ -397,7 +397,7 @@ int main(int argc, char** argv) {
     re_opt.num_sequences = 12;
     re_opt.seed = 1;
     t0 = Clock::now();
-    const scene::Dataset ds_re = scene::collectDataset(sc_re, re_opt);
+    const kinegrad::Dataset ds_re = scene::collectDataset(sc_re, re_opt);
     const double t_re_collect = secondsSince(t0);
     const Observations obs_re = observe(ds_re, seed + 1000, 0.01, 0.01);
     const Eigen::Matrix3Xd phi_re_true = toMatrix(sc_re.object.keypointsInEe());
@@ -426,11 +426,11 @@ int main(int argc, char** argv) {
                   1e3 * kMaxFitErrorM, optim::toString(fit_re.summary.status));
       ok = false;
     }
-    schema::saveVirtualLinks(out + "/virtual_links_regrasped.txt", fit_re.links);
+    io::saveVirtualLinks(out + "/virtual_links_regrasped.txt", fit_re.links);
 
     // Placing with the re-grasped object: the stale schema versus the re-learned one.
     const scene::Scene sc_re256 = scene::defaultIiwaScene(256, sc_re.object);
-    const scene::GroundTruth gt_goal_re = scene::computeGroundTruth(sc_re256, q_goal);
+    const kinegrad::GroundTruth gt_goal_re = scene::computeGroundTruth(sc_re256, q_goal);
     const Eigen::Matrix3Xd goal_re = toMatrix(gt_goal_re.keypoints_uvd);
     const PlacingRun stale = place(sc_re256, fit.links, home, goal_re, seed + 3);
     const PlacingRun fresh = place(sc_re256, fit_re.links, home, goal_re, seed + 4);
@@ -457,10 +457,10 @@ int main(int argc, char** argv) {
         if (ds.samples[i].frame == 0) picks.push_back(i);
       for (int t : obs.corrupted)
         if (picks.size() < 12) picks.push_back(static_cast<size_t>(t));
-      std::vector<scene::RgbImage> tiles;
+      std::vector<kinegrad::RgbImage> tiles;
       for (size_t i : picks) {
-        const scene::Sample& s = ds.samples[i];
-        scene::RgbImage img = scene::upscale(s.rgb, f);
+        const kinegrad::Sample& s = ds.samples[i];
+        kinegrad::RgbImage img = scene::upscale(s.rgb, f);
         const schema::KeypointSample& o = obs.data[i];
         std::vector<int> bad;
         for (int k = 0; k < K; ++k) {

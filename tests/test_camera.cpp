@@ -19,7 +19,7 @@
 
 namespace {
 
-using kinegrad::Image;
+using kinegrad::HeatMap;
 using kinegrad::Intrinsics;
 using kinegrad::PinholeCamera;
 
@@ -123,7 +123,7 @@ TEST_CASE("points behind the camera are flagged and invalid cameras rejected", "
 TEST_CASE("Gaussian heat map values and location derivatives", "[camera][heatmap]") {
   const double sigma = 1.5;
   const Eigen::Vector2d uv(4.3, 2.7);
-  Image<double> H, Hu, Hv;
+  HeatMap<double> H, Hu, Hv;
   kinegrad::renderGaussianHeatmap(uv, sigma, 9, 6, H, &Hu, &Hv);
   REQUIRE(H.rows() == 6);
   REQUIRE(H.cols() == 9);
@@ -132,13 +132,13 @@ TEST_CASE("Gaussian heat map values and location derivatives", "[camera][heatmap
       const double d2 = (c - uv.x()) * (c - uv.x()) + (r - uv.y()) * (r - uv.y());
       CHECK(H(r, c) == Approx(std::exp(-d2 / (2 * sigma * sigma))).epsilon(1e-14));
     }
-  Image<double> Hc;
+  HeatMap<double> Hc;
   kinegrad::renderGaussianHeatmap(Eigen::Vector2d(3, 2), sigma, 9, 6, Hc);
   CHECK(Hc(2, 3) == 1.0);
   CHECK(Hc(2, 2) == Approx(Hc(2, 4)));
   // Derivatives vs central differences over the location.
   auto flat = [&](const Eigen::VectorXd& x) {
-    Image<double> out;
+    HeatMap<double> out;
     kinegrad::renderGaussianHeatmap(Eigen::Vector2d(x), sigma, 9, 6, out);
     return Eigen::VectorXd(Eigen::Map<const Eigen::VectorXd>(out.data(), out.size()));
   };
@@ -147,7 +147,7 @@ TEST_CASE("Gaussian heat map values and location derivatives", "[camera][heatmap
   CHECK_THAT(Eigen::Map<const Eigen::VectorXd>(Hv.data(), Hv.size()), kgtest::isApprox(Jn.col(1), 1e-9));
   // Dual scalars give the same derivative images.
   using AD2 = kinegrad::Dual<double, 2>;
-  Image<AD2> Had;
+  HeatMap<AD2> Had;
   kinegrad::renderGaussianHeatmap(kinegrad::Vector2<AD2>(AD2(uv.x(), 0), AD2(uv.y(), 1)), sigma, 9, 6, Had);
   for (int r = 0; r < 6; ++r)
     for (int c = 0; c < 9; ++c) {
@@ -155,7 +155,7 @@ TEST_CASE("Gaussian heat map values and location derivatives", "[camera][heatmap
       CHECK(Had(r, c).v[1] == Approx(Hv(r, c)).margin(1e-14));
     }
   // float compiles and agrees.
-  Image<float> Hf;
+  HeatMap<float> Hf;
   kinegrad::renderGaussianHeatmap(Eigen::Vector2f(4.3f, 2.7f), sigma, 9, 6, Hf);
   CHECK((Hf.cast<double>() - H).cwiseAbs().maxCoeff() < 1e-6);
 }
@@ -163,17 +163,17 @@ TEST_CASE("Gaussian heat map values and location derivatives", "[camera][heatmap
 TEST_CASE("multi-keypoint heat maps and bad heat-map arguments", "[camera][heatmap]") {
   kinegrad::Matrix2X<double> uvs(2, 3);
   uvs << 1, 5.5, -3, 2, 0.25, 4;
-  std::vector<Image<double>> maps, du, dv;
+  std::vector<HeatMap<double>> maps, du, dv;
   kinegrad::renderGaussianHeatmaps(uvs, 2.0, 8, 5, maps, &du, &dv);
   REQUIRE(maps.size() == 3);
   for (int k = 0; k < 3; ++k) {
-    Image<double> H, Hu, Hv;
+    HeatMap<double> H, Hu, Hv;
     kinegrad::renderGaussianHeatmap(Eigen::Vector2d(uvs.col(k)), 2.0, 8, 5, H, &Hu, &Hv);
     CHECK((maps[k] - H).cwiseAbs().maxCoeff() == 0.0);
     CHECK((du[k] - Hu).cwiseAbs().maxCoeff() == 0.0);
     CHECK((dv[k] - Hv).cwiseAbs().maxCoeff() == 0.0);
   }
-  Image<double> H;
+  HeatMap<double> H;
   CHECK_THROWS_AS(kinegrad::renderGaussianHeatmap(Eigen::Vector2d(1, 1), 0.0, 8, 5, H), kinegrad::ValueError);
   CHECK_THROWS_AS(kinegrad::renderGaussianHeatmap(Eigen::Vector2d(1, 1), NAN, 8, 5, H), kinegrad::ValueError);
   CHECK_THROWS_AS(kinegrad::renderGaussianHeatmap(Eigen::Vector2d(NAN, 1), 1.0, 8, 5, H), kinegrad::ValueError);

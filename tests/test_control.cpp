@@ -9,7 +9,7 @@
 #include "kinegrad/control/action_optimization.hpp"
 #include "kinegrad/control/keypoint_model.hpp"
 #include "kinegrad/control/rollout.hpp"
-#include "kinegrad/io/builtin_robots.hpp"
+#include "kinegrad/robots/iiwa14.hpp"
 #include "kinegrad/kinematics/model_builder.hpp"
 
 using namespace kinegrad;

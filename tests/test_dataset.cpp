@@ -5,11 +5,16 @@
 
 #if defined(KINEGRAD_TEST_HAVE_IO)
 
+#include <algorithm>
+#include <atomic>
 #include <filesystem>
 #include <fstream>
 #include <sstream>
+#include <thread>
 
-#include "kinegrad/io/dataset.hpp"
+#include "kinegrad/detail/atomic_file.hpp"
+#include "kinegrad/io/dataset_file.hpp"
+#include "kinegrad/io/transitions_csv.hpp"
 #include "kinegrad/kinematics/model_builder.hpp"
 #include "kinegrad/scene/data_collection.hpp"
 
@@ -36,7 +41,12 @@ void spit(const fs::path& p, const std::string& s) {
   out << s;
 }
 
-Model<double> smallArm() {
+struct Robot {
+  Model<double> model;
+  GeometryModel geometry;
+};
+
+Robot smallArm() {
   ModelBuilder<double> b("small_arm");
   Visual cyl;
   cyl.shape = Visual::Shape::Cylinder;
@@ -45,17 +55,22 @@ Model<double> smallArm() {
   Visual ball;
   ball.shape = Visual::Shape::Sphere;
   ball.size = {0.04, 0, 0};
-  b.addLink("base").addLink("l1", {cyl}).addLink("l2", {cyl}).addLink("ee", {ball});
+  b.addLink("base").addLink("l1").addLink("l2").addLink("ee");
   const Eigen::Vector3d z(0, 0, 1), y(0, 1, 0);
   b.addJoint("j1", JointType::Revolute, "base", "l1", RigidTransform<double>::fromTranslation({0, 0, 0.05}), z, -2.5, 2.5);
   b.addJoint("j2", JointType::Revolute, "l1", "l2", RigidTransform<double>::fromTranslation({0, 0, 0.4}), y, -1.5, 1.5);
   b.addJoint("j3", JointType::Revolute, "l2", "ee", RigidTransform<double>::fromTranslation({0, 0, 0.4}), y, -2.0, 2.0);
-  return b.build();
+  Robot r{b.build(), {}};
+  r.geometry.addVisual(r.model, "l1", cyl);
+  r.geometry.addVisual(r.model, "l2", cyl);
+  r.geometry.addVisual(r.model, "ee", ball);
+  return r;
 }
 
-scene::Dataset smallDataset(std::uint64_t seed = 5) {
+kinegrad::Dataset smallDataset(std::uint64_t seed = 5) {
   const PinholeCamera cam = PinholeCamera::lookAt(Intrinsics::fromFieldOfView(1.0, 32, 24), {1.8, 0.5, 0.9}, {0, 0, 0.4});
-  scene::Scene s(smallArm(), "ee", cam, scene::makeMugObject());
+  Robot arm = smallArm();
+  scene::Scene s(std::move(arm.model), std::move(arm.geometry), "ee", cam, scene::makeMugObject());
   scene::CollectionOptions opt;
   opt.num_sequences = 2;
   opt.frames_per_sequence = 3;
@@ -81,22 +96,22 @@ void requireFileError(F&& f, const std::vector<std::string>& fragments) {
 
 TEST_CASE("image files round-trip", "[dataset]") {
   const fs::path dir = tempFolder("images");
-  scene::RgbImage rgb(7, 5, 3);
+  kinegrad::RgbImage rgb(7, 5, 3);
   for (size_t i = 0; i < rgb.pixels.size(); ++i) rgb.pixels[i] = static_cast<std::uint8_t>((i * 37) % 256);
   io::writePng((dir / "a.png").string(), rgb);
   CHECK(io::readPng((dir / "a.png").string()) == rgb);
 
-  scene::Image<std::uint16_t> lab(9, 4, 1);
+  kinegrad::Image<std::uint16_t> lab(9, 4, 1);
   for (size_t i = 0; i < lab.pixels.size(); ++i) lab.pixels[i] = static_cast<std::uint16_t>(i * 1811 % 65536);
   io::writePng16((dir / "l.png").string(), lab);
   CHECK(io::readPng16((dir / "l.png").string()) == lab);
 
-  scene::DepthImage d(6, 3, 1);
+  kinegrad::DepthImage d(6, 3, 1);
   for (size_t i = 0; i < d.pixels.size(); ++i) d.pixels[i] = 0.1234567f * float(i + 1);
   d.pixels[0] = std::nanf("");
   d.pixels[1] = 70.0f;  // beyond 65.535 m: clamps
   io::writeDepthPng16((dir / "d.png").string(), d);
-  const scene::DepthImage mm = io::readDepthPng16((dir / "d.png").string());
+  const kinegrad::DepthImage mm = io::readDepthPng16((dir / "d.png").string());
   CHECK(mm.pixels[0] == 0.0f);
   CHECK(mm.pixels[1] == 65.535f);
   for (size_t i = 2; i < d.pixels.size(); ++i) {
@@ -112,7 +127,7 @@ TEST_CASE("image files round-trip", "[dataset]") {
 }
 
 TEST_CASE("a data set round-trips exactly", "[dataset]") {
-  const scene::Dataset ds = smallDataset();
+  const kinegrad::Dataset ds = smallDataset();
   REQUIRE(ds.samples.size() == 6);
   for (io::DepthFormat fmt : {io::DepthFormat::Png16Millimetres, io::DepthFormat::Float32Pfm}) {
     const bool pfm = fmt == io::DepthFormat::Float32Pfm;
@@ -120,7 +135,7 @@ TEST_CASE("a data set round-trips exactly", "[dataset]") {
     io::DatasetWriteOptions wo;
     wo.depth_format = fmt;
     io::writeDataset(dir.string(), ds, wo);
-    const scene::Dataset back = io::readDataset(dir.string());
+    const kinegrad::Dataset back = io::readDataset(dir.string());
     CHECK(back.robot_name == "small_arm");
     CHECK(back.ee_link == "ee");
     CHECK(back.joint_names == ds.joint_names);
@@ -135,7 +150,7 @@ TEST_CASE("a data set round-trips exactly", "[dataset]") {
     for (size_t k = 0; k < ds.keypoints_in_ee.size(); ++k) CHECK(back.keypoints_in_ee[k] == ds.keypoints_in_ee[k]);
     REQUIRE(back.samples.size() == ds.samples.size());
     for (size_t i = 0; i < ds.samples.size(); ++i) {
-      const scene::Sample &a = ds.samples[i], &b = back.samples[i];
+      const kinegrad::Sample &a = ds.samples[i], &b = back.samples[i];
       CHECK(a.sequence == b.sequence);
       CHECK(a.frame == b.frame);
       CHECK(a.time == b.time);
@@ -171,18 +186,18 @@ TEST_CASE("a data set round-trips exactly", "[dataset]") {
 }
 
 TEST_CASE("a data set without images or ground truth (real-robot style) round-trips", "[dataset]") {
-  scene::Dataset ds;
+  kinegrad::Dataset ds;
   ds.robot_name = "real";
   ds.ee_link = "flange";
   ds.joint_names = {"a", "b"};
   ds.intrinsics = Intrinsics::fromFieldOfView(1.0, 16, 16);
-  scene::Sample s;
+  kinegrad::Sample s;
   s.q = Eigen::Vector2d(0.1, -1.0 / 3.0);
   s.time = 0.2;
   ds.samples.push_back(s);
   const fs::path dir = tempFolder("bare");
   io::writeDataset(dir.string(), ds);
-  const scene::Dataset back = io::readDataset(dir.string());
+  const kinegrad::Dataset back = io::readDataset(dir.string());
   REQUIRE(back.samples.size() == 1);
   CHECK(back.samples[0].q == s.q);
   CHECK_FALSE(back.samples[0].has_ground_truth);
@@ -191,7 +206,7 @@ TEST_CASE("a data set without images or ground truth (real-robot style) round-tr
 }
 
 TEST_CASE("bad data-set files are clear FileErrors", "[dataset]") {
-  const scene::Dataset ds = smallDataset(9);
+  const kinegrad::Dataset ds = smallDataset(9);
   const fs::path dir = tempFolder("bad");
   io::writeDataset(dir.string(), ds);
   const std::string index = slurp(dir / "index.json");
@@ -211,11 +226,11 @@ TEST_CASE("bad data-set files are clear FileErrors", "[dataset]") {
     requireFileError(read, {"index.json", "frames[4].rgb", "s0001_f0001.png", "missing"});
   }
   SECTION("image of the wrong size") {
-    io::writePng((dir / "rgb" / "s0000_f0002.png").string(), scene::RgbImage(31, 24, 3));
+    io::writePng((dir / "rgb" / "s0000_f0002.png").string(), kinegrad::RgbImage(31, 24, 3));
     requireFileError(read, {"s0000_f0002.png", "31x24", "expected 32x24"});
   }
   SECTION("8-bit PNG where a 16-bit depth image is expected") {
-    io::writePng((dir / "depth" / "s0000_f0000.png").string(), scene::RgbImage(32, 24, 1));
+    io::writePng((dir / "depth" / "s0000_f0000.png").string(), kinegrad::RgbImage(32, 24, 1));
     requireFileError(read, {"depth/s0000_f0000.png", "16-bit greyscale"});
   }
   SECTION("truncated PNG") {
@@ -277,7 +292,7 @@ TEST_CASE("bad data-set files are clear FileErrors", "[dataset]") {
   CHECK_NOTHROW(read());
   CHECK_THROWS_AS(io::readPng((dir / "nothing.png").string()), FileError);
   // Writing checks its input too.
-  scene::Dataset nan_ds = ds;
+  kinegrad::Dataset nan_ds = ds;
   nan_ds.samples[0].q[0] = std::nan("");
   CHECK_THROWS_AS(io::writeDataset((dir / "nan").string(), nan_ds), ValueError);
 }
@@ -286,7 +301,7 @@ TEST_CASE("sine-motion transitions round-trip through CSV; bad lines are named",
   scene::SineMotionOptions opt;
   opt.num_transitions = 150;
   opt.steps_per_episode = 60;
-  const Model<double> arm = smallArm();
+  const Model<double> arm = smallArm().model;
   const auto tr = scene::sineMotionDataset(arm, opt);
   const fs::path dir = tempFolder("csv");
   const std::string path = (dir / "sine.csv").string();
@@ -315,6 +330,50 @@ TEST_CASE("sine-motion transitions round-trip through CSV; bad lines are named",
   spit(path, bad);
   requireFileError([&] { io::readTransitionsCsv(path); }, {"sine.csv:4:", "not a number"});
   requireFileError([&] { io::readTransitionsCsv((dir / "missing.csv").string()); }, {"missing.csv"});
+}
+
+TEST_CASE("atomic writes: unique temporaries, concurrent writers, nothing left behind", "[dataset][io]") {
+  const fs::path dir = tempFolder("atomic");
+  const std::string path = (dir / "shared.txt").string();
+  // Two temporaries of one path are never the same name.
+  CHECK(kinegrad::detail::uniqueTemporaryPath(path) != kinegrad::detail::uniqueTemporaryPath(path));
+  // Eight threads write the same path at once: every write succeeds, the file is one
+  // writer's complete text, and no temporary is left.
+  std::vector<std::string> texts;
+  for (int t = 0; t < 8; ++t) texts.push_back(std::string(20000 + 1000 * t, static_cast<char>('a' + t)));
+  std::vector<std::thread> writers;
+  std::atomic<int> failures{0};
+  for (int t = 0; t < 8; ++t)
+    writers.emplace_back([&, t] {
+      for (int k = 0; k < 20; ++k) {
+        try {
+          kinegrad::detail::writeFileAtomic(path, texts[static_cast<size_t>(t)]);
+        } catch (const kinegrad::Error&) {
+          ++failures;
+        }
+      }
+    });
+  for (auto& w : writers) w.join();
+  CHECK(failures == 0);
+  const std::string back = slurp(path);
+  CHECK(std::find(texts.begin(), texts.end(), back) != texts.end());
+  int entries = 0;
+  for (const auto& e : fs::directory_iterator(dir)) {
+    ++entries;
+    CHECK(e.path().filename() == "shared.txt");
+  }
+  CHECK(entries == 1);
+  // A folder that does not exist: IoError (a FileError, a kinegrad::Error) naming the writer.
+  const std::string missing = (dir / "no_such_folder" / "x.txt").string();
+  CHECK_THROWS_AS(kinegrad::detail::writeFileAtomic(missing, std::string("x"), "saveX(x.txt)"), kinegrad::IoError);
+  CHECK_THROWS_WITH(kinegrad::detail::writeFileAtomic(missing, std::string("x"), "saveX(x.txt)"),
+                    Catch::StartsWith("saveX(x.txt)") && Catch::Contains("cannot open"));
+  // Renaming onto a folder fails after the temporary was written: it is removed.
+  fs::create_directories(dir / "a_folder" / "child");
+  CHECK_THROWS_AS(kinegrad::detail::writeFileAtomic((dir / "a_folder").string(), std::string("x")), kinegrad::IoError);
+  entries = 0;
+  for (const auto& e : fs::directory_iterator(dir)) entries += e.path().string().find(".tmp.") != std::string::npos;
+  CHECK(entries == 0);
 }
 
 #endif  // KINEGRAD_TEST_HAVE_IO

@@ -24,7 +24,7 @@
 #include "support/random.hpp"
 
 #if defined(KINEGRAD_TEST_HAVE_URDF)
-#include "kinegrad/io/builtin_robots.hpp"
+#include "kinegrad/robots/iiwa14.hpp"
 #include "kinegrad/io/urdf.hpp"
 #endif
 
@@ -98,9 +98,9 @@ Model<double> randomTree(std::mt19937& rng, int n) {
   Model<double> m = b.build();
   for (int f = 0; f < 3; ++f) {
     const int link = std::uniform_int_distribution<int>(0, m.numLinks() - 1)(rng);
-    m.addFrame("frame" + std::to_string(f), link,
-               RigidTransform<double>::fromXyzRpy(kgtest::uniformVector(rng, 3, -0.3, 0.3),
-                                                  kgtest::uniformVector(rng, 3, -3.0, 3.0)));
+    m = kinegrad::withFrame(m, "frame" + std::to_string(f), link,
+                            RigidTransform<double>::fromXyzRpy(kgtest::uniformVector(rng, 3, -0.3, 0.3),
+                                                               kgtest::uniformVector(rng, 3, -3.0, 3.0)));
   }
   return m;
 }
@@ -449,7 +449,7 @@ TEST_CASE("virtual-link frame translations carry dual derivatives", "[kinematics
   const Eigen::Vector3d t0 = kgtest::uniformVector(rng, 3, -0.3, 0.3);
   RigidTransform<AD3> link_T_frame = m.frame(f).link_T_frame;
   for (int k = 0; k < 3; ++k) link_T_frame.t[k] = AD3(t0[k], k);
-  m.setFramePlacement(f, link_T_frame);
+  m = kinegrad::withFramePlacement(m, f, link_T_frame);
   Data<AD3> d(m);
   const Eigen::VectorXd q = randomConfiguration(rng, md);
   kinegrad::forwardKinematics(m, d, q.cast<AD3>().eval());
@@ -462,7 +462,7 @@ TEST_CASE("virtual-link frame translations carry dual derivatives", "[kinematics
   CHECK_THAT(J_p_t, kgtest::isApprox(R_parent, 1e-14));
   // And the frame's q-Jacobian is unaffected by the dual parameter.
   Model<double> m2 = md;
-  m2.setFramePlacement(f, RigidTransform<double>(md.frame(f).link_T_frame.R, t0));
+  m2 = kinegrad::withFramePlacement(m2, f, RigidTransform<double>(md.frame(f).link_T_frame.R, t0));
   Data<double> d2(m2);
   kinegrad::forwardKinematics(m2, d2, q);
   for (int r = 0; r < 3; ++r) CHECK(d.world_T_frame[f].t[r].a == Approx(d2.world_T_frame[f].t[r]).margin(1e-14));
@@ -550,7 +550,7 @@ TEST_CASE("ModelBuilder rejects invalid trees with named problems", "[kinematics
 #if defined(KINEGRAD_TEST_HAVE_URDF)
 namespace {
 Model<double> fixture(const std::string& name) {
-  return kinegrad::urdf::loadModelFromFile(std::string(KINEGRAD_SOURCE_DIR) + "/tests/support/urdf/" + name);
+  return kinegrad::loadUrdf(std::string(KINEGRAD_SOURCE_DIR) + "/tests/support/urdf/" + name);
 }
 }  // namespace
 
@@ -559,7 +559,7 @@ TEST_CASE("analytic Jacobians agree with dual and finite differences on the URDF
   std::vector<Model<double>> robots{kinegrad::robots::iiwa14(), fixture("planar2.urdf"), fixture("tree_gripper.urdf"),
                                     fixture("oblique_prismatic.urdf")};
   for (Model<double>& m : robots) {
-    m.addFrame("virtual_link", m.numLinks() - 1, xyzRpy(0.05, -0.02, 0.1, 0.3, 0.2, 0.1));
+    m = kinegrad::withFrame(m, "virtual_link", m.numLinks() - 1, xyzRpy(0.05, -0.02, 0.1, 0.3, 0.2, 0.1));
     checkAllJacobians(m, Eigen::VectorXd::Zero(m.nq()));  // straight arm / zero angles: singular for the iiwa
     for (int k = 0; k < 3; ++k) checkAllJacobians(m, randomConfiguration(rng, m));
   }

@@ -19,7 +19,7 @@
 #include <fstream>
 #include <sstream>
 
-#include "kinegrad/io/builtin_robots.hpp"
+#include "kinegrad/robots/iiwa14.hpp"
 #include "kinegrad/io/urdf.hpp"
 #include "kinegrad/kinematics/forward_kinematics.hpp"
 #include "kinegrad/kinematics/jacobian.hpp"
@@ -38,7 +38,7 @@ TEST_CASE("FK and Jacobians agree with Orocos KDL", "[kinematics][kdl]") {
     ss << in.rdbuf();
     KDL::Tree tree;
     REQUIRE(kdl_parser::treeFromString(ss.str(), tree));
-    const kinegrad::Model<double> m = kinegrad::urdf::loadModelFromFile(path);
+    const kinegrad::Model<double> m = kinegrad::loadUrdf(path);
     kinegrad::Data<double> d(m);
     for (int trial = 0; trial < 5; ++trial) {
       Eigen::VectorXd q = trial == 0 ? Eigen::VectorXd::Zero(m.nq()) : kgtest::uniformVector(rng, m.nq(), -1.5, 1.5);

@@ -12,6 +12,7 @@
 #include <vector>
 
 #include "kinegrad/nn/nn.hpp"
+#include "kinegrad/io/weights_file.hpp"
 
 using namespace kinegrad;
 using namespace kinegrad::nn;
@@ -686,7 +687,7 @@ void requireFileError(KeypointAutoencoder<float>& model, const std::string& path
   std::vector<Eigen::VectorXf> before;
   for (auto* p : model.parameters()) before.push_back(p->value);
   try {
-    model.load(path);
+    io::loadWeights(path, model.parameters());
     FAIL("expected FileError for " << needle);
   } catch (const FileError& e) {
     INFO(e.what());
@@ -702,9 +703,9 @@ TEST_CASE("weight files: round trip and every failure leaves the model unchanged
   cfg.seed = 99;
   KeypointAutoencoder<float> b(cfg);
   const std::string path = tempPath("weights.kgw");
-  a.save(path);
+  io::saveWeights(path, a.parameters());
   CHECK_FALSE(std::ifstream(path + ".tmp").good());  // renamed into place
-  b.load(path);
+  io::loadWeights(path, b.parameters());
   for (std::size_t i = 0; i < a.parameters().size(); ++i) CHECK(a.parameters()[i]->value == b.parameters()[i]->value);
   const std::vector<unsigned char> good = readAll(path);
   REQUIRE(good.size() > 64);
@@ -739,20 +740,20 @@ TEST_CASE("weight files: round trip and every failure leaves the model unchanged
     KeypointAutoencoderConfig other = tinyConfig();
     other.initialFilters = 3;
     KeypointAutoencoder<float> d(other);
-    d.save(bad);
+    io::saveWeights(bad, d.parameters());
     requireFileError(c, bad, "model expects");
   }
   SECTION("names that do not match") {
     Parameter<float> p1("a", {2}, true), p2("b", {3}, true), p3("c", {3}, true);
     p1.value << 1, 2;
-    saveWeights<float>(bad, {&p1, &p2});
-    CHECK_THROWS_WITH(loadWeights<float>(bad, {&p1, &p3}), Catch::Contains("tensor 'c' missing from the file"));
-    CHECK_THROWS_WITH(loadWeights<float>(bad, {&p1}), Catch::Contains("'b' in the file is not a parameter"));
+    io::saveWeights<float>(bad, {&p1, &p2});
+    CHECK_THROWS_WITH(io::loadWeights<float>(bad, {&p1, &p3}), Catch::Contains("tensor 'c' missing from the file"));
+    CHECK_THROWS_WITH(io::loadWeights<float>(bad, {&p1}), Catch::Contains("'b' in the file is not a parameter"));
     Parameter<double> q("a", {2}, true);
     ParameterList<double> qs{&q};
     Parameter<double> q2("b", {3}, true);
     qs.push_back(&q2);
-    loadWeights(bad, qs);  // float file into a double model
+    io::loadWeights(bad, qs);  // float file into a double model
     CHECK(q.value[1] == 2.0);
   }
   std::remove(bad.c_str());

@@ -30,27 +30,46 @@ Visual makeVisual(Visual::Shape shape, const Eigen::Vector3d& size, const Eigen:
   return v;
 }
 
+/// A kinematic model with its visuals.
+struct Robot {
+  Model<double> model;
+  GeometryModel geometry;
+};
+
+scene::Scene makeScene(Robot robot, const std::string& ee, const PinholeCamera& cam,
+                       scene::GraspedObject object = scene::makeTObject()) {
+  return scene::Scene(std::move(robot.model), std::move(robot.geometry), ee, cam, std::move(object));
+}
+
 /// A single fixed link holding the given visuals (no joints: nq = 0).
-Model<double> staticRobot(std::vector<Visual> visuals) {
+Robot staticRobot(const std::vector<Visual>& visuals) {
   ModelBuilder<double> b("static");
-  b.addLink("base", std::move(visuals));
-  return b.build();
+  b.addLink("base");
+  Robot r{b.build(), {}};
+  for (const Visual& v : visuals) r.geometry.addVisual(0, v);
+  return r;
 }
 
 /// A 4-DoF arm (yaw, pitch, pitch, wrist roll) with cylinder links and a sphere at the flange "ee".
-Model<double> testArm() {
+Robot testArm() {
   ModelBuilder<double> b("test_arm");
-  b.addLink("base", {makeVisual(Visual::Shape::Cylinder, {0.1, 0.1, 0}, {0, 0, 0.05})});
-  b.addLink("l1", {makeVisual(Visual::Shape::Cylinder, {0.05, 0.3, 0}, {0, 0, 0.15}, {0, 0, 0}, {0.9, 0.4, 0.1, 1})});
-  b.addLink("l2", {makeVisual(Visual::Shape::Box, {0.06, 0.06, 0.4}, {0, 0, 0.2}, {0, 0, 0}, {0.2, 0.4, 0.9, 1})});
-  b.addLink("l3", {makeVisual(Visual::Shape::Cylinder, {0.04, 0.3, 0}, {0, 0, 0.15}, {0, 0, 0}, {0.2, 0.8, 0.3, 1})});
-  b.addLink("ee", {makeVisual(Visual::Shape::Sphere, {0.03, 0, 0}, {0, 0, 0}, {0, 0, 0}, {0.1, 0.8, 0.8, 1})});
+  b.addLink("base").addLink("l1").addLink("l2").addLink("l3").addLink("ee");
   const Eigen::Vector3d z(0, 0, 1), y(0, 1, 0);
   b.addJoint("j1", JointType::Revolute, "base", "l1", RigidTransform<double>::fromTranslation({0, 0, 0.1}), z, -2.5, 2.5);
   b.addJoint("j2", JointType::Revolute, "l1", "l2", RigidTransform<double>::fromTranslation({0, 0, 0.3}), y, -1.5, 1.5);
   b.addJoint("j3", JointType::Revolute, "l2", "l3", RigidTransform<double>::fromTranslation({0, 0, 0.4}), y, -2.0, 2.0);
   b.addJoint("j4", JointType::Revolute, "l3", "ee", RigidTransform<double>::fromTranslation({0, 0, 0.3}), z, -2.8, 2.8);
-  return b.build();
+  Robot r{b.build(), {}};
+  r.geometry.addVisual(r.model, "base", makeVisual(Visual::Shape::Cylinder, {0.1, 0.1, 0}, {0, 0, 0.05}));
+  r.geometry.addVisual(r.model, "l1",
+                       makeVisual(Visual::Shape::Cylinder, {0.05, 0.3, 0}, {0, 0, 0.15}, {0, 0, 0}, {0.9, 0.4, 0.1, 1}));
+  r.geometry.addVisual(r.model, "l2",
+                       makeVisual(Visual::Shape::Box, {0.06, 0.06, 0.4}, {0, 0, 0.2}, {0, 0, 0}, {0.2, 0.4, 0.9, 1}));
+  r.geometry.addVisual(r.model, "l3",
+                       makeVisual(Visual::Shape::Cylinder, {0.04, 0.3, 0}, {0, 0, 0.15}, {0, 0, 0}, {0.2, 0.8, 0.3, 1}));
+  r.geometry.addVisual(r.model, "ee",
+                       makeVisual(Visual::Shape::Sphere, {0.03, 0, 0}, {0, 0, 0}, {0, 0, 0}, {0.1, 0.8, 0.8, 1}));
+  return r;
 }
 
 PinholeCamera testCamera(int size, const Eigen::Vector3d& eye = {1.8, 0.6, 0.9},
@@ -58,7 +77,7 @@ PinholeCamera testCamera(int size, const Eigen::Vector3d& eye = {1.8, 0.6, 0.9},
   return PinholeCamera::lookAt(Intrinsics::fromFieldOfView(55.0 * kinegrad::kPi / 180.0, size, size), eye, target);
 }
 
-scene::Scene testArmScene(int size) { return scene::Scene(testArm(), "ee", testCamera(size), scene::makeTObject()); }
+scene::Scene testArmScene(int size) { return makeScene(testArm(), "ee", testCamera(size), scene::makeTObject()); }
 
 /// Unit ray direction of pixel (x, y) in the world.
 Eigen::Vector3d worldRay(const PinholeCamera& cam, int x, int y) {
@@ -87,7 +106,7 @@ TEST_CASE("ray casts hit analytic primitives at the right parameter and normal",
 }
 
 TEST_CASE("table depth equals the analytic plane depth", "[scene]") {
-  scene::Scene s(staticRobot({}), "base", testCamera(48));
+  scene::Scene s = makeScene(staticRobot({}), "base", testCamera(48));
   s.has_object = false;
   s.table.half_extents = {50, 50};
   SECTION("camera looking straight down: depth = height above the table everywhere") {
@@ -129,7 +148,7 @@ TEST_CASE("table depth equals the analytic plane depth", "[scene]") {
 TEST_CASE("sphere depth and silhouette match the analytic sphere", "[scene]") {
   const Eigen::Vector3d c(0.1, -0.05, 0.6);
   const double radius = 0.2;
-  scene::Scene s(staticRobot({makeVisual(Visual::Shape::Sphere, {radius, 0, 0}, c)}), "base", testCamera(64));
+  scene::Scene s = makeScene(staticRobot({makeVisual(Visual::Shape::Sphere, {radius, 0, 0}, c)}), "base", testCamera(64));
   s.has_object = false;
   s.table.enabled = false;
   const scene::RenderResult r = scene::render(s, Eigen::VectorXd(0));
@@ -158,13 +177,13 @@ TEST_CASE("sphere depth and silhouette match the analytic sphere", "[scene]") {
 
 TEST_CASE("box and cylinder hits lie on their surfaces", "[scene]") {
   const Eigen::Vector3d rpy(0.3, -0.4, 0.7);
-  scene::Scene s(staticRobot({makeVisual(Visual::Shape::Box, {0.3, 0.2, 0.4}, {0, -0.25, 0.5}, rpy),
+  scene::Scene s = makeScene(staticRobot({makeVisual(Visual::Shape::Box, {0.3, 0.2, 0.4}, {0, -0.25, 0.5}, rpy),
                               makeVisual(Visual::Shape::Cylinder, {0.1, 0.35, 0}, {0, 0.25, 0.5}, rpy)}),
                  "base", testCamera(64));
   s.has_object = false;
   s.table.enabled = false;
   const scene::RenderResult r = scene::render(s, Eigen::VectorXd(0));
-  const auto& vis = s.robot.link(0).visuals;
+  const std::vector<Visual> vis = s.geometry.visualsOf(0);
   int box = 0, cyl = 0;
   for (int y = 0; y < 64; ++y)
     for (int x = 0; x < 64; ++x) {
@@ -193,7 +212,7 @@ TEST_CASE("ground truth: end-effector and keypoints follow forward kinematics", 
   q << 0.4, 0.5, 0.9, 0.3;
   Data<double> data(s.robot);
   forwardKinematics(s.robot, data, q);
-  const scene::GroundTruth gt = scene::computeGroundTruth(s, q);
+  const kinegrad::GroundTruth gt = scene::computeGroundTruth(s, q);
   const RigidTransform<double>& world_T_ee = data.world_T_link[static_cast<size_t>(s.robot.linkIndex("ee"))];
   CHECK((gt.ee_uvd - s.camera.project(Eigen::Vector3d(world_T_ee.t)).uvd).norm() < 1e-12);
   REQUIRE(gt.keypoints_world.size() == 3);
@@ -364,7 +383,7 @@ TEST_CASE("image sizes, labels and bad input", "[scene]") {
   Eigen::VectorXd qn = q;
   qn[1] = std::nan("");
   CHECK_THROWS_AS(scene::render(s, qn), ValueError);
-  CHECK_THROWS_AS(scene::Scene(testArm(), "no_such_link", testCamera(32)), LookupError);
+  CHECK_THROWS_AS(makeScene(testArm(), "no_such_link", testCamera(32)), LookupError);
   CHECK_THROWS_AS(scene::makeObject("teapot"), LookupError);
   scene::GraspedObject broken = scene::makeBoxObject();
   broken.parts[0].size.x() = -1;
@@ -376,11 +395,13 @@ TEST_CASE("mesh visuals are skipped, other visuals of the link still drawn", "[s
   mesh.shape = Visual::Shape::Mesh;
   mesh.mesh_filename = "package://nowhere/arm.stl";
   mesh.size = Eigen::Vector3d::Ones();
-  scene::Scene s(staticRobot({mesh, makeVisual(Visual::Shape::Sphere, {0.1, 0, 0}, {0, 0, 0.5})}), "base",
+  scene::Scene s = makeScene(staticRobot({mesh, makeVisual(Visual::Shape::Sphere, {0.1, 0, 0}, {0, 0, 0.5})}), "base",
                  testCamera(32));
   s.has_object = false;
   const scene::RenderResult r = scene::render(s, Eigen::VectorXd(0));
   CHECK(std::count(r.labels.pixels.begin(), r.labels.pixels.end(), scene::robotLinkLabel(0)) > 10);
+  REQUIRE(r.warnings.size() == 1);  // returned, not printed
+  CHECK(r.warnings[0].find("package://nowhere/arm.stl") != std::string::npos);
 }
 
 TEST_CASE("a re-grasp moves the object in the hand", "[scene]") {
@@ -408,13 +429,13 @@ TEST_CASE("data collection follows the protocol and is deterministic", "[scene]"
   opt.wrist_coordinates = {2, 3};
   opt.seed = 11;
   INFO("seed " << opt.seed);
-  const scene::Dataset a = scene::collectDataset(s, opt);
+  const kinegrad::Dataset a = scene::collectDataset(s, opt);
   REQUIRE(a.samples.size() == 18);
   CHECK(a.numSequences() == 3);
   CHECK(a.joint_names == std::vector<std::string>{"j1", "j2", "j3", "j4"});
   CHECK(a.keypoints_in_ee.size() == 3);
   for (const auto& sm : a.samples) {
-    const scene::Sample& first = a.samples[static_cast<size_t>(sm.sequence * 6)];
+    const kinegrad::Sample& first = a.samples[static_cast<size_t>(sm.sequence * 6)];
     CHECK_THAT(sm.time, WithinAbs(sm.frame / 5.0, 1e-15));
     CHECK(sm.q.head<2>() == first.q.head<2>());  // only the wrist moves
     CHECK((sm.q.array() >= s.robot.lowerLimits().array()).all());
@@ -431,7 +452,7 @@ TEST_CASE("data collection follows the protocol and is deterministic", "[scene]"
     CHECK(step > 0.0);
     CHECK(step <= max_step + 1e-12);
   }
-  const scene::Dataset b = scene::collectDataset(s, opt);
+  const kinegrad::Dataset b = scene::collectDataset(s, opt);
   for (size_t i = 0; i < a.samples.size(); ++i) {
     CHECK(a.samples[i].q == b.samples[i].q);
     CHECK(a.samples[i].rgb == b.samples[i].rgb);
@@ -447,7 +468,7 @@ TEST_CASE("data collection follows the protocol and is deterministic", "[scene]"
 }
 
 TEST_CASE("sine-motion transitions stay within limits and chain", "[scene]") {
-  const Model<double> arm = testArm();
+  const Model<double> arm = testArm().model;
   scene::SineMotionOptions opt;
   opt.seed = 3;
   const auto tr = scene::sineMotionDataset(arm, opt);

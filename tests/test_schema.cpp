@@ -9,10 +9,10 @@
 #include <random>
 
 #include "kinegrad/ad/dual.hpp"
-#include "kinegrad/io/builtin_robots.hpp"
+#include "kinegrad/robots/iiwa14.hpp"
 #include "kinegrad/schema/regression.hpp"
 #include "kinegrad/schema/virtual_links.hpp"
-#include "kinegrad/schema/virtual_links_file.hpp"
+#include "kinegrad/io/virtual_links_file.hpp"
 
 using namespace kinegrad;
 using namespace kinegrad::schema;
@@ -415,18 +415,18 @@ TEST_CASE("the extended model carries the learned frames; files round-trip and r
   CHECK_THROWS_AS(extendModel(ext, res.links), ValueError);  // names already used
 
   const std::string path = std::string(KINEGRAD_BINARY_DIR) + "/test_schema_links.txt";
-  saveVirtualLinks(path, res.links);
+  io::saveVirtualLinks(path, res.links);
   CHECK_FALSE(std::ifstream(path + ".tmp.0").good());
-  const VirtualLinks back = loadVirtualLinks(path);
+  const VirtualLinks back = io::loadVirtualLinks(path);
   CHECK(back.parent_link == "iiwa_link_ee");
   CHECK(back.phi == res.links.phi);  // exact: 17 significant digits
   CHECK(back.covariance == res.links.covariance);
   CHECK(back.names == std::vector<std::string>{"virtual_0", "virtual_1", "virtual_2"});
 
-  const std::string text = virtualLinksToString(res.links);
+  const std::string text = io::virtualLinksToString(res.links);
   auto loadError = [&](const std::string& t) {
     try {
-      virtualLinksFromString(t, "corrupt.txt");
+      io::virtualLinksFromString(t, "corrupt.txt");
     } catch (const FileError& e) {
       return std::string(e.what());
     }
@@ -447,6 +447,6 @@ TEST_CASE("the extended model carries the learned frames; files round-trip and r
   CHECK_THAT(loadError(replace(text, "covariance 9", "covariance 4")), Catch::Contains("expected 0 or 9"));
   CHECK_THAT(loadError(replace(text, "points 3", "points 4")), Catch::Contains("line"));
   CHECK_THAT(loadError(text + "junk\n"), Catch::Contains("after 'end'"));
-  CHECK_THROWS_AS(loadVirtualLinks(path + ".missing"), FileError);
+  CHECK_THROWS_AS(io::loadVirtualLinks(path + ".missing"), FileError);
   std::remove(path.c_str());
 }

@@ -13,7 +13,9 @@
 #include <vector>
 
 #include "kinegrad/io/builtin_robots.hpp"
+#include "kinegrad/robots/iiwa14.hpp"
 #include "kinegrad/io/urdf.hpp"
+#include "kinegrad/robots/iiwa14.hpp"
 #include "kinegrad/kinematics/forward_kinematics.hpp"
 #include "kinegrad/kinematics/jacobian.hpp"
 #include "support/eigen_matchers.hpp"
@@ -26,7 +28,6 @@ namespace {
 
 using kinegrad::JointType;
 using kinegrad::Model;
-namespace kgurdf = kinegrad::urdf;
 
 std::string fixturePath(const std::string& name) {
   return std::string(KINEGRAD_SOURCE_DIR) + "/tests/support/urdf/" + name;
@@ -59,7 +60,8 @@ std::string replaced(std::string s, const std::string& from, const std::string& 
 
 TEST_CASE("URDF fixtures load with file-order joints, mimic, limits and visuals", "[urdf]") {
   SECTION("planar arm: visuals and materials") {
-    const Model<double> m = kgurdf::loadModelFromFile(fixturePath("planar2.urdf"));
+    const kinegrad::UrdfModel u = kinegrad::loadUrdfWithGeometry(fixturePath("planar2.urdf"));
+    const Model<double>& m = u.model;
     CHECK(m.name() == "planar2");
     REQUIRE(m.nq() == 2);
     CHECK(m.numLinks() == 4);
@@ -67,29 +69,33 @@ TEST_CASE("URDF fixtures load with file-order joints, mimic, limits and visuals"
     CHECK(m.coordinateName(1) == "elbow");
     CHECK(m.lowerLimits()[1] == -2.5);
     CHECK(m.upperLimits()[0] == 3.14);
-    const auto& base = m.link(m.linkIndex("base"));
+    struct {
+      std::vector<kinegrad::Visual> visuals;
+    } base{u.geometry.visualsOf(m.linkIndex("base"))};
     REQUIRE(base.visuals.size() == 1);
     CHECK(base.visuals[0].shape == kinegrad::Visual::Shape::Box);
     CHECK_THAT(base.visuals[0].size, kgtest::isApprox(Eigen::Vector3d(0.2, 0.2, 0.1), 0));
     CHECK_THAT(base.visuals[0].rgba, kgtest::isApprox(Eigen::Vector4d(1, 0, 0, 1), 0));  // robot-level material
     CHECK(base.visuals[0].material_name == "red");
-    const auto& upper = m.link(m.linkIndex("upper")).visuals.at(0);
+    const auto upper = u.geometry.visualsOf(m.linkIndex("upper")).at(0);
     CHECK(upper.shape == kinegrad::Visual::Shape::Cylinder);
     CHECK_THAT(upper.size, kgtest::isApprox(Eigen::Vector3d(0.05, 1.0, 0), 0));
     CHECK_THAT(upper.rgba, kgtest::isApprox(Eigen::Vector4d(0, 0, 1, 1), 0));  // inline material
     CHECK_THAT(upper.link_T_visual.t, kgtest::isApprox(Eigen::Vector3d(0.5, 0, 0), 1e-15));
     CHECK_THAT(upper.link_T_visual.R.col(2), kgtest::isApprox(Eigen::Vector3d(1, 0, 0), 1e-15));
-    const auto& fore = m.link(m.linkIndex("fore")).visuals.at(0);
+    const auto fore = u.geometry.visualsOf(m.linkIndex("fore")).at(0);
     CHECK(fore.shape == kinegrad::Visual::Shape::Sphere);
     CHECK(fore.size.x() == 0.04);
     // A package:// mesh is recorded, never opened.
-    const auto& tool = m.link(m.linkIndex("tool")).visuals.at(0);
+    const auto tool = u.geometry.visualsOf(m.linkIndex("tool")).at(0);
     CHECK(tool.shape == kinegrad::Visual::Shape::Mesh);
     CHECK(tool.mesh_filename == "package://nonexistent_pkg/meshes/tool.stl");
     CHECK_THAT(tool.size, kgtest::isApprox(Eigen::Vector3d::Constant(0.001), 1e-18));
+    REQUIRE(u.warnings.size() == 1);  // said, not printed
+    CHECK(u.warnings[0].find("package://nonexistent_pkg/meshes/tool.stl") != std::string::npos);
   }
   SECTION("tree with a mimic gripper: sibling order is the file order, not alphabetical") {
-    const Model<double> m = kgurdf::loadModelFromFile(fixturePath("tree_gripper.urdf"));
+    const Model<double> m = kinegrad::loadUrdf(fixturePath("tree_gripper.urdf"));
     REQUIRE(m.nq() == 8);
     const std::vector<std::string> expected{"waist", "z_left_shoulder", "left_elbow", "left_wrist_roll",
                                             "a_right_shoulder", "right_elbow", "finger_a_joint", "neck"};
@@ -114,7 +120,7 @@ TEST_CASE("URDF fixtures load with file-order joints, mimic, limits and visuals"
     CHECK(d.joint_value[m.jointIndex("left_wrist_roll")] == 10.0);
   }
   SECTION("oblique axes are normalised; a mimic of a mimic composes to the master") {
-    const Model<double> m = kgurdf::loadModelFromFile(fixturePath("oblique_prismatic.urdf"));
+    const Model<double> m = kinegrad::loadUrdf(fixturePath("oblique_prismatic.urdf"));
     REQUIRE(m.nq() == 3);
     CHECK_THAT(m.joint(0).axis, kgtest::isApprox(Eigen::Vector3d(1, 2, 2) / 3.0, 1e-15));
     CHECK_THAT(m.joint(1).axis, kgtest::isApprox(Eigen::Vector3d(0, -0.6, 0.8), 1e-15));
@@ -149,10 +155,12 @@ TEST_CASE("the built-in iiwa14 matches data/robots/iiwa14.urdf and its public pa
   CHECK(d.world_T_link[ee].R.isIdentity(1e-14));
   // Every link has a visual with its own colour.
   std::vector<Eigen::Vector4d> colours;
-  for (const auto& l : m.links()) {
-    REQUIRE(!l.visuals.empty());
-    for (const auto& c : colours) CHECK((c - l.visuals[0].rgba).norm() > 0.05);
-    colours.push_back(l.visuals[0].rgba);
+  const kinegrad::GeometryModel g = kinegrad::robots::iiwa14Geometry();
+  for (int li = 0; li < m.numLinks(); ++li) {
+    const std::vector<kinegrad::Visual> visuals = g.visualsOf(li);
+    REQUIRE(!visuals.empty());
+    for (const auto& c : colours) CHECK((c - visuals[0].rgba).norm() > 0.05);
+    colours.push_back(visuals[0].rgba);
   }
 }
 
@@ -163,10 +171,10 @@ TEST_CASE("bad URDF input raises FileError naming the file and the problem", "[u
     std::vector<std::string> words;
   };
   const std::string good = robotWith(kGoodJoint);
-  CHECK_NOTHROW(kgurdf::loadModelFromString(good));
+  CHECK_NOTHROW(kinegrad::loadUrdfString(good));
   {
     // The URDF specification defaults absent lower/upper attributes to 0 (urdfdom agrees).
-    const auto m = kgurdf::loadModelFromString(
+    const auto m = kinegrad::loadUrdfString(
         replaced(replaced(good, "revolute", "prismatic"), "lower=\"-1\" upper=\"1\" ", ""));
     REQUIRE(m.nq() == 1);
     CHECK(m.lowerLimits()[0] == 0.0);
@@ -224,7 +232,7 @@ TEST_CASE("bad URDF input raises FileError naming the file and the problem", "[u
   for (const Case& c : cases) {
     INFO("case: " << c.what);
     try {
-      kgurdf::loadModelFromString(c.xml, "case.urdf");
+      kinegrad::loadUrdfString(c.xml, "case.urdf");
       FAIL("no exception");
     } catch (const kinegrad::FileError& e) {
       const std::string msg = e.what();
@@ -234,9 +242,9 @@ TEST_CASE("bad URDF input raises FileError naming the file and the problem", "[u
       CHECK(msg.find('\n') == std::string::npos);
     }
   }
-  CHECK_THROWS_WITH(kgurdf::loadModelFromFile("/nonexistent/robot.urdf"),
+  CHECK_THROWS_WITH(kinegrad::loadUrdf("/nonexistent/robot.urdf"),
                     Catch::StartsWith("/nonexistent/robot.urdf") && Catch::Contains("cannot open"));
-  CHECK_THROWS_AS(kgurdf::loadModelFromFile("/nonexistent/robot.urdf"), kinegrad::Error);
+  CHECK_THROWS_AS(kinegrad::loadUrdf("/nonexistent/robot.urdf"), kinegrad::Error);
 }
 
 #if defined(KINEGRAD_TEST_HAVE_IO)
@@ -287,7 +295,7 @@ TEST_CASE("kinegrad info/fk/jacobian print the documented JSON", "[urdf][cli]") 
                                         fixturePath("oblique_prismatic.urdf")};
   for (const std::string& path : robots) {
     INFO("robot " << path);
-    const Model<double> m = kgurdf::loadModelFromFile(path);
+    const Model<double> m = kinegrad::loadUrdf(path);
     const RunResult info = runCli("info " + path + " --json");
     REQUIRE(info.code == 0);
     CHECK(info.err.empty());

@@ -147,7 +147,7 @@ TEST_CASE("real-world URDFs load with the documented link, joint and configurati
     INFO("robot " << file);
     const std::string path = realPath(file);
     const RefRobot ref = referenceTree(slurp(path));
-    const Model<double> m = kinegrad::urdf::loadModelFromFile(path);
+    const Model<double> m = kinegrad::loadUrdf(path);
     CHECK(m.name() == ref.name);
     REQUIRE(m.numLinks() == static_cast<int>(ref.links_dfs.size()));
     REQUIRE(m.numJoints() == static_cast<int>(ref.joints_dfs.size()));
@@ -171,7 +171,7 @@ TEST_CASE("real-world URDFs load with the documented link, joint and configurati
     }
   }
   // Spot checks of features the files exercise.
-  const Model<double> kin = kinegrad::urdf::loadModelFromFile(realPath("kinova_robotiq.urdf"));
+  const Model<double> kin = kinegrad::loadUrdf(realPath("kinova_robotiq.urdf"));
   const auto& spin = kin.joint(kin.jointIndex("tool_spin_joint"));  // <axis/> without xyz
   CHECK_THAT(spin.axis, kgtest::isApprox(Eigen::Vector3d::UnitX(), 0.0));
   const auto& knuckle = kin.joint(kin.jointIndex("right_inner_finger_joint"));  // -1 · (q + 1e-3) + 0.5
@@ -183,22 +183,24 @@ TEST_CASE("real-world URDFs load with the documented link, joint and configurati
   const auto& caster = kin.joint(kin.jointIndex("joint_1"));
   CHECK(caster.effort_limit == 39.0);  // continuous, <limit effort velocity> only
   CHECK(std::isinf(kin.upperLimits()[kin.coordinateIndex("joint_1")]));
-  const Model<double> ur = kinegrad::urdf::loadModelFromFile(realPath("ur10_like.urdf"));
+  const Model<double> ur = kinegrad::loadUrdf(realPath("ur10_like.urdf"));
   const auto& elbow = ur.joint(ur.jointIndex("elbow_joint"));  // xyz="-0.612<TAB>0<TAB>0"
   CHECK(elbow.parent_T_joint.t == Eigen::Vector3d(-0.612, 0, 0));
   const auto& wrist1 = ur.joint(ur.jointIndex("wrist_1_joint"));  // a newline inside xyz
   CHECK(wrist1.parent_T_joint.t == Eigen::Vector3d(-0.5723, 0, 0.163941));
   // pi/2 to 16 digits is snapped to an exact permutation; to 12 digits (1e-13 off) it is not,
   // so FK stays within 1e-12 of references that never snap (KDL, below).
-  const Model<double> baxter = kinegrad::urdf::loadModelFromFile(realPath("baxter_like.urdf"));
+  const Model<double> baxter = kinegrad::loadUrdf(realPath("baxter_like.urdf"));
   CHECK(baxter.joint(baxter.jointIndex("left_w0")).origin_rotation_kind == kinegrad::RotationKind::SignedPermutation);
   CHECK(baxter.joint(baxter.jointIndex("left_s1")).origin_rotation_kind == kinegrad::RotationKind::General);
   CHECK(baxter.link(0).name == "base");  // declared last
-  const Model<double> tiago = kinegrad::urdf::loadModelFromFile(realPath("tiago_like.urdf"));
+  const kinegrad::UrdfModel tiago_urdf = kinegrad::loadUrdfWithGeometry(realPath("tiago_like.urdf"));
+  const Model<double>& tiago = tiago_urdf.model;
+  const std::vector<kinegrad::Visual> tiago_base = tiago_urdf.geometry.visualsOf(tiago.findLink("base_link"));
   CHECK(tiago.joint(tiago.jointIndex("caster_front_right_2_joint")).axis == Eigen::Vector3d::UnitX());
-  CHECK(tiago.link(tiago.findLink("base_link")).visuals.size() == 1);
-  CHECK(tiago.link(tiago.findLink("base_link")).visuals[0].rgba == Eigen::Vector4d(1, 1, 1, 1));
-  CHECK(tiago.link(tiago.findLink("base_link")).visuals[0].mesh_filename ==
+  CHECK(tiago_base.size() == 1);
+  CHECK(tiago_base[0].rgba == Eigen::Vector4d(1, 1, 1, 1));
+  CHECK(tiago_base[0].mesh_filename ==
         "package://tiago_like_description/meshes/base/base.stl");
 }
 
@@ -212,22 +214,23 @@ TEST_CASE("URDF text that urdfdom alone would reject but the URDF spec allows", 
       "<dynamics damping=\" 0.1 \"/></joint><link name=\"b\"/>";
   const std::string black = "<material name=\"black\"><color rgba=\"0 0 0 1\"/></material>";
   // Whitespace other than single spaces inside numeric attributes.
-  const Model<double> m = kinegrad::urdf::loadModelFromString(head + black + arm + "</robot>");
+  const kinegrad::UrdfModel mu = kinegrad::loadUrdfStringWithGeometry(head + black + arm + "</robot>");
+  const Model<double>& m = mu.model;
   REQUIRE(m.nq() == 1);
   CHECK(m.lowerLimits()[0] == -1.5);
   CHECK(m.upperLimits()[0] == 1.5);
   CHECK(m.joint(0).parent_T_joint.t == Eigen::Vector3d(0.1, 0, 0.2));
   CHECK(m.joint(0).velocity_limit == 2.0);
-  CHECK(m.link(0).visuals.at(0).size == Eigen::Vector3d(1, 1, 1));
+  CHECK(mu.geometry.visualsOf(0).at(0).size == Eigen::Vector3d(1, 1, 1));
   // The same robot-level material defined twice (as xacro-assembled files often do).
-  const Model<double> twice = kinegrad::urdf::loadModelFromString(head + black + black + arm + "</robot>");
-  CHECK(twice.link(0).visuals.at(0).rgba == Eigen::Vector4d(0, 0, 0, 1));
+  const kinegrad::UrdfModel twice = kinegrad::loadUrdfStringWithGeometry(head + black + black + arm + "</robot>");
+  CHECK(twice.geometry.visualsOf(0).at(0).rgba == Eigen::Vector4d(0, 0, 0, 1));
   // ...but two different definitions under one name stay an error.
   const std::string white = "<material name=\"black\"><color rgba=\"1 1 1 1\"/></material>";
-  CHECK_THROWS_AS(kinegrad::urdf::loadModelFromString(head + black + white + arm + "</robot>"), kinegrad::FileError);
+  CHECK_THROWS_AS(kinegrad::loadUrdfString(head + black + white + arm + "</robot>"), kinegrad::FileError);
   // A directory is named as such.
   try {
-    kinegrad::urdf::loadModelFromFile(std::string(KINEGRAD_SOURCE_DIR));
+    kinegrad::loadUrdf(std::string(KINEGRAD_SOURCE_DIR));
     FAIL("loading a directory did not throw");
   } catch (const kinegrad::FileError& e) {
     CHECK(std::string(e.what()).find("directory") != std::string::npos);
@@ -279,7 +282,7 @@ TEST_CASE("real-world URDFs: FK and Jacobians of every link agree with Orocos KD
     const RefRobot ref = referenceTree(xml);
     KDL::Tree tree;
     REQUIRE(kdl_parser::treeFromString(forKdl(xml), tree));
-    const Model<double> m = kinegrad::urdf::loadModelFromFile(path);
+    const Model<double> m = kinegrad::loadUrdf(path);
     REQUIRE(static_cast<int>(tree.getNrOfSegments()) == m.numLinks() - 1);
     kinegrad::Data<double> d(m);
     for (int trial = 0; trial < 6; ++trial) {
@@ -366,7 +369,7 @@ TEST_CASE("kinegrad info/fk/jacobian on real-world URDFs match the library exact
     INFO("robot " << file);
     const std::string path = realPath(file);
     const RefRobot ref = referenceTree(slurp(path));
-    const Model<double> m = kinegrad::urdf::loadModelFromFile(path);
+    const Model<double> m = kinegrad::loadUrdf(path);
 
     const CliRun info = runKinegrad("info " + path + " --json");
     REQUIRE(info.code == 0);
@@ -464,7 +467,7 @@ TEST_CASE("kinegrad argument handling: number spellings, counts, files that are 
     return;
   }
   const std::string panda = realPath("panda_like.urdf");
-  const Model<double> m = kinegrad::urdf::loadModelFromFile(panda);
+  const Model<double> m = kinegrad::loadUrdf(panda);
   REQUIRE(m.nq() == 8);
   // Number spellings and separators: all the same configuration.
   Eigen::VectorXd q(8);

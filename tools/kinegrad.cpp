@@ -4,7 +4,7 @@
 //   kinegrad info ROBOT.urdf [--json]
 //   kinegrad fk ROBOT.urdf --q v1,v2,...
 //   kinegrad jacobian ROBOT.urdf --frame LINK --q v1,v2,...
-//   kinegrad render ...            (when tools/cmd_render.hpp is present)
+//   kinegrad render ...            (tools/cmd_render.cpp)
 //
 // Exit codes: 0 success, 1 a bad or unreadable robot file, 2 bad usage (unknown
 // option, malformed number, wrong count, unknown link). Errors print one line
@@ -27,10 +27,8 @@
 #include "kinegrad/kinematics/forward_kinematics.hpp"
 #include "kinegrad/kinematics/jacobian.hpp"
 
-#if __has_include("cmd_render.hpp")
-#include "cmd_render.hpp"
-#define KINEGRAD_CLI_HAVE_RENDER 1
-#endif
+// `kinegrad render`, in its own translation unit (tools/cmd_render.cpp).
+int kinegrad_cmd_render(int argc, char** argv);
 
 namespace {
 
@@ -274,7 +272,7 @@ int cmdInfo(int argc, char** argv) {
     std::cout << kInfoHelp;
     return 0;
   }
-  const kinegrad::Model<double> m = kinegrad::urdf::loadModelFromFile(a.robot);
+  const kinegrad::Model<double> m = kinegrad::loadUrdf(a.robot);
   if (a.json) {
     std::cout << infoJson(m).dump(2, ' ', false, Json::error_handler_t::replace) << "\n";
   } else {
@@ -289,7 +287,7 @@ int cmdFk(int argc, char** argv) {
     std::cout << kFkHelp;
     return 0;
   }
-  const kinegrad::Model<double> m = kinegrad::urdf::loadModelFromFile(a.robot);
+  const kinegrad::Model<double> m = kinegrad::loadUrdf(a.robot);
   const Eigen::VectorXd q = configuration(m, a);
   kinegrad::Data<double> d(m);
   kinegrad::forwardKinematics(m, d, q);
@@ -309,7 +307,7 @@ int cmdJacobian(int argc, char** argv) {
     return 0;
   }
   if (!a.have_frame) throw UsageError("--frame LINK is required");
-  const kinegrad::Model<double> m = kinegrad::urdf::loadModelFromFile(a.robot);
+  const kinegrad::Model<double> m = kinegrad::loadUrdf(a.robot);
   const int link = m.findLink(a.frame);
   if (link < 0) throw UsageError("--frame: robot '" + m.name() + "' has no link named '" + a.frame + "'");
   const Eigen::VectorXd q = configuration(m, a);
@@ -346,9 +344,7 @@ int main(int argc, char** argv) {
     if (command == "info") return cmdInfo(argc, argv);
     if (command == "fk") return cmdFk(argc, argv);
     if (command == "jacobian") return cmdJacobian(argc, argv);
-#if defined(KINEGRAD_CLI_HAVE_RENDER)
     if (command == "render") return kinegrad_cmd_render(argc - 1, argv + 1);
-#endif
     throw UsageError("unknown command '" + command + "' (try kinegrad --help)");
   } catch (const UsageError& e) {
     std::cerr << prefix << ": error: " << oneLine(e.what()) << "\n";

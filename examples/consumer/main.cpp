@@ -1,9 +1,7 @@
 // Uses only the core headers: builds a two-joint arm in code and projects its tip.
 #include <iostream>
 
-#include <kinegrad/camera/pinhole_camera.hpp>
-#include <kinegrad/kinematics/forward_kinematics.hpp>
-#include <kinegrad/kinematics/model_builder.hpp>
+#include <kinegrad/kinegrad.hpp>  // the umbrella: the core, Eigen only
 
 int main() {
   using namespace kinegrad;

@@ -20,9 +20,10 @@
 
 namespace kinegrad {
 
-/// A height×width image, row-major: image(row, col) = image(v, u).
+/// A height×width heat map (an Eigen matrix, so it can carry dual numbers), row-major:
+/// map(row, col) = map(v, u). Pixel images are kinegrad::Image (data/image.hpp).
 template <class S>
-using Image = Eigen::Matrix<S, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>;
+using HeatMap = Eigen::Matrix<S, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>;
 
 template <class S>
 using Vector2 = Eigen::Matrix<S, 2, 1>;
@@ -43,8 +44,8 @@ inline void checkHeatmapArguments(double sigma, int width, int height, const cha
 /// `out` (resized to height×width). Optionally writes ∂out/∂u and ∂out/∂v.
 /// Throws ValueError for a non-finite uv or sigma ≤ 0, SizeError for an empty image.
 template <class S>
-void renderGaussianHeatmap(const Vector2<S>& uv, double sigma, int width, int height, Image<S>& out,
-                           Image<S>* d_out_du = nullptr, Image<S>* d_out_dv = nullptr) {
+void renderGaussianHeatmap(const Vector2<S>& uv, double sigma, int width, int height, HeatMap<S>& out,
+                           HeatMap<S>* d_out_du = nullptr, HeatMap<S>* d_out_dv = nullptr) {
   using std::exp;
   detail::checkHeatmapArguments(sigma, width, height, "renderGaussianHeatmap");
   KINEGRAD_CHECK(std::isfinite(toDouble(uv.x())) && std::isfinite(toDouble(uv.y())), ValueError,
@@ -78,8 +79,8 @@ void renderGaussianHeatmap(const Vector2<S>& uv, double sigma, int width, int he
 /// One heat map per column of `uvs` (2×K pixel locations): out[k] is the map
 /// of keypoint k; derivative images likewise, when requested.
 template <class S>
-void renderGaussianHeatmaps(const Matrix2X<S>& uvs, double sigma, int width, int height, std::vector<Image<S>>& out,
-                            std::vector<Image<S>>* d_out_du = nullptr, std::vector<Image<S>>* d_out_dv = nullptr) {
+void renderGaussianHeatmaps(const Matrix2X<S>& uvs, double sigma, int width, int height, std::vector<HeatMap<S>>& out,
+                            std::vector<HeatMap<S>>* d_out_du = nullptr, std::vector<HeatMap<S>>* d_out_dv = nullptr) {
   detail::checkHeatmapArguments(sigma, width, height, "renderGaussianHeatmaps");
   const size_t K = static_cast<size_t>(uvs.cols());
   out.resize(K);

@@ -1,5 +1,8 @@
 #pragma once
-// Robots shipped with kinegrad, as embedded URDF text (target kinegrad::urdf).
+// Robots shipped with kinegrad, as embedded URDF text (plain strings: no
+// third-party library). The models themselves are built in code by robots/
+// (robots::iiwa14(), robots::iiwa14Geometry()); load this text with
+// kinegrad::loadUrdfString (target kinegrad::urdf) to get the same model.
 //
 // iiwa14Urdf() is byte-for-byte the file data/robots/iiwa14.urdf (a test checks
 // it): the KUKA LBR iiwa 14 R820 written from its public kinematic parameters,
@@ -9,7 +12,6 @@
 
 #include <string>
 
-#include "kinegrad/io/urdf.hpp"
 
 namespace kinegrad {
 namespace robots {
@@ -170,9 +172,6 @@ inline const std::string& iiwa14Urdf() {
 )kinegrad_urdf";
   return text;
 }
-
-/// The KUKA LBR iiwa 14 R820 model (7 coordinates, end-effector link "iiwa_link_ee").
-inline Model<double> iiwa14() { return urdf::loadModelFromString(iiwa14Urdf(), "<builtin iiwa14>"); }
 
 }  // namespace robots
 }  // namespace kinegrad

@@ -8,14 +8,13 @@
 // has no 16-bit PNG writer, so 16-bit PNGs are assembled here (IHDR, one zlib
 // IDAT from stb's compressor, IEND) and read back with stb_image.
 //
-// Every write is atomic: the bytes go to "<path>.tmp.<pid>.<n>" which is then
-// renamed over <path>. Errors are FileError naming the file.
+// Every write is atomic (kinegrad/detail/atomic_file.hpp). Errors name the file:
+// IoError when the disk or the OS fails, FileError for malformed content.
 //
 // Depth quantisation of the 16-bit PNG: stored value = round(depth · 1000)
 // millimetres, clamped to [0, 65535]; reading gives value / 1000 m. Pixels that
 // are NaN or ≤ 0 are stored as 0 ("no measurement") and read back as 0.
 
-#include <atomic>
 #include <cctype>
 #include <cerrno>
 #include <cmath>
@@ -27,10 +26,9 @@
 #include <system_error>
 #include <vector>
 
-#include <unistd.h>
-
+#include "kinegrad/detail/atomic_file.hpp"
 #include "kinegrad/errors.hpp"
-#include "kinegrad/scene/image.hpp"
+#include "kinegrad/data/image.hpp"
 
 #if defined(__GNUC__)
 #pragma GCC diagnostic push
@@ -61,44 +59,17 @@
 namespace kinegrad {
 namespace io {
 
-/// Reads a whole file (FileError if it cannot be opened or read).
+/// Reads a whole file (IoError if it cannot be opened or read).
 inline std::vector<std::uint8_t> readFileBytes(const std::string& path) {
   std::ifstream in(path, std::ios::binary | std::ios::ate);
-  KINEGRAD_CHECK(in.good(), FileError, path, ": cannot open file for reading (missing?)");
+  KINEGRAD_CHECK(in.good(), IoError, path, ": cannot open file for reading (missing?)");
   const std::streamoff size = in.tellg();
-  KINEGRAD_CHECK(size >= 0, FileError, path, ": cannot determine the file size");
+  KINEGRAD_CHECK(size >= 0, IoError, path, ": cannot determine the file size");
   std::vector<std::uint8_t> bytes(static_cast<size_t>(size));
   in.seekg(0);
   if (size > 0) in.read(reinterpret_cast<char*>(bytes.data()), size);
-  KINEGRAD_CHECK(in.good() || (size == 0), FileError, path, ": read error");
+  KINEGRAD_CHECK(in.good() || (size == 0), IoError, path, ": read error");
   return bytes;
-}
-
-/// Writes `size` bytes to path atomically (temporary file + rename).
-inline void writeFileAtomic(const std::string& path, const void* data, size_t size) {
-  static std::atomic<unsigned> counter{0};
-  const std::string tmp = path + ".tmp." + std::to_string(static_cast<long>(::getpid())) + "." +
-                          std::to_string(counter.fetch_add(1));
-  {
-    std::ofstream out(tmp, std::ios::binary | std::ios::trunc);
-    KINEGRAD_CHECK(out.good(), FileError, path, ": cannot open '", tmp, "' for writing (does the folder exist?)");
-    if (size > 0) out.write(static_cast<const char*>(data), static_cast<std::streamsize>(size));
-    out.flush();
-    if (!out.good()) {
-      out.close();
-      std::remove(tmp.c_str());
-      KINEGRAD_THROW(FileError, path, ": write error (disk full?)");
-    }
-  }
-  if (std::rename(tmp.c_str(), path.c_str()) != 0) {
-    const int err = errno;
-    std::remove(tmp.c_str());
-    KINEGRAD_THROW(FileError, path, ": cannot rename the temporary file into place: ",
-                   std::error_code(err, std::generic_category()).message());
-  }
-}
-inline void writeFileAtomic(const std::string& path, const std::string& text) {
-  writeFileAtomic(path, text.data(), text.size());
 }
 
 namespace detail {
@@ -161,7 +132,7 @@ inline void checkImage(const char* fn, const std::string& path, int w, int h, in
 }  // namespace detail
 
 /// Writes an 8-bit PNG (1, 3 or 4 channels).
-inline void writePng(const std::string& path, const scene::RgbImage& image) {
+inline void writePng(const std::string& path, const kinegrad::RgbImage& image) {
   KINEGRAD_CHECK(image.channels == 1 || image.channels == 3 || image.channels == 4, SizeError, "writePng: ", path,
                  ": expected 1, 3 or 4 channels, got ", image.channels);
   detail::checkImage("writePng", path, image.width, image.height, image.channels, image.pixels.size(), image.channels);
@@ -170,7 +141,7 @@ inline void writePng(const std::string& path, const scene::RgbImage& image) {
                                              image.height, image.channels, &len);
   KINEGRAD_CHECK(png != nullptr, FileError, "writePng: ", path, ": encoding failed");
   try {
-    writeFileAtomic(path, png, static_cast<size_t>(len));
+    kinegrad::detail::writeFileAtomic(path, png, static_cast<size_t>(len));
   } catch (...) {
     STBIW_FREE(png);
     throw;
@@ -180,7 +151,7 @@ inline void writePng(const std::string& path, const scene::RgbImage& image) {
 
 /// Reads an 8-bit PNG converted to `channels` channels (3 = RGB). FileError for a
 /// missing, corrupt or 16-bit file.
-inline scene::RgbImage readPng(const std::string& path, int channels = 3) {
+inline kinegrad::RgbImage readPng(const std::string& path, int channels = 3) {
   KINEGRAD_CHECK(channels >= 1 && channels <= 4, ValueError, "readPng: channels must be 1..4, got ", channels);
   const std::vector<std::uint8_t> bytes = readFileBytes(path);
   KINEGRAD_CHECK(bytes.size() <= 0x7fffffff, FileError, path, ": file too large");
@@ -190,7 +161,7 @@ inline scene::RgbImage readPng(const std::string& path, int channels = 3) {
   int w = 0, h = 0, c = 0;
   unsigned char* p = stbi_load_from_memory(bytes.data(), len, &w, &h, &c, channels);
   KINEGRAD_CHECK(p != nullptr, FileError, path, ": not a readable PNG (", stbi_failure_reason(), ")");
-  scene::RgbImage img;
+  kinegrad::RgbImage img;
   img.width = w;
   img.height = h;
   img.channels = channels;
@@ -200,14 +171,14 @@ inline scene::RgbImage readPng(const std::string& path, int channels = 3) {
 }
 
 /// Writes a 16-bit greyscale PNG.
-inline void writePng16(const std::string& path, const scene::Image<std::uint16_t>& image) {
+inline void writePng16(const std::string& path, const kinegrad::Image<std::uint16_t>& image) {
   detail::checkImage("writePng16", path, image.width, image.height, image.channels, image.pixels.size(), 1);
   const std::vector<std::uint8_t> png = detail::encodePng16(image.pixels.data(), image.width, image.height);
-  writeFileAtomic(path, png.data(), png.size());
+  kinegrad::detail::writeFileAtomic(path, png.data(), png.size());
 }
 
 /// Reads a 16-bit greyscale PNG (FileError for 8-bit or colour files: they are not depth images).
-inline scene::Image<std::uint16_t> readPng16(const std::string& path) {
+inline kinegrad::Image<std::uint16_t> readPng16(const std::string& path) {
   const std::vector<std::uint8_t> bytes = readFileBytes(path);
   KINEGRAD_CHECK(bytes.size() <= 0x7fffffff, FileError, path, ": file too large");
   const int len = static_cast<int>(bytes.size());
@@ -219,7 +190,7 @@ inline scene::Image<std::uint16_t> readPng16(const std::string& path) {
                  "-bit with ", c, " channel(s)");
   stbi_us* p = stbi_load_16_from_memory(bytes.data(), len, &w, &h, &c, 1);
   KINEGRAD_CHECK(p != nullptr, FileError, path, ": corrupt PNG (", stbi_failure_reason(), ")");
-  scene::Image<std::uint16_t> img;
+  kinegrad::Image<std::uint16_t> img;
   img.width = w;
   img.height = h;
   img.channels = 1;
@@ -237,21 +208,21 @@ inline std::uint16_t depthToMillimetres(float depth) {
 inline float millimetresToDepth(std::uint16_t mm) { return static_cast<float>(mm / 1000.0); }
 
 /// Writes metric depth as a 16-bit PNG in millimetres (see the quantisation above).
-inline void writeDepthPng16(const std::string& path, const scene::DepthImage& depth) {
+inline void writeDepthPng16(const std::string& path, const kinegrad::DepthImage& depth) {
   detail::checkImage("writeDepthPng16", path, depth.width, depth.height, depth.channels, depth.pixels.size(), 1);
-  scene::Image<std::uint16_t> mm(depth.width, depth.height, 1);
+  kinegrad::Image<std::uint16_t> mm(depth.width, depth.height, 1);
   for (size_t i = 0; i < depth.pixels.size(); ++i) mm.pixels[i] = depthToMillimetres(depth.pixels[i]);
   writePng16(path, mm);
 }
-inline scene::DepthImage readDepthPng16(const std::string& path) {
-  const scene::Image<std::uint16_t> mm = readPng16(path);
-  scene::DepthImage d(mm.width, mm.height, 1);
+inline kinegrad::DepthImage readDepthPng16(const std::string& path) {
+  const kinegrad::Image<std::uint16_t> mm = readPng16(path);
+  kinegrad::DepthImage d(mm.width, mm.height, 1);
   for (size_t i = 0; i < mm.pixels.size(); ++i) d.pixels[i] = millimetresToDepth(mm.pixels[i]);
   return d;
 }
 
 /// Writes a greyscale float32 PFM ("Pf", little-endian, rows bottom to top as the format says): exact metres.
-inline void writeDepthPfm(const std::string& path, const scene::DepthImage& depth) {
+inline void writeDepthPfm(const std::string& path, const kinegrad::DepthImage& depth) {
   detail::checkImage("writeDepthPfm", path, depth.width, depth.height, depth.channels, depth.pixels.size(), 1);
   std::string out = "Pf\n" + std::to_string(depth.width) + " " + std::to_string(depth.height) + "\n-1.0\n";
   const size_t header = out.size();
@@ -263,10 +234,10 @@ inline void writeDepthPfm(const std::string& path, const scene::DepthImage& dept
       char* dst = &out[header + 4 * (static_cast<size_t>(y) * depth.width + x)];
       for (int b = 0; b < 4; ++b) dst[b] = static_cast<char>((bits >> (8 * b)) & 0xff);
     }
-  writeFileAtomic(path, out);
+  kinegrad::detail::writeFileAtomic(path, out);
 }
 
-inline scene::DepthImage readDepthPfm(const std::string& path) {
+inline kinegrad::DepthImage readDepthPfm(const std::string& path) {
   const std::vector<std::uint8_t> bytes = readFileBytes(path);
   size_t pos = 0;
   auto token = [&](const char* what) {
@@ -294,7 +265,7 @@ inline scene::DepthImage readDepthPfm(const std::string& path) {
   const size_t need = 4 * static_cast<size_t>(w) * h;
   KINEGRAD_CHECK(bytes.size() - pos == need, FileError, path, ": PFM data has ", bytes.size() - pos,
                  " bytes, expected ", need, " for ", w, "x", h);
-  scene::DepthImage d(w, h, 1);
+  kinegrad::DepthImage d(w, h, 1);
   for (int y = 0; y < h; ++y)
     for (int x = 0; x < w; ++x) {
       const std::uint8_t* src = &bytes[pos + 4 * (static_cast<size_t>(y) * w + x)];

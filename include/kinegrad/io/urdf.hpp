@@ -1,9 +1,15 @@
 #pragma once
 // URDF loading (target kinegrad::urdf): the only kinegrad header that includes
-// urdfdom. Loads a robot description into an immutable Model<double>.
+// urdfdom. Loads a robot description into an immutable Model<double> and, on
+// request, its GeometryModel (the visuals, for the renderer).
 //
-//   kinegrad::Model<double> m = kinegrad::urdf::loadModelFromFile("robot.urdf");
-//   kinegrad::Model<double> m = kinegrad::urdf::loadModelFromString(xml, "my robot");
+//   kinegrad::Model<double> m = kinegrad::loadUrdf("robot.urdf");
+//   kinegrad::Model<double> m = kinegrad::loadUrdfString(xml, "my robot");
+//   kinegrad::UrdfModel u = kinegrad::loadUrdfWithGeometry("robot.urdf");  // u.model, u.geometry, u.warnings
+//
+// The loader lives directly in namespace kinegrad (no namespace of ours is
+// called `urdf`), so `using namespace kinegrad;` never makes urdfdom's global
+// `::urdf` ambiguous.
 //
 // Every problem raises kinegrad::FileError whose message starts with the file
 // name (or the context string) and names the element at fault. Because urdfdom
@@ -26,7 +32,8 @@
 // without xyz given the default "1 0 0", verbatim repeats of a robot-level
 // <material> dropped.
 // Joints keep their file order (siblings are ordered as in the file). Meshes are
-// never opened: a mesh visual only records its file name and scale.
+// never opened: a mesh visual only records its file name and scale, and the
+// result's `warnings` say so (nothing is printed).
 // urdfdom's console output is captured (and reported if it still fails), never printed.
 
 #include <urdf_parser/urdf_parser.h>
@@ -48,12 +55,22 @@
 #include <vector>
 
 #include "kinegrad/errors.hpp"
+#include "kinegrad/kinematics/geometry_model.hpp"
 #include "kinegrad/kinematics/model.hpp"
 #include "kinegrad/kinematics/model_builder.hpp"
 
 namespace kinegrad {
-namespace urdf {
+
+/// A loaded URDF: the kinematic model, its visuals and what the loader noticed.
+struct UrdfModel {
+  Model<double> model;
+  GeometryModel geometry;
+  /// Non-fatal remarks (e.g. mesh visuals kept by file name only); never printed.
+  std::vector<std::string> warnings;
+};
+
 namespace detail {
+namespace urdf_loader {
 
 /// Collects console_bridge messages while urdfdom runs (instead of printing them).
 class CapturingOutputHandler : public console_bridge::OutputHandler {
@@ -389,7 +406,7 @@ inline JointType convertType(int type) {
   }
 }
 
-inline Model<double> loadValidated(const std::string& xml, const std::string& context) {
+inline UrdfModel loadValidated(const std::string& xml, const std::string& context) {
   {
     bool blank = true;
     for (char ch : xml) blank = blank && std::isspace(static_cast<unsigned char>(ch));
@@ -445,11 +462,13 @@ inline Model<double> loadValidated(const std::string& xml, const std::string& co
                  urdfdom_messages.empty() ? std::string("(no reason given)") : urdfdom_messages);
 
   ModelBuilder<double> builder(model->getName(), context);
+  std::vector<std::pair<std::string, std::vector<Visual>>> link_visuals;
   for (const TiXmlElement* l = root->FirstChildElement("link"); l; l = l->NextSiblingElement("link")) {
     const std::string name = l->Attribute("name");
     ::urdf::LinkConstSharedPtr link = model->getLink(name);
     KINEGRAD_CHECK(link != nullptr, FileError, context, ": urdfdom lost link '", name, "'");
-    builder.addLink(name, convertVisuals(*link, *model));
+    builder.addLink(name);
+    link_visuals.emplace_back(name, convertVisuals(*link, *model));
   }
   for (const std::string& name : joint_order) {
     ::urdf::JointConstSharedPtr j = model->getJoint(name);
@@ -477,29 +496,48 @@ inline Model<double> loadValidated(const std::string& xml, const std::string& co
     }
     builder.addJoint(s);
   }
-  return builder.build();
+  UrdfModel out{builder.build(), GeometryModel{}, {}};
+  // Visuals in the Model's link order (the builder orders links depth-first).
+  std::vector<const std::vector<Visual>*> by_link(static_cast<size_t>(out.model.numLinks()), nullptr);
+  for (const auto& lv : link_visuals) by_link[static_cast<size_t>(out.model.linkIndex(lv.first))] = &lv.second;
+  for (int li = 0; li < out.model.numLinks(); ++li)
+    for (const Visual& v : *by_link[static_cast<size_t>(li)]) {
+      if (v.shape == Visual::Shape::Mesh)
+        out.warnings.push_back(context + ": link '" + out.model.link(li).name + "': mesh visual '" + v.mesh_filename +
+                               "' is kept by file name only (meshes are never opened, the scene renderer skips them)");
+      out.geometry.addVisual(li, v);
+    }
+  return out;
 }
 
+}  // namespace urdf_loader
 }  // namespace detail
 
-/// Loads a URDF document held in memory. `context` names it in error messages.
-/// Throws FileError for any malformed, unsupported or inconsistent input.
-inline Model<double> loadModelFromString(const std::string& xml, const std::string& context = "<string>") {
-  return detail::loadValidated(xml, context);
+/// Loads a URDF document held in memory, with its visuals. `context` names it in
+/// error messages. Throws FileError for any malformed, unsupported or inconsistent input.
+inline UrdfModel loadUrdfStringWithGeometry(const std::string& xml, const std::string& context = "<string>") {
+  return detail::urdf_loader::loadValidated(xml, context);
 }
 
-/// Loads a URDF file. Throws FileError (message starting with the path) when the
-/// file cannot be read or its content is invalid.
-inline Model<double> loadModelFromFile(const std::string& path) {
+/// Loads a URDF file with its visuals. Throws IoError (message starting with the
+/// path) when the file cannot be read, FileError when its content is invalid.
+inline UrdfModel loadUrdfWithGeometry(const std::string& path) {
   std::error_code ec;
-  KINEGRAD_CHECK(!std::filesystem::is_directory(path, ec), FileError, path, ": is a directory, not a URDF file");
+  KINEGRAD_CHECK(!std::filesystem::is_directory(path, ec), IoError, path, ": is a directory, not a URDF file");
   std::ifstream in(path, std::ios::binary);
-  KINEGRAD_CHECK(in.good(), FileError, path, ": cannot open the file for reading");
+  KINEGRAD_CHECK(in.good(), IoError, path, ": cannot open the file for reading");
   std::ostringstream ss;
   ss << in.rdbuf();
-  KINEGRAD_CHECK(!in.bad(), FileError, path, ": error while reading the file");
-  return detail::loadValidated(ss.str(), path);
+  KINEGRAD_CHECK(!in.bad(), IoError, path, ": error while reading the file");
+  return detail::urdf_loader::loadValidated(ss.str(), path);
 }
 
-}  // namespace urdf
+/// Loads a URDF document held in memory into a Model (the visuals are dropped).
+inline Model<double> loadUrdfString(const std::string& xml, const std::string& context = "<string>") {
+  return loadUrdfStringWithGeometry(xml, context).model;
+}
+
+/// Loads a URDF file into a Model (the visuals are dropped).
+inline Model<double> loadUrdf(const std::string& path) { return loadUrdfWithGeometry(path).model; }
+
 }  // namespace kinegrad

@@ -2,10 +2,12 @@
 // The kinematic model: an immutable description of a robot's kinematic tree.
 //
 // A Model is built once (by ModelBuilder, usually through the URDF loader, in
-// double) and then only read by the algorithms, which keep their results in a
-// separate per-thread Data workspace. `model.cast<NewScalar>()` moves it to a
-// dual scalar so that its parameters (e.g. frame translations) can carry
-// derivatives.
+// double) and never changes: a model with other frames is a new Model
+// (withFrame / withFramePlacement in model_builder.hpp). Algorithms only read it
+// and keep their results in a separate per-thread Data workspace.
+// `model.cast<NewScalar>()` moves it to a dual scalar so that its parameters
+// (e.g. frame translations) can carry derivatives. What the robot looks like
+// is not here: see GeometryModel (kinematics/geometry_model.hpp).
 //
 // Conventions
 // - Links are stored parent-before-child; links[0] is the root (world frame).
@@ -50,24 +52,10 @@ enum class AxisKind { X, Y, Z, General };
 /// composing with them only moves columns (no multiplications).
 enum class RotationKind { Identity, SignedPermutation, General };
 
-/// A visual primitive, in double: used by the scene renderer, ignored by kinematics.
-struct Visual {
-  enum class Shape { Box, Cylinder, Sphere, Mesh };
-  Shape shape = Shape::Box;
-  RigidTransform<double> link_T_visual;
-  /// Box: full extents (x, y, z). Cylinder: (radius, length, 0), axis along z.
-  /// Sphere: (radius, 0, 0). Mesh: the scale.
-  Eigen::Vector3d size = Eigen::Vector3d::Zero();
-  Eigen::Vector4d rgba = Eigen::Vector4d(0.7, 0.7, 0.7, 1.0);
-  std::string mesh_filename;  // Mesh only; never opened by kinematics
-  std::string material_name;
-};
-
 struct Link {
   std::string name;
   int parent_joint = -1;            // -1 for the root
   std::vector<int> child_joints;    // in joint order
-  std::vector<Visual> visuals;
 };
 
 template <class S>
@@ -180,28 +168,6 @@ class Model {
     KINEGRAD_CHECK(j.isMoving() && !j.isMimic(), LookupError, "model '", name_, "': joint '", joint_name,
                    "' is ", j.isMimic() ? "a mimic joint" : "fixed", " and has no coordinate of its own");
     return j.q_index;
-  }
-
-  /// Adds an extra frame on `parent_link` and returns its index. Names are unique
-  /// across links and frames.
-  int addFrame(const std::string& frame_name, int parent_link, const RigidTransform<S>& link_T_frame) {
-    KINEGRAD_CHECK(parent_link >= 0 && parent_link < numLinks(), LookupError, "addFrame('", frame_name,
-                   "'): parent link index ", parent_link, " out of range [0, ", numLinks(), ")");
-    KINEGRAD_CHECK(!frame_name.empty(), ValueError, "addFrame: empty frame name");
-    KINEGRAD_CHECK(findFrame(frame_name) < 0 && findLink(frame_name) < 0, ValueError, "addFrame: name '",
-                   frame_name, "' is already used by a link or frame of model '", name_, "'");
-    frames_.push_back(Frame<S>{frame_name, parent_link, link_T_frame});
-    return numFrames() - 1;
-  }
-  int addFrame(const std::string& frame_name, const std::string& parent_link, const RigidTransform<S>& link_T_frame) {
-    return addFrame(frame_name, linkIndex(parent_link), link_T_frame);
-  }
-
-  /// Replaces the placement of an existing frame (e.g. with learned virtual-link values).
-  void setFramePlacement(int frame, const RigidTransform<S>& link_T_frame) {
-    KINEGRAD_CHECK(frame >= 0 && frame < numFrames(), LookupError, "setFramePlacement: frame index ", frame,
-                   " out of range [0, ", numFrames(), ")");
-    frames_[static_cast<size_t>(frame)].link_T_frame = link_T_frame;
   }
 
   /// The same model with every parameter converted to NewScalar.

@@ -1,7 +1,10 @@
 #pragma once
-// ModelBuilder: collects links and joints in any order, validates the tree
-// and produces an immutable Model. The URDF loader is a thin layer over it;
-// tests and users can build robots in code with it too.
+// ModelBuilder: collects links, joints and frames in any order, validates the
+// tree and produces an immutable Model. The URDF loader is a thin layer over
+// it; tests, users and the built-in robots (robots/) build robots in code with it.
+//
+// Models never change after build(); withFrame / withFramePlacement return a
+// new Model with one more frame or one frame moved (e.g. learned virtual links).
 
 #include <Eigen/LU>
 #include <array>
@@ -42,13 +45,12 @@ class ModelBuilder {
   explicit ModelBuilder(std::string robot_name, std::string context = "")
       : name_(std::move(robot_name)), context_(std::move(context)) {}
 
-  ModelBuilder& addLink(const std::string& name, std::vector<Visual> visuals = {}) {
+  ModelBuilder& addLink(const std::string& name) {
     check(!name.empty(), "a link has an empty name");
     check(link_index_.count(name) == 0, "duplicate link '", name, "'");
     link_index_[name] = static_cast<int>(links_.size());
     Link l;
     l.name = name;
-    l.visuals = std::move(visuals);
     links_.push_back(std::move(l));
     return *this;
   }
@@ -75,6 +77,35 @@ class ModelBuilder {
     s.lower = lower;
     s.upper = upper;
     return addJoint(s);
+  }
+
+  /// An extra frame rigidly attached to link `parent_link` (validated in build()).
+  ModelBuilder& addFrame(const std::string& name, const std::string& parent_link, const RigidTransform<S>& link_T_frame) {
+    frame_specs_.push_back(FrameSpec{name, parent_link, link_T_frame});
+    return *this;
+  }
+
+  /// `model` with one more frame `frame_name` on link `parent_link`. Frame names
+  /// are unique across links and frames.
+  static Model<S> withFrame(const Model<S>& model, const std::string& frame_name, int parent_link,
+                            const RigidTransform<S>& link_T_frame) {
+    KINEGRAD_CHECK(parent_link >= 0 && parent_link < model.numLinks(), LookupError, "addFrame('", frame_name,
+                   "'): parent link index ", parent_link, " out of range [0, ", model.numLinks(), ")");
+    KINEGRAD_CHECK(!frame_name.empty(), ValueError, "addFrame: empty frame name");
+    KINEGRAD_CHECK(model.findFrame(frame_name) < 0 && model.findLink(frame_name) < 0, ValueError, "addFrame: name '",
+                   frame_name, "' is already used by a link or frame of model '", model.name(), "'");
+    Model<S> out = model;
+    out.frames_.push_back(Frame<S>{frame_name, parent_link, link_T_frame});
+    return out;
+  }
+
+  /// `model` with frame `frame` placed at `link_T_frame` (e.g. learned virtual-link values).
+  static Model<S> withFramePlacement(const Model<S>& model, int frame, const RigidTransform<S>& link_T_frame) {
+    KINEGRAD_CHECK(frame >= 0 && frame < model.numFrames(), LookupError, "setFramePlacement: frame index ", frame,
+                   " out of range [0, ", model.numFrames(), ")");
+    Model<S> out = model;
+    out.frames_[static_cast<size_t>(frame)].link_T_frame = link_T_frame;
+    return out;
   }
 
   Model<S> build() const {
@@ -202,6 +233,11 @@ class ModelBuilder {
       j.multiplier = S(mult);
       j.offset = S(off);
     }
+    for (const FrameSpec& f : frame_specs_) {
+      auto it = link_index_.find(f.parent_link);
+      check(it != link_index_.end(), "frame '", f.name, "' names a missing parent link '", f.parent_link, "'");
+      m = withFrame(m, f.name, new_link_of[it->second], f.link_T_frame);
+    }
     const int nq = static_cast<int>(m.coordinate_joint_.size());
     m.lower_.resize(nq);
     m.upper_.resize(nq);
@@ -214,6 +250,12 @@ class ModelBuilder {
   }
 
  private:
+  struct FrameSpec {
+    std::string name;
+    std::string parent_link;
+    RigidTransform<S> link_T_frame;
+  };
+
   template <class... Args>
   void check(bool cond, const Args&... args) const {
     if (!cond) KINEGRAD_THROW(FileError, context_.empty() ? "" : context_ + ": ", "robot '", name_, "': ", args...);
@@ -279,6 +321,25 @@ class ModelBuilder {
   std::vector<Link> links_;
   std::map<std::string, int> link_index_;
   std::vector<JointSpec<S>> specs_;
+  std::vector<FrameSpec> frame_specs_;
 };
+
+/// `model` with one more frame on `parent_link` (index or name): a new Model.
+template <class S>
+Model<S> withFrame(const Model<S>& model, const std::string& frame_name, int parent_link,
+                   const RigidTransform<S>& link_T_frame) {
+  return ModelBuilder<S>::withFrame(model, frame_name, parent_link, link_T_frame);
+}
+template <class S>
+Model<S> withFrame(const Model<S>& model, const std::string& frame_name, const std::string& parent_link,
+                   const RigidTransform<S>& link_T_frame) {
+  return ModelBuilder<S>::withFrame(model, frame_name, model.linkIndex(parent_link), link_T_frame);
+}
+
+/// `model` with frame `frame` moved to `link_T_frame`: a new Model.
+template <class S>
+Model<S> withFramePlacement(const Model<S>& model, int frame, const RigidTransform<S>& link_T_frame) {
+  return ModelBuilder<S>::withFramePlacement(model, frame, link_T_frame);
+}
 
 }  // namespace kinegrad

@@ -52,7 +52,6 @@
 #include "kinegrad/nn/parameter.hpp"
 #include "kinegrad/nn/tensor.hpp"
 #include "kinegrad/nn/tensor_ops.hpp"
-#include "kinegrad/nn/weights_file.hpp"
 
 namespace kinegrad {
 namespace nn {
@@ -480,8 +479,6 @@ class KeypointAutoencoder {
   /// The reconstruction of the last forward pass.
   const Tensor<T>& reconstruction() const { return decoder_.output(); }
 
-  void save(const std::string& path) const { saveWeights(path, params_); }
-  void load(const std::string& path) { loadWeights(path, params_); }
 
   ConvWorkspace<T>& workspace() { return ws_; }
 

@@ -14,4 +14,3 @@
 #include "kinegrad/nn/parameter.hpp"
 #include "kinegrad/nn/tensor.hpp"
 #include "kinegrad/nn/tensor_ops.hpp"
-#include "kinegrad/nn/weights_file.hpp"

@@ -1,6 +1,6 @@
 #pragma once
-// The paper's data-collection protocol on the synthetic scene, and the
-// in-memory data set it produces (io/dataset.hpp writes and reads it).
+// The paper's data-collection protocol on the synthetic scene, producing the
+// in-memory data set of data/dataset.hpp (io/dataset_file.hpp writes and reads it).
 //
 // Protocol (arXiv 2011.03882, Sec. V): move the arm to N random joint
 // configurations within its limits, keeping those where the object is in view
@@ -22,54 +22,18 @@
 #include <string>
 #include <vector>
 
+#include "kinegrad/data/dataset.hpp"
+#include "kinegrad/data/transition.hpp"
 #include "kinegrad/errors.hpp"
 #include "kinegrad/kinematics/data.hpp"
 #include "kinegrad/kinematics/forward_kinematics.hpp"
 #include "kinegrad/scene/ground_truth.hpp"
-#include "kinegrad/scene/image.hpp"
-#include "kinegrad/scene/random.hpp"
+#include "kinegrad/random.hpp"
 #include "kinegrad/scene/renderer.hpp"
 #include "kinegrad/scene/scene.hpp"
 
 namespace kinegrad {
 namespace scene {
-
-/// One recorded frame.
-struct Sample {
-  int sequence = 0;  // which start configuration
-  int frame = 0;     // index within the sequence
-  double time = 0;   // seconds since the start of the sequence
-  Eigen::VectorXd q;
-  RgbImage rgb;       // may be empty (not rendered / not loaded)
-  DepthImage depth;   // metres
-  LabelImage labels;  // may be empty (real data)
-  bool has_ground_truth = false;
-  GroundTruth ground_truth;
-};
-
-/// A recorded data set: a fixed camera, the robot's joint names and the frames.
-struct Dataset {
-  std::string robot_name;
-  std::string ee_link;
-  std::vector<std::string> joint_names;
-  Intrinsics intrinsics;
-  RigidTransform<double> world_T_camera;
-  double far_plane = 10.0;
-  double rate_hz = 5.0;
-  /// The held object, where known (synthetic data): name, grasp and φ̄ = keypoints in the ee frame.
-  bool has_object = false;
-  std::string object_name;
-  RigidTransform<double> ee_T_object;
-  std::vector<Eigen::Vector3d> keypoints_in_ee;
-  std::vector<Sample> samples;
-
-  PinholeCamera camera() const { return PinholeCamera(intrinsics, world_T_camera); }
-  int numSequences() const {
-    int n = 0;
-    for (const auto& s : samples) n = std::max(n, s.sequence + 1);
-    return n;
-  }
-};
 
 struct CollectionOptions {
   /// Number of start configurations (sequences).
@@ -178,6 +142,7 @@ inline Dataset collectDataset(const Scene& scene, const CollectionOptions& opt =
   std::vector<Eigen::VectorXd> qs(static_cast<size_t>(T));
   std::vector<GroundTruth> gts(static_cast<size_t>(T));
   std::vector<RenderResult> frames(static_cast<size_t>(opt.render_images ? T : 0));
+  RenderWorkspace workspace;
   for (int seq = 0; seq < opt.num_sequences; ++seq) {
     Rng rng = Rng::forStream(opt.seed, static_cast<std::uint64_t>(seq));
     bool found = false;
@@ -220,7 +185,7 @@ inline Dataset collectDataset(const Scene& scene, const CollectionOptions& opt =
         RenderOptions ro = opt.render;
         ro.noise_seed = opt.render.noise_seed ^ (static_cast<std::uint64_t>(seq) * 1000003ULL + static_cast<std::uint64_t>(f));
         forwardKinematics(model, data, qs[static_cast<size_t>(f)]);
-        frames[static_cast<size_t>(f)] = render(scene, data, ro);
+        render(scene, data, ro, frames[static_cast<size_t>(f)], workspace);
         if (scene.has_object && opt.min_object_fraction > 0) {
           const auto& lp = frames[static_cast<size_t>(f)].labels.pixels;
           ok = double(std::count(lp.begin(), lp.end(), kLabelObject)) >= opt.min_object_fraction * double(lp.size());
@@ -250,11 +215,6 @@ inline Dataset collectDataset(const Scene& scene, const CollectionOptions& opt =
   }
   return ds;
 }
-
-/// One transition of the sine-motion data set.
-struct Transition {
-  Eigen::VectorXd theta, u, theta_next;
-};
 
 struct SineMotionOptions {
   int num_transitions = 2000;

@@ -2,7 +2,7 @@
 // The project's default scene: the KUKA iiwa14 standing on a table (its base at
 // the world origin, the table top at z = 0), holding a T-shaped object on its
 // flange, seen by a camera about 2 m away that frames the arm's workspace.
-// Needs target kinegrad::urdf (the built-in iiwa14 is loaded from its URDF).
+// Eigen only: the iiwa14 is built in code (robots/iiwa14.hpp).
 //
 //   auto scene = kinegrad::scene::defaultIiwaScene();        // 64×64, for training
 //   auto big = kinegrad::scene::defaultIiwaScene(256);       // for pictures
@@ -12,7 +12,7 @@
 #include <cmath>
 
 #include "kinegrad/camera/pinhole_camera.hpp"
-#include "kinegrad/io/builtin_robots.hpp"
+#include "kinegrad/robots/iiwa14.hpp"
 #include "kinegrad/scene/object.hpp"
 #include "kinegrad/scene/scene.hpp"
 
@@ -34,7 +34,7 @@ inline PinholeCamera defaultCamera(int image_size = 64, const DefaultCameraPlace
 
 /// The iiwa14 on a table holding `object` (default: the T-shape) at its flange link iiwa_link_ee.
 inline Scene defaultIiwaScene(int image_size = 64, GraspedObject object = makeTObject()) {
-  Scene s(robots::iiwa14(), "iiwa_link_ee", defaultCamera(image_size), std::move(object));
+  Scene s(robots::iiwa14(), robots::iiwa14Geometry(), "iiwa_link_ee", defaultCamera(image_size), std::move(object));
   s.table.height = 0.0;
   return s;
 }

@@ -11,7 +11,7 @@
 #include <vector>
 
 #include "kinegrad/errors.hpp"
-#include "kinegrad/scene/image.hpp"
+#include "kinegrad/data/image.hpp"
 
 namespace kinegrad {
 namespace scene {

@@ -17,7 +17,7 @@
 #include <vector>
 
 #include "kinegrad/errors.hpp"
-#include "kinegrad/kinematics/model.hpp"
+#include "kinegrad/kinematics/geometry_model.hpp"
 #include "kinegrad/spatial/rigid_transform.hpp"
 
 namespace kinegrad {

@@ -9,21 +9,24 @@
 // is d = ((u − cx)/fx, (v − cy)/fy, 1), so its hit parameter is the depth.
 // Depth and labels come from the pixel-centre ray; RGB can be supersampled.
 // Rendering is deterministic: the same inputs give bit-identical images.
+//
+// No hidden state: scratch buffers live in a RenderWorkspace the caller owns
+// (one per thread; the overloads without one make a local one), and remarks
+// such as skipped mesh visuals come back in RenderResult::warnings, never printed.
 
 #include <Eigen/Core>
 #include <algorithm>
-#include <atomic>
 #include <cmath>
 #include <cstdint>
-#include <iostream>
+#include <string>
 #include <vector>
 
 #include "kinegrad/errors.hpp"
 #include "kinegrad/kinematics/data.hpp"
 #include "kinegrad/kinematics/forward_kinematics.hpp"
 #include "kinegrad/scene/ground_truth.hpp"
-#include "kinegrad/scene/image.hpp"
-#include "kinegrad/scene/random.hpp"
+#include "kinegrad/data/image.hpp"
+#include "kinegrad/random.hpp"
 #include "kinegrad/scene/raycast.hpp"
 #include "kinegrad/scene/scene.hpp"
 
@@ -59,17 +62,11 @@ struct RenderResult {
   DepthImage depth;
   LabelImage labels;
   GroundTruth ground_truth;
+  /// Remarks about this frame (e.g. mesh visuals skipped); empty when there are none.
+  std::vector<std::string> warnings;
 };
 
 namespace detail {
-
-/// Warns once per process that mesh visuals are skipped.
-inline void warnMeshSkipped(const std::string& link_name, const std::string& file) {
-  static std::atomic<bool> warned{false};
-  if (!warned.exchange(true))
-    std::cerr << "kinegrad::scene: mesh visuals are not rendered (first one: link '" << link_name << "', '" << file
-              << "'); use boxes, cylinders or spheres. This warning is shown once.\n";
-}
 
 enum class PrimKind { Box, Cylinder, Sphere };
 
@@ -162,14 +159,12 @@ inline double lambert(const Lighting& light, double n_dot_l) {
 
 /// One ray per pixel at sub-pixel offset (du, dv): fills depth, labels and linear colour.
 inline void renderPass(const Scene& scene, const std::vector<Primitive>& prims, bool draw_table, double du, double dv,
-                       std::vector<float>& depth, std::vector<std::uint16_t>& labels, std::vector<float>& colour) {
+                       std::vector<float>& depth, std::vector<std::uint16_t>& labels, std::vector<float>& colour,
+                       std::vector<double>& zbuf) {
   const PinholeCamera& cam = scene.camera;
   const Intrinsics& k = cam.intrinsics();
   const int W = k.width, H = k.height;
   const float far = static_cast<float>(scene.far_plane);
-  // Scratch z-buffer reused across calls on this thread: fresh pages for every
-  // frame cost more than the ray casting (page faults) at 128×128 and up.
-  thread_local std::vector<double> zbuf;
   zbuf.assign(static_cast<size_t>(W) * H, scene.far_plane);
   // Background.
   for (int y = 0; y < H; ++y) {
@@ -236,9 +231,21 @@ inline void renderPass(const Scene& scene, const std::vector<Primitive>& prims, 
 
 }  // namespace detail
 
+/// Scratch buffers of the renderer, reused from frame to frame: fresh pages for
+/// every frame cost more than the ray casting (page faults) at 128×128 and up.
+/// One per thread; the contents between calls mean nothing.
+struct RenderWorkspace {
+  std::vector<double> zbuf;
+  std::vector<float> colour, sub_colour, acc, sub_depth;
+  std::vector<std::uint16_t> sub_labels;
+  std::vector<detail::Primitive> primitives;
+};
+
 /// Renders the scene from a Data on which forwardKinematics(scene.robot, data, q) has run,
-/// into `out` (its buffers are reused when the size matches: no allocation per frame).
-inline void render(const Scene& scene, const Data<double>& data, const RenderOptions& options, RenderResult& out) {
+/// into `out`, with scratch buffers in `ws` (both reused when the size matches:
+/// no allocation per frame).
+inline void render(const Scene& scene, const Data<double>& data, const RenderOptions& options, RenderResult& out,
+                   RenderWorkspace& ws) {
   KINEGRAD_CHECK(options.supersample >= 1 && options.supersample <= 8, ValueError,
                  "render: supersample must be in [1, 8], got ", options.supersample);
   KINEGRAD_CHECK(std::isfinite(options.rgb_noise_sigma) && options.rgb_noise_sigma >= 0 &&
@@ -251,19 +258,26 @@ inline void render(const Scene& scene, const Data<double>& data, const RenderOpt
   const PinholeCamera& cam = scene.camera;
   const int W = cam.width(), H = cam.height();
 
-  std::vector<detail::Primitive> prims;
+  scene.geometry.checkMatches(scene.robot, "render");
+  out.warnings.clear();
+  std::vector<detail::Primitive>& prims = ws.primitives;
+  prims.clear();
   if (options.draw_robot) {
-    for (int li = 0; li < scene.robot.numLinks(); ++li) {
-      const Link& link = scene.robot.link(li);
-      for (const Visual& v : link.visuals) {
-        if (v.shape == Visual::Shape::Mesh) {
-          detail::warnMeshSkipped(link.name, v.mesh_filename);
-          continue;
-        }
-        detail::addPrimitive(prims, cam, scene.light, data.world_T_link[static_cast<size_t>(li)] * v.link_T_visual,
-                             v.shape, v.size, v.rgba.head<3>(), robotLinkLabel(li));
+    int meshes = 0;
+    const Visual* first_mesh = nullptr;
+    for (const Visual& v : scene.geometry.visuals) {
+      const int li = v.parent_link;
+      if (v.shape == Visual::Shape::Mesh) {
+        if (meshes++ == 0) first_mesh = &v;
+        continue;
       }
+      detail::addPrimitive(prims, cam, scene.light, data.world_T_link[static_cast<size_t>(li)] * v.link_T_visual,
+                           v.shape, v.size, v.rgba.head<3>(), robotLinkLabel(li));
     }
+    if (meshes > 0)
+      out.warnings.push_back("render: " + std::to_string(meshes) + " mesh visual(s) not rendered (first: link '" +
+                             scene.robot.link(first_mesh->parent_link).name + "', '" + first_mesh->mesh_filename +
+                             "'); use boxes, cylinders or spheres");
   }
   if (options.draw_object && scene.has_object) {
     const RigidTransform<double> world_T_object =
@@ -285,11 +299,14 @@ inline void render(const Scene& scene, const Data<double>& data, const RenderOpt
   resize(out.labels, W, H, 1);
   std::vector<float>& depth = out.depth.pixels;
   std::vector<std::uint16_t>& labels = out.labels.pixels;
-  thread_local std::vector<float> colour, sub_colour, acc, sub_depth;
-  thread_local std::vector<std::uint16_t> sub_labels;
+  std::vector<float>& colour = ws.colour;
+  std::vector<float>& sub_colour = ws.sub_colour;
+  std::vector<float>& acc = ws.acc;
+  std::vector<float>& sub_depth = ws.sub_depth;
+  std::vector<std::uint16_t>& sub_labels = ws.sub_labels;
   colour.resize(3 * n);
   const int s = options.supersample;
-  detail::renderPass(scene, prims, options.draw_table, 0.0, 0.0, depth, labels, colour);
+  detail::renderPass(scene, prims, options.draw_table, 0.0, 0.0, depth, labels, colour, ws.zbuf);
   if (s > 1) {
     sub_depth.resize(n);
     sub_labels.resize(n);
@@ -298,7 +315,7 @@ inline void render(const Scene& scene, const Data<double>& data, const RenderOpt
     for (int j = 0; j < s; ++j)
       for (int i = 0; i < s; ++i) {
         const double du = (i + 0.5) / s - 0.5, dv = (j + 0.5) / s - 0.5;
-        detail::renderPass(scene, prims, options.draw_table, du, dv, sub_depth, sub_labels, sub_colour);
+        detail::renderPass(scene, prims, options.draw_table, du, dv, sub_depth, sub_labels, sub_colour, ws.zbuf);
         for (size_t c = 0; c < 3 * n; ++c) acc[c] += sub_colour[c];
       }
     const float inv = 1.0f / float(s * s);
@@ -320,14 +337,18 @@ inline void render(const Scene& scene, const Data<double>& data, const RenderOpt
   out.ground_truth = computeGroundTruth(scene, data);
 }
 
+/// As above with a local workspace (allocates its buffers on every call).
+inline void render(const Scene& scene, const Data<double>& data, const RenderOptions& options, RenderResult& out) {
+  RenderWorkspace ws;
+  render(scene, data, options, out, ws);
+}
+
 /// Renders the scene from a Data on which forwardKinematics(scene.robot, data, q) has run.
 inline RenderResult render(const Scene& scene, const Data<double>& data, const RenderOptions& options = {}) {
   RenderResult out;
   render(scene, data, options, out);
   return out;
 }
-
-
 
 /// Renders the scene at configuration q (size robot.nq(), finite).
 inline RenderResult render(const Scene& scene, const Eigen::VectorXd& q, const RenderOptions& options = {}) {

@@ -9,6 +9,7 @@
 
 #include "kinegrad/camera/pinhole_camera.hpp"
 #include "kinegrad/errors.hpp"
+#include "kinegrad/kinematics/geometry_model.hpp"
 #include "kinegrad/kinematics/model.hpp"
 #include "kinegrad/scene/object.hpp"
 
@@ -41,6 +42,8 @@ struct Background {
 
 struct Scene {
   Model<double> robot;
+  /// What the robot looks like (its visuals, on robot's links); drawn by the renderer.
+  GeometryModel geometry;
   /// Link the object is attached to (and whose origin is "the end-effector").
   int ee_link = -1;
   bool has_object = true;
@@ -52,10 +55,10 @@ struct Scene {
   /// Depth of background pixels (metres); hits beyond it are not drawn.
   double far_plane = 10.0;
 
-  Scene(Model<double> robot_model, const std::string& ee_link_name, const PinholeCamera& cam,
-        GraspedObject grasped = makeTObject())
-      : robot(std::move(robot_model)), ee_link(robot.linkIndex(ee_link_name)), object(std::move(grasped)),
-        camera(cam) {
+  Scene(Model<double> robot_model, GeometryModel robot_geometry, const std::string& ee_link_name,
+        const PinholeCamera& cam, GraspedObject grasped = makeTObject())
+      : robot(std::move(robot_model)), geometry(std::move(robot_geometry)), ee_link(robot.linkIndex(ee_link_name)),
+        object(std::move(grasped)), camera(cam) {
     validate();
   }
 
@@ -66,6 +69,7 @@ struct Scene {
     KINEGRAD_CHECK(std::isfinite(far_plane) && far_plane > 0, ValueError, "Scene: far_plane must be positive, got ",
                    far_plane);
     KINEGRAD_CHECK(std::isfinite(table.height), ValueError, "Scene: table height is not finite");
+    geometry.checkMatches(robot, "Scene");
     if (has_object) object.validate();
   }
   const std::string& eeLinkName() const { return robot.link(ee_link).name; }

@@ -7,7 +7,7 @@
 //
 // φ is stored as a 3×K matrix (column k = φ_k, metres, parent-link
 // coordinates). The learned points become extra frames of the model
-// (Model::addFrame), so forward kinematics, Jacobians, the camera and the
+// (withFrame, kinematics/model_builder.hpp), so forward kinematics, Jacobians, the camera and the
 // planner see them like any other frame.
 
 #include <Eigen/Core>
@@ -21,6 +21,7 @@
 #include "kinegrad/kinematics/forward_kinematics.hpp"
 #include "kinegrad/kinematics/jacobian.hpp"
 #include "kinegrad/kinematics/model.hpp"
+#include "kinegrad/kinematics/model_builder.hpp"
 
 namespace kinegrad {
 namespace schema {
@@ -61,7 +62,7 @@ inline Model<double> extendModel(const Model<double>& model, const VirtualLinks&
   Model<double> out = model;
   const int parent = model.linkIndex(links.parent_link);
   for (int k = 0; k < links.size(); ++k)
-    out.addFrame(links.name(k), parent, RigidTransform<double>::fromTranslation(links.phi.col(k)));
+    out = withFrame(out, links.name(k), parent, RigidTransform<double>::fromTranslation(links.phi.col(k)));
   return out;
 }
 

@@ -1,6 +1,6 @@
 #pragma once
-// Plain image buffers used by the scene renderer and the image/dataset files:
-// row-major, channels interleaved, pixel (x, y) with x to the right and y down
+// The one image type: plain buffers shared by the scene renderer, the detector
+// and the image/data-set files (data/ sits below all of them): row-major, channels interleaved, pixel (x, y) with x to the right and y down
 // (the camera's u and v).
 
 #include <cstddef>
@@ -10,7 +10,6 @@
 #include "kinegrad/errors.hpp"
 
 namespace kinegrad {
-namespace scene {
 
 template <class T>
 struct Image {
@@ -45,8 +44,7 @@ struct Image {
 using RgbImage = Image<std::uint8_t>;
 /// Metric depth along the optical axis (camera z), metres; background = the far plane.
 using DepthImage = Image<float>;
-/// Per-pixel instance labels (see scene/labels in renderer.hpp).
+/// Per-pixel instance labels (the renderer's are in scene/renderer.hpp).
 using LabelImage = Image<std::uint16_t>;
 
-}  // namespace scene
 }  // namespace kinegrad

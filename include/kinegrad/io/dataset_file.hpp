@@ -1,5 +1,5 @@
 #pragma once
-// Data-set folders (target kinegrad::io): RGB PNGs, depth images and one JSON
+// Data-set folders (target kinegrad::io) for the in-memory Dataset of data/dataset.hpp: RGB PNGs, depth images and one JSON
 // index holding joint angles, timestamps, the camera and, where known, ground
 // truth. docs/dataset_format.md describes the format so that data recorded on a
 // real robot can be written the same way.
@@ -14,9 +14,8 @@
 // for PFM. Every file is written atomically; the index is written last. Any
 // problem on reading (missing file, wrong image size, corrupt JSON, a missing
 // or non-numeric field, NaN joint values) is a FileError naming the file and
-// the JSON entry (e.g. "frames[12].q[3]") or the line.
-//
-// Also the CSV file of sine-motion transitions (θ_t, u_t, θ_{t+1}).
+// the JSON entry (e.g. "frames[12].q[3]") or the line; a missing or unreadable
+// file is an IoError.
 
 #include <Eigen/Core>
 #include <cmath>
@@ -32,7 +31,8 @@
 
 #include "kinegrad/errors.hpp"
 #include "kinegrad/io/image.hpp"
-#include "kinegrad/scene/data_collection.hpp"
+#include "kinegrad/data/dataset.hpp"
+#include "kinegrad/detail/atomic_file.hpp"
 
 namespace kinegrad {
 namespace io {
@@ -139,7 +139,7 @@ struct Reader {
   }
 };
 
-inline std::string frameStem(const scene::Sample& s) {
+inline std::string frameStem(const kinegrad::Sample& s) {
   char buf[64];
   std::snprintf(buf, sizeof buf, "s%04d_f%04d", s.sequence, s.frame);
   return buf;
@@ -153,7 +153,7 @@ inline void checkImageSize(const std::string& file, int w, int h, const Intrinsi
 }  // namespace detail
 
 /// Writes `ds` into `folder` (created if needed). Samples without images get no image files.
-inline void writeDataset(const std::string& folder, const scene::Dataset& ds, const DatasetWriteOptions& opt = {}) {
+inline void writeDataset(const std::string& folder, const kinegrad::Dataset& ds, const DatasetWriteOptions& opt = {}) {
   namespace fs = std::filesystem;
   using nlohmann::json;
   ds.camera();  // validates the intrinsics and extrinsics
@@ -161,12 +161,12 @@ inline void writeDataset(const std::string& folder, const scene::Dataset& ds, co
   std::error_code ec;
   for (const char* sub : {"rgb", "depth", "labels"}) {
     fs::create_directories(fs::path(folder) / sub, ec);
-    KINEGRAD_CHECK(!ec, FileError, folder, "/", sub, ": cannot create folder: ", ec.message());
+    KINEGRAD_CHECK(!ec, IoError, folder, "/", sub, ": cannot create folder: ", ec.message());
   }
   const bool pfm = opt.depth_format == DepthFormat::Float32Pfm;
   json frames = json::array();
   for (size_t i = 0; i < ds.samples.size(); ++i) {
-    const scene::Sample& s = ds.samples[i];
+    const kinegrad::Sample& s = ds.samples[i];
     KINEGRAD_CHECK(s.q.size() == nq, SizeError, "writeDataset: samples[", i, "].q: expected ", nq, " joint values, got ",
                    s.q.size());
     KINEGRAD_CHECK(s.q.allFinite() && std::isfinite(s.time), ValueError, "writeDataset: samples[", i,
@@ -204,7 +204,7 @@ inline void writeDataset(const std::string& folder, const scene::Dataset& ds, co
       f["labels"] = rel;
     }
     if (s.has_ground_truth) {
-      const scene::GroundTruth& g = s.ground_truth;
+      const kinegrad::GroundTruth& g = s.ground_truth;
       json gt;
       gt["world_T_ee"] = detail::toJson(g.world_T_ee);
       gt["ee_uvd"] = detail::toJson(g.ee_uvd);
@@ -236,11 +236,11 @@ inline void writeDataset(const std::string& folder, const scene::Dataset& ds, co
     index["object"] = json{{"name", ds.object_name}, {"ee_T_object", detail::toJson(ds.ee_T_object)}, {"keypoints_in_ee", kp}};
   }
   index["frames"] = std::move(frames);
-  writeFileAtomic((fs::path(folder) / "index.json").string(), index.dump(1) + "\n");
+  kinegrad::detail::writeFileAtomic((fs::path(folder) / "index.json").string(), index.dump(1) + "\n");
 }
 
 /// Reads a data-set folder written by writeDataset (or by hand, following docs/dataset_format.md).
-inline scene::Dataset readDataset(const std::string& folder, const DatasetReadOptions& opt = {}) {
+inline kinegrad::Dataset readDataset(const std::string& folder, const DatasetReadOptions& opt = {}) {
   namespace fs = std::filesystem;
   using nlohmann::json;
   const std::string index_path = (fs::path(folder) / "index.json").string();
@@ -269,7 +269,7 @@ inline scene::Dataset readDataset(const std::string& folder, const DatasetReadOp
     rd.fail("version", "unsupported version " + std::to_string(version) + " (this reader knows " +
                            std::to_string(kDatasetFormatVersion) + ")");
 
-  scene::Dataset ds;
+  kinegrad::Dataset ds;
   ds.robot_name = rd.string(index, "index", "robot");
   ds.ee_link = rd.string(index, "index", "ee_link");
   const json& names = rd.array(rd.member(index, "index", "joint_names"), "joint_names");
@@ -311,7 +311,7 @@ inline scene::Dataset readDataset(const std::string& folder, const DatasetReadOp
   for (size_t i = 0; i < frames.size(); ++i) {
     const std::string where = "frames[" + std::to_string(i) + "]";
     const json& f = frames[i];
-    scene::Sample s;
+    kinegrad::Sample s;
     s.sequence = rd.integer(f, where, "sequence");
     s.frame = rd.integer(f, where, "frame");
     s.time = rd.number(f, where, "time");
@@ -354,7 +354,7 @@ inline scene::Dataset readDataset(const std::string& folder, const DatasetReadOp
       const json& g = f["ground_truth"];
       const std::string gw = where + ".ground_truth";
       s.has_ground_truth = true;
-      scene::GroundTruth& gt = s.ground_truth;
+      kinegrad::GroundTruth& gt = s.ground_truth;
       gt.world_T_ee = rd.transform(rd.member(g, gw, "world_T_ee"), gw + ".world_T_ee");
       gt.ee_uvd = rd.vec3(rd.member(g, gw, "ee_uvd"), gw + ".ee_uvd", true);
       gt.ee_in_front = std::isfinite(gt.ee_uvd.x()) && gt.ee_uvd.z() > PinholeCamera::kMinDepth;
@@ -373,95 +373,6 @@ inline scene::Dataset readDataset(const std::string& folder, const DatasetReadOp
     ds.samples.push_back(std::move(s));
   }
   return ds;
-}
-
-/// Writes transitions as CSV: a header "theta_<joint>,…,u_<joint>,…,theta_next_<joint>,…"
-/// and one line per transition, numbers with 17 significant digits (exact round trip).
-inline void writeTransitionsCsv(const std::string& path, const std::vector<scene::Transition>& transitions,
-                                const std::vector<std::string>& joint_names) {
-  const size_t nq = joint_names.size();
-  std::ostringstream os;
-  const char* prefixes[3] = {"theta_", "u_", "theta_next_"};
-  bool first = true;
-  for (const char* p : prefixes)
-    for (const auto& n : joint_names) {
-      KINEGRAD_CHECK(n.find(',') == std::string::npos && n.find('\n') == std::string::npos, ValueError,
-                     "writeTransitionsCsv: joint name '", n, "' contains a comma or newline");
-      os << (first ? "" : ",") << p << n;
-      first = false;
-    }
-  os << "\n";
-  char buf[40];
-  for (size_t i = 0; i < transitions.size(); ++i) {
-    const scene::Transition& t = transitions[i];
-    KINEGRAD_CHECK(static_cast<size_t>(t.theta.size()) == nq && static_cast<size_t>(t.u.size()) == nq &&
-                       static_cast<size_t>(t.theta_next.size()) == nq,
-                   SizeError, "writeTransitionsCsv: transition ", i, ": expected ", nq, " values per vector");
-    first = true;
-    for (const Eigen::VectorXd* v : {&t.theta, &t.u, &t.theta_next})
-      for (size_t j = 0; j < nq; ++j) {
-        const double x = (*v)[static_cast<Eigen::Index>(j)];
-        KINEGRAD_CHECK(std::isfinite(x), ValueError, "writeTransitionsCsv: transition ", i, " has a non-finite value");
-        std::snprintf(buf, sizeof buf, "%.17g", x);
-        os << (first ? "" : ",") << buf;
-        first = false;
-      }
-    os << "\n";
-  }
-  writeFileAtomic(path, os.str());
-}
-
-/// Reads a transitions CSV; FileError naming the line for a wrong column count or a bad/NaN number.
-inline std::vector<scene::Transition> readTransitionsCsv(const std::string& path,
-                                                          std::vector<std::string>* joint_names = nullptr) {
-  std::ifstream in(path);
-  KINEGRAD_CHECK(in.good(), FileError, path, ": cannot open file for reading (missing?)");
-  std::string line;
-  KINEGRAD_CHECK(static_cast<bool>(std::getline(in, line)), FileError, path, ":1: empty file, expected a header");
-  std::vector<std::string> header;
-  {
-    std::stringstream ss(line);
-    std::string cell;
-    while (std::getline(ss, cell, ',')) header.push_back(cell);
-  }
-  KINEGRAD_CHECK(!header.empty() && header.size() % 3 == 0, FileError, path, ":1: header has ", header.size(),
-                 " columns, expected 3 · (number of joints)");
-  const size_t nq = header.size() / 3;
-  std::vector<std::string> names;
-  for (size_t j = 0; j < nq; ++j) {
-    KINEGRAD_CHECK(header[j].rfind("theta_", 0) == 0 && header[nq + j] == "u_" + header[j].substr(6) &&
-                       header[2 * nq + j] == "theta_next_" + header[j].substr(6),
-                   FileError, path, ":1: header column ", j + 1, ": expected theta_<joint>, u_<joint>, theta_next_<joint>");
-    names.push_back(header[j].substr(6));
-  }
-  std::vector<scene::Transition> out;
-  for (size_t lineno = 2; std::getline(in, line); ++lineno) {
-    if (line.empty()) continue;
-    std::vector<double> vals;
-    size_t start = 0;
-    for (;;) {
-      const size_t comma = line.find(',', start);
-      const std::string cell = line.substr(start, comma == std::string::npos ? std::string::npos : comma - start);
-      char* end = nullptr;
-      const double v = std::strtod(cell.c_str(), &end);
-      KINEGRAD_CHECK(!cell.empty() && end && *end == '\0', FileError, path, ":", lineno, ": column ", vals.size() + 1,
-                     ": '", cell, "' is not a number");
-      KINEGRAD_CHECK(std::isfinite(v), FileError, path, ":", lineno, ": column ", vals.size() + 1,
-                     ": value is not finite (", cell, ")");
-      vals.push_back(v);
-      if (comma == std::string::npos) break;
-      start = comma + 1;
-    }
-    KINEGRAD_CHECK(vals.size() == 3 * nq, FileError, path, ":", lineno, ": expected ", 3 * nq, " values, got ",
-                   vals.size());
-    scene::Transition t;
-    t.theta = Eigen::Map<const Eigen::VectorXd>(vals.data(), static_cast<Eigen::Index>(nq));
-    t.u = Eigen::Map<const Eigen::VectorXd>(vals.data() + nq, static_cast<Eigen::Index>(nq));
-    t.theta_next = Eigen::Map<const Eigen::VectorXd>(vals.data() + 2 * nq, static_cast<Eigen::Index>(nq));
-    out.push_back(std::move(t));
-  }
-  if (joint_names) *joint_names = names;
-  return out;
 }
 
 }  // namespace io

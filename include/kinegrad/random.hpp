@@ -1,6 +1,7 @@
 #pragma once
-// A small seeded random generator with a fixed, documented algorithm, so that
-// scenes, noise and data sets are identical on every standard library
+// kinegrad's one random generator (scenes, noise, data sets, network
+// initialisation): a small seeded generator with a fixed, documented algorithm,
+// so that results are identical on every standard library
 // (std::normal_distribution and friends are not specified bit-for-bit).
 //
 // Generator: SplitMix64 (Steele, Lea, Flood 2014). Uniform doubles take the top
@@ -13,7 +14,6 @@
 #include "kinegrad/port.hpp"
 
 namespace kinegrad {
-namespace scene {
 
 class Rng {
  public:
@@ -60,5 +60,4 @@ class Rng {
   bool has_spare_ = false;
 };
 
-}  // namespace scene
 }  // namespace kinegrad

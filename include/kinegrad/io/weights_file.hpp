@@ -1,5 +1,6 @@
 #pragma once
-// Weight files: a model's parameters in a small binary format.
+// Weight files: a model's parameters (nn::ParameterList) in a small binary
+// format. Core only (no third-party library).
 //
 // Format, version 1 (all integers little-endian; see docs/nn_weights.md):
 //
@@ -15,8 +16,9 @@
 //           4P     float32 values, P = product of the dimensions (IEEE 754, little-endian)
 //   end-8   8      u64 FNV-1a 64 checksum of every byte before it
 //
-// saveWeights writes to "<path>.tmp" and renames it over <path>, so a crash
-// leaves either the old file or the new one, never half of one. loadWeights
+// saveWeights writes atomically (kinegrad/detail/atomic_file.hpp: a unique
+// temporary renamed over <path>), so a crash leaves either the old file or the
+// new one, never half of one. loadWeights
 // parses and validates the whole file (magic, version, bounds, checksum, the
 // set of names and every shape) before it assigns anything: on any FileError
 // the parameters are unchanged.
@@ -28,11 +30,12 @@
 #include <string>
 #include <vector>
 
+#include "kinegrad/detail/atomic_file.hpp"
 #include "kinegrad/errors.hpp"
 #include "kinegrad/nn/parameter.hpp"
 
 namespace kinegrad {
-namespace nn {
+namespace io {
 
 constexpr char kWeightsMagic[8] = {'K', 'G', 'W', 'E', 'I', 'G', 'H', 'T'};
 constexpr std::uint32_t kWeightsVersion = 1;
@@ -98,7 +101,7 @@ inline std::string shapeString(const std::vector<int>& s) {
 
 /// Serialises the parameters (as float32) into the version-1 byte layout.
 template <class T>
-std::vector<unsigned char> encodeWeights(const ParameterList<T>& params) {
+std::vector<unsigned char> encodeWeights(const nn::ParameterList<T>& params) {
   std::vector<unsigned char> b(kWeightsMagic, kWeightsMagic + 8);
   detail::putU32(b, kWeightsVersion);
   detail::putU32(b, std::uint32_t(params.size()));
@@ -122,28 +125,15 @@ std::vector<unsigned char> encodeWeights(const ParameterList<T>& params) {
 
 /// Writes the parameters to `path` atomically (temporary file + rename).
 template <class T>
-void saveWeights(const std::string& path, const ParameterList<T>& params) {
+void saveWeights(const std::string& path, const nn::ParameterList<T>& params) {
   const std::vector<unsigned char> bytes = encodeWeights(params);
-  const std::string tmp = path + ".tmp";
-  std::FILE* f = std::fopen(tmp.c_str(), "wb");
-  KINEGRAD_CHECK(f != nullptr, FileError, "saveWeights(", path, "): cannot open temporary file ", tmp);
-  const bool written = std::fwrite(bytes.data(), 1, bytes.size(), f) == bytes.size();
-  const bool flushed = std::fflush(f) == 0;
-  const bool closed = std::fclose(f) == 0;
-  if (!(written && flushed && closed)) {
-    std::remove(tmp.c_str());
-    KINEGRAD_THROW(FileError, "saveWeights(", path, "): writing ", tmp, " failed (disk full?)");
-  }
-  if (std::rename(tmp.c_str(), path.c_str()) != 0) {
-    std::remove(tmp.c_str());
-    KINEGRAD_THROW(FileError, "saveWeights(", path, "): cannot rename ", tmp, " to ", path);
-  }
+  kinegrad::detail::writeFileAtomic(path, bytes.data(), bytes.size(), "saveWeights(" + path + ")");
 }
 
 /// Validates `bytes` against the parameters and only then assigns them.
 /// `path` is used in messages.
 template <class T>
-void decodeWeights(const std::string& path, const std::vector<unsigned char>& bytes, const ParameterList<T>& params) {
+void decodeWeights(const std::string& path, const std::vector<unsigned char>& bytes, const nn::ParameterList<T>& params) {
   const std::size_t minSize = 8 + 4 + 4 + 8;
   KINEGRAD_CHECK(bytes.size() >= 8 && std::memcmp(bytes.data(), kWeightsMagic, 8) == 0, FileError,
                  "loadWeights(", path, "): not a kinegrad weight file (bad magic; expected \"KGWEIGHT\")");
@@ -224,18 +214,18 @@ void decodeWeights(const std::string& path, const std::vector<unsigned char>& by
 /// leaves them unchanged if the file is unreadable, truncated, corrupt, of
 /// another version, or does not match the parameters' names and shapes.
 template <class T>
-void loadWeights(const std::string& path, const ParameterList<T>& params) {
+void loadWeights(const std::string& path, const nn::ParameterList<T>& params) {
   std::FILE* f = std::fopen(path.c_str(), "rb");
-  KINEGRAD_CHECK(f != nullptr, FileError, "loadWeights(", path, "): cannot open file");
+  KINEGRAD_CHECK(f != nullptr, IoError, "loadWeights(", path, "): cannot open file");
   std::vector<unsigned char> bytes;
   unsigned char buf[65536];
   std::size_t n;
   while ((n = std::fread(buf, 1, sizeof buf, f)) > 0) bytes.insert(bytes.end(), buf, buf + n);
   const bool failed = std::ferror(f) != 0;
   std::fclose(f);
-  KINEGRAD_CHECK(!failed, FileError, "loadWeights(", path, "): read error");
+  KINEGRAD_CHECK(!failed, IoError, "loadWeights(", path, "): read error");
   decodeWeights(path, bytes, params);
 }
 
-}  // namespace nn
+}  // namespace io
 }  // namespace kinegrad

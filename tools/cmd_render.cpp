@@ -1,8 +1,7 @@
-#pragma once
 // `kinegrad render`: renders a robot (a URDF file, or the built-in "iiwa14")
 // holding an object in the synthetic scene and writes the RGB image, and
 // optionally depth and labels. Prints the ground truth as JSON on stdout.
-// Dispatched by tools/kinegrad.cpp; self-contained so it can be included alone.
+// Dispatched by tools/kinegrad.cpp (its own translation unit).
 
 #include <cmath>
 #include <cstdint>
@@ -14,16 +13,16 @@
 
 #include <nlohmann/json.hpp>
 
-#include "kinegrad/io/builtin_robots.hpp"
 #include "kinegrad/io/image.hpp"
 #include "kinegrad/io/urdf.hpp"
+#include "kinegrad/robots/iiwa14.hpp"
 #include "kinegrad/scene/default_scene.hpp"
 #include "kinegrad/scene/draw.hpp"
 #include "kinegrad/scene/renderer.hpp"
 
-namespace kinegrad_render_detail {
+namespace {
 
-inline const char* renderHelp() {
+const char* renderHelp() {
   return "usage: kinegrad render ROBOT.urdf|iiwa14 --out FRAME.png [options]\n"
          "Renders the robot holding an object above a table and prints the ground truth as JSON\n"
          "({\"ee_uvd\": [u, v, depth], \"keypoints_uvd\": [...], \"centre_line_uvd\": [...], ...}).\n"
@@ -52,7 +51,7 @@ struct Usage : std::runtime_error {
   using std::runtime_error::runtime_error;
 };
 
-inline std::vector<double> numbers(const std::string& text, const std::string& option, long expected = -1) {
+std::vector<double> numbers(const std::string& text, const std::string& option, long expected = -1) {
   std::vector<double> out;
   size_t start = 0;
   while (!text.empty()) {
@@ -71,7 +70,7 @@ inline std::vector<double> numbers(const std::string& text, const std::string& o
   return out;
 }
 
-inline int positiveInt(const std::string& text, const std::string& option, int lo, int hi) {
+int positiveInt(const std::string& text, const std::string& option, int lo, int hi) {
   const std::vector<double> v = numbers(text, option, 1);
   if (v[0] != std::floor(v[0]) || v[0] < lo || v[0] > hi)
     throw Usage(option + ": expected an integer in [" + std::to_string(lo) + ", " + std::to_string(hi) + "], got '" +
@@ -79,18 +78,18 @@ inline int positiveInt(const std::string& text, const std::string& option, int l
   return static_cast<int>(v[0]);
 }
 
-inline nlohmann::ordered_json vec(const Eigen::Vector3d& v) {
+nlohmann::ordered_json vec(const Eigen::Vector3d& v) {
   nlohmann::ordered_json a = nlohmann::ordered_json::array();
   for (int i = 0; i < 3; ++i)
     a.push_back(std::isfinite(v[i]) ? nlohmann::ordered_json(v[i]) : nlohmann::ordered_json(nullptr));
   return a;
 }
 
-inline bool endsWith(const std::string& s, const std::string& suffix) {
+bool endsWith(const std::string& s, const std::string& suffix) {
   return s.size() >= suffix.size() && s.compare(s.size() - suffix.size(), suffix.size(), suffix) == 0;
 }
 
-inline int run(int argc, char** argv) {
+int run(int argc, char** argv) {
   using namespace kinegrad;
   std::string robot_arg, q_text, out, depth_out, labels_out, object = "t", ee, grasp_text;
   bool have_q = false, annotate = false, table = true;
@@ -165,7 +164,9 @@ inline int run(int argc, char** argv) {
     throw Usage("--depth-out: expected a .png (16-bit mm) or .pfm (float metres) file name");
 
   const bool builtin = robot_arg == "iiwa14";
-  Model<double> model = builtin ? robots::iiwa14() : kinegrad::urdf::loadModelFromFile(robot_arg);
+  UrdfModel robot = builtin ? UrdfModel{robots::iiwa14(), robots::iiwa14Geometry(), {}}
+                            : kinegrad::loadUrdfWithGeometry(robot_arg);
+  Model<double>& model = robot.model;
   if (ee.empty()) ee = model.findLink("iiwa_link_ee") >= 0 ? "iiwa_link_ee" : model.link(model.numLinks() - 1).name;
   if (model.findLink(ee) < 0) throw Usage("--ee: robot '" + model.name() + "' has no link '" + ee + "'");
   Eigen::VectorXd q = Eigen::VectorXd::Zero(model.nq());
@@ -184,7 +185,7 @@ inline int run(int argc, char** argv) {
     const auto g = numbers(grasp_text, "--grasp", 3);
     obj.ee_T_object = scene::flangeGrasp(g[0], g[1], g[2]);
   }
-  scene::Scene sc(std::move(model), ee, cam, obj);
+  scene::Scene sc(std::move(robot.model), std::move(robot.geometry), ee, cam, obj);
   sc.has_object = object != "none";
   sc.table.enabled = table;
   scene::RenderOptions ro;
@@ -193,8 +194,9 @@ inline int run(int argc, char** argv) {
   ro.depth_noise_sigma = depth_noise;
   ro.noise_seed = seed;
   const scene::RenderResult r = scene::render(sc, q, ro);
-  const scene::GroundTruth& gt = r.ground_truth;
-  scene::RgbImage img = r.rgb;
+  for (const std::string& w : r.warnings) std::cerr << "kinegrad render: warning: " << w << "\n";
+  const kinegrad::GroundTruth& gt = r.ground_truth;
+  kinegrad::RgbImage img = r.rgb;
   if (annotate) {
     scene::drawLine(img, gt.centre_line_uvd[0].x(), gt.centre_line_uvd[0].y(), gt.centre_line_uvd[1].x(),
                     gt.centre_line_uvd[1].y(), {255, 255, 255});
@@ -233,13 +235,13 @@ inline int run(int argc, char** argv) {
   return 0;
 }
 
-}  // namespace kinegrad_render_detail
+}  // namespace
 
-/// Entry point for `kinegrad render ...` (argv[0] == "render").
-inline int kinegrad_cmd_render(int argc, char** argv) {
+/// Entry point for `kinegrad render ...` (argv[0] == "render"), declared in tools/kinegrad.cpp.
+int kinegrad_cmd_render(int argc, char** argv) {
   try {
-    return kinegrad_render_detail::run(argc, argv);
-  } catch (const kinegrad_render_detail::Usage& e) {
+    return run(argc, argv);
+  } catch (const Usage& e) {
     std::cerr << "kinegrad render: error: " << e.what() << "\n";
     return 2;
   } catch (const kinegrad::LookupError& e) {

@@ -11,12 +11,11 @@
 //   end
 //
 // Numbers are written with 17 significant digits (exact round trip). Writing
-// is atomic: the text goes to "<path>.tmp.<n>" which is renamed over <path>,
-// so a crash never leaves a half-written file. Any problem when loading (missing
+// is atomic (kinegrad/detail/atomic_file.hpp), so a crash never leaves a
+// half-written file. Any problem when loading (missing
 // file, wrong magic or version, bad or missing numbers, sizes that disagree,
 // trailing junk) is a FileError naming the file, the line and the problem.
 
-#include <atomic>
 #include <cmath>
 #include <cstdio>
 #include <fstream>
@@ -24,15 +23,16 @@
 #include <sstream>
 #include <string>
 
+#include "kinegrad/detail/atomic_file.hpp"
 #include "kinegrad/errors.hpp"
 #include "kinegrad/schema/virtual_links.hpp"
 
 namespace kinegrad {
-namespace schema {
+namespace io {
 
 constexpr int kVirtualLinksFileVersion = 1;
 
-inline std::string virtualLinksToString(const VirtualLinks& links) {
+inline std::string virtualLinksToString(const schema::VirtualLinks& links) {
   links.validate("saveVirtualLinks");
   KINEGRAD_CHECK(links.parent_link.find_first_of(" \t\r\n") == std::string::npos, ValueError,
                  "saveVirtualLinks: parent link name '", links.parent_link, "' contains whitespace");
@@ -57,7 +57,7 @@ inline std::string virtualLinksToString(const VirtualLinks& links) {
 }
 
 /// Parses the text format; `source` names the text in error messages.
-inline VirtualLinks virtualLinksFromString(const std::string& text, const std::string& source = "<string>") {
+inline schema::VirtualLinks virtualLinksFromString(const std::string& text, const std::string& source = "<string>") {
   std::istringstream in(text);
   std::string line;
   int line_no = 0;
@@ -96,7 +96,7 @@ inline VirtualLinks virtualLinksFromString(const std::string& text, const std::s
     return static_cast<int>(v);
   };
 
-  VirtualLinks links;
+  schema::VirtualLinks links;
   {
     auto ls = next("the header");
     std::string magic;
@@ -171,35 +171,19 @@ inline VirtualLinks virtualLinksFromString(const std::string& text, const std::s
   return links;
 }
 
-/// Writes atomically (temporary file + rename). Throws FileError if it cannot.
-inline void saveVirtualLinks(const std::string& path, const VirtualLinks& links) {
+/// Writes atomically. Throws IoError if it cannot.
+inline void saveVirtualLinks(const std::string& path, const schema::VirtualLinks& links) {
   const std::string text = virtualLinksToString(links);
-  static std::atomic<unsigned> counter{0};
-  const std::string tmp = path + ".tmp." + std::to_string(counter++);
-  {
-    std::ofstream out(tmp, std::ios::binary | std::ios::trunc);
-    KINEGRAD_CHECK(out.good(), FileError, "saveVirtualLinks: cannot open '", tmp, "' for writing");
-    out << text;
-    out.flush();
-    if (!out.good()) {
-      out.close();
-      std::remove(tmp.c_str());
-      KINEGRAD_THROW(FileError, "saveVirtualLinks: writing '", tmp, "' failed");
-    }
-  }
-  if (std::rename(tmp.c_str(), path.c_str()) != 0) {
-    std::remove(tmp.c_str());
-    KINEGRAD_THROW(FileError, "saveVirtualLinks: cannot rename '", tmp, "' to '", path, "'");
-  }
+  kinegrad::detail::writeFileAtomic(path, text, "saveVirtualLinks(" + path + ")");
 }
 
-inline VirtualLinks loadVirtualLinks(const std::string& path) {
+inline schema::VirtualLinks loadVirtualLinks(const std::string& path) {
   std::ifstream in(path, std::ios::binary);
-  KINEGRAD_CHECK(in.good(), FileError, "loadVirtualLinks: cannot open '", path, "'");
+  KINEGRAD_CHECK(in.good(), IoError, "loadVirtualLinks: cannot open '", path, "'");
   std::ostringstream ss;
   ss << in.rdbuf();
   return virtualLinksFromString(ss.str(), path);
 }
 
-}  // namespace schema
+}  // namespace io
 }  // namespace kinegrad

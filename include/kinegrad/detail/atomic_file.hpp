@@ -1,0 +1,130 @@
+#pragma once
+// The one atomic file write every kinegrad writer uses (images, data-set index,
+// weights, virtual links): a crash or a failed write leaves either the old file
+// or the new one at `path`, never half of one, and never a stray temporary.
+//
+// 1. The bytes go to a temporary in the same folder (so the rename cannot cross
+//    file systems) named "<path>.tmp.<pid>.<n>.<salt>": the process id, a
+//    per-process atomic counter and a per-process salt make it unique per
+//    process, thread and call, so concurrent writers of one path never collide.
+// 2. The temporary is flushed and, where the platform has fsync (POSIX), synced.
+// 3. It is renamed over `path` (atomic on POSIX; std::rename elsewhere).
+// On any failure the temporary is removed and IoError is thrown, its message
+// starting with `who` (e.g. "saveWeights(model.kgw)") or else with the path.
+//
+// POSIX calls (getpid, open, write, fsync) are confined to this header, behind
+// __has_include guards, with a portable std::FILE fallback.
+
+#include <atomic>
+#include <cerrno>
+#include <chrono>
+#include <cstddef>
+#include <cstdint>
+#include <cstdio>
+#include <cstring>
+#include <string>
+#include <system_error>
+
+#include "kinegrad/errors.hpp"
+
+#if defined(__has_include)
+#if __has_include(<unistd.h>) && __has_include(<fcntl.h>)
+#include <fcntl.h>
+#include <unistd.h>
+#define KINEGRAD_DETAIL_HAVE_POSIX_FILES 1
+#endif
+#endif
+#if !defined(KINEGRAD_DETAIL_HAVE_POSIX_FILES)
+#define KINEGRAD_DETAIL_HAVE_POSIX_FILES 0
+#if defined(_WIN32)
+#include <process.h>
+#endif
+#endif
+
+namespace kinegrad {
+namespace detail {
+
+inline long processId() {
+#if KINEGRAD_DETAIL_HAVE_POSIX_FILES
+  return static_cast<long>(::getpid());
+#elif defined(_WIN32)
+  return static_cast<long>(::_getpid());
+#else
+  return 0;  // the salt below still separates processes
+#endif
+}
+
+/// A name for the temporary of `path`, unique per process, thread and call.
+inline std::string uniqueTemporaryPath(const std::string& path) {
+  static std::atomic<std::uint64_t> counter{0};
+  // Salt: the start time of the first write in this process, so that two
+  // processes with the same pid (containers, pid reuse) still differ.
+  static const std::uint64_t salt =
+      static_cast<std::uint64_t>(std::chrono::steady_clock::now().time_since_epoch().count()) ^
+      (reinterpret_cast<std::uintptr_t>(&counter) >> 4);
+  char hex[17];
+  std::snprintf(hex, sizeof hex, "%08llx", static_cast<unsigned long long>(salt & 0xffffffffULL));
+  return path + ".tmp." + std::to_string(processId()) + "." + std::to_string(counter.fetch_add(1)) + "." + hex;
+}
+
+inline std::string errnoMessage(int err) { return std::error_code(err, std::generic_category()).message(); }
+
+/// Writes `size` bytes atomically to `path` (see the file comment). Throws IoError.
+inline void writeFileAtomic(const std::string& path, const void* data, std::size_t size, const std::string& who = "") {
+  const std::string prefix = who.empty() ? path : who;
+  const std::string tmp = uniqueTemporaryPath(path);
+  const char* bytes = static_cast<const char*>(data);
+  bool ok = true;
+  std::string reason;
+#if KINEGRAD_DETAIL_HAVE_POSIX_FILES
+  const int fd = ::open(tmp.c_str(), O_WRONLY | O_CREAT | O_EXCL, 0644);
+  KINEGRAD_CHECK(fd >= 0, IoError, prefix, ": cannot open temporary file '", tmp,
+                 "' for writing (does the folder exist?): ", errnoMessage(errno));
+  std::size_t done = 0;
+  while (ok && done < size) {
+    const ssize_t n = ::write(fd, bytes + done, size - done);
+    if (n < 0 && errno == EINTR) continue;
+    if (n <= 0) {
+      ok = false;
+      reason = "write error (disk full?): " + errnoMessage(errno);
+    } else {
+      done += static_cast<std::size_t>(n);
+    }
+  }
+  if (ok && ::fsync(fd) != 0) {
+    ok = false;
+    reason = "fsync failed: " + errnoMessage(errno);
+  }
+  if (::close(fd) != 0 && ok) {
+    ok = false;
+    reason = "close failed: " + errnoMessage(errno);
+  }
+#else
+  std::FILE* f = std::fopen(tmp.c_str(), "wb");
+  KINEGRAD_CHECK(f != nullptr, IoError, prefix, ": cannot open temporary file '", tmp,
+                 "' for writing (does the folder exist?)");
+  ok = (size == 0 || std::fwrite(bytes, 1, size, f) == size) && std::fflush(f) == 0;
+  if (!ok) reason = "write error (disk full?)";
+  if (std::fclose(f) != 0 && ok) {
+    ok = false;
+    reason = "close failed";
+  }
+#endif
+  if (!ok) {
+    std::remove(tmp.c_str());
+    KINEGRAD_THROW(IoError, prefix, ": writing '", tmp, "' failed: ", reason);
+  }
+  if (std::rename(tmp.c_str(), path.c_str()) != 0) {
+    const int err = errno;
+    std::remove(tmp.c_str());
+    KINEGRAD_THROW(IoError, prefix, ": cannot rename the temporary file '", tmp, "' to '", path,
+                   "': ", errnoMessage(err));
+  }
+}
+
+inline void writeFileAtomic(const std::string& path, const std::string& text, const std::string& who = "") {
+  writeFileAtomic(path, text.data(), text.size(), who);
+}
+
+}  // namespace detail
+}  // namespace kinegrad
