@@ -15,9 +15,9 @@
 
 #include "kinegrad/camera/pinhole_camera.hpp"
 #include "kinegrad/io/builtin_robots.hpp"
-#include "kinegrad/robots/iiwa14.hpp"
 #include "kinegrad/kinematics/forward_kinematics.hpp"
 #include "kinegrad/kinematics/jacobian.hpp"
+#include "kinegrad/robots/iiwa14.hpp"
 
 #if defined(KINEGRAD_BENCH_HAVE_KDL)
 #include <kdl/chain.hpp>

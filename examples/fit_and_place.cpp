@@ -12,10 +12,10 @@
 #include <string>
 
 #include "kinegrad/control/action_optimization.hpp"
+#include "kinegrad/io/virtual_links_file.hpp"
 #include "kinegrad/robots/iiwa14.hpp"
 #include "kinegrad/scene/default_scene.hpp"
 #include "kinegrad/schema/regression.hpp"
-#include "kinegrad/io/virtual_links_file.hpp"
 
 using namespace kinegrad;
 

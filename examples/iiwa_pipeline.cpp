@@ -29,13 +29,13 @@
 #include "kinegrad/control/action_optimization.hpp"
 #include "kinegrad/io/dataset_file.hpp"
 #include "kinegrad/io/image.hpp"
+#include "kinegrad/io/virtual_links_file.hpp"
+#include "kinegrad/random.hpp"
 #include "kinegrad/scene/data_collection.hpp"
 #include "kinegrad/scene/default_scene.hpp"
 #include "kinegrad/scene/draw.hpp"
-#include "kinegrad/random.hpp"
 #include "kinegrad/scene/renderer.hpp"
 #include "kinegrad/schema/regression.hpp"
-#include "kinegrad/io/virtual_links_file.hpp"
 
 using namespace kinegrad;
 

@@ -9,8 +9,8 @@
 #include "kinegrad/control/action_optimization.hpp"
 #include "kinegrad/control/keypoint_model.hpp"
 #include "kinegrad/control/rollout.hpp"
-#include "kinegrad/robots/iiwa14.hpp"
 #include "kinegrad/kinematics/model_builder.hpp"
+#include "kinegrad/robots/iiwa14.hpp"
 
 using namespace kinegrad;
 using namespace kinegrad::control;

@@ -24,8 +24,8 @@
 #include "support/random.hpp"
 
 #if defined(KINEGRAD_TEST_HAVE_URDF)
-#include "kinegrad/robots/iiwa14.hpp"
 #include "kinegrad/io/urdf.hpp"
+#include "kinegrad/robots/iiwa14.hpp"
 #endif
 
 namespace {

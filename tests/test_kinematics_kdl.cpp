@@ -19,10 +19,10 @@
 #include <fstream>
 #include <sstream>
 
-#include "kinegrad/robots/iiwa14.hpp"
 #include "kinegrad/io/urdf.hpp"
 #include "kinegrad/kinematics/forward_kinematics.hpp"
 #include "kinegrad/kinematics/jacobian.hpp"
+#include "kinegrad/robots/iiwa14.hpp"
 #include "support/eigen_matchers.hpp"
 #include "support/random.hpp"
 

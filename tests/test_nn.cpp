@@ -11,8 +11,8 @@
 #include <string>
 #include <vector>
 
-#include "kinegrad/nn/nn.hpp"
 #include "kinegrad/io/weights_file.hpp"
+#include "kinegrad/nn/nn.hpp"
 
 using namespace kinegrad;
 using namespace kinegrad::nn;

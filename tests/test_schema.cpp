@@ -9,10 +9,10 @@
 #include <random>
 
 #include "kinegrad/ad/dual.hpp"
+#include "kinegrad/io/virtual_links_file.hpp"
 #include "kinegrad/robots/iiwa14.hpp"
 #include "kinegrad/schema/regression.hpp"
 #include "kinegrad/schema/virtual_links.hpp"
-#include "kinegrad/io/virtual_links_file.hpp"
 
 using namespace kinegrad;
 using namespace kinegrad::schema;

@@ -13,11 +13,11 @@
 #include <vector>
 
 #include "kinegrad/io/builtin_robots.hpp"
-#include "kinegrad/robots/iiwa14.hpp"
 #include "kinegrad/io/urdf.hpp"
-#include "kinegrad/robots/iiwa14.hpp"
 #include "kinegrad/kinematics/forward_kinematics.hpp"
 #include "kinegrad/kinematics/jacobian.hpp"
+#include "kinegrad/robots/iiwa14.hpp"
+#include "kinegrad/robots/iiwa14.hpp"
 #include "support/eigen_matchers.hpp"
 
 #if defined(KINEGRAD_TEST_HAVE_IO)

@@ -29,10 +29,10 @@
 
 #include <nlohmann/json.hpp>
 
-#include "kinegrad/errors.hpp"
-#include "kinegrad/io/image.hpp"
 #include "kinegrad/data/dataset.hpp"
 #include "kinegrad/detail/atomic_file.hpp"
+#include "kinegrad/errors.hpp"
+#include "kinegrad/io/image.hpp"
 
 namespace kinegrad {
 namespace io {

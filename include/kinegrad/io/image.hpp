@@ -26,9 +26,9 @@
 #include <system_error>
 #include <vector>
 
+#include "kinegrad/data/image.hpp"
 #include "kinegrad/detail/atomic_file.hpp"
 #include "kinegrad/errors.hpp"
-#include "kinegrad/data/image.hpp"
 
 #if defined(__GNUC__)
 #pragma GCC diagnostic push

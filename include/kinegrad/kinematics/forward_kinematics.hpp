@@ -5,9 +5,9 @@
 #include <vector>
 
 #include "kinegrad/errors.hpp"
-#include "kinegrad/scalar.hpp"
 #include "kinegrad/kinematics/data.hpp"
 #include "kinegrad/kinematics/model.hpp"
+#include "kinegrad/scalar.hpp"
 #include "kinegrad/spatial/sincos.hpp"
 
 namespace kinegrad {

@@ -15,8 +15,8 @@
 #include <vector>
 
 #include "kinegrad/errors.hpp"
-#include "kinegrad/scalar.hpp"
 #include "kinegrad/kinematics/model.hpp"
+#include "kinegrad/scalar.hpp"
 
 namespace kinegrad {
 

@@ -27,8 +27,8 @@
 #include "kinegrad/errors.hpp"
 #include "kinegrad/kinematics/data.hpp"
 #include "kinegrad/kinematics/forward_kinematics.hpp"
-#include "kinegrad/scene/ground_truth.hpp"
 #include "kinegrad/random.hpp"
+#include "kinegrad/scene/ground_truth.hpp"
 #include "kinegrad/scene/renderer.hpp"
 #include "kinegrad/scene/scene.hpp"
 

@@ -10,8 +10,8 @@
 #include <cstdint>
 #include <vector>
 
-#include "kinegrad/errors.hpp"
 #include "kinegrad/data/image.hpp"
+#include "kinegrad/errors.hpp"
 
 namespace kinegrad {
 namespace scene {

@@ -21,12 +21,12 @@
 #include <string>
 #include <vector>
 
+#include "kinegrad/data/image.hpp"
 #include "kinegrad/errors.hpp"
 #include "kinegrad/kinematics/data.hpp"
 #include "kinegrad/kinematics/forward_kinematics.hpp"
-#include "kinegrad/scene/ground_truth.hpp"
-#include "kinegrad/data/image.hpp"
 #include "kinegrad/random.hpp"
+#include "kinegrad/scene/ground_truth.hpp"
 #include "kinegrad/scene/raycast.hpp"
 #include "kinegrad/scene/scene.hpp"
 
