@@ -30,7 +30,7 @@ struct Shape {
   bool operator==(const Shape& o) const { return n == o.n && h == o.h && w == o.w && c == o.c; }
   bool operator!=(const Shape& o) const { return !(*this == o); }
   std::string str() const {
-    return detail::concat("[n=", n, ", h=", h, ", w=", w, ", c=", c, "]");
+    return ::kinegrad::detail::concat("[n=", n, ", h=", h, ", w=", w, ", c=", c, "]");
   }
 };
 
