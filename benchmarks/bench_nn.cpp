@@ -74,7 +74,7 @@ void BM_PeakFma(benchmark::State& state) {
 BENCHMARK(BM_PeakFma)->Iterations(3)->Unit(benchmark::kMillisecond);
 
 Tensor<float> randomImages(int n, int s, int c, std::uint64_t seed) {
-  Rng rng(seed);
+  kinegrad::Rng rng(seed);
   Tensor<float> t(n, s, s, c);
   for (std::ptrdiff_t i = 0; i < t.size(); ++i) t[i] = float(rng.uniform());
   return t;
@@ -91,7 +91,7 @@ void BM_Conv3x3(benchmark::State& state) {
   o.stride = stride;
   o.activation = Activation::LeakyRelu;
   Conv2d<float> conv("bench", o);
-  Rng rng(1);
+  kinegrad::Rng rng(1);
   conv.initialize(rng);
   ConvWorkspace<float> ws;
   const Tensor<float> x = randomImages(batch, size, cin, 2);

@@ -203,8 +203,8 @@ void BM_Regression(benchmark::State& st, schema::RegressionMethod method, bool b
   }
   const double err = (res.links.phi - benchPhi()).squaredNorm();
   st.counters["sq_error"] = err;
-  st.counters["iterations"] = res.summary.iterations;
-  if (err > 1e-12) std::fprintf(stderr, "%s: %s\n", res.summary.message.c_str(), optim::toString(res.summary.status));
+  st.counters["iterations"] = res.iterations;
+  if (err > 1e-12) std::fprintf(stderr, "%s: %s\n", res.message.c_str(), optim::toString(res.status));
   if (method == schema::RegressionMethod::LevenbergMarquardt && err > 1e-12) st.SkipWithError("LM missed 1e-12");
 }
 

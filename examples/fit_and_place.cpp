@@ -60,7 +60,7 @@ int main(int argc, char** argv) {
   fit_options.loss = optim::RobustLoss::cauchy(3.0);
   const schema::RegressionResult fit = schema::fitVirtualLinks(model, camera, data, fit_options);
   std::printf("\nvirtual-link regression (%zu samples, K = %d, LM + Cauchy loss): %s after %d iterations, %s\n",
-              data.size(), K, optim::toString(fit.summary.status), fit.summary.iterations, fit.summary.message.c_str());
+              data.size(), K, optim::toString(fit.status), fit.iterations, fit.message.c_str());
   const Eigen::Matrix3Xd sd = fit.links.stddev();
   std::printf("  %-10s %28s   %28s   %s\n", "point", "phi [m] (+- 1 sd, mm)", "true phi [m]", "error [mm]");
   for (int k = 0; k < K; ++k) {
@@ -76,7 +76,7 @@ int main(int argc, char** argv) {
 
   bool ok = true;
   const double fit_error = (fit.links.phi - phi_true).colwise().norm().maxCoeff();
-  if (!fit.summary.converged() || fit_error > 0.005) {
+  if (!fit.converged() || fit_error > 0.005) {
     std::printf("FAIL: the fit did not recover phi to 5 mm (max error %.2f mm)\n", 1e3 * fit_error);
     ok = false;
   }
@@ -99,10 +99,10 @@ int main(int argc, char** argv) {
   const Eigen::Matrix3Xd goal = control::goalKeypointsAt(km, q_goal);
   control::PlacingOptions place_options;
   place_options.horizon = 10;
-  const control::ActionPlan plan = control::placeObject(km, q_home, goal, place_options);
+  const control::ActionResult plan = control::placeObject(km, q_home, goal, place_options);
   std::printf("\nplacing (T = %d, gradient descent from u = 0): %s after %d iterations, cost %.3g -> %.3g px^2\n",
-              place_options.horizon, optim::toString(plan.summary.status), plan.summary.iterations,
-              plan.summary.initial_cost, plan.summary.final_cost);
+              place_options.horizon, optim::toString(plan.status), plan.iterations,
+              plan.initial_cost, plan.final_cost);
   const Eigen::Matrix3Xd& z_final = plan.predicted.keypoints.back();
   for (int k = 0; k < K; ++k)
     std::printf("  %-10s goal (%7.2f, %7.2f) px  predicted (%7.2f, %7.2f) px  error %.4f px\n", links.name(k).c_str(),

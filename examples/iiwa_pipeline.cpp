@@ -165,7 +165,7 @@ Eigen::VectorXd pickGoal(const scene::Scene& sc, const Eigen::VectorXd& home, st
 /// and keeps the plan with the lowest predicted cost — judged by the model only, never by the
 /// scene's ground truth.
 struct PlacingRun {
-  control::ActionPlan plan;
+  control::ActionResult plan;
   int restarts = 0;
   std::vector<Eigen::VectorXd> executed;
   scene::GroundTruth achieved;
@@ -193,8 +193,8 @@ PlacingRun place(const scene::Scene& sc, const schema::VirtualLinks& links, cons
     ++run.restarts;
     Eigen::MatrixXd init(nq, opt.horizon);
     for (int i = 0; i < nq; ++i) init.row(i).setConstant(rng.uniform(-0.8, 0.8) / opt.horizon);
-    control::ActionPlan p = control::optimizeActions(km, ws, home, cost, opt.horizon, opt.optimization, &init);
-    if (p.summary.final_cost < run.plan.summary.final_cost) run.plan = std::move(p);
+    control::ActionResult p = control::optimizeActions(km, ws, home, cost, opt.horizon, opt.optimization, &init);
+    if (p.final_cost < run.plan.final_cost) run.plan = std::move(p);
   }
   Eigen::VectorXd lo, hi;
   limits(sc.robot, 0.0, lo, hi);
@@ -208,12 +208,12 @@ PlacingRun place(const scene::Scene& sc, const schema::VirtualLinks& links, cons
 }
 
 void printPlacing(const PlacingRun& run, const Eigen::Matrix3Xd& goal, const schema::VirtualLinks& links) {
-  const control::ActionPlan& p = run.plan;
+  const control::ActionResult& p = run.plan;
   std::printf("  planner: gradient descent, T = %d, from u = 0%s: %s after %d iterations, cost %.3g -> %.3g px^2 "
               "(%.2f s)\n",
               int(p.actions.cols()),
               run.restarts ? (" + " + std::to_string(run.restarts) + " restart(s) from random actions").c_str() : "",
-              optim::toString(p.summary.status), p.summary.iterations, p.summary.initial_cost, p.summary.final_cost,
+              optim::toString(p.status), p.iterations, p.initial_cost, p.final_cost,
               run.seconds);
   const Eigen::Matrix3Xd& zp = p.predicted.keypoints.back();
   std::printf("  %-12s %-20s %-20s %-20s %s\n", "point", "goal (u, v) px", "predicted", "achieved (scene)",
@@ -289,7 +289,7 @@ int main(int argc, char** argv) {
     fit.links.names = {"kp_bar_left", "kp_bar_right", "kp_stem"};
     std::printf("\n3. virtual-link regression on %s (%d residuals)\n", fo.parent_link.c_str(), fit.num_residuals);
     std::printf("  LM + Cauchy loss: %s after %d iterations (%.3f s), rms pixel error %.3f px, reduced chi-square %.3f\n",
-                optim::toString(fit.summary.status), fit.summary.iterations, t_lm, fit.rms_pixel_error,
+                optim::toString(fit.status), fit.iterations, t_lm, fit.rms_pixel_error,
                 fit.reduced_chi_square);
     printPhiTable(fit, phi_true);
     int caught = 0;
@@ -299,9 +299,9 @@ int main(int argc, char** argv) {
     for (size_t i = 0; i < fit.outlier_samples.size() && i < 24; ++i) std::printf(" %d", fit.outlier_samples[i]);
     std::printf("%s\n", fit.outlier_samples.size() > 24 ? " ..." : "");
     const double lm_error = maxPointError(fit.links.phi, phi_true);
-    if (!fit.summary.converged() || !(lm_error <= kMaxFitErrorM)) {
+    if (!fit.converged() || !(lm_error <= kMaxFitErrorM)) {
       std::printf("FAIL: LM regression error %.2f mm > %.0f mm (or not converged: %s)\n", 1e3 * lm_error,
-                  1e3 * kMaxFitErrorM, optim::toString(fit.summary.status));
+                  1e3 * kMaxFitErrorM, optim::toString(fit.status));
       ok = false;
     }
     schema::saveVirtualLinks(out + "/virtual_links.txt", fit.links);
@@ -321,7 +321,7 @@ int main(int argc, char** argv) {
     const schema::RegressionResult gd = schema::fitVirtualLinks(sc.robot, cam64, obs.data, go);
     const double t_gd = secondsSince(t0);
     std::printf("  gradient descent (Armijo, first step 1/lambda_max): %s after %d steps (%.3f s)\n",
-                optim::toString(gd.summary.status), gd.summary.iterations, t_gd);
+                optim::toString(gd.status), gd.iterations, t_gd);
     std::printf("    MSE to true phi [m^2] per step:");
     for (size_t i : {0, 1, 2, 3, 5, 10, 20, 30, 50, 100, 200, 500, 1000})
       if (i < gd.mse_to_truth.size()) std::printf(" %zu:%.2e", i, gd.mse_to_truth[i]);
@@ -353,7 +353,7 @@ int main(int argc, char** argv) {
       const schema::RegressionResult cg = schema::fitVirtualLinks(sc.robot, cam64, clean, co);
       std::printf("    noise-free keypoints (the paper's check): %s after %d steps, MSE < 1e-10 m^2 after %d steps, "
                   "< 1e-20 after %d, final %.1e\n",
-                  optim::toString(cg.summary.status), cg.summary.iterations, firstBelow(cg.mse_to_truth, 1e-10),
+                  optim::toString(cg.status), cg.iterations, firstBelow(cg.mse_to_truth, 1e-10),
                   firstBelow(cg.mse_to_truth, 1e-20), cg.mse_to_truth.back());
     }
 
@@ -413,7 +413,7 @@ int main(int argc, char** argv) {
                 ds_re.numSequences(), re_opt.frames_per_sequence, ds_re.samples.size(), t_re_collect,
                 obs_re.corrupted.size(), obs_re.missed);
     std::printf("  LM + Cauchy loss from the old phi: %s after %d iterations (%.3f s), rms pixel error %.3f px\n",
-                optim::toString(fit_re.summary.status), fit_re.summary.iterations, t_re_fit, fit_re.rms_pixel_error);
+                optim::toString(fit_re.status), fit_re.iterations, t_re_fit, fit_re.rms_pixel_error);
     printPhiTable(fit_re, phi_re_true);
     std::printf("  phi moved by");
     for (int k = 0; k < K; ++k) std::printf(" %.1f", 1e3 * (fit_re.links.phi.col(k) - fit.links.phi.col(k)).norm());
@@ -421,9 +421,9 @@ int main(int argc, char** argv) {
     for (int k = 0; k < K; ++k) std::printf(" %.1f", 1e3 * (phi_re_true.col(k) - phi_true.col(k)).norm());
     std::printf(" mm)\n");
     const double re_error = maxPointError(fit_re.links.phi, phi_re_true);
-    if (!fit_re.summary.converged() || !(re_error <= kMaxFitErrorM)) {
+    if (!fit_re.converged() || !(re_error <= kMaxFitErrorM)) {
       std::printf("FAIL: re-grasp fit error %.2f mm > %.0f mm (or not converged: %s)\n", 1e3 * re_error,
-                  1e3 * kMaxFitErrorM, optim::toString(fit_re.summary.status));
+                  1e3 * kMaxFitErrorM, optim::toString(fit_re.status));
       ok = false;
     }
     schema::saveVirtualLinks(out + "/virtual_links_regrasped.txt", fit_re.links);

@@ -175,12 +175,12 @@ TEST_CASE("placing: a reachable goal on the iiwa is reached to < 0.5 px within t
     std::mt19937 rng(seed);
     const Eigen::VectorXd theta_goal = randomNear(theta0, 0.3, rng);
     const Eigen::Matrix3Xd goal = goalKeypointsAt(km, theta_goal);
-    for (auto optimizer : {ActionOptimizer::GradientDescent, ActionOptimizer::Adam}) {
+    for (auto optimizer : {optim::FirstOrderMethod::GradientDescent, optim::FirstOrderMethod::Adam}) {
       PlacingOptions o;
-      o.optimization.optimizer = optimizer;
-      const ActionPlan plan = placeObject(km, theta0, goal, o);
-      INFO((optimizer == ActionOptimizer::Adam ? "Adam: " : "GD: ") << plan.summary.message << " after "
-                                                                    << plan.summary.iterations << ", error "
+      o.optimization.method = optimizer;
+      const ActionResult plan = placeObject(km, theta0, goal, o);
+      INFO((optimizer == optim::FirstOrderMethod::Adam ? "Adam: " : "GD: ") << plan.message << " after "
+                                                                    << plan.iterations << ", error "
                                                                     << plan.max_pixel_error << " px");
       CHECK(plan.max_pixel_error < 0.5);
       CHECK(plan.final_pixel_error.size() == 3);
@@ -203,15 +203,15 @@ TEST_CASE("placing with a goal beyond the joint limits never violates them", "[c
   PlacingOptions o;
   o.optimization.limit_margin = 0.01;
   o.optimization.gradient_descent.max_iterations = 300;
-  const ActionPlan plan = placeObject(km, theta0, goal, o);
+  const ActionResult plan = placeObject(km, theta0, goal, o);
   const Eigen::VectorXd lo = km.model().lowerLimits().array() + 0.01, hi = km.model().upperLimits().array() - 0.01;
   for (int t = 0; t <= plan.predicted.horizon(); ++t) {
     CHECK((plan.predicted.theta.col(t).array() >= lo.array() - 1e-12).all());
     CHECK((plan.predicted.theta.col(t).array() <= hi.array() + 1e-12).all());
   }
   CHECK(plan.max_pixel_error < goalKeypointsAt(km, theta0).cwiseAbs().maxCoeff());  // made progress
-  CHECK(std::isfinite(plan.summary.final_cost));
-  CHECK(plan.summary.final_cost < plan.summary.initial_cost);
+  CHECK(std::isfinite(plan.final_cost));
+  CHECK(plan.final_cost < plan.initial_cost);
 }
 
 TEST_CASE("MPC replans from the measured state and converges under execution noise", "[control]") {
@@ -234,7 +234,7 @@ TEST_CASE("MPC replans from the measured state and converges under execution noi
   };
   // Feedforward: the plan reaches the goal in prediction, execution misses it.
   PlacingOptions po;
-  const ActionPlan plan = placeObject(km, theta0, goal, po);
+  const ActionResult plan = placeObject(km, theta0, goal, po);
   REQUIRE(plan.max_pixel_error < 0.5);
   const auto executed = executeFeedforward(theta0, plan.actions, noisyStep);
   REQUIRE(executed.size() == 11u);
@@ -247,7 +247,7 @@ TEST_CASE("MPC replans from the measured state and converges under execution noi
   mo.max_steps = 30;
   const MpcResult mpc = runMpc(km, theta0, cost, noisyStep, mo);
   INFO("feedforward error " << ff_error << " px; MPC: " << mpc.message);
-  CHECK(mpc.converged);
+  CHECK(mpc.converged());
   CHECK(mpc.max_pixel_error < 0.5);
   CHECK(ff_error > 1.0);
   CHECK(mpc.states.size() == static_cast<size_t>(mpc.steps + 1));
@@ -295,6 +295,6 @@ TEST_CASE("bad control input gives clear errors", "[control]") {
   const double c = rolloutCost(km_close, ws2, theta0, U, c2, &g);
   CHECK(std::isnan(c));
   CHECK(g.hasNaN());
-  const ActionPlan plan = optimizeActions(km_close, ws2, theta0, c2, 3);
-  CHECK(plan.summary.status == optim::Status::NonFiniteCost);
+  const ActionResult plan = optimizeActions(km_close, ws2, theta0, c2, 3);
+  CHECK(plan.status == optim::Status::NonFiniteCost);
 }

@@ -48,7 +48,7 @@ TEST_CASE("gradient descent with line search solves Rosenbrock", "[optim]") {
   o.line_search = true;
   o.max_iterations = 50000;
   o.gradient_tolerance = 1e-7;
-  const Summary s = gradientDescent(rosenbrock, x, o);
+  const SolverResult s = gradientDescent(rosenbrock, x, o);
   INFO(s.message << " after " << s.iterations);
   CHECK(s.status == Status::GradientTooSmall);
   CHECK(s.converged());
@@ -63,7 +63,7 @@ TEST_CASE("fixed-step gradient descent reports MaxIterations, not an exception",
   GradientDescentOptions o;
   o.step_size = 1e-4;
   o.max_iterations = 100;
-  const Summary s = gradientDescent(rosenbrock, x, o);
+  const SolverResult s = gradientDescent(rosenbrock, x, o);
   CHECK(s.status == Status::MaxIterations);
   CHECK_FALSE(s.converged());
   CHECK(s.iterations == 100);
@@ -79,7 +79,7 @@ TEST_CASE("Adam solves Rosenbrock", "[optim]") {
   o.max_iterations = 20000;
   o.gradient_tolerance = 1e-8;
   o.keep_best = true;
-  const Summary s = adam(rosenbrock, x, o);
+  const SolverResult s = adam(rosenbrock, x, o);
   INFO(s.message << " after " << s.iterations);
   CHECK(s.final_cost < 1e-8);
   CHECK((x - Eigen::Vector2d(1, 1)).norm() < 1e-3);
@@ -92,13 +92,13 @@ TEST_CASE("Levenberg-Marquardt and Gauss-Newton solve Rosenbrock as least square
     LeastSquaresOptions o;
     o.method = method;
     const LeastSquaresResult res = solveLeastSquares(rosenbrockResiduals, x, o);
-    INFO(res.summary.message);
-    CHECK(res.summary.converged());
-    CHECK(res.summary.initial_cost == Approx(12.1));
-    CHECK(res.summary.final_cost < 1e-20);
+    INFO(res.message);
+    CHECK(res.converged());
+    CHECK(res.initial_cost == Approx(12.1));
+    CHECK(res.final_cost < 1e-20);
     CHECK((x - Eigen::Vector2d(1, 1)).norm() < 1e-10);
-    INFO("method " << int(method) << " iterations " << res.summary.iterations);
-    CHECK(res.summary.iterations < 50);
+    INFO("method " << int(method) << " iterations " << res.iterations);
+    CHECK(res.iterations < 50);
   }
 }
 
@@ -123,10 +123,10 @@ TEST_CASE("least squares on a linear problem matches QR in one step", "[optim]")
     o.method = method;
     o.initial_lambda = 1e-12;
     const LeastSquaresResult res = solveLeastSquares(f, x, o);
-    INFO(res.summary.message);
-    CHECK(res.summary.converged());
+    INFO(res.message);
+    CHECK(res.converged());
     CHECK((x - x_qr).norm() < 1e-10);
-    CHECK(res.summary.iterations <= 2);
+    CHECK(res.iterations <= 2);
     CHECK((res.JtJ - A.transpose() * A).norm() < 1e-10);
   }
 }
@@ -145,13 +145,13 @@ TEST_CASE("Gauss-Newton on a rank-deficient problem reports LinearSolverFailed",
   LeastSquaresOptions o;
   o.method = LeastSquaresMethod::GaussNewton;
   const LeastSquaresResult res = solveLeastSquares(f, x, o);
-  CHECK(res.summary.status == Status::LinearSolverFailed);
-  CHECK(res.summary.message.find("rank") != std::string::npos);
+  CHECK(res.status == Status::LinearSolverFailed);
+  CHECK(res.message.find("rank") != std::string::npos);
   // LM's damping regularises it: the cost still reaches the minimum along x0 + x1.
   Eigen::VectorXd y = Eigen::VectorXd::Zero(2);
   const LeastSquaresResult lm = solveLeastSquares(f, y, LeastSquaresOptions{});
   CHECK(std::abs(y[0] + y[1] - (1 + 6) / 6.0) < 1e-6);
-  CHECK(lm.summary.final_cost < lm.summary.initial_cost);
+  CHECK(lm.final_cost < lm.initial_cost);
 }
 
 TEST_CASE("a cost that turns NaN stops every solver with a status that says so", "[optim]") {
@@ -168,7 +168,7 @@ TEST_CASE("a cost that turns NaN stops every solver with a status that says so",
     Eigen::VectorXd x = Eigen::VectorXd::Constant(1, 0.0);
     GradientDescentOptions o;
     o.step_size = 1.0;
-    const Summary s = gradientDescent(f, x, o);
+    const SolverResult s = gradientDescent(f, x, o);
     CHECK(s.status == Status::NonFiniteCost);
     CHECK(s.message.find("not finite") != std::string::npos);
     CHECK(std::isfinite(x[0]));
@@ -182,7 +182,7 @@ TEST_CASE("a cost that turns NaN stops every solver with a status that says so",
     o.step_size = 1.0;
     o.line_search = true;
     o.max_iterations = 200;
-    const Summary s = gradientDescent(f, x, o);
+    const SolverResult s = gradientDescent(f, x, o);
     CHECK(std::isfinite(s.final_cost));
     CHECK(x[0] <= 2.0);
   }
@@ -190,7 +190,7 @@ TEST_CASE("a cost that turns NaN stops every solver with a status that says so",
     Eigen::VectorXd x = Eigen::VectorXd::Constant(1, 1.9);
     AdamOptions o;
     o.learning_rate = 0.5;
-    const Summary s = adam(f, x, o);
+    const SolverResult s = adam(f, x, o);
     CHECK(s.status == Status::NonFiniteCost);
     CHECK(std::isfinite(x[0]));
   }
@@ -215,14 +215,14 @@ TEST_CASE("a cost that turns NaN stops every solver with a status that says so",
     };
     Eigen::VectorXd x = Eigen::VectorXd::Constant(1, 3.0);
     const LeastSquaresResult res = solveLeastSquares(r_nan, x);
-    CHECK(res.summary.status == Status::NonFiniteCost);
+    CHECK(res.status == Status::NonFiniteCost);
     auto j_nan = [](const Eigen::VectorXd& p, Eigen::VectorXd& r, Eigen::MatrixXd* J) {
       r = p;
       if (J) *J = Eigen::MatrixXd::Constant(1, 1, std::numeric_limits<double>::infinity());
       return true;
     };
     Eigen::VectorXd y = Eigen::VectorXd::Constant(1, 1.0);
-    CHECK(solveLeastSquares(j_nan, y).summary.status == Status::NonFiniteGradient);
+    CHECK(solveLeastSquares(j_nan, y).status == Status::NonFiniteGradient);
   }
 }
 
@@ -247,7 +247,7 @@ TEST_CASE("box-constrained quadratic: projected GD and Adam find the clamped min
       inside = inside && (info.x->array() >= 0).all() && (info.x->array() <= 1).all();
       return true;
     };
-    const Summary s = gradientDescent(f, x, o);
+    const SolverResult s = gradientDescent(f, x, o);
     CHECK(s.status == Status::GradientTooSmall);
     CHECK(inside);
     CHECK((x - expected).norm() < 1e-9);
@@ -261,7 +261,7 @@ TEST_CASE("box-constrained quadratic: projected GD and Adam find the clamped min
     o.max_iterations = 5000;
     o.gradient_tolerance = 1e-8;
     o.bounds = box;
-    const Summary s = adam(f, x, o);
+    const SolverResult s = adam(f, x, o);
     INFO(s.message);
     CHECK((x - expected).norm() < 1e-6);
   }

@@ -150,14 +150,14 @@ TEST_CASE("LM and GN recover a known phi from 15 noise-free samples to 1e-12 in 
     o.method = method;
     o.true_phi = phi;
     const RegressionResult res = fitVirtualLinks(m, cam, ds, o);
-    INFO(res.summary.message << ", " << res.summary.iterations << " iterations");
-    CHECK(res.summary.converged());
+    INFO(res.message << ", " << res.iterations << " iterations");
+    CHECK(res.converged());
     CHECK((res.links.phi - phi).squaredNorm() < 1e-12);
-    CHECK(res.summary.iterations <= 8);
+    CHECK(res.iterations <= 8);
     CHECK(res.links.parent_link == "iiwa_link_ee");
     CHECK(res.outlier_samples.empty());
     CHECK(res.rms_pixel_error < 1e-6);
-    CHECK(res.mse_to_truth.size() == static_cast<size_t>(res.summary.iterations + 1));
+    CHECK(res.mse_to_truth.size() == static_cast<size_t>(res.iterations + 1));
     CHECK(res.mse_to_truth.back() < res.mse_to_truth.front());
   }
 }
@@ -175,10 +175,10 @@ TEST_CASE("gradient descent as in the paper converges, MSE to the true phi per s
   o.true_phi = phi;
   o.gradient_descent.gradient_tolerance = 1e-6;
   const RegressionResult gd = fitVirtualLinks(m, cam, ds, o);
-  INFO("GD: " << gd.summary.message << ", " << gd.summary.iterations << " steps, final MSE "
+  INFO("GD: " << gd.message << ", " << gd.iterations << " steps, final MSE "
               << gd.mse_to_truth.back());
-  CHECK(gd.summary.converged());
-  CHECK(gd.summary.iterations < 400);
+  CHECK(gd.converged());
+  CHECK(gd.iterations < 400);
   CHECK(gd.mse_to_truth.back() < 1e-10);
   // The paper reports ~50 steps; the MSE falls monotonically by orders of magnitude.
   REQUIRE(gd.mse_to_truth.size() > 20);
@@ -186,7 +186,7 @@ TEST_CASE("gradient descent as in the paper converges, MSE to the true phi per s
   for (size_t i = 1; i < gd.mse_to_truth.size(); ++i) CHECK(gd.mse_to_truth[i] <= gd.mse_to_truth[i - 1] * (1 + 1e-9));
   o.method = RegressionMethod::Adam;
   const RegressionResult ad = fitVirtualLinks(m, cam, ds, o);
-  INFO("Adam: " << ad.summary.message << ", " << ad.summary.iterations << " steps");
+  INFO("Adam: " << ad.message << ", " << ad.iterations << " steps");
   CHECK((ad.links.phi - phi).norm() < 1e-4);
 }
 
@@ -203,8 +203,8 @@ TEST_CASE("with 1 px noise the error is consistent with the reported covariance 
     RegressionOptions o;
     o.sigma = Eigen::Vector3d(1.0, 1.0, 0.005);
     const RegressionResult res = fitVirtualLinks(m, cam, ds, o);
-    INFO("seed " << seed << ": " << res.summary.message);
-    REQUIRE(res.summary.converged());
+    INFO("seed " << seed << ": " << res.message);
+    REQUIRE(res.converged());
     const Eigen::VectorXd e = Eigen::Map<const Eigen::VectorXd>(Eigen::Matrix3Xd(res.links.phi - phi).data(), 9);
     sum_nees += e.dot(res.covariance.ldlt().solve(e));
     sum_rcs += res.reduced_chi_square;
@@ -294,20 +294,20 @@ TEST_CASE("the block-diagonal LM/GN agrees with the dense generic solver (losses
     };
     const RegressionResult dense = fitVirtualLinks(m, cam, ds, o);
     INFO("method " << static_cast<int>(c.method) << ", loss " << optim::toString(c.loss.kind) << ", depth "
-                   << c.use_depth << "; block: " << blk.summary.message << " after " << blk.summary.iterations
-                   << ", dense: " << dense.summary.message << " after " << dense.summary.iterations);
-    CHECK(blk.summary.status == dense.summary.status);
+                   << c.use_depth << "; block: " << blk.message << " after " << blk.iterations
+                   << ", dense: " << dense.message << " after " << dense.iterations);
+    CHECK(blk.status == dense.status);
     // The same iterates: the cost per accepted step agrees until the rounding-level tail
     // (the robust fits stop on |d cost| <= 1e-14 cost, where rounding decides the step count).
     const size_t common = std::min(costs_blk.size(), costs_dense.size());
     REQUIRE(common >= 3);
     for (size_t i = 0; i < common; ++i) CHECK(costs_blk[i] == Approx(costs_dense[i]).epsilon(1e-10));
     if (c.loss.kind == optim::RobustLoss::Kind::Trivial) {
-      CHECK(blk.summary.iterations == dense.summary.iterations);
-      CHECK(blk.summary.cost_evaluations <= dense.summary.cost_evaluations);
+      CHECK(blk.iterations == dense.iterations);
+      CHECK(blk.cost_evaluations <= dense.cost_evaluations);
     }
-    CHECK(blk.summary.final_cost == Approx(dense.summary.final_cost).epsilon(1e-9));
-    CHECK(blk.summary.initial_cost == Approx(dense.summary.initial_cost).epsilon(1e-12));
+    CHECK(blk.final_cost == Approx(dense.final_cost).epsilon(1e-9));
+    CHECK(blk.initial_cost == Approx(dense.initial_cost).epsilon(1e-12));
     CHECK((blk.links.phi - dense.links.phi).cwiseAbs().maxCoeff() < 1e-9);
     CHECK((blk.covariance - dense.covariance).cwiseAbs().maxCoeff() <= 1e-6 * dense.covariance.cwiseAbs().maxCoeff());
     CHECK(blk.reduced_chi_square == Approx(dense.reduced_chi_square).epsilon(1e-8));

@@ -17,21 +17,20 @@
 
 #include "kinegrad/control/keypoint_model.hpp"
 #include "kinegrad/control/rollout.hpp"
-#include "kinegrad/optim/adam.hpp"
-#include "kinegrad/optim/gradient_descent.hpp"
+#include "kinegrad/optim/first_order_method.hpp"
 
 namespace kinegrad {
 namespace control {
 
-enum class ActionOptimizer { GradientDescent, Adam };
-
-struct ActionOptimizationOptions {
-  ActionOptimizer optimizer = ActionOptimizer::GradientDescent;
-  /// Gradient descent from u = 0 as in the paper; the backtracking line search
-  /// (with Barzilai-Borwein first trials) makes it independent of the pixel
-  /// scale of the cost and copes with its poor conditioning.
-  optim::GradientDescentOptions gradient_descent = defaultGradientDescent();
-  optim::AdamOptions adam = defaultAdam();
+/// method (GradientDescent), gradient_descent, adam: the solver (optim::minimizeFirstOrder).
+/// Gradient descent from u = 0 as in the paper; the backtracking line search
+/// (with Barzilai-Borwein first trials) makes it independent of the pixel
+/// scale of the cost and copes with its poor conditioning.
+struct ActionOptimizationOptions : optim::FirstOrderMethodOptions {
+  ActionOptimizationOptions() {
+    gradient_descent = defaultGradientDescent();
+    adam = defaultAdam();
+  }
   RolloutGradient gradient = RolloutGradient::StructuredDual;
   bool respect_limits = true;   ///< project every iterate into the joint limits
   double limit_margin = 0;      ///< stay this far inside the limits (rad or m)
@@ -58,12 +57,12 @@ struct ActionOptimizationOptions {
   }
 };
 
-struct ActionPlan {
+/// The solver's status, message and costs, and the plan they describe.
+struct ActionResult : optim::SolverResult {
   Eigen::MatrixXd actions;            ///< nq × T
   Rollout predicted;                  ///< θ_0 … θ_T and z_0 … z_T under the actions
   Eigen::VectorXd final_pixel_error;  ///< per keypoint |(u, v)_T − goal| in pixels
   double max_pixel_error = 0;
-  optim::Summary summary;
 };
 
 /// Clamps the trajectory θ_t = θ_0 + Σ u into [lower, upper] in order and rewrites the actions.
@@ -95,8 +94,8 @@ inline void limitsWithMargin(const KeypointModel& km, double margin, Eigen::Vect
 }  // namespace detail
 
 /// Optimises the actions (nq × horizon) from θ_0 for `cost`, starting from
-/// `initial_actions` (or u = 0). Non-convergence is reported in plan.summary.
-inline ActionPlan optimizeActions(const KeypointModel& km, KeypointModel::Workspace& ws, const Eigen::VectorXd& theta0,
+/// `initial_actions` (or u = 0). Non-convergence is reported in the result's status.
+inline ActionResult optimizeActions(const KeypointModel& km, KeypointModel::Workspace& ws, const Eigen::VectorXd& theta0,
                                   const HorizonCost& cost, int horizon, const ActionOptimizationOptions& options = {},
                                   const Eigen::MatrixXd* initial_actions = nullptr) {
   const char* fn = "optimizeActions";
@@ -127,25 +126,17 @@ inline ActionPlan optimizeActions(const KeypointModel& km, KeypointModel::Worksp
     if (g) *g = Eigen::Map<const Eigen::VectorXd>(G.data(), G.size());
     return c;
   };
-  optim::FeasibleSet feasible;
+  optim::FirstOrderMethodOptions solver = options;
   if (options.respect_limits) {
-    feasible.projection = [&](Eigen::VectorXd& v) {
+    solver.selected().bounds.projection = [&](Eigen::VectorXd& v) {
       Eigen::Map<Eigen::MatrixXd> M(v.data(), nq, horizon);
       Eigen::MatrixXd tmp = M;
       projectActionsToLimits(lo, hi, theta0, tmp);
       M = tmp;
     };
   }
-  ActionPlan plan;
-  if (options.optimizer == ActionOptimizer::GradientDescent) {
-    optim::GradientDescentOptions o = options.gradient_descent;
-    if (options.respect_limits) o.bounds.projection = feasible.projection;
-    plan.summary = optim::gradientDescent(f, x, o);
-  } else {
-    optim::AdamOptions o = options.adam;
-    if (options.respect_limits) o.bounds.projection = feasible.projection;
-    plan.summary = optim::adam(f, x, o);
-  }
+  ActionResult plan;
+  static_cast<optim::SolverResult&>(plan) = optim::minimizeFirstOrder(f, x, solver);
   plan.actions = Eigen::Map<const Eigen::MatrixXd>(x.data(), nq, horizon);
   plan.predicted = rollout(km, ws, theta0, plan.actions);
   plan.final_pixel_error = detail::pixelErrors(plan.predicted.keypoints.back(), cost.goal);
@@ -175,7 +166,7 @@ struct PlacingOptions {
 /// The placing task: move the held object so that its keypoints reach `goal`
 /// (3×K; from a goal image's detected keypoints, or goalKeypointsAt). Returns the
 /// optimised actions, the predicted trajectory and the final predicted pixel error.
-inline ActionPlan placeObject(const KeypointModel& km, const Eigen::VectorXd& theta0, const Eigen::Matrix3Xd& goal,
+inline ActionResult placeObject(const KeypointModel& km, const Eigen::VectorXd& theta0, const Eigen::Matrix3Xd& goal,
                               const PlacingOptions& options = {}) {
   HorizonCost cost;
   cost.goal = goal;
@@ -207,14 +198,17 @@ struct MpcOptions {
   ActionOptimizationOptions optimization;
 };
 
+/// status: CostBelowThreshold when every keypoint came within tolerance_px, else MaxIterations.
 struct MpcResult {
+  optim::Status status = optim::Status::MaxIterations;
+  std::string message;
   std::vector<Eigen::VectorXd> states;   ///< measured θ_0 … θ_n
   std::vector<Eigen::VectorXd> actions;  ///< applied u_0 … u_{n−1}
   Eigen::VectorXd final_pixel_error;     ///< per keypoint, predicted at the last measured state
   double max_pixel_error = 0;
-  bool converged = false;
   int steps = 0;
-  std::string message;
+
+  bool converged() const { return optim::isConverged(status); }
 };
 
 /// Receding-horizon control: plan from the measured state, apply the first
@@ -247,7 +241,7 @@ inline MpcResult runMpc(const KeypointModel& km, const Eigen::VectorXd& theta0, 
       const int keep = std::min<int>(T, static_cast<int>(warm.cols()) - 1);
       if (keep > 0) init.leftCols(keep) = warm.middleCols(1, keep);
     }
-    const ActionPlan plan =
+    const ActionResult plan =
         optimizeActions(km, ws, theta, cost, T, options.optimization, init.cols() ? &init : nullptr);
     warm = plan.actions;
     const Eigen::VectorXd u = plan.actions.col(0);
@@ -259,8 +253,9 @@ inline MpcResult runMpc(const KeypointModel& km, const Eigen::VectorXd& theta0, 
     ++res.steps;
     measure(res.states.back());
   }
-  res.converged = res.max_pixel_error <= options.tolerance_px;
-  res.message = res.converged ? "converged after " + std::to_string(res.steps) + " steps"
+  res.status = res.max_pixel_error <= options.tolerance_px ? optim::Status::CostBelowThreshold
+                                                          : optim::Status::MaxIterations;
+  res.message = res.converged() ? "converged after " + std::to_string(res.steps) + " steps"
                               : "not converged after " + std::to_string(res.steps) + " steps (max error " +
                                     std::to_string(res.max_pixel_error) + " px)";
   return res;

@@ -14,6 +14,7 @@
 #include <vector>
 
 #include "kinegrad/errors.hpp"
+#include "kinegrad/random.hpp"
 
 namespace kinegrad {
 namespace nn {
@@ -45,20 +46,6 @@ struct Parameter {
 
 template <class T>
 using ParameterList = std::vector<Parameter<T>*>;
-
-/// Seeded random numbers with a portable uniform mapping (std::uniform_*
-/// distributions differ between standard libraries; this does not).
-class Rng {
- public:
-  explicit Rng(std::uint64_t seed) : engine_(seed) {}
-  /// Uniform in [0, 1).
-  double uniform() { return double(engine_() >> 11) * (1.0 / 9007199254740992.0); }
-  double uniform(double lo, double hi) { return lo + (hi - lo) * uniform(); }
-  std::uint64_t next() { return engine_(); }
-
- private:
-  std::mt19937_64 engine_;
-};
 
 /// He (Kaiming) uniform: U(-a, a), a = sqrt(6 / fanIn), for (leaky) ReLU layers.
 template <class T>

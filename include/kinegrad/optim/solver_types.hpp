@@ -1,13 +1,15 @@
 #pragma once
-// What every kinegrad optimiser returns: a Status saying why it stopped and a
-// Summary with the cost before and after. Non-convergence is a result, not an
+// What every kinegrad optimiser returns: a SolverResult with a Status saying why
+// it stopped and the cost before and after. Non-convergence is a result, not an
 // exception (modelled on Ceres tiny_solver's Summary/Status); exceptions are
-// reserved for wrong input (sizes, bounds).
+// reserved for wrong input (sizes, bounds). Every solver closes through
+// detail::closeResult, so status, message and final figures are filled in one place.
 
 #include <Eigen/Core>
 #include <functional>
 #include <limits>
 #include <string>
+#include <utility>
 
 #include "kinegrad/errors.hpp"
 
@@ -49,7 +51,7 @@ inline bool isConverged(Status s) {
          s == Status::CostBelowThreshold;
 }
 
-struct Summary {
+struct SolverResult {
   Status status = Status::MaxIterations;
   int iterations = 0;  ///< accepted steps
   double initial_cost = std::numeric_limits<double>::quiet_NaN();
@@ -72,6 +74,22 @@ struct IterationInfo {
 using IterationCallback = std::function<bool(const IterationInfo&)>;
 
 namespace detail {
+
+/// The one closing routine of every solver: status, message and the final figures.
+inline void closeResult(SolverResult& s, Status status, std::string message, double final_cost,
+                        double final_gradient_max_norm) {
+  s.status = status;
+  s.message = std::move(message);
+  s.final_cost = final_cost;
+  s.final_gradient_max_norm = final_gradient_max_norm;
+}
+
+/// After an evaluation failed at an accepted iterate: x was reset to the last finite
+/// iterate (whose cost is `last_cost`); status and message were set by the evaluation.
+inline void closeAtLastFiniteIterate(SolverResult& s, double last_cost, const std::string& where = "") {
+  s.final_cost = last_cost;
+  s.message += where + "; x is the last finite iterate";
+}
 
 inline bool allFinite(const Eigen::Ref<const Eigen::MatrixXd>& m) { return m.allFinite(); }
 

@@ -38,10 +38,11 @@
 #include "kinegrad/kinematics/data.hpp"
 #include "kinegrad/kinematics/forward_kinematics.hpp"
 #include "kinegrad/kinematics/model.hpp"
-#include "kinegrad/optim/adam.hpp"
-#include "kinegrad/optim/gradient_descent.hpp"
+#include "kinegrad/optim/first_order_method.hpp"
 #include "kinegrad/optim/least_squares.hpp"
+#include "kinegrad/optim/trust_region.hpp"
 #include "kinegrad/schema/keypoint_dataset.hpp"
+#include "kinegrad/schema/regression_problem.hpp"
 #include "kinegrad/schema/virtual_links.hpp"
 
 namespace kinegrad {
@@ -104,9 +105,9 @@ struct ObservationResidual {
   bool outlier = false;                                ///< normalised > outlier_threshold
 };
 
-struct RegressionResult {
+/// The solver's status, message and costs (½ Σ |W r|²), and the fit they describe.
+struct RegressionResult : optim::SolverResult {
   VirtualLinks links;                 ///< φ with its covariance: ready for extendModel / saveVirtualLinks
-  optim::Summary summary;             ///< the solver's status and costs (½ Σ |W r|²)
   Eigen::MatrixXd covariance;         ///< 3K×3K, Σ = (JᵀWᵀWJ)⁻¹ taking σ as the noise (= links.covariance)
   Eigen::MatrixXd scaled_covariance;  ///< Σ · reduced_chi_square (σ taken as relative weights only)
   double reduced_chi_square = std::numeric_limits<double>::quiet_NaN();  ///< 2·cost / (m − 3K)
@@ -116,220 +117,6 @@ struct RegressionResult {
   std::vector<int> outlier_samples;   ///< samples with at least one flagged observation
   std::vector<double> mse_to_truth;   ///< per accepted step (incl. the start), mean over 3K coords of (φ − φ̄)²
 };
-
-namespace detail {
-
-/// Precomputed problem: per sample the parent pose (double) and the observations.
-struct RegressionProblem {
-  const PinholeCamera* camera = nullptr;
-  std::vector<RigidTransform<double>> world_T_parent;
-  struct Obs {
-    int sample, keypoint;
-    Eigen::Vector3d z;
-  };
-  std::vector<Obs> obs;
-  int K = 0, rows_per_obs = 3;
-  Eigen::Vector3d w = Eigen::Vector3d::Ones();
-
-  int numResiduals() const { return static_cast<int>(obs.size()) * rows_per_obs; }
-
-  /// r (m) and J (m × 3K) at x = vec(φ). False when a point is not in front of the camera.
-  bool evaluate(const Eigen::VectorXd& x, Eigen::VectorXd& r, Eigen::MatrixXd* J) const {
-    const int m = numResiduals();
-    r.resize(m);
-    if (J) J->setZero(m, 3 * K);
-    Eigen::Matrix3d J_uvd_p;
-    bool ok = true;
-    for (size_t i = 0; i < obs.size(); ++i) {
-      const Obs& o = obs[i];
-      const RigidTransform<double>& T = world_T_parent[static_cast<size_t>(o.sample)];
-      const Eigen::Vector3d p = T.R * x.segment<3>(3 * o.keypoint) + T.t;
-      const Projection<double> pr = camera->project<double>(p, J ? &J_uvd_p : nullptr);
-      ok = ok && pr.in_front;
-      const int row = static_cast<int>(i) * rows_per_obs;
-      const Eigen::Vector3d e = (pr.uvd - o.z).cwiseProduct(w);
-      r.segment(row, rows_per_obs) = e.head(rows_per_obs);
-      if (J)
-        J->block(row, 3 * o.keypoint, rows_per_obs, 3).noalias() =
-            (w.asDiagonal() * J_uvd_p * T.R).topRows(rows_per_obs);
-    }
-    return ok;
-  }
-
-  /// The normal equations in block form: φ_k moves only keypoint k's observations, so
-  /// JᵀJ is block diagonal with K 3×3 blocks and no m×3K Jacobian is ever formed.
-  struct Normal {
-    std::vector<Eigen::Matrix3d> A;  ///< per point: Σ ρ'_i J_iᵀ J_i (IRLS-weighted, as in solveLeastSquares)
-    std::vector<Eigen::Vector3d> g;  ///< per point: Σ ρ'_i J_iᵀ r_i
-    Eigen::VectorXd r;               ///< m residuals W(h − z), not loss-weighted
-    double cost = 0;                 ///< ½ Σ ρ(|r_i|²)
-  };
-
-  /// Fills ne at x (A, g only when `jacobian`). False when a point is not in front of the camera.
-  bool evaluateBlocks(const Eigen::VectorXd& x, const optim::RobustLoss& loss, Normal& ne, bool jacobian) const {
-    const int rows = rows_per_obs;
-    ne.r.resize(numResiduals());
-    if (jacobian) {
-      ne.A.assign(static_cast<size_t>(K), Eigen::Matrix3d::Zero());
-      ne.g.assign(static_cast<size_t>(K), Eigen::Vector3d::Zero());
-    }
-    ne.cost = 0;
-    const bool trivial = loss.kind == optim::RobustLoss::Kind::Trivial;
-    Eigen::Matrix3d J_uvd_p, J_r_phi;
-    for (size_t i = 0; i < obs.size(); ++i) {
-      const Obs& o = obs[i];
-      const RigidTransform<double>& T = world_T_parent[static_cast<size_t>(o.sample)];
-      const Eigen::Vector3d p = T.R * x.segment<3>(3 * o.keypoint) + T.t;
-      const Projection<double> pr = camera->project<double>(p, jacobian ? &J_uvd_p : nullptr);
-      if (!pr.in_front) return false;
-      Eigen::Vector3d e = (pr.uvd - o.z).cwiseProduct(w);
-      if (rows == 2) e[2] = 0;
-      ne.r.segment(static_cast<Eigen::Index>(i) * rows, rows) = e.head(rows);
-      const double sq = e.squaredNorm();
-      ne.cost += 0.5 * (trivial ? sq : loss.rho(sq));
-      if (!jacobian) continue;
-      J_r_phi.noalias() = w.asDiagonal() * J_uvd_p * T.R;
-      if (rows == 2) J_r_phi.row(2).setZero();
-      const double wt = trivial ? 1.0 : loss.weight(sq);
-      ne.A[static_cast<size_t>(o.keypoint)].noalias() += wt * (J_r_phi.transpose() * J_r_phi);
-      ne.g[static_cast<size_t>(o.keypoint)].noalias() += wt * (J_r_phi.transpose() * e);
-    }
-    return true;
-  }
-};
-
-/// optim::solveLeastSquares on the block-diagonal normal equations: the same
-/// iterates, λ rule, stopping rules and statuses (test_schema checks they agree;
-/// the evaluation counts differ since a trial step is evaluated with its blocks),
-/// with K 3×3 LDLT solves per step instead of a dense 3K×3K one. `ne` holds the
-/// evaluation at x on entry when `ne_at_x` (saves one evaluation), and on exit when
-/// the function returns true.
-inline bool solveBlockLeastSquares(const RegressionProblem& prob, Eigen::VectorXd& x,
-                                   const optim::LeastSquaresOptions& options, RegressionProblem::Normal& ne,
-                                   bool ne_at_x, optim::Summary& s) {
-  using optim::Status;
-  const bool lm = options.method == optim::LeastSquaresMethod::LevenbergMarquardt;
-  const size_t K = static_cast<size_t>(prob.K);
-  RegressionProblem::Normal trial;
-  std::vector<Eigen::LDLT<Eigen::Matrix3d>> ldlt(K);
-  Eigen::VectorXd dx(x.size()), x_new(x.size()), x_old(x.size());
-  double gmax = 0;
-  // reuse: ne already holds the evaluation at `at` (counted when it was made unless `count`).
-  auto evaluate = [&](const Eigen::VectorXd& at, double& cost, bool reuse, bool count) -> bool {
-    const bool ok = reuse || prob.evaluateBlocks(at, options.loss, ne, true);
-    if (count) {
-      ++s.cost_evaluations;
-      ++s.gradient_evaluations;
-    }
-    if (!ok || !ne.r.allFinite()) {
-      s.status = Status::NonFiniteCost;
-      s.message = ok ? "a residual is not finite" : "the residual function could not evaluate";
-      return false;
-    }
-    gmax = 0;
-    for (size_t k = 0; k < K; ++k) {
-      if (!ne.A[k].allFinite() || !ne.g[k].allFinite()) {
-        s.status = Status::NonFiniteGradient;
-        s.message = "the Jacobian is not finite";
-        return false;
-      }
-      gmax = std::max(gmax, ne.g[k].lpNorm<Eigen::Infinity>());
-    }
-    cost = ne.cost;
-    return true;
-  };
-  auto finish = [&](Status st, const std::string& msg, double cost) {
-    s.status = st;
-    s.message = msg;
-    s.final_cost = cost;
-    s.final_gradient_max_norm = gmax;
-    return true;
-  };
-  double cost = 0;
-  if (!evaluate(x, cost, ne_at_x, true)) return false;
-  s.initial_cost = cost;
-  if (options.callback && !options.callback(optim::IterationInfo{0, cost, &x}))
-    return finish(Status::StoppedByCallback, "the callback asked to stop", cost);
-  double lambda = options.initial_lambda, nu = 2;
-  for (int it = 0;; ++it) {
-    if (gmax <= options.gradient_tolerance)
-      return finish(Status::GradientTooSmall, "max |J^T r| <= gradient_tolerance", cost);
-    if (cost <= options.cost_threshold) return finish(Status::CostBelowThreshold, "cost <= cost_threshold", cost);
-    if (it >= options.max_iterations)
-      return finish(Status::MaxIterations, "reached max_iterations = " + std::to_string(options.max_iterations), cost);
-    double dmin = std::numeric_limits<double>::infinity(), dmax = 0;
-    for (size_t k = 0; k < K; ++k) {
-      Eigen::Matrix3d M = ne.A[k];
-      if (lm) M.diagonal() += lambda * ne.A[k].diagonal().cwiseMax(1e-6).cwiseMin(1e32);
-      ldlt[k].compute(M);
-      if (ldlt[k].info() != Eigen::Success)
-        return finish(Status::LinearSolverFailed, "LDLT of the normal equations failed", cost);
-      const Eigen::Vector3d d = ldlt[k].vectorD().cwiseAbs();
-      dmin = std::min(dmin, d.minCoeff());
-      dmax = std::max(dmax, d.maxCoeff());
-      dx.segment<3>(3 * static_cast<Eigen::Index>(k)) = ldlt[k].solve(-ne.g[k]);
-    }
-    if (!lm && !(dmin > 1e-12 * std::max(dmax, 1e-300)))
-      return finish(Status::LinearSolverFailed,
-                    "the Gauss-Newton normal equations are singular (rank-deficient Jacobian)", cost);
-    if (!dx.allFinite()) return finish(Status::LinearSolverFailed, "the normal equations gave a non-finite step", cost);
-    if (dx.norm() <= options.parameter_tolerance * (x.norm() + options.parameter_tolerance))
-      return finish(Status::StepTooSmall, "|dx| <= parameter_tolerance", cost);
-    // Trial steps also form the blocks (cheap, and most steps are accepted), so an
-    // accepted step needs no second evaluation.
-    double step = 1, new_cost = 0;
-    bool accepted = false;
-    for (int halving = 0; halving < (lm ? 1 : 20) && !accepted; ++halving, step *= 0.5) {
-      x_new = x + step * dx;
-      const bool ok = prob.evaluateBlocks(x_new, options.loss, trial, true);
-      ++s.cost_evaluations;
-      ++s.gradient_evaluations;
-      if (!ok || !trial.r.allFinite()) {
-        s.iterations = it;
-        return finish(Status::NonFiniteCost, "a residual is not finite at a trial step; x is the last finite iterate",
-                      cost);
-      }
-      new_cost = trial.cost;
-      accepted = new_cost < cost;
-    }
-    if (!accepted) {
-      if (!lm) return finish(Status::LineSearchFailed, "no Gauss-Newton step fraction decreased the cost", cost);
-      lambda *= nu;
-      nu *= 2;
-      if (!std::isfinite(lambda) || lambda > 1e32)
-        return finish(Status::StepTooSmall, "LM damping grew without bound: no decrease possible", cost);
-      continue;
-    }
-    if (lm) {
-      double predicted = 0;
-      for (size_t k = 0; k < K; ++k) {
-        const Eigen::Vector3d d = dx.segment<3>(3 * static_cast<Eigen::Index>(k));
-        predicted -= ne.g[k].dot(d) + 0.5 * d.dot(ne.A[k] * d);
-      }
-      const double rho = predicted > 0 ? (cost - new_cost) / predicted : 1;
-      const double t = 2 * rho - 1;
-      lambda *= std::max(1.0 / 3.0, 1 - t * t * t);
-      nu = 2;
-    }
-    const double old_cost = cost;
-    x_old = x;
-    x = x_new;
-    std::swap(ne, trial);
-    s.iterations = it + 1;
-    if (!evaluate(x, cost, true, false)) {
-      x = x_old;
-      s.final_cost = old_cost;
-      s.message += "; x is the last finite iterate";
-      return false;
-    }
-    if (options.callback && !options.callback(optim::IterationInfo{it + 1, cost, &x}))
-      return finish(Status::StoppedByCallback, "the callback asked to stop", cost);
-    if (std::abs(old_cost - cost) <= options.function_tolerance * old_cost)
-      return finish(Status::CostChangeTooSmall, "|d cost| <= function_tolerance * cost", cost);
-  }
-}
-
-}  // namespace detail
 
 /// Fits K = dataset[0].z.cols() virtual points on options.parent_link. See the file comment.
 inline RegressionResult fitVirtualLinks(const Model<double>& model, const PinholeCamera& camera,
@@ -455,19 +242,23 @@ inline RegressionResult fitVirtualLinks(const Model<double>& model, const Pinhol
         return user_cb ? user_cb(info) : true;
       };
       if (options.block_normal_equations) {
-        KINEGRAD_CHECK(o.initial_lambda >= 0, ValueError, "solveLeastSquares: initial_lambda must be >= 0, got ",
-                       o.initial_lambda);
-        o.loss.validate();
-        ne_at_x = detail::solveBlockLeastSquares(prob, x, o, ne, ne_at_x, res.summary);
+        detail::BlockNormalEquations system(prob, o.loss, ne, ne_at_x);
+        ne_at_x = optim::minimizeTrustRegion(system, x, o, res);
       } else {
-        res.summary = optim::solveLeastSquares(residuals, x, o).summary;
+        static_cast<optim::SolverResult&>(res) = optim::solveLeastSquares(residuals, x, o);
         ne_at_x = false;
       }
       break;
     }
-    case RegressionMethod::GradientDescent: {
-      optim::GradientDescentOptions o = options.gradient_descent;
-      if (o.step_size <= 0) {
+    case RegressionMethod::GradientDescent:
+    case RegressionMethod::Adam: {
+      optim::FirstOrderMethodOptions fo;
+      fo.method = options.method == RegressionMethod::Adam ? optim::FirstOrderMethod::Adam
+                                                           : optim::FirstOrderMethod::GradientDescent;
+      fo.gradient_descent = options.gradient_descent;
+      fo.adam = options.adam;
+      optim::GradientDescentOptions& o = fo.gradient_descent;
+      if (fo.method == optim::FirstOrderMethod::GradientDescent && o.step_size <= 0) {
         double lmax = 0;
         for (int k = 0; k < K; ++k)
           lmax = std::max(lmax, Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d>(ne.A[static_cast<size_t>(k)],
@@ -475,23 +266,12 @@ inline RegressionResult fitVirtualLinks(const Model<double>& model, const Pinhol
                                     .eigenvalues()[2]);
         o.step_size = 1.0 / lmax;
       }
-      user_cb = o.callback;
-      o.callback = [&](const optim::IterationInfo& info) {
+      user_cb = fo.selected().callback;
+      fo.selected().callback = [&](const optim::IterationInfo& info) {
         record(*info.x);
         return user_cb ? user_cb(info) : true;
       };
-      res.summary = optim::gradientDescent(cost, x, o);
-      ne_at_x = false;
-      break;
-    }
-    case RegressionMethod::Adam: {
-      optim::AdamOptions o = options.adam;
-      user_cb = o.callback;
-      o.callback = [&](const optim::IterationInfo& info) {
-        record(*info.x);
-        return user_cb ? user_cb(info) : true;
-      };
-      res.summary = optim::adam(cost, x, o);
+      static_cast<optim::SolverResult&>(res) = optim::minimizeFirstOrder(cost, x, fo);
       ne_at_x = false;
       break;
     }
@@ -551,7 +331,7 @@ inline RegressionResult fitVirtualLinks(const Model<double>& model, const Pinhol
     for (size_t t = 0; t < flagged.size(); ++t)
       if (flagged[t]) res.outlier_samples.push_back(static_cast<int>(t));
   } else {
-    // The solver stopped at a point it could not evaluate (reported in summary).
+    // The solver stopped at a point it could not evaluate (reported in the status).
     res.covariance = Eigen::MatrixXd::Constant(n, n, std::numeric_limits<double>::quiet_NaN());
     res.scaled_covariance = res.covariance;
   }
