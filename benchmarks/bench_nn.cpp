@@ -84,16 +84,16 @@ Tensor<float> randomImages(int n, int s, int c, std::uint64_t seed) {
 void BM_Conv3x3(benchmark::State& state) {
   const int size = int(state.range(0)), cin = int(state.range(1)), cout = int(state.range(2));
   const int stride = int(state.range(3)), threads = int(state.range(4)), batch = 16;
-  setNumThreads(threads);
   Conv2dOptions o;
-  o.inChannels = cin;
-  o.outChannels = cout;
+  o.in_channels = cin;
+  o.out_channels = cout;
   o.stride = stride;
   o.activation = Activation::LeakyRelu;
   Conv2d<float> conv("bench", o);
   kinegrad::Rng rng(1);
   conv.initialize(rng);
   ConvWorkspace<float> ws;
+  ws.num_threads = threads;
   const Tensor<float> x = randomImages(batch, size, cin, 2);
   Tensor<float> y, dy, dx;
   const double cpu0 = threadCpuSeconds();
@@ -115,7 +115,6 @@ void BM_Conv3x3(benchmark::State& state) {
   state.counters["of_peak"] = gflopsCpu / (peakGflops() * threads);
   state.SetLabel(std::to_string(size) + "px " + std::to_string(cin) + "->" + std::to_string(cout) + " stride " +
                  std::to_string(stride));
-  setNumThreads(0);
 }
 BENCHMARK(BM_Conv3x3)
     ->Args({64, 32, 32, 1, 1})
@@ -128,22 +127,23 @@ BENCHMARK(BM_Conv3x3)
     ->Unit(benchmark::kMillisecond)
     ->UseRealTime();
 
-KeypointAutoencoderConfig benchConfig() {
-  KeypointAutoencoderConfig cfg;
-  cfg.imageSize = 64;
-  cfg.inputChannels = 4;  // RGB-D
-  cfg.numKeypoints = 3;
-  cfg.heatmapSparsityWeight = 0.01;
-  cfg.separationWeight = 0.1;
-  cfg.weightDecay = 1e-5;
+KeypointAutoencoderOptions benchConfig() {
+  KeypointAutoencoderOptions cfg;
+  cfg.image_size = 64;
+  cfg.input_channels = 4;  // RGB-D
+  cfg.num_keypoints = 3;
+  cfg.heatmap_sparsity_weight = 0.01;
+  cfg.separation_weight = 0.1;
+  cfg.weight_decay = 1e-5;
   return cfg;
 }
 
 void BM_TrainStep(benchmark::State& state) {
   const int threads = int(state.range(0)), batch = 16;
-  setNumThreads(threads);
-  KeypointAutoencoder<float> model(benchConfig());
-  Adam<float> adam(model.parameters(), AdamOptions{});
+  KeypointAutoencoderOptions options = benchConfig();
+  options.num_threads = threads;
+  KeypointAutoencoder<float> model(options);
+  Adam<float> adam(model.parameters(), AdamStepOptions{});
   const Tensor<float> target = randomImages(batch, 64, 4, 3), reference = randomImages(batch, 64, 4, 4);
   model.trainStep(target, reference, adam);  // warm-up: allocates the workspaces
   const double cpu0 = threadCpuSeconds();
@@ -158,20 +158,19 @@ void BM_TrainStep(benchmark::State& state) {
   state.counters["torch_images/s"] = torch;
   state.counters["GFLOP/img"] = 2 * model.macsPerTrainingImage() / 1e9;
   state.counters["params"] = double(model.parameterCount());
-  setNumThreads(0);
 }
 BENCHMARK(BM_TrainStep)->Arg(1)->Arg(2)->Unit(benchmark::kMillisecond)->UseRealTime()->MinTime(3.0);
 
 void BM_KeypointInference(benchmark::State& state) {
-  setNumThreads(int(state.range(0)));
-  KeypointAutoencoder<float> model(benchConfig());
+  KeypointAutoencoderOptions options = benchConfig();
+  options.num_threads = int(state.range(0));
+  KeypointAutoencoder<float> model(options);
   const Tensor<float> image = randomImages(1, 64, 4, 5);
   model.keypoints(image);
   const double cpu0 = threadCpuSeconds();
   for (auto _ : state) benchmark::DoNotOptimize(model.keypoints(image).data());
   state.counters["cpu_ms"] = (threadCpuSeconds() - cpu0) * 1e3 / double(state.iterations());
   state.counters["torch_ms"] = kTorchInferenceMs;
-  setNumThreads(0);
 }
 BENCHMARK(BM_KeypointInference)->Arg(1)->Arg(2)->Unit(benchmark::kMillisecond)->UseRealTime();
 

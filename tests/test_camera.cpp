@@ -72,7 +72,7 @@ TEST_CASE("projection Jacobian matches finite differences", "[camera]") {
 TEST_CASE("lookAt points the optical axis at the target with the image up along up", "[camera]") {
   const Eigen::Vector3d eye(2.0, 1.0, 1.5), target(0, 0, 0.5);
   const PinholeCamera cam = PinholeCamera::lookAt(testIntrinsics(), eye, target);
-  const Eigen::Matrix3d R = cam.worldTCamera().R;
+  const Eigen::Matrix3d R = cam.world_T_camera().R;
   CHECK((R.transpose() * R).isIdentity(1e-14));
   CHECK(R.determinant() == Approx(1.0));
   CHECK_THAT(Eigen::Vector3d(R.col(2)), kgtest::isApprox((target - eye).normalized(), 1e-14));
@@ -91,7 +91,7 @@ TEST_CASE("lookAt points the optical axis at the target with the image up along 
 
 TEST_CASE("points behind the camera are flagged and invalid cameras rejected", "[camera]") {
   const PinholeCamera cam = testCamera();
-  const Eigen::Vector3d behind = cam.worldTCamera() * Eigen::Vector3d(0.1, 0.1, -1.0);
+  const Eigen::Vector3d behind = cam.world_T_camera() * Eigen::Vector3d(0.1, 0.1, -1.0);
   Eigen::Matrix3d J;
   const auto pr = cam.project<double>(behind, &J);
   CHECK_FALSE(pr.in_front);
@@ -99,7 +99,7 @@ TEST_CASE("points behind the camera are flagged and invalid cameras rejected", "
   CHECK(pr.uvd.z() == Approx(-1.0));
   CHECK(J.hasNaN());
   CHECK_THROWS_AS(cam.projectOrThrow<double>(behind), kinegrad::ValueError);
-  CHECK_FALSE(cam.project<double>(Eigen::Vector3d(cam.worldTCamera().t)).in_front);  // the camera centre
+  CHECK_FALSE(cam.project<double>(Eigen::Vector3d(cam.world_T_camera().t)).in_front);  // the camera centre
   CHECK(cam.inImage(0, 0));
   CHECK_FALSE(cam.inImage(640, 10));
   Intrinsics k = testIntrinsics();

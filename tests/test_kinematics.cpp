@@ -414,7 +414,7 @@ TEMPLATE_TEST_CASE("every kinematics algorithm compiles and agrees for float, do
   auto val = [](const auto& M) {
     Eigen::MatrixXd out(M.rows(), M.cols());
     for (Eigen::Index r = 0; r < M.rows(); ++r)
-      for (Eigen::Index c = 0; c < M.cols(); ++c) out(r, c) = kinegrad::toDouble(M(r, c));
+      for (Eigen::Index c = 0; c < M.cols(); ++c) out(r, c) = kinegrad::value(M(r, c));
     return out;
   };
   const int last = m.numLinks() - 1;

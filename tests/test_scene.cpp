@@ -62,7 +62,7 @@ scene::Scene testArmScene(int size) { return scene::Scene(testArm(), "ee", testC
 
 /// Unit ray direction of pixel (x, y) in the world.
 Eigen::Vector3d worldRay(const PinholeCamera& cam, int x, int y) {
-  return (cam.unproject(x, y, 1.0) - cam.worldTCamera().t).normalized();
+  return (cam.unproject(x, y, 1.0) - cam.world_T_camera().t).normalized();
 }
 
 }  // namespace
@@ -119,7 +119,7 @@ TEST_CASE("table depth equals the analytic plane depth", "[scene]") {
           REQUIRE(r.labels(x, y) == scene::kLabelBackground);
           REQUIRE(r.depth(x, y) == static_cast<float>(s.far_plane));
           // A background pixel either misses the plane or meets it beyond the far plane.
-          if (hits) REQUIRE((-0.05 - s.camera.worldTCamera().t.z()) / ray.z() * 1.0 > 0.0);
+          if (hits) REQUIRE((-0.05 - s.camera.world_T_camera().t.z()) / ray.z() * 1.0 > 0.0);
         }
       }
     CHECK(table > 48 * 48 / 4);
@@ -133,8 +133,8 @@ TEST_CASE("sphere depth and silhouette match the analytic sphere", "[scene]") {
   s.has_object = false;
   s.table.enabled = false;
   const scene::RenderResult r = scene::render(s, Eigen::VectorXd(0));
-  const Eigen::Vector3d eye = s.camera.worldTCamera().t;
-  const Eigen::Vector3d axis = s.camera.worldTCamera().R.col(2);
+  const Eigen::Vector3d eye = s.camera.world_T_camera().t;
+  const Eigen::Vector3d axis = s.camera.world_T_camera().R.col(2);
   const double footprint = (c - eye).norm() / s.camera.intrinsics().fx;  // metres per pixel at the sphere
   int inside = 0;
   for (int y = 0; y < 64; ++y)
@@ -468,7 +468,7 @@ TEST_CASE("default iiwa scene: the object is in view at the default configuratio
   const scene::Scene s = scene::defaultIiwaScene();
   CHECK(s.camera.width() == 64);
   CHECK(s.eeLinkName() == "iiwa_link_ee");
-  const double distance = (s.camera.worldTCamera().t - Eigen::Vector3d(0, 0, 0.5)).norm();
+  const double distance = (s.camera.world_T_camera().t - Eigen::Vector3d(0, 0, 0.5)).norm();
   CHECK(distance > 1.7);
   CHECK(distance < 2.3);
   const scene::RenderResult r = scene::render(s, scene::defaultIiwaConfiguration());

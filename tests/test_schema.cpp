@@ -134,7 +134,7 @@ TEMPLATE_TEST_CASE("projectVirtualPoints compiles and agrees for double, float a
   const Matrix3X<S> phi = truePhi().cast<S>();
   REQUIRE(projectVirtualPoints(ms, ds, cam, ms.linkIndex("iiwa_link_ee"), phi, q.cast<S>().eval(), zs));
   for (int k = 0; k < 3; ++k)
-    for (int c = 0; c < 3; ++c) CHECK(toDouble(zs(c, k)) == Approx(z(c, k)).epsilon(1e-4));
+    for (int c = 0; c < 3; ++c) CHECK(value(zs(c, k)) == Approx(z(c, k)).epsilon(1e-4));
 }
 
 TEST_CASE("LM and GN recover a known phi from 15 noise-free samples to 1e-12 in a few iterations", "[schema]") {

@@ -50,6 +50,8 @@
 
 #include <Eigen/Core>
 
+#include "kinegrad/scalar.hpp"
+
 #include "kinegrad/errors.hpp"
 
 #if defined(__GNUC__) || defined(__clang__)
@@ -504,16 +506,8 @@ struct Dual {
 
 };
 
-/// The innermost plain value of any scalar: `value(2.0) == 2.0`, and for a
-/// (nested) dual the value of its value. Use `x.a` for the one-level value.
-template <typename T, typename = std::enable_if_t<std::is_arithmetic<T>::value>>
-KINEGRAD_AD_INLINE T value(const T& x) {
-  return x;
-}
-template <typename T, int N>
-KINEGRAD_AD_INLINE typename Dual<T, N>::Real value(const Dual<T, N>& x) {
-  return value(x.a);
-}
+// value(x), the innermost plain value of any scalar (`value(2.0) == 2.0`, and for a
+// (nested) dual the value of its value), is in kinegrad/scalar.hpp.
 
 namespace detail {
 

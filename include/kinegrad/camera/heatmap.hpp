@@ -1,7 +1,7 @@
 #pragma once
 // Gaussian heat maps of pixel locations: the paper's kinematic feature maps.
 //
-//   H(u_px, v_px) = exp(−((u_px − u)² + (v_px − v)²) / (2σ²))
+//   H(u_px, v_px) = exp(−((u_px − u)² + (v_px − v)²) / (2σ²))   (GaussianKernel, gaussian_kernel.hpp)
 //
 // evaluated at pixel centres (u_px = column, v_px = row; the same pixel
 // convention as PinholeCamera: pixel (0, 0) is centred at (0, 0)). Images are
@@ -15,6 +15,7 @@
 #include <cmath>
 #include <vector>
 
+#include "kinegrad/camera/gaussian_kernel.hpp"
 #include "kinegrad/errors.hpp"
 #include "kinegrad/scalar.hpp"
 
@@ -45,23 +46,22 @@ inline void checkHeatmapArguments(double sigma, int width, int height, const cha
 template <class S>
 void renderGaussianHeatmap(const Vector2<S>& uv, double sigma, int width, int height, Image<S>& out,
                            Image<S>* d_out_du = nullptr, Image<S>* d_out_dv = nullptr) {
-  using std::exp;
   detail::checkHeatmapArguments(sigma, width, height, "renderGaussianHeatmap");
-  KINEGRAD_CHECK(std::isfinite(toDouble(uv.x())) && std::isfinite(toDouble(uv.y())), ValueError,
-                 "renderGaussianHeatmap: location is not finite: (", toDouble(uv.x()), ", ", toDouble(uv.y()), ")");
-  const S inv_two_var = S(1.0 / (2.0 * sigma * sigma));
-  const S inv_var = S(1.0 / (sigma * sigma));
+  KINEGRAD_CHECK(std::isfinite(value(uv.x())) && std::isfinite(value(uv.y())), ValueError,
+                 "renderGaussianHeatmap: location is not finite: (", value(uv.x()), ", ", value(uv.y()), ")");
+  const GaussianKernel<S> kernel = GaussianKernel<S>::fromSigma(sigma);
+  // Separable: G(d_u, d_v) = G(d_u) G(d_v), and ∂H/∂u = H · 2 (u_px − u) / w.
   Eigen::Matrix<S, 1, Eigen::Dynamic> gu(width), du(width);
   Eigen::Matrix<S, Eigen::Dynamic, 1> gv(height), dv(height);
   for (int c = 0; c < width; ++c) {
     const S d = S(double(c)) - uv.x();
-    gu[c] = exp(-(d * d) * inv_two_var);
-    du[c] = d * inv_var;
+    gu[c] = kernel(d * d);
+    du[c] = kernel.dLocation(S(1), d);
   }
   for (int r = 0; r < height; ++r) {
     const S d = S(double(r)) - uv.y();
-    gv[r] = exp(-(d * d) * inv_two_var);
-    dv[r] = d * inv_var;
+    gv[r] = kernel(d * d);
+    dv[r] = kernel.dLocation(S(1), d);
   }
   out.resize(height, width);
   out.noalias() = gv * gu;

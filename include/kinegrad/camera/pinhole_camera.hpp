@@ -93,7 +93,7 @@ class PinholeCamera {
   }
 
   const Intrinsics& intrinsics() const { return K_; }
-  const RigidTransform<double>& worldTCamera() const { return world_T_camera_; }
+  const RigidTransform<double>& world_T_camera() const { return world_T_camera_; }
   const RigidTransform<double>& cameraTWorld() const { return camera_T_world_; }
   int width() const { return K_.width; }
   int height() const { return K_.height; }
@@ -104,7 +104,7 @@ class PinholeCamera {
   Projection<S> project(const Vector3<S>& p_world, Matrix3<S>* J_uvd_p = nullptr) const {
     const Vector3<S> p = camera_T_world_.R.template cast<S>() * p_world + camera_T_world_.t.template cast<S>();
     Projection<S> out;
-    out.in_front = toDouble(p.z()) > kMinDepth;
+    out.in_front = value(p.z()) > kMinDepth;
     if (!out.in_front) {
       const S nan(std::numeric_limits<double>::quiet_NaN());
       out.uvd << nan, nan, p.z();
@@ -129,9 +129,9 @@ class PinholeCamera {
   template <class S>
   Vector3<S> projectOrThrow(const Vector3<S>& p_world, Matrix3<S>* J_uvd_p = nullptr) const {
     const Projection<S> pr = project(p_world, J_uvd_p);
-    KINEGRAD_CHECK(pr.in_front, ValueError, "PinholeCamera::project: point (", toDouble(p_world.x()), ", ",
-                   toDouble(p_world.y()), ", ", toDouble(p_world.z()), ") is at or behind the camera (depth ",
-                   toDouble(pr.uvd.z()), ")");
+    KINEGRAD_CHECK(pr.in_front, ValueError, "PinholeCamera::project: point (", value(p_world.x()), ", ",
+                   value(p_world.y()), ", ", value(p_world.z()), ") is at or behind the camera (depth ",
+                   value(pr.uvd.z()), ")");
     return pr.uvd;
   }
 

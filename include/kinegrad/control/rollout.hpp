@@ -110,7 +110,7 @@ S limitTerm(const Model<double>& model, const HorizonCost& cost, const Q& theta)
   if (cost.limit_weight == 0) return c;
   for (int i = 0; i < model.nq(); ++i) {
     const double hi = model.upperLimits()[i] - cost.limit_margin, lo = model.lowerLimits()[i] + cost.limit_margin;
-    const double v = toDouble(theta[i]);
+    const double v = value(theta[i]);
     if (v > hi) {
       const S e = theta[i] - hi;
       c += cost.limit_weight * e * e;

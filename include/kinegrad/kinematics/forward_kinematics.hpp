@@ -27,8 +27,8 @@ template <class S, class Derived>
 void checkConfiguration(const Model<S>& model, const Eigen::MatrixBase<Derived>& q, const char* fn) {
   KINEGRAD_CHECK(q.size() == model.nq(), SizeError, fn, ": q: expected ", model.nq(), " coordinates, got ", q.size());
   for (Eigen::Index i = 0; i < q.size(); ++i)
-    KINEGRAD_CHECK(std::isfinite(toDouble(q[i])), ValueError, fn, ": q[", i, "] (joint '",
-                   model.coordinateName(static_cast<int>(i)), "') is not finite: ", toDouble(q[i]));
+    KINEGRAD_CHECK(std::isfinite(value(q[i])), ValueError, fn, ": q[", i, "] (joint '",
+                   model.coordinateName(static_cast<int>(i)), "') is not finite: ", value(q[i]));
 }
 
 /// parent_T_joint · motion(value): the joint's child link pose in its parent link frame.

@@ -145,7 +145,7 @@ class ModelBuilder {
       j.velocity_limit = s.velocity_limit;
       j.effort_limit = s.effort_limit;
       if (j.isMoving()) {
-        const double n = std::sqrt(toDouble(s.axis.squaredNorm()));
+        const double n = std::sqrt(value(s.axis.squaredNorm()));
         check(n > 1e-12, "joint '", s.name, "' has a zero axis");
         j.axis = s.axis / S(n);
         j.axis_kind = axisKind(j.axis);
@@ -255,9 +255,9 @@ class ModelBuilder {
     }
   }
   static AxisKind axisKind(const Vector3<S>& a) {
-    if (toDouble(a.x()) == 1.0 && toDouble(a.y()) == 0.0 && toDouble(a.z()) == 0.0) return AxisKind::X;
-    if (toDouble(a.x()) == 0.0 && toDouble(a.y()) == 1.0 && toDouble(a.z()) == 0.0) return AxisKind::Y;
-    if (toDouble(a.x()) == 0.0 && toDouble(a.y()) == 0.0 && toDouble(a.z()) == 1.0) return AxisKind::Z;
+    if (value(a.x()) == 1.0 && value(a.y()) == 0.0 && value(a.z()) == 0.0) return AxisKind::X;
+    if (value(a.x()) == 0.0 && value(a.y()) == 1.0 && value(a.z()) == 0.0) return AxisKind::Y;
+    if (value(a.x()) == 0.0 && value(a.y()) == 0.0 && value(a.z()) == 1.0) return AxisKind::Z;
     return AxisKind::General;
   }
   int specIndex(const std::string& n) const {
@@ -268,8 +268,8 @@ class ModelBuilder {
   void checkFinite(const JointSpec<S>& s) const {
     bool ok = std::isfinite(s.multiplier) && std::isfinite(s.offset) && !std::isnan(s.lower) && !std::isnan(s.upper);
     for (int r = 0; r < 3; ++r) {
-      ok = ok && std::isfinite(toDouble(s.parent_T_joint.t[r])) && std::isfinite(toDouble(s.axis[r]));
-      for (int c = 0; c < 3; ++c) ok = ok && std::isfinite(toDouble(s.parent_T_joint.R(r, c)));
+      ok = ok && std::isfinite(value(s.parent_T_joint.t[r])) && std::isfinite(value(s.axis[r]));
+      for (int c = 0; c < 3; ++c) ok = ok && std::isfinite(value(s.parent_T_joint.R(r, c)));
     }
     check(ok, "joint '", s.name, "' has a NaN or infinite number (origin, axis, limits or mimic)");
   }

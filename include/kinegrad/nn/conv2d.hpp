@@ -39,8 +39,8 @@ namespace nn {
 enum class Padding { Same, Valid };
 
 struct Conv2dOptions {
-  int inChannels = 0;
-  int outChannels = 0;
+  int in_channels = 0;
+  int out_channels = 0;
   int kernel = 3;  ///< square kernel size
   int stride = 1;
   Padding padding = Padding::Same;
@@ -50,7 +50,7 @@ struct Conv2dOptions {
 
 /// Output size and padding of a convolution along both axes.
 struct ConvGeometry {
-  int inH = 0, inW = 0, outH = 0, outW = 0, padTop = 0, padLeft = 0;
+  int in_h = 0, in_w = 0, out_h = 0, out_w = 0, pad_top = 0, pad_left = 0;
 };
 
 inline void convAxis(int in, int k, int stride, Padding pad, int& out, int& before) {
@@ -64,12 +64,12 @@ inline void convAxis(int in, int k, int stride, Padding pad, int& out, int& befo
   }
 }
 
-inline ConvGeometry convGeometry(int inH, int inW, int k, int stride, Padding pad) {
+inline ConvGeometry convGeometry(int in_h, int in_w, int k, int stride, Padding pad) {
   ConvGeometry g;
-  g.inH = inH;
-  g.inW = inW;
-  convAxis(inH, k, stride, pad, g.outH, g.padTop);
-  convAxis(inW, k, stride, pad, g.outW, g.padLeft);
+  g.in_h = in_h;
+  g.in_w = in_w;
+  convAxis(in_h, k, stride, pad, g.out_h, g.pad_top);
+  convAxis(in_w, k, stride, pad, g.out_w, g.pad_left);
   return g;
 }
 
@@ -78,14 +78,17 @@ template <class T>
 class ConvWorkspace {
  public:
   struct PerThread {
-    Scratch<T> patches, dpatches, gradW, gradB;
+    Scratch<T> patches, dpatches, grad_w, grad_b;
   };
   PerThread& thread(int t) { return threads_[std::size_t(t)]; }
   void reserveThreads(int n) {
     if (int(threads_.size()) < n) threads_.resize(std::size_t(n));
   }
   /// Target size of one patch block, in scalars (≈ 256 KiB of floats).
-  std::ptrdiff_t blockScalars = 65536;
+  std::ptrdiff_t block_scalars = 65536;
+  /// Threads the convolutions run on: 0 = OpenMP's maximum (1 without OpenMP). Results are
+  /// bit-identical for a fixed count (static schedule, reductions in thread order).
+  int num_threads = 0;
 
  private:
   std::vector<PerThread> threads_;
@@ -98,26 +101,26 @@ template <class T>
 void im2col(const T* x, int C, const ConvGeometry& g, int k, int s, int p0, int p1, T* cols) {
   const std::ptrdiff_t kd = std::ptrdiff_t(k) * k * C;
   for (int p = p0; p < p1; ++p) {
-    const int oy = p / g.outW, ox = p % g.outW;
+    const int oy = p / g.out_w, ox = p % g.out_w;
     T* col = cols + std::ptrdiff_t(p - p0) * kd;
-    const int ix0 = ox * s - g.padLeft;
-    const bool rowInside = ix0 >= 0 && ix0 + k <= g.inW;
+    const int ix0 = ox * s - g.pad_left;
+    const bool row_inside = ix0 >= 0 && ix0 + k <= g.in_w;
     for (int ky = 0; ky < k; ++ky) {
-      const int iy = oy * s - g.padTop + ky;
+      const int iy = oy * s - g.pad_top + ky;
       T* dst = col + std::ptrdiff_t(ky) * k * C;
-      if (iy < 0 || iy >= g.inH) {
+      if (iy < 0 || iy >= g.in_h) {
         std::fill(dst, dst + std::ptrdiff_t(k) * C, T(0));
         continue;
       }
-      const T* row = x + std::ptrdiff_t(iy) * g.inW * C;
-      if (rowInside) {
+      const T* row = x + std::ptrdiff_t(iy) * g.in_w * C;
+      if (row_inside) {
         std::copy(row + std::ptrdiff_t(ix0) * C, row + std::ptrdiff_t(ix0 + k) * C, dst);
         continue;
       }
       for (int kx = 0; kx < k; ++kx) {
         const int ix = ix0 + kx;
         T* d = dst + std::ptrdiff_t(kx) * C;
-        if (ix < 0 || ix >= g.inW)
+        if (ix < 0 || ix >= g.in_w)
           std::fill(d, d + C, T(0));
         else
           std::copy(row + std::ptrdiff_t(ix) * C, row + std::ptrdiff_t(ix + 1) * C, d);
@@ -131,16 +134,16 @@ template <class T>
 void col2im(const T* cols, int C, const ConvGeometry& g, int k, int s, int p0, int p1, T* dx) {
   const std::ptrdiff_t kd = std::ptrdiff_t(k) * k * C;
   for (int p = p0; p < p1; ++p) {
-    const int oy = p / g.outW, ox = p % g.outW;
+    const int oy = p / g.out_w, ox = p % g.out_w;
     const T* col = cols + std::ptrdiff_t(p - p0) * kd;
     for (int ky = 0; ky < k; ++ky) {
-      const int iy = oy * s - g.padTop + ky;
-      if (iy < 0 || iy >= g.inH) continue;
+      const int iy = oy * s - g.pad_top + ky;
+      if (iy < 0 || iy >= g.in_h) continue;
       for (int kx = 0; kx < k; ++kx) {
-        const int ix = ox * s - g.padLeft + kx;
-        if (ix < 0 || ix >= g.inW) continue;
+        const int ix = ox * s - g.pad_left + kx;
+        if (ix < 0 || ix >= g.in_w) continue;
         const T* src = col + (std::ptrdiff_t(ky) * k + kx) * C;
-        T* d = dx + (std::ptrdiff_t(iy) * g.inW + ix) * C;
+        T* d = dx + (std::ptrdiff_t(iy) * g.in_w + ix) * C;
         for (int c = 0; c < C; ++c) d[c] += src[c];
       }
     }
@@ -154,21 +157,21 @@ class Conv2d {
  public:
   Conv2d() = default;
   Conv2d(std::string name, const Conv2dOptions& opt) : name_(std::move(name)), opt_(opt) {
-    KINEGRAD_CHECK(opt.inChannels > 0 && opt.outChannels > 0 && opt.kernel > 0 && opt.stride > 0,
+    KINEGRAD_CHECK(opt.in_channels > 0 && opt.out_channels > 0 && opt.kernel > 0 && opt.stride > 0,
                    ValueError, "Conv2d(", name_, "): channels, kernel and stride must be positive, got in=",
-                   opt.inChannels, " out=", opt.outChannels, " kernel=", opt.kernel, " stride=", opt.stride);
-    weight = Parameter<T>(name_ + "/kernel", {opt.kernel, opt.kernel, opt.inChannels, opt.outChannels}, true);
-    bias = Parameter<T>(name_ + "/bias", {opt.outChannels}, false);
+                   opt.in_channels, " out=", opt.out_channels, " kernel=", opt.kernel, " stride=", opt.stride);
+    weight = Parameter<T>(name_ + "/kernel", {opt.kernel, opt.kernel, opt.in_channels, opt.out_channels}, true);
+    bias = Parameter<T>(name_ + "/bias", {opt.out_channels}, false);
   }
 
   /// He-uniform for (leaky) ReLU layers, Glorot-uniform otherwise; zero bias.
   void initialize(Rng& rng) {
-    const int fanIn = opt_.kernel * opt_.kernel * opt_.inChannels;
-    const int fanOut = opt_.kernel * opt_.kernel * opt_.outChannels;
+    const int fan_in = opt_.kernel * opt_.kernel * opt_.in_channels;
+    const int fan_out = opt_.kernel * opt_.kernel * opt_.out_channels;
     if (opt_.activation == Activation::Relu || opt_.activation == Activation::LeakyRelu)
-      initHeUniform(weight, fanIn, rng);
+      initHeUniform(weight, fan_in, rng);
     else
-      initGlorotUniform(weight, fanIn, fanOut, rng);
+      initGlorotUniform(weight, fan_in, fan_out, rng);
     bias.value.setZero();
   }
 
@@ -179,12 +182,12 @@ class Conv2d {
 
   const std::string& name() const { return name_; }
   const Conv2dOptions& options() const { return opt_; }
-  int kd() const { return opt_.kernel * opt_.kernel * opt_.inChannels; }
+  int kd() const { return opt_.kernel * opt_.kernel * opt_.in_channels; }
 
   Shape outputShape(const Shape& in) const {
     checkInput(in);
     const ConvGeometry g = convGeometry(in.h, in.w, opt_.kernel, opt_.stride, opt_.padding);
-    return Shape{in.n, g.outH, g.outW, opt_.outChannels};
+    return Shape{in.n, g.out_h, g.out_w, opt_.out_channels};
   }
 
   /// Multiply-adds of one forward pass of one image of this input shape.
@@ -198,16 +201,16 @@ class Conv2d {
     const Shape os = outputShape(x.shape());
     y.resize(os);
     const ConvGeometry g = convGeometry(x.h(), x.w(), opt_.kernel, opt_.stride, opt_.padding);
-    const ConstMatrixMap<T> W(weight.value.data(), opt_.outChannels, kd());
-    const int P = g.outH * g.outW;
+    const ConstMatrixMap<T> W(weight.value.data(), opt_.out_channels, kd());
+    const int P = g.out_h * g.out_w;
     const int pb = pointwise() ? std::min(P, 1024) : blockPixels(ws, g);
     const int blocks = (P + pb - 1) / pb;
     // Work items are (image, pixel block): a single image still uses all
     // threads. Items write disjoint outputs, so no reduction is needed.
     const int items = x.n() * blocks;
-    const double work = double(x.n()) * P * kd() * opt_.outChannels;
-    ws.reserveThreads(chunkThreads(items, work));
-    parallelChunks(items, work, [&](int t, int begin, int end) {
+    const double work = double(x.n()) * P * kd() * opt_.out_channels;
+    ws.reserveThreads(chunkThreads(ws.num_threads, items, work));
+    parallelChunks(ws.num_threads, items, work, [&](int t, int begin, int end) {
       auto& s = ws.thread(t);
       for (int item = begin; item < end; ++item) {
         const int i = item / blocks, p0 = (item % blocks) * pb, p1 = std::min(P, p0 + pb);
@@ -216,7 +219,7 @@ class Conv2d {
           Y.noalias() = W * x.imageMat(i).middleCols(p0, p1 - p0);
         } else {
           MatrixMap<T> cols = s.patches.matrix(kd(), p1 - p0);
-          detail::im2col(x.image(i), opt_.inChannels, g, opt_.kernel, opt_.stride, p0, p1, cols.data());
+          detail::im2col(x.image(i), opt_.in_channels, g, opt_.kernel, opt_.stride, p0, p1, cols.data());
           Y.noalias() = W * cols;
         }
         Y.colwise() += bias.value;
@@ -238,46 +241,46 @@ class Conv2d {
       dx->setZero();
     }
     const ConvGeometry g = convGeometry(x.h(), x.w(), opt_.kernel, opt_.stride, opt_.padding);
-    const int cout = opt_.outChannels;
-    const double work = 3.0 * x.n() * g.outH * g.outW * kd() * cout;
-    const int nt = chunkThreads(x.n(), work);
+    const int cout = opt_.out_channels;
+    const double work = 3.0 * x.n() * g.out_h * g.out_w * kd() * cout;
+    const int nt = chunkThreads(ws.num_threads, x.n(), work);
     ws.reserveThreads(nt);
     const ConstMatrixMap<T> W(weight.value.data(), cout, kd());
-    const int P = g.outH * g.outW;
+    const int P = g.out_h * g.out_w;
     const int pb = blockPixels(ws, g);
-    parallelChunks(x.n(), work, [&](int t, int begin, int end) {
+    parallelChunks(ws.num_threads, x.n(), work, [&](int t, int begin, int end) {
       auto& s = ws.thread(t);
-      MatrixMap<T> gW = s.gradW.matrix(cout, kd());
-      MatrixMap<T> gB = s.gradB.matrix(cout, 1);
-      gW.setZero();
-      gB.setZero();
+      MatrixMap<T> g_w = s.grad_w.matrix(cout, kd());
+      MatrixMap<T> g_b = s.grad_b.matrix(cout, 1);
+      g_w.setZero();
+      g_b.setZero();
       for (int i = begin; i < end; ++i) {
         MatrixMap<T> G = dy.imageMat(i);
         activationBackward(opt_.activation, opt_.slope, y.imageMat(i).array(), G.array());
-        gB.noalias() += G.rowwise().sum();
+        g_b.noalias() += G.rowwise().sum();
         if (pointwise()) {
-          gW.noalias() += G * x.imageMat(i).transpose();
+          g_w.noalias() += G * x.imageMat(i).transpose();
           if (dx) dx->imageMat(i).noalias() = W.transpose() * G;
           continue;
         }
         for (int p0 = 0; p0 < P; p0 += pb) {
           const int p1 = std::min(P, p0 + pb);
           MatrixMap<T> cols = s.patches.matrix(kd(), p1 - p0);
-          detail::im2col(x.image(i), opt_.inChannels, g, opt_.kernel, opt_.stride, p0, p1, cols.data());
+          detail::im2col(x.image(i), opt_.in_channels, g, opt_.kernel, opt_.stride, p0, p1, cols.data());
           const auto Gb = G.middleCols(p0, p1 - p0);
-          gW.noalias() += Gb * cols.transpose();
+          g_w.noalias() += Gb * cols.transpose();
           if (dx) {
             MatrixMap<T> dcols = s.dpatches.matrix(kd(), p1 - p0);
             dcols.noalias() = W.transpose() * Gb;
-            detail::col2im(dcols.data(), opt_.inChannels, g, opt_.kernel, opt_.stride, p0, p1, dx->image(i));
+            detail::col2im(dcols.data(), opt_.in_channels, g, opt_.kernel, opt_.stride, p0, p1, dx->image(i));
           }
         }
       }
     });
-    MatrixMap<T> dW(weight.grad.data(), cout, kd());
+    MatrixMap<T> d_w(weight.grad.data(), cout, kd());
     for (int t = 0; t < nt; ++t) {
-      dW += ws.thread(t).gradW.matrix(cout, kd());
-      bias.grad += ws.thread(t).gradB.matrix(cout, 1);
+      d_w += ws.thread(t).grad_w.matrix(cout, kd());
+      bias.grad += ws.thread(t).grad_b.matrix(cout, 1);
     }
   }
 
@@ -286,17 +289,17 @@ class Conv2d {
  private:
   bool pointwise() const { return opt_.kernel == 1 && opt_.stride == 1; }
   void checkInput(const Shape& in) const {
-    KINEGRAD_CHECK(in.c == opt_.inChannels, SizeError, "Conv2d(", name_, "): input channels: expected ",
-                   opt_.inChannels, ", got ", in.c, " (input shape ", in.str(), ")");
+    KINEGRAD_CHECK(in.c == opt_.in_channels, SizeError, "Conv2d(", name_, "): input channels: expected ",
+                   opt_.in_channels, ", got ", in.c, " (input shape ", in.str(), ")");
     const ConvGeometry g = convGeometry(in.h, in.w, opt_.kernel, opt_.stride, opt_.padding);
-    KINEGRAD_CHECK(g.outH > 0 && g.outW > 0, SizeError, "Conv2d(", name_, "): input ", in.str(),
+    KINEGRAD_CHECK(g.out_h > 0 && g.out_w > 0, SizeError, "Conv2d(", name_, "): input ", in.str(),
                    " is smaller than the ", opt_.kernel, "x", opt_.kernel, " kernel with 'valid' padding");
   }
   int blockPixels(const ConvWorkspace<T>& ws, const ConvGeometry& g) const {
-    const std::ptrdiff_t per = std::max<std::ptrdiff_t>(1, ws.blockScalars / kd());
+    const std::ptrdiff_t per = std::max<std::ptrdiff_t>(1, ws.block_scalars / kd());
     // Whole output rows keep the blocks regular.
-    const std::ptrdiff_t rows = std::max<std::ptrdiff_t>(1, per / g.outW);
-    return int(std::min<std::ptrdiff_t>(rows * g.outW, std::ptrdiff_t(g.outH) * g.outW));
+    const std::ptrdiff_t rows = std::max<std::ptrdiff_t>(1, per / g.out_w);
+    return int(std::min<std::ptrdiff_t>(rows * g.out_w, std::ptrdiff_t(g.out_h) * g.out_w));
   }
 
   std::string name_;

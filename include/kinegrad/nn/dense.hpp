@@ -57,8 +57,8 @@ class Dense {
     checkShape(name_.c_str(), "output", y.shape(), Shape{x.n(), 1, 1, out_});
     MatrixMap<T> G = dy.mat();
     activationBackward(act_, slope_, y.mat().array(), G.array());
-    MatrixMap<T> dW(weight.grad.data(), out_, in_);
-    dW.noalias() += G * x.mat().transpose();
+    MatrixMap<T> d_w(weight.grad.data(), out_, in_);
+    d_w.noalias() += G * x.mat().transpose();
     bias.grad.noalias() += G.rowwise().sum();
     if (dx) {
       dx->resize(x.shape());

@@ -11,13 +11,15 @@
 // The max passes its gradient to the arg-max keypoint (as TensorFlow's).
 //
 // keypointsToGaussianMaps: map_k(p) = intensity_k exp(-((gx_p - x_k)^2 + (gy_p - y_k)^2) / w),
-//   w = 2 (sigma / W)^2, the video_structure convention (sigma = 1.5 is its default).
+//   w = 2 (sigma / W)^2, the video_structure convention (sigma = 1.5 is its default): the
+//   one GaussianKernel (camera/gaussian_kernel.hpp) on the grid frame, GaussianKernel::forGrid.
 
 #include <Eigen/Core>
 
 #include <cmath>
 #include <algorithm>
 
+#include "kinegrad/camera/gaussian_kernel.hpp"
 #include "kinegrad/errors.hpp"
 #include "kinegrad/nn/tensor.hpp"
 #include "kinegrad/nn/tensor_ops.hpp"
@@ -63,13 +65,13 @@ void heatmapsToKeypoints(const Tensor<T>& maps, Tensor<T>& keypoints) {
   for (int i = 0; i < maps.n(); ++i) {
     T S[kMaxKeypoints] = {}, ax[kMaxKeypoints] = {}, ay[kMaxKeypoints] = {};
     detail::keypointSums(maps, i, S, ax, ay);
-    T maxS = S[0];
-    for (int k = 1; k < K; ++k) maxS = std::max(maxS, S[k]);
-    const T maxMean = maxS / T(H * W);
+    T max_s = S[0];
+    for (int k = 1; k < K; ++k) max_s = std::max(max_s, S[k]);
+    const T max_mean = max_s / T(H * W);
     for (int k = 0; k < K; ++k) {
       keypoints(i, 0, k, 0) = ax[k] / (S[k] + eps);
       keypoints(i, 0, k, 1) = ay[k] / (S[k] + eps);
-      keypoints(i, 0, k, 2) = (S[k] / T(H * W)) / (eps + maxMean);
+      keypoints(i, 0, k, 2) = (S[k] / T(H * W)) / (eps + max_mean);
     }
   }
 }
@@ -86,25 +88,25 @@ void heatmapsToKeypointsBackward(const Tensor<T>& maps, const Tensor<T>& keypoin
   for (int i = 0; i < maps.n(); ++i) {
     T S[kMaxKeypoints] = {}, ax[kMaxKeypoints] = {}, ay[kMaxKeypoints] = {};
     detail::keypointSums(maps, i, S, ax, ay);
-    int argMax = 0;
+    int arg_max = 0;
     for (int k = 1; k < K; ++k)
-      if (S[k] > S[argMax]) argMax = k;
-    const T denom = eps + S[argMax] / T(HW);
-    // d intensity_k / d mu_k = 1/denom; d intensity_k / d maxMean = -mu_k / denom^2.
-    T dMu[kMaxKeypoints], a[kMaxKeypoints], b[kMaxKeypoints], c[kMaxKeypoints];
-    T dMax = T(0);
+      if (S[k] > S[arg_max]) arg_max = k;
+    const T denom = eps + S[arg_max] / T(HW);
+    // d intensity_k / d mu_k = 1/denom; d intensity_k / d max_mean = -mu_k / denom^2.
+    T d_mu[kMaxKeypoints], a[kMaxKeypoints], b[kMaxKeypoints], c[kMaxKeypoints];
+    T d_max = T(0);
     for (int k = 0; k < K; ++k) {
-      const T dI = dkeypoints(i, 0, k, 2);
-      dMu[k] = dI / denom;
-      dMax -= dI * (S[k] / T(HW)) / (denom * denom);
+      const T d_i = dkeypoints(i, 0, k, 2);
+      d_mu[k] = d_i / denom;
+      d_max -= d_i * (S[k] / T(HW)) / (denom * denom);
     }
-    dMu[argMax] += dMax;
+    d_mu[arg_max] += d_max;
     // dx_k/dm_kp = (gx_p - x_k) / (S_k + eps), likewise y; dmu_k/dm_kp = 1/HW.
     for (int k = 0; k < K; ++k) {
       const T inv = T(1) / (S[k] + eps);
       a[k] = dkeypoints(i, 0, k, 0) * inv;
       b[k] = dkeypoints(i, 0, k, 1) * inv;
-      c[k] = -(a[k] * keypoints(i, 0, k, 0) + b[k] * keypoints(i, 0, k, 1)) + dMu[k] / T(HW);
+      c[k] = -(a[k] * keypoints(i, 0, k, 0) + b[k] * keypoints(i, 0, k, 1)) + d_mu[k] / T(HW);
     }
     for (int r = 0; r < H; ++r) {
       const T gy = T(gridCoordinate(r, H, 1.0, -1.0));
@@ -124,7 +126,7 @@ void keypointsToGaussianMaps(const Tensor<T>& keypoints, int H, int W, double si
   KINEGRAD_CHECK(sigma > 0, ValueError, "keypointsToGaussianMaps: sigma must be positive, got ", sigma);
   const int K = keypoints.w();
   maps.resize(keypoints.n(), H, W, K);
-  const T width = T(2.0 * (sigma / W) * (sigma / W));
+  const GaussianKernel<T> kernel = GaussianKernel<T>::forGrid(sigma, W);
   for (int i = 0; i < keypoints.n(); ++i)
     for (int r = 0; r < H; ++r) {
       const T gy = T(gridCoordinate(r, H, 1.0, -1.0));
@@ -132,14 +134,14 @@ void keypointsToGaussianMaps(const Tensor<T>& keypoints, int H, int W, double si
         const T gx = T(gridCoordinate(c, W, -1.0, 1.0));
         for (int k = 0; k < K; ++k) {
           const T dx = gx - keypoints(i, 0, k, 0), dy = gy - keypoints(i, 0, k, 1);
-          maps(i, r, c, k) = keypoints(i, 0, k, 2) * std::exp(-(dx * dx + dy * dy) / width);
+          maps(i, r, c, k) = keypoints(i, 0, k, 2) * kernel(dx * dx + dy * dy);
         }
       }
     }
 }
 
 /// dL/dkeypoints from dL/dmaps (overwrites dkeypoints). With g = exp(-d^2/w):
-/// dmap/dI = g, dmap/dx = I g 2 (gx - x) / w, dmap/dy = I g 2 (gy - y) / w.
+/// dmap/dI = g, dmap/dx = I g 2 (gx - x) / w, dmap/dy = I g 2 (gy - y) / w (GaussianKernel::dLocation).
 template <class T>
 void keypointsToGaussianMapsBackward(const Tensor<T>& keypoints, double sigma, const Tensor<T>& dmaps,
                                      Tensor<T>& dkeypoints) {
@@ -147,7 +149,7 @@ void keypointsToGaussianMapsBackward(const Tensor<T>& keypoints, double sigma, c
   checkShape("keypointsToGaussianMapsBackward", "map gradient", dmaps.shape(), Shape{keypoints.n(), H, W, K});
   dkeypoints.resize(keypoints.shape());
   dkeypoints.setZero();
-  const T width = T(2.0 * (sigma / W) * (sigma / W));
+  const GaussianKernel<T> kernel = GaussianKernel<T>::forGrid(sigma, W);
   for (int i = 0; i < keypoints.n(); ++i)
     for (int r = 0; r < H; ++r) {
       const T gy = T(gridCoordinate(r, H, 1.0, -1.0));
@@ -155,10 +157,10 @@ void keypointsToGaussianMapsBackward(const Tensor<T>& keypoints, double sigma, c
         const T gx = T(gridCoordinate(c, W, -1.0, 1.0));
         for (int k = 0; k < K; ++k) {
           const T dx = gx - keypoints(i, 0, k, 0), dy = gy - keypoints(i, 0, k, 1);
-          const T g = std::exp(-(dx * dx + dy * dy) / width) * dmaps(i, r, c, k);
+          const T g = kernel(dx * dx + dy * dy) * dmaps(i, r, c, k);
           const T s = keypoints(i, 0, k, 2);
-          dkeypoints(i, 0, k, 0) += s * g * T(2) * dx / width;
-          dkeypoints(i, 0, k, 1) += s * g * T(2) * dy / width;
+          dkeypoints(i, 0, k, 0) += kernel.dLocation(s * g, dx);
+          dkeypoints(i, 0, k, 1) += kernel.dLocation(s * g, dy);
           dkeypoints(i, 0, k, 2) += g;
         }
       }

@@ -29,11 +29,11 @@ using NonDeducedT = typename NonDeduced<T>::type;
 template <class T>
 T sumSquaresLoss(const Tensor<T>& pred, const Tensor<T>& target, detail::NonDeducedT<Tensor<T>>* grad = nullptr) {
   checkShape("sumSquaresLoss", "target", target.shape(), pred.shape());
-  const T invN = T(1) / T(std::max(1, pred.n()));
-  const T loss = (pred.array() - target.array()).square().sum() * invN;
+  const T inv_n = T(1) / T(std::max(1, pred.n()));
+  const T loss = (pred.array() - target.array()).square().sum() * inv_n;
   if (grad) {
     checkShape("sumSquaresLoss", "gradient", grad->shape(), pred.shape());
-    grad->array() += T(2) * invN * (pred.array() - target.array());
+    grad->array() += T(2) * inv_n * (pred.array() - target.array());
   }
   return loss;
 }
@@ -78,7 +78,7 @@ T temporalSeparationLoss(const Tensor<T>& traj, double sigma, detail::NonDeduced
   if (grad) checkShape("temporalSeparationLoss", "gradient", grad->shape(), traj.shape());
   const int N = traj.n(), Tn = traj.h(), K = traj.w();
   if (K < 2 || N == 0) return T(0);
-  const T pairScale = weight / (T(N) * T(K) * T(K - 1));
+  const T pair_scale = weight / (T(N) * T(K) * T(K - 1));
   const T inv2s2 = T(1) / T(2 * sigma * sigma);
   T loss = 0;
   // Reused between calls: no allocation once the sizes have been seen.
@@ -102,9 +102,9 @@ T temporalSeparationLoss(const Tensor<T>& traj, double sigma, detail::NonDeduced
         if (a == b) continue;
         const T D = ((ux.col(a) - ux.col(b)).squaredNorm() + (uy.col(a) - uy.col(b)).squaredNorm()) / T(Tn);
         const T e = std::exp(-D * inv2s2);
-        loss += pairScale * e;
-        // dL/dD = -pairScale e / (2 sigma^2); dD/du_a = (2/T)(u_a - u_b) = -dD/du_b.
-        const T g = -pairScale * e * inv2s2 * T(2) / T(Tn);
+        loss += pair_scale * e;
+        // dL/dD = -pair_scale e / (2 sigma^2); dD/du_a = (2/T)(u_a - u_b) = -dD/du_b.
+        const T g = -pair_scale * e * inv2s2 * T(2) / T(Tn);
         gx.col(a) += g * (ux.col(a) - ux.col(b));
         gx.col(b) -= g * (ux.col(a) - ux.col(b));
         gy.col(a) += g * (uy.col(a) - uy.col(b));
@@ -127,12 +127,12 @@ T temporalSeparationLoss(const Tensor<T>& traj, double sigma, detail::NonDeduced
 /// L = weight * sum ||w||^2 over the parameters with decay set (kernels);
 /// adds 2 weight w to their gradients.
 template <class T>
-T weightDecayLoss(const ParameterList<T>& params, detail::NonDeducedT<T> weight, bool addGradient) {
+T weightDecayLoss(const ParameterList<T>& params, detail::NonDeducedT<T> weight, bool add_gradient) {
   T loss = 0;
   for (auto* p : params) {
     if (!p->decay) continue;
     loss += weight * p->value.squaredNorm();
-    if (addGradient) p->grad += (T(2) * weight) * p->value;
+    if (add_gradient) p->grad += (T(2) * weight) * p->value;
   }
   return loss;
 }

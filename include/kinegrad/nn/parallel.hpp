@@ -1,5 +1,6 @@
 #pragma once
-// Thread control for the nn module. Work is split over the batch with a static
+// Thread control for the nn module: the thread count is an explicit argument
+// (ConvWorkspace::num_threads), there is no global setting. Work is split over the batch with a static
 // schedule, each thread accumulating into its own buffers that are summed in
 // thread order afterwards: results are bit-identical for a fixed seed and a
 // fixed thread count (no racy reductions), and differ only by float rounding
@@ -17,45 +18,56 @@
 namespace kinegrad {
 namespace nn {
 
-namespace detail {
-inline int& configuredThreads() {
-  static int n = 0;
-  return n;
-}
-}  // namespace detail
-
-/// Number of threads nn ops use (default: OpenMP's maximum, 1 without OpenMP).
-inline int numThreads() {
+/// The threads an nn op runs on for a requested count: `requested` > 0 as given,
+/// 0 = OpenMP's maximum (always 1 without OpenMP). The count is explicit: it comes
+/// from ConvWorkspace::num_threads (KeypointAutoencoderOptions::num_threads for the
+/// autoencoder), never from global state.
+inline int resolveThreads(int requested) {
 #ifdef _OPENMP
-  const int n = detail::configuredThreads();
-  return n > 0 ? n : omp_get_max_threads();
+  return requested > 0 ? requested : omp_get_max_threads();
 #else
+  (void)requested;
   return 1;
 #endif
 }
 
-/// Sets the number of threads nn ops use; 0 restores the default.
-inline void setNumThreads(int n) { detail::configuredThreads() = n < 0 ? 0 : n; }
+namespace detail {
+/// Eigen's own GEMM threads off for the duration of an nn op, restored after: the
+/// nn module threads over the batch itself, so "1 thread" really means one core.
+class EigenSingleThreaded {
+ public:
+  EigenSingleThreaded() : previous_(Eigen::nbThreads()) {
+    if (previous_ != 1) Eigen::setNbThreads(1);
+  }
+  ~EigenSingleThreaded() {
+    if (previous_ != 1) Eigen::setNbThreads(previous_);
+  }
+  EigenSingleThreaded(const EigenSingleThreaded&) = delete;
+  EigenSingleThreaded& operator=(const EigenSingleThreaded&) = delete;
+
+ private:
+  int previous_;
+};
+}  // namespace detail
 
 /// Below this many multiply-adds per thread a parallel region costs more than it saves.
 constexpr double kMinWorkPerThread = 2e5;
 
-/// Threads parallelChunks uses for `count` items of total cost `work`.
-inline int chunkThreads(int count, double work) {
-  const int byWork = int(std::min(1e6, work / kMinWorkPerThread));
-  return std::max(1, std::min({numThreads(), count, byWork}));
+/// Threads parallelChunks uses for `count` items of total cost `work` (`threads` as in resolveThreads).
+inline int chunkThreads(int threads, int count, double work) {
+  const int by_work = int(std::min(1e6, work / kMinWorkPerThread));
+  return std::max(1, std::min({resolveThreads(threads), count, by_work}));
 }
 
 /// Runs body(thread, begin, end) over [0, count) split in contiguous static
-/// chunks, on min(numThreads(), count) threads. The nn module does its own
-/// threading, so it sets Eigen's GEMM threads to 1 (a global Eigen setting):
-/// "1 thread" then really means one core.
+/// chunks, on min(resolveThreads(threads), count) threads. The nn module does its
+/// own threading, so Eigen's GEMM threads are 1 while the op runs (restored after).
 /// `work` (e.g. multiply-adds) limits the threads to one per
 /// kMinWorkPerThread units, so tiny ops do not pay for a parallel region.
 template <class Body>
-void parallelChunks(int count, double work, Body&& body) {
-  Eigen::setNbThreads(1);
-  const int nt = chunkThreads(count, work);
+void parallelChunks(int threads, int count, double work, Body&& body) {
+  detail::EigenSingleThreaded eigen_single_threaded;
+  const int nt = chunkThreads(threads, count, work);
   if (nt == 1) {
     body(0, 0, count);
     return;

@@ -47,20 +47,20 @@ struct Parameter {
 template <class T>
 using ParameterList = std::vector<Parameter<T>*>;
 
-/// He (Kaiming) uniform: U(-a, a), a = sqrt(6 / fanIn), for (leaky) ReLU layers.
+/// He (Kaiming) uniform: U(-a, a), a = sqrt(6 / fan_in), for (leaky) ReLU layers.
 template <class T>
-void initHeUniform(Parameter<T>& p, int fanIn, Rng& rng) {
-  KINEGRAD_CHECK(fanIn > 0, ValueError, "initHeUniform(", p.name, "): fanIn must be positive, got ", fanIn);
-  const double a = std::sqrt(6.0 / fanIn);
+void initHeUniform(Parameter<T>& p, int fan_in, Rng& rng) {
+  KINEGRAD_CHECK(fan_in > 0, ValueError, "initHeUniform(", p.name, "): fan_in must be positive, got ", fan_in);
+  const double a = std::sqrt(6.0 / fan_in);
   for (Eigen::Index i = 0; i < p.value.size(); ++i) p.value[i] = T(rng.uniform(-a, a));
 }
 
-/// Glorot (Xavier) uniform: U(-a, a), a = sqrt(6 / (fanIn + fanOut)).
+/// Glorot (Xavier) uniform: U(-a, a), a = sqrt(6 / (fan_in + fan_out)).
 template <class T>
-void initGlorotUniform(Parameter<T>& p, int fanIn, int fanOut, Rng& rng) {
-  KINEGRAD_CHECK(fanIn > 0 && fanOut > 0, ValueError, "initGlorotUniform(", p.name,
-                 "): fan-in and fan-out must be positive, got ", fanIn, " and ", fanOut);
-  const double a = std::sqrt(6.0 / (fanIn + fanOut));
+void initGlorotUniform(Parameter<T>& p, int fan_in, int fan_out, Rng& rng) {
+  KINEGRAD_CHECK(fan_in > 0 && fan_out > 0, ValueError, "initGlorotUniform(", p.name,
+                 "): fan-in and fan-out must be positive, got ", fan_in, " and ", fan_out);
+  const double a = std::sqrt(6.0 / (fan_in + fan_out));
   for (Eigen::Index i = 0; i < p.value.size(); ++i) p.value[i] = T(rng.uniform(-a, a));
 }
 

@@ -106,11 +106,11 @@ void add(const Tensor<T>& a, const Tensor<T>& b, Tensor<T>& y) {
   y.array() = a.array() + b.array();
 }
 
-/// Bilinear resize to outH x outW with aligned corners (TensorFlow
+/// Bilinear resize to out_h x out_w with aligned corners (TensorFlow
 /// align_corners=True): output pixel o samples input coordinate
 /// o * (in - 1) / (out - 1).
 template <class T>
-void resizeBilinear(const Tensor<T>& x, int outH, int outW, Tensor<T>& y);
+void resizeBilinear(const Tensor<T>& x, int out_h, int out_w, Tensor<T>& y);
 
 namespace detail {
 struct LerpTap {
@@ -126,18 +126,18 @@ inline LerpTap lerpTap(int o, int in, int out) {
 }  // namespace detail
 
 template <class T>
-void resizeBilinear(const Tensor<T>& x, int outH, int outW, Tensor<T>& y) {
-  KINEGRAD_CHECK(outH > 0 && outW > 0 && x.h() > 0 && x.w() > 0, SizeError,
-                 "resizeBilinear: expected positive sizes, got input ", x.shape().str(), " and output ", outH,
-                 "x", outW);
-  y.resize(x.n(), outH, outW, x.c());
+void resizeBilinear(const Tensor<T>& x, int out_h, int out_w, Tensor<T>& y) {
+  KINEGRAD_CHECK(out_h > 0 && out_w > 0 && x.h() > 0 && x.w() > 0, SizeError,
+                 "resizeBilinear: expected positive sizes, got input ", x.shape().str(), " and output ", out_h,
+                 "x", out_w);
+  y.resize(x.n(), out_h, out_w, x.c());
 
   const int C = x.c();
   for (int i = 0; i < x.n(); ++i)
-    for (int r = 0; r < outH; ++r) {
-      const detail::LerpTap a = detail::lerpTap(r, x.h(), outH);
-      for (int c = 0; c < outW; ++c) {
-        const detail::LerpTap b = detail::lerpTap(c, x.w(), outW);
+    for (int r = 0; r < out_h; ++r) {
+      const detail::LerpTap a = detail::lerpTap(r, x.h(), out_h);
+      for (int c = 0; c < out_w; ++c) {
+        const detail::LerpTap b = detail::lerpTap(c, x.w(), out_w);
         const T w00 = T((1 - a.f) * (1 - b.f)), w01 = T((1 - a.f) * b.f), w10 = T(a.f * (1 - b.f)),
                 w11 = T(a.f * b.f);
         const T *p00 = &x(i, a.i0, b.i0, 0), *p01 = &x(i, a.i0, b.i1, 0), *p10 = &x(i, a.i1, b.i0, 0),
@@ -148,21 +148,21 @@ void resizeBilinear(const Tensor<T>& x, int outH, int outW, Tensor<T>& y) {
     }
 }
 
-/// dL/dx of resizeBilinear for an input of shape `inShape`.
+/// dL/dx of resizeBilinear for an input of shape `in_shape`.
 template <class T>
-void resizeBilinearBackward(const Tensor<T>& dy, const Shape& inShape, Tensor<T>& dx) {
-  KINEGRAD_CHECK(dy.n() == inShape.n && dy.c() == inShape.c, SizeError,
-                 "resizeBilinearBackward: dy: expected n=", inShape.n, " c=", inShape.c, ", got ",
+void resizeBilinearBackward(const Tensor<T>& dy, const Shape& in_shape, Tensor<T>& dx) {
+  KINEGRAD_CHECK(dy.n() == in_shape.n && dy.c() == in_shape.c, SizeError,
+                 "resizeBilinearBackward: dy: expected n=", in_shape.n, " c=", in_shape.c, ", got ",
                  dy.shape().str());
-  dx.resize(inShape);
+  dx.resize(in_shape);
   dx.setZero();
 
   const int C = dy.c();
   for (int i = 0; i < dy.n(); ++i)
     for (int r = 0; r < dy.h(); ++r) {
-      const detail::LerpTap a = detail::lerpTap(r, inShape.h, dy.h());
+      const detail::LerpTap a = detail::lerpTap(r, in_shape.h, dy.h());
       for (int c = 0; c < dy.w(); ++c) {
-        const detail::LerpTap b = detail::lerpTap(c, inShape.w, dy.w());
+        const detail::LerpTap b = detail::lerpTap(c, in_shape.w, dy.w());
         const T w00 = T((1 - a.f) * (1 - b.f)), w01 = T((1 - a.f) * b.f), w10 = T(a.f * (1 - b.f)),
                 w11 = T(a.f * b.f);
         T *p00 = &dx(i, a.i0, b.i0, 0), *p01 = &dx(i, a.i0, b.i1, 0), *p10 = &dx(i, a.i1, b.i0, 0),

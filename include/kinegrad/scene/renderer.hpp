@@ -185,8 +185,8 @@ inline void renderPass(const Scene& scene, const std::vector<Primitive>& prims, 
   // Table: the plane z = h in the world; t = (h − c_z) / d_z with d = world_R_camera · ray.
   if (draw_table && scene.table.enabled) {
     const Table& tb = scene.table;
-    const Eigen::Matrix3d& R = cam.worldTCamera().R;
-    const Eigen::Vector3d& c = cam.worldTCamera().t;
+    const Eigen::Matrix3d& R = cam.world_T_camera().R;
+    const Eigen::Vector3d& c = cam.world_T_camera().t;
     const double shade = lambert(scene.light, scene.light.direction_to_light.z() * (c.z() >= tb.height ? 1.0 : -1.0));
     for (int y = 0; y < H; ++y) {
       const double yn = (y + dv - k.cy) / k.fy;

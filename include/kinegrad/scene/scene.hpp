@@ -84,7 +84,7 @@ inline PinholeCamera withImageSize(const PinholeCamera& cam, int width, int heig
   n.fy = k.fy * sy;
   n.cx = (k.cx + 0.5) * sx - 0.5;
   n.cy = (k.cy + 0.5) * sy - 0.5;
-  return PinholeCamera(n, cam.worldTCamera());
+  return PinholeCamera(n, cam.world_T_camera());
 }
 
 }  // namespace scene
