@@ -221,34 +221,34 @@ HessianResult<typename Derived::Scalar, Derived::RowsAtCompileTime> hessian(
       xd(i) = detail::unseededConstant<D>(detail::unseededConstant<Inner>(x(i), n), n);
   };
   reset();
-  Eigen::Index outerBegin = 0;
+  Eigen::Index outer_begin = 0;
   do {
-    const Eigen::Index outerEnd = std::min(n, outerBegin + width);
-    Eigen::Index innerBegin = outerBegin;
+    const Eigen::Index outer_end = std::min(n, outer_begin + width);
+    Eigen::Index inner_begin = outer_begin;
     do {
-      const Eigen::Index innerEnd = std::min(n, innerBegin + width);
+      const Eigen::Index inner_end = std::min(n, inner_begin + width);
       reset();
-      for (Eigen::Index i = innerBegin; i < innerEnd; ++i)
-        xd(i).a = detail::seedVariable<Inner>(x(i), i, innerBegin, n);
-      for (Eigen::Index i = outerBegin; i < outerEnd; ++i) {
+      for (Eigen::Index i = inner_begin; i < inner_end; ++i)
+        xd(i).a = detail::seedVariable<Inner>(x(i), i, inner_begin, n);
+      for (Eigen::Index i = outer_begin; i < outer_end; ++i) {
         const Inner inner = xd(i).a;
-        xd(i) = detail::seedVariable<D>(inner, i, outerBegin, n);
+        xd(i) = detail::seedVariable<D>(inner, i, outer_begin, n);
       }
       const D y = f(std::as_const(xd));
       out.value = y.a.a;
-      for (Eigen::Index i = outerBegin; i < outerEnd; ++i) {
-        const Inner dyi = y.v.lane(static_cast<int>(i - outerBegin));
-        if (innerBegin == outerBegin) out.gradient(i) = dyi.a;
-        for (Eigen::Index j = innerBegin; j < innerEnd; ++j) {
-          const S h = dyi.v.lane(static_cast<int>(j - innerBegin));
+      for (Eigen::Index i = outer_begin; i < outer_end; ++i) {
+        const Inner dyi = y.v.lane(static_cast<int>(i - outer_begin));
+        if (inner_begin == outer_begin) out.gradient(i) = dyi.a;
+        for (Eigen::Index j = inner_begin; j < inner_end; ++j) {
+          const S h = dyi.v.lane(static_cast<int>(j - inner_begin));
           out.hessian(i, j) = h;
           out.hessian(j, i) = h;
         }
       }
-      innerBegin = innerEnd;
-    } while (innerBegin < n);
-    outerBegin = outerEnd;
-  } while (outerBegin < n);
+      inner_begin = inner_end;
+    } while (inner_begin < n);
+    outer_begin = outer_end;
+  } while (outer_begin < n);
   return out;
 }
 

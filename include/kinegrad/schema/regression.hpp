@@ -118,26 +118,14 @@ struct RegressionResult : optim::SolverResult {
   std::vector<double> mse_to_truth;   ///< per accepted step (incl. the start), mean over 3K coords of (φ − φ̄)²
 };
 
-/// Fits K = dataset[0].z.cols() virtual points on options.parent_link. See the file comment.
-inline RegressionResult fitVirtualLinks(const Model<double>& model, const PinholeCamera& camera,
-                                        const KeypointDataset& dataset, const RegressionOptions& options = {}) {
-  const char* fn = "fitVirtualLinks";
-  KINEGRAD_CHECK(!dataset.empty(), SizeError, fn, ": the dataset is empty (expected at least 1 sample, got 0)");
-  const int K = static_cast<int>(dataset[0].z.cols());
-  KINEGRAD_CHECK(K > 0, SizeError, fn, ": sample 0 has no keypoints (z: expected 3xK with K >= 1, got 3x0)");
-  KINEGRAD_CHECK(model.numLinks() > 0, ValueError, fn, ": the model has no links");
-  const std::string parent_name =
-      options.parent_link.empty() ? model.links().back().name : options.parent_link;
-  const int parent = model.linkIndex(parent_name);
-  KINEGRAD_CHECK(options.sigma.allFinite() && (options.sigma.array() > 0).all(), ValueError, fn,
-                 ": sigma must be finite and positive, got (", options.sigma.transpose(), ")");
-  KINEGRAD_CHECK(options.initial_phi.size() == 0 || options.initial_phi.cols() == K, SizeError, fn,
-                 ": initial_phi: expected 3x", K, ", got 3x", options.initial_phi.cols());
-  KINEGRAD_CHECK(options.initial_phi.allFinite(), ValueError, fn, ": initial_phi is not finite");
-  KINEGRAD_CHECK(options.true_phi.size() == 0 || options.true_phi.cols() == K, SizeError, fn,
-                 ": true_phi: expected 3x", K, ", got 3x", options.true_phi.cols());
+namespace detail {
 
-  detail::RegressionProblem prob;
+/// Checks the dataset against the model and precomputes the problem: the parent pose
+/// per sample (forward kinematics once, in double) and the visible observations.
+inline RegressionProblem buildRegressionProblem(const Model<double>& model, const PinholeCamera& camera,
+                                                const KeypointDataset& dataset, const RegressionOptions& options,
+                                                int K, int parent, const char* fn) {
+  RegressionProblem prob;
   prob.camera = &camera;
   prob.K = K;
   prob.rows_per_obs = options.use_depth ? 3 : 2;
@@ -175,6 +163,92 @@ inline RegressionResult fitVirtualLinks(const Model<double>& model, const Pinhol
                    count[static_cast<size_t>(k)] * prob.rows_per_obs,
                    " equations for its 3 unknowns: too few samples to determine it");
 
+  return prob;
+}
+
+/// Fills the report at the final x: covariance, residuals and outlier flags when the
+/// solver stopped at a point it could evaluate (`ne` holds it when `ne_at_x`), else NaN covariances.
+inline void reportFit(const RegressionProblem& prob, const RegressionOptions& options, size_t num_samples,
+                      const Eigen::VectorXd& x, RegressionProblem::Normal& ne, bool ne_at_x, RegressionResult& res) {
+  const int K = prob.K;
+  const int n = 3 * K;
+  if (ne_at_x || prob.evaluateBlocks(x, options.loss, ne, true)) {
+    const Eigen::VectorXd& r = ne.r;
+    const double c = ne.cost;
+    // A is block diagonal (φ_k only moves keypoint k): invert 3×3 blocks.
+    res.covariance = Eigen::MatrixXd::Zero(n, n);
+    for (int k = 0; k < K; ++k) {
+      Eigen::LDLT<Eigen::Matrix3d> ldlt(ne.A[static_cast<size_t>(k)]);
+      res.covariance.block<3, 3>(3 * k, 3 * k) =
+          ldlt.info() == Eigen::Success ? Eigen::Matrix3d(ldlt.solve(Eigen::Matrix3d::Identity()))
+                                        : Eigen::Matrix3d::Constant(std::numeric_limits<double>::infinity());
+    }
+    const int dof = res.num_residuals - n;
+    res.reduced_chi_square = dof > 0 ? 2 * c / dof : std::numeric_limits<double>::quiet_NaN();
+    res.scaled_covariance = res.covariance * res.reduced_chi_square;
+    res.links.covariance = res.covariance;
+    res.observations.reserve(prob.obs.size());
+    double sq_px = 0;
+    std::vector<bool> flagged(num_samples, false);
+    for (size_t i = 0; i < prob.obs.size(); ++i) {
+      const auto& o = prob.obs[i];
+      ObservationResidual orr;
+      orr.sample = o.sample;
+      orr.keypoint = o.keypoint;
+      Eigen::Vector3d e = Eigen::Vector3d::Zero();
+      e.head(prob.rows_per_obs) = r.segment(static_cast<Eigen::Index>(i) * prob.rows_per_obs, prob.rows_per_obs);
+      orr.normalised = e.norm();
+      orr.residual = e.cwiseQuotient(prob.w);
+      orr.pixel_error = orr.residual.head<2>().norm();
+      sq_px += orr.pixel_error * orr.pixel_error;
+      res.observations.push_back(orr);
+    }
+    // Robust scale: median |W r| relative to the median of a chi distribution with 2 or 3 dof.
+    std::vector<double> norms;
+    norms.reserve(res.observations.size());
+    for (const auto& orr : res.observations) norms.push_back(orr.normalised);
+    double scale = 1;
+    if (!norms.empty()) {
+      std::nth_element(norms.begin(), norms.begin() + norms.size() / 2, norms.end());
+      const double expected_median = prob.rows_per_obs == 3 ? std::sqrt(2.3660) : std::sqrt(1.3863);
+      scale = std::max(1.0, norms[norms.size() / 2] / expected_median);
+    }
+    for (auto& orr : res.observations) {
+      orr.outlier = orr.normalised > options.outlier_threshold * scale;
+      if (orr.outlier) flagged[static_cast<size_t>(orr.sample)] = true;
+    }
+    res.rms_pixel_error = prob.obs.empty() ? 0 : std::sqrt(sq_px / prob.obs.size());
+    for (size_t t = 0; t < flagged.size(); ++t)
+      if (flagged[t]) res.outlier_samples.push_back(static_cast<int>(t));
+  } else {
+    // The solver stopped at a point it could not evaluate (reported in the status).
+    res.covariance = Eigen::MatrixXd::Constant(n, n, std::numeric_limits<double>::quiet_NaN());
+    res.scaled_covariance = res.covariance;
+  }
+}
+
+}  // namespace detail
+
+/// Fits K = dataset[0].z.cols() virtual points on options.parent_link. See the file comment.
+inline RegressionResult fitVirtualLinks(const Model<double>& model, const PinholeCamera& camera,
+                                        const KeypointDataset& dataset, const RegressionOptions& options = {}) {
+  const char* fn = "fitVirtualLinks";
+  KINEGRAD_CHECK(!dataset.empty(), SizeError, fn, ": the dataset is empty (expected at least 1 sample, got 0)");
+  const int K = static_cast<int>(dataset[0].z.cols());
+  KINEGRAD_CHECK(K > 0, SizeError, fn, ": sample 0 has no keypoints (z: expected 3xK with K >= 1, got 3x0)");
+  KINEGRAD_CHECK(model.numLinks() > 0, ValueError, fn, ": the model has no links");
+  const std::string parent_name =
+      options.parent_link.empty() ? model.links().back().name : options.parent_link;
+  const int parent = model.linkIndex(parent_name);
+  KINEGRAD_CHECK(options.sigma.allFinite() && (options.sigma.array() > 0).all(), ValueError, fn,
+                 ": sigma must be finite and positive, got (", options.sigma.transpose(), ")");
+  KINEGRAD_CHECK(options.initial_phi.size() == 0 || options.initial_phi.cols() == K, SizeError, fn,
+                 ": initial_phi: expected 3x", K, ", got 3x", options.initial_phi.cols());
+  KINEGRAD_CHECK(options.initial_phi.allFinite(), ValueError, fn, ": initial_phi is not finite");
+  KINEGRAD_CHECK(options.true_phi.size() == 0 || options.true_phi.cols() == K, SizeError, fn,
+                 ": true_phi: expected 3x", K, ", got 3x", options.true_phi.cols());
+
+  detail::RegressionProblem prob = detail::buildRegressionProblem(model, camera, dataset, options, K, parent, fn);
   Eigen::VectorXd x(3 * K);
   if (options.initial_phi.size()) {
     x = Eigen::Map<const Eigen::VectorXd>(options.initial_phi.data(), 3 * K);
@@ -281,60 +355,7 @@ inline RegressionResult fitVirtualLinks(const Model<double>& model, const Pinhol
   res.links.parent_link = parent_name;
   res.links.phi = Eigen::Map<const Eigen::Matrix3Xd>(x.data(), 3, K);
   res.num_residuals = prob.numResiduals();
-  const int n = 3 * K;
-  if (ne_at_x || prob.evaluateBlocks(x, options.loss, ne, true)) {
-    const Eigen::VectorXd& r = ne.r;
-    const double c = ne.cost;
-    // A is block diagonal (φ_k only moves keypoint k): invert 3×3 blocks.
-    res.covariance = Eigen::MatrixXd::Zero(n, n);
-    for (int k = 0; k < K; ++k) {
-      Eigen::LDLT<Eigen::Matrix3d> ldlt(ne.A[static_cast<size_t>(k)]);
-      res.covariance.block<3, 3>(3 * k, 3 * k) =
-          ldlt.info() == Eigen::Success ? Eigen::Matrix3d(ldlt.solve(Eigen::Matrix3d::Identity()))
-                                        : Eigen::Matrix3d::Constant(std::numeric_limits<double>::infinity());
-    }
-    const int dof = res.num_residuals - n;
-    res.reduced_chi_square = dof > 0 ? 2 * c / dof : std::numeric_limits<double>::quiet_NaN();
-    res.scaled_covariance = res.covariance * res.reduced_chi_square;
-    res.links.covariance = res.covariance;
-    res.observations.reserve(prob.obs.size());
-    double sq_px = 0;
-    std::vector<bool> flagged(dataset.size(), false);
-    for (size_t i = 0; i < prob.obs.size(); ++i) {
-      const auto& o = prob.obs[i];
-      ObservationResidual orr;
-      orr.sample = o.sample;
-      orr.keypoint = o.keypoint;
-      Eigen::Vector3d e = Eigen::Vector3d::Zero();
-      e.head(prob.rows_per_obs) = r.segment(static_cast<Eigen::Index>(i) * prob.rows_per_obs, prob.rows_per_obs);
-      orr.normalised = e.norm();
-      orr.residual = e.cwiseQuotient(prob.w);
-      orr.pixel_error = orr.residual.head<2>().norm();
-      sq_px += orr.pixel_error * orr.pixel_error;
-      res.observations.push_back(orr);
-    }
-    // Robust scale: median |W r| relative to the median of a chi distribution with 2 or 3 dof.
-    std::vector<double> norms;
-    norms.reserve(res.observations.size());
-    for (const auto& orr : res.observations) norms.push_back(orr.normalised);
-    double scale = 1;
-    if (!norms.empty()) {
-      std::nth_element(norms.begin(), norms.begin() + norms.size() / 2, norms.end());
-      const double expected_median = prob.rows_per_obs == 3 ? std::sqrt(2.3660) : std::sqrt(1.3863);
-      scale = std::max(1.0, norms[norms.size() / 2] / expected_median);
-    }
-    for (auto& orr : res.observations) {
-      orr.outlier = orr.normalised > options.outlier_threshold * scale;
-      if (orr.outlier) flagged[static_cast<size_t>(orr.sample)] = true;
-    }
-    res.rms_pixel_error = prob.obs.empty() ? 0 : std::sqrt(sq_px / prob.obs.size());
-    for (size_t t = 0; t < flagged.size(); ++t)
-      if (flagged[t]) res.outlier_samples.push_back(static_cast<int>(t));
-  } else {
-    // The solver stopped at a point it could not evaluate (reported in the status).
-    res.covariance = Eigen::MatrixXd::Constant(n, n, std::numeric_limits<double>::quiet_NaN());
-    res.scaled_covariance = res.covariance;
-  }
+  detail::reportFit(prob, options, dataset.size(), x, ne, ne_at_x, res);
   return res;
 }
 
