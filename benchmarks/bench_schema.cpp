@@ -32,7 +32,7 @@
 #include <random>
 
 #include "kinegrad/control/rollout.hpp"
-#include "kinegrad/io/builtin_robots.hpp"
+#include "kinegrad/robots/iiwa14.hpp"
 #include "kinegrad/schema/regression.hpp"
 
 using namespace kinegrad;
@@ -41,7 +41,7 @@ using namespace kinegrad::control;
 namespace {
 
 PinholeCamera benchCamera() {
-  return PinholeCamera::lookAt(Intrinsics::fromFieldOfView(55.0 * M_PI / 180.0, 640, 480),
+  return PinholeCamera::lookAt(Intrinsics::fromFieldOfView(55.0 * kinegrad::kPi / 180.0, 640, 480),
                                Eigen::Vector3d(2.0, 0.4, 1.2), Eigen::Vector3d(0.0, 0.0, 0.6));
 }
 
@@ -203,8 +203,8 @@ void BM_Regression(benchmark::State& st, schema::RegressionMethod method, bool b
   }
   const double err = (res.links.phi - benchPhi()).squaredNorm();
   st.counters["sq_error"] = err;
-  st.counters["iterations"] = res.summary.iterations;
-  if (err > 1e-12) std::fprintf(stderr, "%s: %s\n", res.summary.message.c_str(), optim::toString(res.summary.status));
+  st.counters["iterations"] = res.iterations;
+  if (err > 1e-12) std::fprintf(stderr, "%s: %s\n", res.message.c_str(), optim::toString(res.status));
   if (method == schema::RegressionMethod::LevenbergMarquardt && err > 1e-12) st.SkipWithError("LM missed 1e-12");
 }
 

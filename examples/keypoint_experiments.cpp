@@ -31,7 +31,7 @@
 
 #include <nlohmann/json.hpp>
 
-#include "kinegrad/io/builtin_robots.hpp"
+#include "kinegrad/detail/atomic_file.hpp"
 #include "kinegrad/io/image.hpp"
 #include "kinegrad/io/detector_file.hpp"
 #include "kinegrad/perception/detector.hpp"
@@ -39,6 +39,7 @@
 #include "kinegrad/scene/data_collection.hpp"
 #include "kinegrad/scene/default_scene.hpp"
 #include "kinegrad/scene/draw.hpp"
+#include "kinegrad/robots/iiwa14.hpp"
 
 using namespace kinegrad;
 namespace fs = std::filesystem;
@@ -118,8 +119,8 @@ std::vector<Job> jobList(bool full) {
 scene::Scene objectScene(const std::string& object) { return scene::defaultIiwaScene(64, scene::makeObject(object)); }
 
 /// Train and test sets of one object (cached per process).
-const std::pair<scene::Dataset, scene::Dataset>& datasets(const std::string& object, const Settings& st) {
-  static std::map<std::string, std::pair<scene::Dataset, scene::Dataset>> cache;
+const std::pair<Dataset, Dataset>& datasets(const std::string& object, const Settings& st) {
+  static std::map<std::string, std::pair<Dataset, Dataset>> cache;
   auto it = cache.find(object);
   if (it != cache.end()) return it->second;
   const scene::Scene sc = objectScene(object);
@@ -263,7 +264,7 @@ int cmdSingle(const std::vector<std::string>& a) {
               r["status"].get<std::string>().c_str(), r["message"].get<std::string>().c_str());
   printScores("vision only:", r["test_vision"]);
   if (r.contains("test_with_kinematics")) printScores("with o_kin:", r["test_with_kinematics"]);
-  if (!arg(a, "--json").empty()) io::writeFileAtomic(arg(a, "--json"), r.dump(1) + "\n");
+  if (!arg(a, "--json").empty()) kinegrad::detail::writeFileAtomic(arg(a, "--json"), r.dump(1) + "\n");
   return 0;
 }
 
@@ -287,7 +288,7 @@ int cmdRun(const std::vector<std::string>& a) {
     }
     std::fprintf(stderr, "[%zu/%zu] %s\n", i + 1, jobs.size(), j.id().c_str());
     const Json r = runJob(j, st, (fs::path(out) / "detectors" / (j.id() + ".kgw")).string(), true);
-    io::writeFileAtomic(file.string(), r.dump(1) + "\n");
+    kinegrad::detail::writeFileAtomic(file.string(), r.dump(1) + "\n");
   }
   return 0;
 }
@@ -376,10 +377,12 @@ int cmdSummarise(const std::vector<std::string>& a) {
   md << "### Does proprioception help? (held-out frames, detection from vision alone)\n\n"
         "| object | K | detector | seeds | on object (%) | rigid (px) | distinct (cm) | centre line (px) | train (s) |\n"
         "|---|---|---|---|---|---|---|---|---|\n";
-  std::map<std::string, std::vector<double>> bars;  // "object K mode" → per-seed on-object etc.
   std::ostringstream bar_data;
+  const std::string kMissing = " NaN NaN NaN NaN NaN NaN NaN NaN";
   for (const std::string obj : {"t", "mug", "box"})
-    for (int K : {2, 3, 4})
+    for (int K : {2, 3, 4}) {
+      std::string row[2];
+      bool have_row = false;
       for (bool mm : {false, true}) {
         Metrics v;
         std::vector<double> sec;
@@ -392,11 +395,15 @@ int cmdSummarise(const std::vector<std::string>& a) {
         if (v.on.empty()) continue;
         md << "| " << obj << " | " << K << " | " << (mm ? "multimodal" : "vision-only") << " | " << v.on.size()
            << " | " << v.cells() << " | " << pm(stat(sec), "%.0f") << " |\n";
-        const Stat a1 = stat(v.on), a2 = stat(v.rig), a3 = stat(v.dis), a4 = stat(v.cl);
-        bar_data << "\"" << obj << " K=" << K << "\" " << (mm ? 1 : 0) << " " << a1.mean << " " << a1.sd << " "
-                 << a2.mean << " " << a2.sd << " " << a3.mean << " " << a3.sd << " " << a4.mean << " " << a4.sd
-                 << "\n";
+        for (const std::vector<double>* m : {&v.on, &v.rig, &v.dis, &v.cl}) {
+          row[mm ? 1 : 0] += " " + std::to_string(stat(*m).mean) + " " + std::to_string(stat(*m).sd);
+        }
+        have_row = true;
       }
+      if (have_row)  // label, then (mean, sd) of on/rigid/distinct/centre line for vision-only, then multimodal
+        bar_data << "\"" << obj << " K=" << K << "\"" << (row[0].empty() ? kMissing : row[0])
+                 << (row[1].empty() ? kMissing : row[1]) << "\n";
+    }
 
   // Table 2: fusion variants (multimodal, T, K = 3).
   md << "\n### Fusion of o_kin: feature-map addition vs input concatenation (T, K = 3, multimodal)\n\n"
@@ -443,8 +450,8 @@ int cmdSummarise(const std::vector<std::string>& a) {
   const std::string bars_file = (fs::path(figures) / "detector_bars.dat").string();
   const std::string share_file = (fs::path(figures) / "detector_share.dat").string();
   const std::string curves_file = (fs::path(figures) / "detector_curves.dat").string();
-  io::writeFileAtomic(bars_file, bar_data.str());
-  io::writeFileAtomic(share_file, share_data.str());
+  kinegrad::detail::writeFileAtomic(bars_file, bar_data.str());
+  kinegrad::detail::writeFileAtomic(share_file, share_data.str());
   std::ostringstream curves;
   int curve_blocks = 0;
   std::string curve_titles;
@@ -456,23 +463,24 @@ int cmdSummarise(const std::vector<std::string>& a) {
                     (r["multimodal"].get<bool>() ? "-multimodal" : "-vision");
     ++curve_blocks;
   }
-  io::writeFileAtomic(curves_file, curves.str());
+  kinegrad::detail::writeFileAtomic(curves_file, curves.str());
   const std::string common = "set terminal pngcairo size 1100,420 font 'DejaVu Sans,11'\nset grid ytics\n"
                              "set style data histogram\nset style histogram errorbars gap 1 lw 1\n"
-                             "set style fill solid 0.8 border -1\nset xtics rotate by -30\nset key top left\n";
+                             "set style fill solid 0.8 border -1\nset key top left\n";
   bool ok = true;
-  const char* metrics[4][3] = {{"on_object", "keypoints on the object (%)", "3"},
-                               {"rigid", "rigid: RMS reprojection of the fixed point (px)", "5"},
-                               {"distinct", "distinct: min distance between fixed points (cm)", "7"},
-                               {"centre_line", "distance to the centre line (px)", "9"}};
+  // Columns: 2..9 vision-only (mean, sd) × 4 metrics, 10..17 multimodal.
+  const char* metrics[4][3] = {{"on_object", "keypoints on the object (%)", "2"},
+                               {"rigid", "rigid: RMS reprojection of the fixed point (px)", "4"},
+                               {"distinct", "distinct: min distance between fixed points (cm)", "6"},
+                               {"centre_line", "distance to the centre line (px)", "8"}};
   for (const auto& m : metrics) {
     std::ostringstream gp;
     gp << common << "set output '" << (fs::path(figures) / (std::string("detector_") + m[0] + ".png")).string()
        << "'\nset ylabel '" << m[1] << "'\nset title '" << m[1]
        << ": vision-only vs multimodal, mean ± sd over seeds (held-out frames)'\nset yrange [0:*]\n"
-       << "plot '" << bars_file << "' using (($2==0)?$" << m[2] << ":1/0):(($2==0)?$" << (std::stoi(m[2]) + 1)
-       << ":1/0):xtic(1) title 'vision-only' lc rgb '#888888', '' using (($2==1)?$" << m[2] << ":1/0):(($2==1)?$"
-       << (std::stoi(m[2]) + 1) << ":1/0) title 'multimodal' lc rgb '#d95f02'\n";
+       << "plot '" << bars_file << "' using " << m[2] << ":" << (std::stoi(m[2]) + 1)
+       << ":xtic(1) title 'vision-only' lc rgb '#888888', '' using " << (std::stoi(m[2]) + 8) << ":"
+       << (std::stoi(m[2]) + 9) << " title 'multimodal' lc rgb '#d95f02'\n";
     ok = runGnuplot(gp.str()) && ok;
   }
   if (!share_data.str().empty()) {
@@ -500,7 +508,7 @@ int cmdSummarise(const std::vector<std::string>& a) {
        << "' index i using 1:2 with lines lw 2 title word(titles, i+1)\n";
     ok = runGnuplot(gp.str()) && ok;
   }
-  io::writeFileAtomic(markdown, md.str());
+  kinegrad::detail::writeFileAtomic(markdown, md.str());
   std::printf("%s\nwrote %s and plots in %s%s\n", md.str().c_str(), markdown.c_str(), figures.c_str(),
               ok ? "" : " (gnuplot failed or missing: scripts/install_deps.sh --experiments)");
   return 0;
@@ -509,9 +517,9 @@ int cmdSummarise(const std::vector<std::string>& a) {
 // ---------------------------------------------------------------------------
 // sheet: multimodal top row, vision-only bottom row, on test frames
 
-scene::RgbImage drawDetections(const scene::Sample& s, const std::vector<perception::DetectedKeypoint>& kps, int f) {
+RgbImage drawDetections(const Sample& s, const std::vector<perception::DetectedKeypoint>& kps, int f) {
   static const scene::Rgb colours[4] = {{255, 40, 40}, {40, 120, 255}, {255, 230, 0}, {0, 230, 120}};
-  scene::RgbImage img = scene::upscale(s.rgb, f);
+  RgbImage img = scene::upscale(s.rgb, f);
   auto px = [f](double u) { return (u + 0.5) * f - 0.5; };
   for (size_t k = 0; k < kps.size(); ++k) scene::drawMarker(img, px(kps[k].u), px(kps[k].v), f + 1, colours[k % 4]);
   return img;
@@ -533,14 +541,14 @@ int cmdSheet(const std::vector<std::string>& a) {
   perception::KeypointDetector det_mm = io::loadDetector(dm.string());
   perception::KeypointDetector det_vis = io::loadDetector(dv.string());
   const Settings st = settings(a);
-  const scene::Dataset& test = datasets(object, st).second;
-  std::vector<scene::RgbImage> top, bottom;
+  const Dataset& test = datasets(object, st).second;
+  std::vector<RgbImage> top, bottom;
   for (int seq = 0; seq < 8 && seq < test.numSequences(); ++seq) {
-    const scene::Sample& s = test.samples[size_t(seq * 25 + 12)];
+    const Sample& s = test.samples[size_t(seq * 25 + 12)];
     top.push_back(drawDetections(s, det_mm.detect(s.rgb, s.depth), 3));
     bottom.push_back(drawDetections(s, det_vis.detect(s.rgb, s.depth), 3));
   }
-  std::vector<scene::RgbImage> tiles = top;
+  std::vector<RgbImage> tiles = top;
   tiles.insert(tiles.end(), bottom.begin(), bottom.end());
   const std::string file = (fs::path(figures) / ("detector_sheet_" + object + ".png")).string();
   io::writePng(file, scene::contactSheet(tiles, int(top.size())));

@@ -19,17 +19,19 @@
 #include "kinegrad/perception/detector.hpp"
 #include "kinegrad/perception/detector_network.hpp"
 #include "kinegrad/perception/scoring.hpp"
+#include "kinegrad/random.hpp"
 #include "support/gradient_check.hpp"
 
 #if defined(KINEGRAD_TEST_HAVE_URDF)
 #include "kinegrad/scene/data_collection.hpp"
 #include "kinegrad/scene/default_scene.hpp"
 #include "kinegrad/scene/renderer.hpp"
+#include "kinegrad/robots/iiwa14.hpp"
 #endif
 #if defined(KINEGRAD_TEST_HAVE_IO) && defined(KINEGRAD_TEST_HAVE_URDF)
 #include <sys/wait.h>
 #include <nlohmann/json.hpp>
-#include "kinegrad/io/dataset.hpp"
+#include "kinegrad/io/dataset_file.hpp"
 #include "kinegrad/io/image.hpp"
 #endif
 
@@ -40,7 +42,7 @@ namespace {
 
 constexpr std::uint64_t kSeed = 20201106;
 
-nn::Tensor<double> randomTensor(nn::Shape s, nn::Rng& rng, double lo, double hi) {
+nn::Tensor<double> randomTensor(nn::Shape s, Rng& rng, double lo, double hi) {
   nn::Tensor<double> t(s);
   for (std::ptrdiff_t i = 0; i < t.size(); ++i) t[i] = rng.uniform(lo, hi);
   return t;
@@ -90,7 +92,7 @@ void syntheticFrame(int size, int x0, int y0, RgbImage& rgb, DepthImage& depth) 
 // Differentiable pieces
 
 TEST_CASE("perception: L_kin gradient matches finite differences (position and depth terms)", "[perception][grad]") {
-  nn::Rng rng(kSeed);
+  Rng rng(kSeed);
   const int n = 2, K = 3, S = 12;
   // A smooth depth image (the bilinear sample is piecewise linear; keep the points off pixel edges).
   nn::Tensor<double> depth(n, S, S, 1);
@@ -149,7 +151,7 @@ TEST_CASE("perception: fused encoder parameter gradients match finite difference
     s.kinematic_branch = true;
     s.feature_add = feature_add;
     FusedKeypointEncoder<double> enc(s);
-    nn::Rng rng(kSeed + 3);
+    Rng rng(kSeed + 3);
     enc.initialize(rng);
     nn::ParameterList<double> params;
     enc.parameters(params);
@@ -203,7 +205,7 @@ TEST_CASE("perception: o_kin = 0 and no kinematic map give the same keypoints", 
   s.layers_per_scale = 0;
   s.kinematic_branch = true;
   FusedKeypointEncoder<double> enc(s);
-  nn::Rng rng(kSeed + 5);
+  Rng rng(kSeed + 5);
   enc.initialize(rng);
   const nn::Tensor<double> x = randomTensor({1, 8, 8, 4}, rng, -0.5, 0.5);
   nn::Tensor<double> zero(1, 4, 4, 1);
@@ -330,7 +332,7 @@ TEST_CASE("perception: detector save/load round trip is bit-identical; corrupt f
     CHECK(back.options().fusion == FusionVariant::InputConcat);
     CHECK(back.options().depth_window_radius == 2);
     CHECK(back.camera().intrinsics().fx == Approx(det.camera().intrinsics().fx).epsilon(1e-12));
-    CHECK((back.camera().worldTCamera().t - det.camera().worldTCamera().t).norm() < 1e-12);
+    CHECK((back.camera().world_T_camera().t - det.camera().world_T_camera().t).norm() < 1e-12);
     RgbImage rgb;
     DepthImage depth;
     syntheticFrame(S, 3, 9, rgb, depth);
@@ -365,7 +367,7 @@ TEST_CASE("perception: detector save/load round trip is bit-identical; corrupt f
   // A plain weight file (no configuration tensor).
   {
     nn::Parameter<float> w("w", {2}, true);
-    nn::saveWeights(tempPath("plain.kgw"), nn::ParameterList<float>{&w});
+    io::saveWeights(tempPath("plain.kgw"), nn::ParameterList<float>{&w});
     CHECK_THAT(loadMessage(readBytes(tempPath("plain.kgw"))), Catch::Contains("not 'detector/config'"));
   }
   // A configuration that does not match the tensors (K changed, checksum recomputed).
@@ -375,12 +377,12 @@ TEST_CASE("perception: detector save/load round trip is bit-identical; corrupt f
     const size_t values = 8 + 4 + 4 + 4 + 15 + 4 + 8;
     const float k5 = 5.0f;
     std::memcpy(&b[values + 2 * 8], &k5, 4);  // value 2 (num_keypoints), hi part
-    const std::uint64_t h = nn::fnv1a64(b.data(), b.size() - 8);
+    const std::uint64_t h = io::fnv1a64(b.data(), b.size() - 8);
     for (int i = 0; i < 8; ++i) b[b.size() - 8 + size_t(i)] = (unsigned char)(h >> (8 * i));
     CHECK_THAT(loadMessage(b), Catch::Contains("keypoint_encoder/heatmaps") && Catch::Contains("shape in file"));
     const float half = 2.5f;
     std::memcpy(&b[values + 2 * 8], &half, 4);
-    const std::uint64_t h2 = nn::fnv1a64(b.data(), b.size() - 8);
+    const std::uint64_t h2 = io::fnv1a64(b.data(), b.size() - 8);
     for (int i = 0; i < 8; ++i) b[b.size() - 8 + size_t(i)] = (unsigned char)(h2 >> (8 * i));
     CHECK_THAT(loadMessage(b), Catch::Contains("num_keypoints must be an integer"));
   }
@@ -396,7 +398,7 @@ TEST_CASE("perception: scores of exact and perturbed detections", "[perception][
   const std::vector<Eigen::Vector3d> phi = {{0.1, 0, 0.2}, {-0.1, 0, 0.2}, {0, 0.05, 0.05}};
   std::vector<ScoringFrame> frames;
   LabelImage labels(S, S, 1, 0);
-  nn::Rng rng(kSeed);
+  Rng rng(kSeed);
   for (int f = 0; f < 12; ++f) {
     ScoringFrame fr;
     const Eigen::Vector3d axis = Eigen::Vector3d(rng.uniform(-1, 1), rng.uniform(-1, 1), rng.uniform(-1, 1)).normalized();
@@ -454,7 +456,7 @@ TEST_CASE("perception: scores of exact and perturbed detections", "[perception][
 
 namespace {
 
-scene::Dataset smallDataset(int size, int sequences, std::uint64_t seed) {
+Dataset smallDataset(int size, int sequences, std::uint64_t seed) {
   const scene::Scene sc = scene::defaultIiwaScene(size, scene::makeTObject());
   scene::CollectionOptions co;
   co.num_sequences = sequences;
@@ -483,7 +485,7 @@ TrainDetectorOptions tinyTraining(int size, bool multimodal) {
   return o;
 }
 
-DetectorScores scores(KeypointDetector& det, const scene::Dataset& test, bool with_kinematics = false) {
+DetectorScores scores(KeypointDetector& det, const Dataset& test, bool with_kinematics = false) {
   std::vector<int> all(test.samples.size());
   for (size_t i = 0; i < all.size(); ++i) all[i] = int(i);
   return scoreDetections(detectOnSamples(det, test, all, with_kinematics), test.camera());
@@ -494,7 +496,7 @@ DetectorScores scores(KeypointDetector& det, const scene::Dataset& test, bool wi
 TEST_CASE("perception: the kinematic map and loss move keypoints onto the object where vision-only does not",
           "[perception][train]") {
   const int S = 32;
-  const scene::Dataset train = smallDataset(S, 12, 11), test = smallDataset(S, 4, 99);
+  const Dataset train = smallDataset(S, 12, 11), test = smallDataset(S, 4, 99);
   const Model<double> robot = robots::iiwa14();
   std::vector<TrainProgress> reports;
   TrainDetectorOptions vo = tinyTraining(S, false);
@@ -532,11 +534,11 @@ TEST_CASE("perception: the kinematic map and loss move keypoints onto the object
 
 TEST_CASE("perception: bad training inputs throw naming the problem", "[perception][train]") {
   const int S = 16;
-  scene::Dataset ds = smallDataset(S, 2, 5);
+  Dataset ds = smallDataset(S, 2, 5);
   const Model<double> robot = robots::iiwa14();
   TrainDetectorOptions o = tinyTraining(S, true);
   o.steps = 2;
-  auto message = [&](const scene::Dataset& d, const TrainDetectorOptions& opt, const Model<double>* r) {
+  auto message = [&](const Dataset& d, const TrainDetectorOptions& opt, const Model<double>* r) {
     try {
       trainDetector(d, opt, r);
     } catch (const Error& e) {
@@ -545,20 +547,20 @@ TEST_CASE("perception: bad training inputs throw naming the problem", "[percepti
     return std::string("no exception");
   };
   CHECK(message(ds, o, &robot) == "no exception");
-  scene::Dataset empty = ds;
+  Dataset empty = ds;
   empty.samples.clear();
   CHECK_THAT(message(empty, o, &robot), Catch::Contains("the data set is empty"));
   CHECK_THAT(message(ds, o, nullptr), Catch::Contains("needs the robot model"));
-  scene::Dataset nanq = ds;
+  Dataset nanq = ds;
   nanq.samples[3].q[2] = std::nan("");
   CHECK_THAT(message(nanq, o, &robot), Catch::Contains("sample 3") && Catch::Contains("joint angles are not finite"));
-  scene::Dataset noimg = ds;
+  Dataset noimg = ds;
   noimg.samples[1].depth = DepthImage();
   CHECK_THAT(message(noimg, o, &robot), Catch::Contains("sample 1") && Catch::Contains("depth image"));
-  scene::Dataset wrong = ds;
+  Dataset wrong = ds;
   wrong.samples[0].rgb = RgbImage(S, S + 2, 3);
   CHECK_THAT(message(wrong, o, &robot), Catch::Contains("expected 16x16"));
-  scene::Dataset single = ds;
+  Dataset single = ds;
   for (auto& s : single.samples) s.sequence = int(&s - single.samples.data());  // one frame per sequence
   CHECK_THAT(message(single, o, &robot), Catch::Contains("no sequence has two frames"));
   TrainDetectorOptions bad = o;
@@ -615,7 +617,7 @@ TEST_CASE("perception CLI: train-keypoints and keypoints, and their errors", "[p
   }
   const int S = 16;
   const std::string dir = tempPath("dataset");
-  const scene::Dataset ds = smallDataset(S, 2, 7);
+  const Dataset ds = smallDataset(S, 2, 7);
   io::writeDataset(dir, ds);
   const std::string det = tempPath("cli.kgw");
   std::remove(det.c_str());
@@ -663,10 +665,10 @@ TEST_CASE("perception CLI: train-keypoints and keypoints, and their errors", "[p
   };
   bad("keypoints " + det + " " + rgb + " " + rgb, 1, rgb, "expected a 16-bit greyscale PNG, got 8-bit");
   bad("keypoints " + det + " " + depth + " " + depth, 1, depth, "expected an RGB image (3 channels), got 1");
-  scene::RgbImage big(S + 4, S + 4, 3, 7);
+  RgbImage big(S + 4, S + 4, 3, 7);
   io::writePng(tempPath("big.png"), big);
   bad("keypoints " + det + " " + tempPath("big.png") + " " + depth, 1, "big.png", "image is 20x20, the detector expects 16x16");
-  io::writePng(tempPath("rgba.png"), scene::RgbImage(S, S, 4, 9));
+  io::writePng(tempPath("rgba.png"), RgbImage(S, S, 4, 9));
   bad("keypoints " + det + " " + tempPath("rgba.png") + " " + depth, 1, "rgba.png", "expected an RGB image (3 channels), got 4");
   std::vector<unsigned char> bytes = readBytes(det);
   bytes[bytes.size() / 3] ^= 0x11;

@@ -4,7 +4,7 @@
 //   kinegrad info ROBOT.urdf [--json]
 //   kinegrad fk ROBOT.urdf --q v1,v2,...
 //   kinegrad jacobian ROBOT.urdf --frame LINK --q v1,v2,...
-//   kinegrad render ...            (when tools/cmd_render.hpp is present)
+//   kinegrad render ...            (tools/cmd_render.cpp)
 //
 // Exit codes: 0 success, 1 a bad or unreadable robot file, 2 bad usage (unknown
 // option, malformed number, wrong count, unknown link). Errors print one line
@@ -27,14 +27,11 @@
 #include "kinegrad/kinematics/forward_kinematics.hpp"
 #include "kinegrad/kinematics/jacobian.hpp"
 
-#if __has_include("cmd_render.hpp")
-#include "cmd_render.hpp"
-#define KINEGRAD_CLI_HAVE_RENDER 1
-#endif
-#if __has_include("cmd_keypoints.hpp")
-#include "cmd_keypoints.hpp"
-#define KINEGRAD_CLI_HAVE_KEYPOINTS 1
-#endif
+// `kinegrad render`, in its own translation unit (tools/cmd_render.cpp).
+int kinegrad_cmd_render(int argc, char** argv);
+// `kinegrad train-keypoints` and `kinegrad keypoints` (tools/cmd_keypoints.cpp).
+int kinegrad_cmd_train_keypoints(int argc, char** argv);
+int kinegrad_cmd_keypoints(int argc, char** argv);
 
 namespace {
 
@@ -55,10 +52,8 @@ const char* kMainHelp =
 #if defined(KINEGRAD_CLI_HAVE_RENDER)
     "  render ...                                     render a synthetic scene (see kinegrad render --help)\n"
 #endif
-#if defined(KINEGRAD_CLI_HAVE_KEYPOINTS)
     "  train-keypoints DATASET_DIR --out DET.kgw ...  train the keypoint detector (see --help)\n"
     "  keypoints DET.kgw RGB.png DEPTH.png [--json]   detect keypoints in one RGB-D frame\n"
-#endif
     "\n"
     "q lists the independent joints in configuration order (the order of `kinegrad info --json`).\n"
     "Run `kinegrad <command> --help` for details. Exit codes: 0 ok, 1 bad robot file, 2 bad usage.\n";
@@ -282,7 +277,7 @@ int cmdInfo(int argc, char** argv) {
     std::cout << kInfoHelp;
     return 0;
   }
-  const kinegrad::Model<double> m = kinegrad::urdf::loadModelFromFile(a.robot);
+  const kinegrad::Model<double> m = kinegrad::loadUrdf(a.robot);
   if (a.json) {
     std::cout << infoJson(m).dump(2, ' ', false, Json::error_handler_t::replace) << "\n";
   } else {
@@ -297,7 +292,7 @@ int cmdFk(int argc, char** argv) {
     std::cout << kFkHelp;
     return 0;
   }
-  const kinegrad::Model<double> m = kinegrad::urdf::loadModelFromFile(a.robot);
+  const kinegrad::Model<double> m = kinegrad::loadUrdf(a.robot);
   const Eigen::VectorXd q = configuration(m, a);
   kinegrad::Data<double> d(m);
   kinegrad::forwardKinematics(m, d, q);
@@ -317,7 +312,7 @@ int cmdJacobian(int argc, char** argv) {
     return 0;
   }
   if (!a.have_frame) throw UsageError("--frame LINK is required");
-  const kinegrad::Model<double> m = kinegrad::urdf::loadModelFromFile(a.robot);
+  const kinegrad::Model<double> m = kinegrad::loadUrdf(a.robot);
   const int link = m.findLink(a.frame);
   if (link < 0) throw UsageError("--frame: robot '" + m.name() + "' has no link named '" + a.frame + "'");
   const Eigen::VectorXd q = configuration(m, a);
@@ -354,13 +349,9 @@ int main(int argc, char** argv) {
     if (command == "info") return cmdInfo(argc, argv);
     if (command == "fk") return cmdFk(argc, argv);
     if (command == "jacobian") return cmdJacobian(argc, argv);
-#if defined(KINEGRAD_CLI_HAVE_RENDER)
     if (command == "render") return kinegrad_cmd_render(argc - 1, argv + 1);
-#endif
-#if defined(KINEGRAD_CLI_HAVE_KEYPOINTS)
     if (command == "train-keypoints") return kinegrad_cmd_train_keypoints(argc - 1, argv + 1);
     if (command == "keypoints") return kinegrad_cmd_keypoints(argc - 1, argv + 1);
-#endif
     throw UsageError("unknown command '" + command + "' (try kinegrad --help)");
   } catch (const UsageError& e) {
     std::cerr << prefix << ": error: " << oneLine(e.what()) << "\n";

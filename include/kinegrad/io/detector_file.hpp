@@ -24,7 +24,7 @@
 #include "kinegrad/camera/pinhole_camera.hpp"
 #include "kinegrad/errors.hpp"
 #include "kinegrad/perception/detector.hpp"
-#include "kinegrad/nn/weights_file.hpp"
+#include "kinegrad/io/weights_file.hpp"
 
 namespace kinegrad {
 namespace io {
@@ -38,7 +38,7 @@ constexpr int kConfigValues = 36;
 
 inline std::vector<double> encodeConfig(const perception::DetectorOptions& o, const PinholeCamera& cam) {
   const Intrinsics& k = cam.intrinsics();
-  const RigidTransform<double>& T = cam.worldTCamera();
+  const RigidTransform<double>& T = cam.world_T_camera();
   std::vector<double> v = {kDetectorFileVersion,
                            double(o.image_size),
                            double(o.num_keypoints),
@@ -67,31 +67,18 @@ inline std::vector<double> encodeConfig(const perception::DetectorOptions& o, co
   return v;
 }
 
-inline std::vector<unsigned char> readAllBytes(const std::string& path) {
-  std::FILE* f = std::fopen(path.c_str(), "rb");
-  KINEGRAD_CHECK(f != nullptr, FileError, path, ": cannot open detector file");
-  std::vector<unsigned char> bytes;
-  unsigned char buf[65536];
-  std::size_t n;
-  while ((n = std::fread(buf, 1, sizeof buf, f)) > 0) bytes.insert(bytes.end(), buf, buf + n);
-  const bool failed = std::ferror(f) != 0;
-  std::fclose(f);
-  KINEGRAD_CHECK(!failed, FileError, path, ": read error");
-  return bytes;
-}
-
 /// The configuration values from the first tensor of a detector file (checksum verified first).
 inline std::vector<double> readConfig(const std::string& path, const std::vector<unsigned char>& bytes) {
-  KINEGRAD_CHECK(bytes.size() >= 24 && std::memcmp(bytes.data(), nn::kWeightsMagic, 8) == 0, FileError, path,
+  KINEGRAD_CHECK(bytes.size() >= 24 && std::memcmp(bytes.data(), kWeightsMagic, 8) == 0, FileError, path,
                  ": not a kinegrad detector file (bad magic; expected \"KGWEIGHT\")");
   std::uint64_t stored = 0;
   for (int i = 0; i < 8; ++i) stored |= std::uint64_t(bytes[bytes.size() - 8 + std::size_t(i)]) << (8 * i);
-  KINEGRAD_CHECK(stored == nn::fnv1a64(bytes.data(), bytes.size() - 8), FileError, path,
+  KINEGRAD_CHECK(stored == fnv1a64(bytes.data(), bytes.size() - 8), FileError, path,
                  ": checksum mismatch (file corrupt or truncated)");
-  nn::detail::ByteReader r(path, bytes.data(), bytes.size() - 8);
+  ByteReader r(path, bytes.data(), bytes.size() - 8);
   r.bytes(8, "magic");
   const std::uint32_t version = r.u32("version");
-  KINEGRAD_CHECK(version == nn::kWeightsVersion, FileError, path, ": unsupported weight-file version ", version);
+  KINEGRAD_CHECK(version == kWeightsVersion, FileError, path, ": unsupported weight-file version ", version);
   KINEGRAD_CHECK(r.u32("tensor count") >= 1, FileError, path, ": no tensors (not a detector file)");
   const std::uint32_t len = r.u32("name length");
   KINEGRAD_CHECK(len == std::strlen(kConfigTensorName), FileError, path, ": first tensor is not '", kConfigTensorName,
@@ -168,11 +155,11 @@ inline void saveDetector(const std::string& path, const perception::KeypointDete
   }
   nn::ParameterList<float> params{&config};
   params.insert(params.end(), detector.parameters().begin(), detector.parameters().end());
-  nn::saveWeights(path, params);
+  saveWeights(path, params);
 }
 
 inline perception::KeypointDetector loadDetector(const std::string& path) {
-  const std::vector<unsigned char> bytes = detail::readAllBytes(path);
+  const std::vector<unsigned char> bytes = readWeightFileBytes(path, "loadDetector");
   const std::vector<double> v = detail::readConfig(path, bytes);
   perception::DetectorOptions o;
   Intrinsics k;
@@ -190,7 +177,7 @@ inline perception::KeypointDetector loadDetector(const std::string& path) {
   nn::Parameter<float> config(detail::kConfigTensorName, {detail::kConfigValues, 2}, false);
   nn::ParameterList<float> params{&config};
   params.insert(params.end(), det->parameters().begin(), det->parameters().end());
-  nn::decodeWeights(path, bytes, params);  // every name, shape and the checksum, before anything is used
+  decodeWeights(path, bytes, params);  // every name, shape and the checksum, before anything is used
   for (const auto* p : det->parameters())
     KINEGRAD_CHECK(p->value.allFinite(), FileError, path, ": tensor '", p->name, "' holds NaN or infinite values");
   return std::move(*det);

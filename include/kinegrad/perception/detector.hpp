@@ -56,18 +56,15 @@
 #include "kinegrad/kinematics/forward_kinematics.hpp"
 #include "kinegrad/nn/adam.hpp"
 #include "kinegrad/nn/losses.hpp"
-#include "kinegrad/nn/parallel.hpp"
 #include "kinegrad/optim/solver_types.hpp"
 #include "kinegrad/perception/detector_network.hpp"
-#include "kinegrad/scene/data_collection.hpp"  // Dataset, Sample (data types; moving to data/)
-#include "kinegrad/scene/image.hpp"
+#include "kinegrad/data/dataset.hpp"
+#include "kinegrad/data/image.hpp"
+#include "kinegrad/port.hpp"
+#include "kinegrad/random.hpp"
 
 namespace kinegrad {
 namespace perception {
-
-using RgbImage = scene::RgbImage;
-using DepthImage = scene::DepthImage;
-using LabelImage = scene::LabelImage;
 
 enum class FusionVariant {
   FeatureAdd,   ///< o_kin through a learned 1×1 projection, added to the encoder's feature map
@@ -200,13 +197,11 @@ struct TrainDetectorResult {
 /// Trains a detector on `dataset` (RGB-D frames in sequences; ≥ 2 frames in some sequence).
 /// `robot` (its ee link is dataset.ee_link) is needed when multimodal. Throws ValueError for
 /// an empty data set, missing images, mismatched sizes, or bad options.
-inline TrainDetectorResult trainDetector(const scene::Dataset& dataset, const TrainDetectorOptions& options,
+inline TrainDetectorResult trainDetector(const Dataset& dataset, const TrainDetectorOptions& options,
                                   const Model<double>* robot = nullptr);
 
 // ---------------------------------------------------------------------------
 // Implementation
-
-constexpr double kPiDetector = 3.14159265358979323846;  // (kinegrad::kPi after the port.hpp merge)
 
 inline void DetectorOptions::validate() const {
   KINEGRAD_CHECK(image_size >= 4 && image_size <= 4096, ValueError, "DetectorOptions: image_size must be in 4..4096, got ",
@@ -355,7 +350,7 @@ inline KeypointDetector::KeypointDetector(const DetectorOptions& options, const 
                  "KeypointDetector: camera is ", camera.width(), "x", camera.height(), ", expected ", options.image_size,
                  "x", options.image_size, " (DetectorOptions::image_size)");
   net_ = std::make_unique<detail::DetectorNetwork<float>>(detail::encoderShape(options));
-  nn::Rng rng(seed);
+  Rng rng(seed);
   net_->encoder.initialize(rng);
 }
 inline KeypointDetector::KeypointDetector(KeypointDetector&&) noexcept = default;
@@ -430,7 +425,7 @@ struct TrainingSet {
   std::vector<std::vector<int>> sequences;         // frame indices per sequence (≥ 2 frames)
 };
 
-inline TrainingSet prepareTrainingSet(const scene::Dataset& ds, const TrainDetectorOptions& opt,
+inline TrainingSet prepareTrainingSet(const Dataset& ds, const TrainDetectorOptions& opt,
                                       const DetectorOptions& net, const Model<double>* robot) {
   KINEGRAD_CHECK(!ds.samples.empty(), ValueError, "trainDetector: the data set is empty");
   const int S = net.image_size;
@@ -450,12 +445,12 @@ inline TrainingSet prepareTrainingSet(const scene::Dataset& ds, const TrainDetec
     ee_link = robot->linkIndex(ds.ee_link);
   }
   const PinholeCamera camera = ds.camera();
-  nn::Rng rng(opt.seed ^ 0x9E3779B97F4A7C15ULL);
+  Rng rng(opt.seed ^ 0x9E3779B97F4A7C15ULL);
   t.ee.resize(size_t(t.n));
   t.proprio.assign(size_t(t.n), 0);
   std::vector<std::vector<int>> seqs(size_t(std::max(1, ds.numSequences())));
   for (int i = 0; i < t.n; ++i) {
-    const scene::Sample& s = ds.samples[size_t(i)];
+    const Sample& s = ds.samples[size_t(i)];
     const std::string what = "trainDetector: sample " + std::to_string(i) + " (sequence " + std::to_string(s.sequence) +
                              ", frame " + std::to_string(s.frame) + ")";
     checkFrame(s.rgb, s.depth, net, what);
@@ -492,7 +487,7 @@ inline void checkTrainOptions(const TrainDetectorOptions& o) {
 
 }  // namespace detail
 
-inline TrainDetectorResult trainDetector(const scene::Dataset& dataset, const TrainDetectorOptions& options,
+inline TrainDetectorResult trainDetector(const Dataset& dataset, const TrainDetectorOptions& options,
                                          const Model<double>* robot) {
   using Clock = std::chrono::steady_clock;
   const auto t0 = Clock::now();
@@ -501,27 +496,27 @@ inline TrainDetectorResult trainDetector(const scene::Dataset& dataset, const Tr
   netopt.kinematic_branch = options.multimodal;
   netopt.far_plane = dataset.far_plane;
   netopt.validate();
-  if (options.threads > 0) nn::setNumThreads(options.threads);
   const detail::TrainingSet data = detail::prepareTrainingSet(dataset, options, netopt, robot);
 
   TrainDetectorResult result{KeypointDetector(netopt, dataset.camera(), options.seed), optim::Status::MaxIterations,
                              "", {}, 0};
   auto& net = result.detector.network();
   FusedKeypointEncoder<float>& enc = net.encoder;
-  const nn::KeypointAutoencoderConfig& cfg = enc.autoencoderConfig();
+  net.ws.num_threads = options.threads;
+  const nn::KeypointAutoencoderOptions& cfg = enc.autoencoderOptions();
   nn::AppearanceEncoder<float> appearance(cfg);
   nn::KeypointDecoder<float> decoder(cfg, appearance.outChannels());
   {
-    nn::Rng rng(options.seed * 7919 + 17);
+    Rng rng(options.seed * 7919 + 17);
     appearance.initialize(rng);
     decoder.initialize(rng);
   }
   nn::ParameterList<float> params = net.params;
   appearance.parameters(params);
   decoder.parameters(params);
-  nn::AdamOptions ao;
-  ao.learningRate = options.learning_rate;
-  ao.clipNorm = options.clip_norm;
+  nn::AdamStepOptions ao;
+  ao.learning_rate = options.learning_rate;
+  ao.clip_norm = options.clip_norm;
   nn::Adam<float> adam(params, ao);
 
   const int B = options.batch_size, S = netopt.image_size, C = netopt.inputChannels(), K = netopt.num_keypoints;
@@ -530,7 +525,7 @@ inline TrainDetectorResult trainDetector(const scene::Dataset& dataset, const Tr
   nn::Tensor<float> kin(m > 0 ? 2 * B : 0, m, m, 1);
   nn::Tensor<float> kp_target, kp_reference, d_recon, d_heat, traj, d_traj, d_kin, d_kp;
   std::vector<KinematicTarget> targets(size_t(2 * B));
-  nn::Rng rng(options.seed + 0x5EED);
+  Rng rng(options.seed + 0x5EED);
   const size_t image_floats = size_t(S) * S * C;
 
   TrainProgress acc;
@@ -570,7 +565,7 @@ inline TrainDetectorResult trainDetector(const scene::Dataset& dataset, const Tr
     }
     // Cosine decay of the step size to 10 %.
     const double progress = double(step - 1) / double(std::max(1, options.steps - 1));
-    adam.setLearningRate(options.learning_rate * (0.1 + 0.9 * 0.5 * (1 + std::cos(kPiDetector * progress))));
+    adam.setLearningRate(options.learning_rate * (0.1 + 0.9 * 0.5 * (1 + std::cos(kPi * progress))));
 
     nn::zeroGradients(params);
     const nn::Tensor<float>& kp = enc.forward(pair, m > 0 ? &kin : nullptr, net.ws);

@@ -28,7 +28,9 @@
 #include "kinegrad/camera/heatmap.hpp"
 #include "kinegrad/errors.hpp"
 #include "kinegrad/nn/conv2d.hpp"
-#include "kinegrad/nn/keypoint_autoencoder.hpp"
+#include "kinegrad/nn/keypoint_autoencoder_options.hpp"
+#include "kinegrad/nn/keypoint_networks.hpp"
+#include "kinegrad/random.hpp"
 #include "kinegrad/nn/keypoint_ops.hpp"
 #include "kinegrad/nn/parameter.hpp"
 #include "kinegrad/nn/tensor.hpp"
@@ -46,17 +48,17 @@ struct KinematicTarget {
 namespace detail {
 
 /// The nn/ configuration the encoder, appearance encoder and decoder are built from.
-inline nn::KeypointAutoencoderConfig autoencoderConfig(int image_size, int channels, int num_keypoints,
+inline nn::KeypointAutoencoderOptions autoencoderOptions(int image_size, int channels, int num_keypoints,
                                                        int initial_filters, int feature_map_size, int layers_per_scale,
                                                        double keypoint_sigma) {
-  nn::KeypointAutoencoderConfig c;
-  c.imageSize = image_size;
-  c.inputChannels = channels;
-  c.numKeypoints = num_keypoints;
-  c.initialFilters = initial_filters;
-  c.featureMapSize = feature_map_size;
-  c.layersPerScale = layers_per_scale;
-  c.keypointSigma = keypoint_sigma;
+  nn::KeypointAutoencoderOptions c;
+  c.image_size = image_size;
+  c.input_channels = channels;
+  c.num_keypoints = num_keypoints;
+  c.initial_filters = initial_filters;
+  c.feature_map_size = feature_map_size;
+  c.layers_per_scale = layers_per_scale;
+  c.keypoint_sigma = keypoint_sigma;
   c.validate();
   return c;
 }
@@ -64,7 +66,7 @@ inline nn::KeypointAutoencoderConfig autoencoderConfig(int image_size, int chann
 /// Gaussian blob (amplitude 1) at pixel (u, v) of a size × size map, written into channel 0 of image i of `out`.
 template <class T>
 void renderBlob(double u, double v, double sigma, int size, nn::Tensor<T>& out, int i) {
-  Image<double> map;
+  HeatMap<double> map;
   renderGaussianHeatmap(Vector2<double>(u, v), sigma, size, size, map);
   for (int r = 0; r < size; ++r)
     for (int c = 0; c < size; ++c) out(i, r, c, 0) = T(map(r, c));
@@ -137,7 +139,7 @@ class FusedKeypointEncoder {
  public:
   explicit FusedKeypointEncoder(const EncoderShape& s)
       : s_(s),
-        cfg_(detail::autoencoderConfig(s.image_size, s.channels, s.num_keypoints, s.initial_filters,
+        cfg_(detail::autoencoderOptions(s.image_size, s.channels, s.num_keypoints, s.initial_filters,
                                        s.feature_map_size, s.layers_per_scale, 1.5)),
         encoder_("keypoint_encoder", s.channels + (inputConcat() ? 1 : 0) + 2, cfg_) {
     const int cf = encoder_.outChannels();
@@ -153,9 +155,9 @@ class FusedKeypointEncoder {
   bool inputConcat() const { return s_.kinematic_branch && !s_.feature_add; }
   /// Side of the o_kin map this encoder takes: feature-map size (FeatureAdd), image size (InputConcat), 0 (none).
   int kinematicMapSize() const { return featureAdd() ? s_.feature_map_size : inputConcat() ? s_.image_size : 0; }
-  const nn::KeypointAutoencoderConfig& autoencoderConfig() const { return cfg_; }
+  const nn::KeypointAutoencoderOptions& autoencoderOptions() const { return cfg_; }
 
-  void initialize(nn::Rng& rng) {
+  void initialize(Rng& rng) {
     encoder_.initialize(rng);
     if (featureAdd()) projection_.initialize(rng);
     fusion_.initialize(rng);
@@ -224,15 +226,15 @@ class FusedKeypointEncoder {
  private:
   static nn::Conv2dOptions conv(int in, int out, int k, nn::Activation a) {
     nn::Conv2dOptions o;
-    o.inChannels = in;
-    o.outChannels = out;
+    o.in_channels = in;
+    o.out_channels = out;
     o.kernel = k;
     o.activation = a;
     return o;
   }
 
   EncoderShape s_;
-  nn::KeypointAutoencoderConfig cfg_;
+  nn::KeypointAutoencoderOptions cfg_;
   nn::ImageEncoder<T> encoder_;
   nn::Conv2d<T> projection_, fusion_, heat_;
   nn::Tensor<T> kin_, joined_, input_, projected_, fused_, mixed_, heatmaps_, keypoints_;

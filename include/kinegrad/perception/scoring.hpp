@@ -61,7 +61,7 @@ inline DetectorScores scoreDetections(const std::vector<ScoringFrame>& frames, c
 /// Scoring frames of `samples` of a data set (their labels, the end-effector pose from
 /// the sample's ground truth and its centre line), with the detector's vision-only
 /// detections (or with o_kin at the ground-truth end-effector when `with_kinematics`).
-inline std::vector<ScoringFrame> detectOnSamples(KeypointDetector& detector, const scene::Dataset& dataset,
+inline std::vector<ScoringFrame> detectOnSamples(KeypointDetector& detector, const Dataset& dataset,
                                                  const std::vector<int>& samples, bool with_kinematics = false);
 
 // ---------------------------------------------------------------------------
@@ -185,7 +185,7 @@ inline DetectorScores scoreDetections(const std::vector<ScoringFrame>& frames, c
   return s;
 }
 
-inline std::vector<ScoringFrame> detectOnSamples(KeypointDetector& detector, const scene::Dataset& dataset,
+inline std::vector<ScoringFrame> detectOnSamples(KeypointDetector& detector, const Dataset& dataset,
                                                  const std::vector<int>& samples, bool with_kinematics) {
   const PinholeCamera camera = dataset.camera();
   std::vector<ScoringFrame> out;
@@ -199,7 +199,7 @@ inline std::vector<ScoringFrame> detectOnSamples(KeypointDetector& detector, con
       const int i = samples[j];
       KINEGRAD_CHECK(i >= 0 && i < int(dataset.samples.size()), LookupError, "detectOnSamples: sample ", i,
                      " out of range [0, ", dataset.samples.size(), ")");
-      const scene::Sample& s = dataset.samples[size_t(i)];
+      const Sample& s = dataset.samples[size_t(i)];
       KINEGRAD_CHECK(s.has_ground_truth, ValueError, "detectOnSamples: sample ", i, " has no ground truth");
       rgb.push_back(&s.rgb);
       depth.push_back(&s.depth);
@@ -208,7 +208,7 @@ inline std::vector<ScoringFrame> detectOnSamples(KeypointDetector& detector, con
     }
     auto dets = detector.detectBatch(rgb, depth, with_kinematics ? &ee : nullptr);
     for (size_t j = b; j < std::min(samples.size(), b + chunk); ++j) {
-      const scene::Sample& s = dataset.samples[size_t(samples[j])];
+      const Sample& s = dataset.samples[size_t(samples[j])];
       ScoringFrame f;
       f.keypoints = std::move(dets[j - b]);
       f.labels = s.labels.empty() ? nullptr : &s.labels;

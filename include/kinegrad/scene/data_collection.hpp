@@ -1,6 +1,6 @@
 #pragma once
-// The paper's data-collection protocol on the synthetic scene, and the
-// in-memory data set it produces (io/dataset.hpp writes and reads it).
+// The paper's data-collection protocol on the synthetic scene, producing the
+// in-memory data set of data/dataset.hpp (io/dataset_file.hpp writes and reads it).
 //
 // Protocol (arXiv 2011.03882, Sec. V): move the arm to N random joint
 // configurations within its limits, keeping those where the object is in view
@@ -22,54 +22,18 @@
 #include <string>
 #include <vector>
 
+#include "kinegrad/data/dataset.hpp"
+#include "kinegrad/data/transition.hpp"
 #include "kinegrad/errors.hpp"
 #include "kinegrad/kinematics/data.hpp"
 #include "kinegrad/kinematics/forward_kinematics.hpp"
+#include "kinegrad/random.hpp"
 #include "kinegrad/scene/ground_truth.hpp"
-#include "kinegrad/scene/image.hpp"
-#include "kinegrad/scene/random.hpp"
 #include "kinegrad/scene/renderer.hpp"
 #include "kinegrad/scene/scene.hpp"
 
 namespace kinegrad {
 namespace scene {
-
-/// One recorded frame.
-struct Sample {
-  int sequence = 0;  // which start configuration
-  int frame = 0;     // index within the sequence
-  double time = 0;   // seconds since the start of the sequence
-  Eigen::VectorXd q;
-  RgbImage rgb;       // may be empty (not rendered / not loaded)
-  DepthImage depth;   // metres
-  LabelImage labels;  // may be empty (real data)
-  bool has_ground_truth = false;
-  GroundTruth ground_truth;
-};
-
-/// A recorded data set: a fixed camera, the robot's joint names and the frames.
-struct Dataset {
-  std::string robot_name;
-  std::string ee_link;
-  std::vector<std::string> joint_names;
-  Intrinsics intrinsics;
-  RigidTransform<double> world_T_camera;
-  double far_plane = 10.0;
-  double rate_hz = 5.0;
-  /// The held object, where known (synthetic data): name, grasp and φ̄ = keypoints in the ee frame.
-  bool has_object = false;
-  std::string object_name;
-  RigidTransform<double> ee_T_object;
-  std::vector<Eigen::Vector3d> keypoints_in_ee;
-  std::vector<Sample> samples;
-
-  PinholeCamera camera() const { return PinholeCamera(intrinsics, world_T_camera); }
-  int numSequences() const {
-    int n = 0;
-    for (const auto& s : samples) n = std::max(n, s.sequence + 1);
-    return n;
-  }
-};
 
 struct CollectionOptions {
   /// Number of start configurations (sequences).
@@ -115,8 +79,8 @@ inline std::vector<int> wristCoordinates(const Model<double>& model, const std::
 
 /// Finite sampling bounds for coordinate i: the limits less the margin, or ±π for unlimited joints.
 inline void samplingBounds(const Model<double>& model, int i, double margin, double& lo, double& hi) {
-  lo = std::isfinite(model.lowerLimits()[i]) ? model.lowerLimits()[i] + margin : -M_PI;
-  hi = std::isfinite(model.upperLimits()[i]) ? model.upperLimits()[i] - margin : M_PI;
+  lo = std::isfinite(model.lowerLimits()[i]) ? model.lowerLimits()[i] + margin : -kPi;
+  hi = std::isfinite(model.upperLimits()[i]) ? model.upperLimits()[i] - margin : kPi;
   if (lo > hi) lo = hi = 0.5 * (model.lowerLimits()[i] + model.upperLimits()[i]);
 }
 
@@ -163,7 +127,7 @@ inline Dataset collectDataset(const Scene& scene, const CollectionOptions& opt =
   ds.ee_link = scene.eeLinkName();
   for (int i = 0; i < nq; ++i) ds.joint_names.push_back(model.coordinateName(i));
   ds.intrinsics = scene.camera.intrinsics();
-  ds.world_T_camera = scene.camera.worldTCamera();
+  ds.world_T_camera = scene.camera.world_T_camera();
   ds.far_plane = scene.far_plane;
   ds.rate_hz = opt.rate_hz;
   ds.has_object = scene.has_object;
@@ -178,6 +142,7 @@ inline Dataset collectDataset(const Scene& scene, const CollectionOptions& opt =
   std::vector<Eigen::VectorXd> qs(static_cast<size_t>(T));
   std::vector<GroundTruth> gts(static_cast<size_t>(T));
   std::vector<RenderResult> frames(static_cast<size_t>(opt.render_images ? T : 0));
+  RenderWorkspace workspace;
   for (int seq = 0; seq < opt.num_sequences; ++seq) {
     Rng rng = Rng::forStream(opt.seed, static_cast<std::uint64_t>(seq));
     bool found = false;
@@ -197,7 +162,7 @@ inline Dataset collectDataset(const Scene& scene, const CollectionOptions& opt =
         detail::samplingBounds(model, c, opt.limit_margin, lo, hi);
         amp[c] = rng.uniform(0.5, 1.0) * opt.wrist_amplitude;
         freq[c] = rng.uniform(opt.wrist_min_frequency, opt.wrist_max_frequency);
-        phase[c] = rng.uniform(0.0, 2.0 * M_PI);
+        phase[c] = rng.uniform(0.0, 2.0 * kPi);
         // Start at q0: choose the centre so that c + a sin(φ) = q0, then fit in bounds.
         centre[c] = q0[c] - amp[c] * std::sin(phase[c]);
         if (centre[c] - amp[c] < lo || centre[c] + amp[c] > hi) {
@@ -209,7 +174,7 @@ inline Dataset collectDataset(const Scene& scene, const CollectionOptions& opt =
       for (int f = 0; f < T && ok; ++f) {
         const double t = f / opt.rate_hz;
         Eigen::VectorXd q = q0;
-        for (int c : wrist) q[c] = centre[c] + amp[c] * std::sin(2.0 * M_PI * freq[c] * t + phase[c]);
+        for (int c : wrist) q[c] = centre[c] + amp[c] * std::sin(2.0 * kPi * freq[c] * t + phase[c]);
         forwardKinematics(model, data, q);
         gts[static_cast<size_t>(f)] = computeGroundTruth(scene, data);
         ok = configurationAcceptable(scene, data, gts[static_cast<size_t>(f)], opt);
@@ -220,7 +185,7 @@ inline Dataset collectDataset(const Scene& scene, const CollectionOptions& opt =
         RenderOptions ro = opt.render;
         ro.noise_seed = opt.render.noise_seed ^ (static_cast<std::uint64_t>(seq) * 1000003ULL + static_cast<std::uint64_t>(f));
         forwardKinematics(model, data, qs[static_cast<size_t>(f)]);
-        frames[static_cast<size_t>(f)] = render(scene, data, ro);
+        render(scene, data, ro, frames[static_cast<size_t>(f)], workspace);
         if (scene.has_object && opt.min_object_fraction > 0) {
           const auto& lp = frames[static_cast<size_t>(f)].labels.pixels;
           ok = double(std::count(lp.begin(), lp.end(), kLabelObject)) >= opt.min_object_fraction * double(lp.size());
@@ -250,11 +215,6 @@ inline Dataset collectDataset(const Scene& scene, const CollectionOptions& opt =
   }
   return ds;
 }
-
-/// One transition of the sine-motion data set.
-struct Transition {
-  Eigen::VectorXd theta, u, theta_next;
-};
 
 struct SineMotionOptions {
   int num_transitions = 2000;
@@ -295,11 +255,11 @@ inline std::vector<Transition> sineMotionDataset(const Model<double>& model, con
       a[j] = half * rng.uniform(opt.min_amplitude_fraction, opt.max_amplitude_fraction);
       c[j] = rng.uniform(lo + a[j], hi - a[j]);
       f[j] = rng.uniform(opt.min_frequency, opt.max_frequency);
-      ph[j] = rng.uniform(0.0, 2.0 * M_PI);
+      ph[j] = rng.uniform(0.0, 2.0 * kPi);
     }
     auto theta = [&](int step) {
       Eigen::VectorXd th(nq);
-      for (int j = 0; j < nq; ++j) th[j] = c[j] + a[j] * std::sin(2.0 * M_PI * f[j] * step * opt.dt + ph[j]);
+      for (int j = 0; j < nq; ++j) th[j] = c[j] + a[j] * std::sin(2.0 * kPi * f[j] * step * opt.dt + ph[j]);
       return th;
     };
     Eigen::VectorXd cur = theta(0);

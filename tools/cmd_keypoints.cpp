@@ -1,8 +1,6 @@
-#pragma once
 // `kinegrad train-keypoints` and `kinegrad keypoints`: train the phase-1
 // keypoint detector on a data-set folder, and run a detector file on one
-// RGB-D frame. Dispatched by tools/kinegrad.cpp; the argument helpers come
-// from cmd_render.hpp. Output formats: docs/cli.md.
+// RGB-D frame. Dispatched by tools/kinegrad.cpp; output formats: docs/cli.md.
 
 #include <unistd.h>
 
@@ -14,22 +12,23 @@
 
 #include <nlohmann/json.hpp>
 
-#include "cmd_render.hpp"
-#include "kinegrad/io/builtin_robots.hpp"
-#include "kinegrad/io/dataset.hpp"
+#include "cli_args.hpp"
+#include "kinegrad/io/dataset_file.hpp"
 #include "kinegrad/io/image.hpp"
 #include "kinegrad/io/urdf.hpp"
 #include "kinegrad/io/detector_file.hpp"
 #include "kinegrad/perception/detector.hpp"
+#include "kinegrad/robots/iiwa14.hpp"
 
-namespace kinegrad_keypoints_detail {
+namespace {
 
-using kinegrad_render_detail::endsWith;
-using kinegrad_render_detail::numbers;
-using kinegrad_render_detail::positiveInt;
-using kinegrad_render_detail::Usage;
+using kinegrad_cli::endsWith;
+using kinegrad_cli::numbers;
+using kinegrad_cli::positiveInt;
+using kinegrad_cli::splitArgs;
+using kinegrad_cli::Usage;
 
-inline const char* trainHelp() {
+const char* trainHelp() {
   return "usage: kinegrad train-keypoints DATASET_DIR --out DETECTOR.kgw [options]\n"
          "Trains the keypoint detector on a data-set folder (docs/dataset_format.md) and writes one\n"
          "detector file. Progress (step, loss terms, images/s, ETA) goes to stderr.\n"
@@ -46,7 +45,7 @@ inline const char* trainHelp() {
          "                        data set's robot is iiwa14)\n";
 }
 
-inline const char* detectHelp() {
+const char* detectHelp() {
   return "usage: kinegrad keypoints DETECTOR.kgw RGB.png DEPTH.png|DEPTH.pfm [--json]\n"
          "Detects the keypoints of one frame from vision alone. RGB: 8-bit, 3 channels; depth: 16-bit\n"
          "PNG in millimetres or float PFM in metres (what kinegrad render --out/--depth-out write), both\n"
@@ -56,7 +55,7 @@ inline const char* detectHelp() {
 }
 
 /// The RGB image of `path`: must be an 8-bit PNG with exactly 3 channels.
-inline kinegrad::scene::RgbImage readRgb(const std::string& path) {
+kinegrad::RgbImage readRgb(const std::string& path) {
   using namespace kinegrad;
   const std::vector<std::uint8_t> bytes = io::readFileBytes(path);
   int w = 0, h = 0, c = 0;
@@ -67,27 +66,11 @@ inline kinegrad::scene::RgbImage readRgb(const std::string& path) {
   return io::readPng(path, 3);
 }
 
-/// argv[1..] with "--opt=value" split into "--opt", "value".
-inline std::vector<std::string> splitArgs(int argc, char** argv) {
-  std::vector<std::string> a;
-  for (int i = 1; i < argc; ++i) {
-    const std::string s = argv[i];
-    const size_t eq = s.find('=');
-    if (s.rfind("--", 0) == 0 && eq != std::string::npos) {
-      a.push_back(s.substr(0, eq));
-      a.push_back(s.substr(eq + 1));
-    } else {
-      a.push_back(s);
-    }
-  }
-  return a;
-}
-
-inline kinegrad::scene::DepthImage readDepth(const std::string& path) {
+kinegrad::DepthImage readDepth(const std::string& path) {
   return endsWith(path, ".pfm") ? kinegrad::io::readDepthPfm(path) : kinegrad::io::readDepthPng16(path);
 }
 
-inline int train(int argc, char** argv) {
+int train(int argc, char** argv) {
   using namespace kinegrad;
   std::string dataset_dir, out, robot_arg;
   perception::TrainDetectorOptions opt;
@@ -140,7 +123,7 @@ inline int train(int argc, char** argv) {
   if (out.empty()) throw Usage("missing --out DETECTOR.kgw");
   if (opt.proprio_share != 1.0 && !opt.multimodal) throw Usage("--proprio-share needs --multimodal");
 
-  const scene::Dataset ds = io::readDataset(dataset_dir);
+  const Dataset ds = io::readDataset(dataset_dir);
   KINEGRAD_CHECK(!ds.samples.empty(), FileError, dataset_dir, ": the data set has no frames");
   // The detector's input size is the data set's camera (square images only).
   KINEGRAD_CHECK(ds.intrinsics.width == ds.intrinsics.height, FileError, dataset_dir, ": images are ",
@@ -155,7 +138,7 @@ inline int train(int argc, char** argv) {
         throw Usage("--multimodal: the data set's robot is '" + ds.robot_name + "'; give it with --robot ROBOT.urdf");
       robot_arg = "iiwa14";
     }
-    robot = robot_arg == "iiwa14" ? robots::iiwa14() : kinegrad::urdf::loadModelFromFile(robot_arg);
+    robot = robot_arg == "iiwa14" ? robots::iiwa14() : kinegrad::loadUrdf(robot_arg);
     if (robot.findLink(ds.ee_link) < 0)
       throw Usage("--robot: robot '" + robot.name() + "' has no link '" + ds.ee_link + "' (the data set's ee_link)");
     robot_ptr = &robot;
@@ -185,7 +168,7 @@ inline int train(int argc, char** argv) {
   return 0;
 }
 
-inline int detect(int argc, char** argv) {
+int detect(int argc, char** argv) {
   using namespace kinegrad;
   std::vector<std::string> files;
   bool json = false;
@@ -204,8 +187,8 @@ inline int detect(int argc, char** argv) {
   if (files.size() != 3)
     throw Usage("expected DETECTOR.kgw RGB.png DEPTH.png, got " + std::to_string(files.size()) + " file(s)");
   perception::KeypointDetector det = io::loadDetector(files[0]);
-  const scene::RgbImage rgb = readRgb(files[1]);
-  const scene::DepthImage depth = readDepth(files[2]);
+  const RgbImage rgb = readRgb(files[1]);
+  const DepthImage depth = readDepth(files[2]);
   const int S = det.imageSize();
   KINEGRAD_CHECK(rgb.width == S && rgb.height == S, FileError, files[1], ": image is ", rgb.width, "x", rgb.height,
                  ", the detector expects ", S, "x", S);
@@ -249,13 +232,12 @@ int guarded(const char* name, F&& f) {
   }
 }
 
-}  // namespace kinegrad_keypoints_detail
+}  // namespace
 
 /// Entry points for `kinegrad train-keypoints ...` and `kinegrad keypoints ...` (argv[0] is the command).
-inline int kinegrad_cmd_train_keypoints(int argc, char** argv) {
-  return kinegrad_keypoints_detail::guarded("train-keypoints",
-                                            [&] { return kinegrad_keypoints_detail::train(argc, argv); });
+int kinegrad_cmd_train_keypoints(int argc, char** argv) {
+  return guarded("train-keypoints", [&] { return train(argc, argv); });
 }
-inline int kinegrad_cmd_keypoints(int argc, char** argv) {
-  return kinegrad_keypoints_detail::guarded("keypoints", [&] { return kinegrad_keypoints_detail::detect(argc, argv); });
+int kinegrad_cmd_keypoints(int argc, char** argv) {
+  return guarded("keypoints", [&] { return detect(argc, argv); });
 }
