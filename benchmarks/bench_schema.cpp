@@ -34,42 +34,17 @@
 #include "kinegrad/control/rollout.hpp"
 #include "kinegrad/io/builtin_robots.hpp"
 #include "kinegrad/schema/regression.hpp"
+#include "support/iiwa_fixtures.hpp"
 
 using namespace kinegrad;
 using namespace kinegrad::control;
 
 namespace {
 
-PinholeCamera benchCamera() {
-  return PinholeCamera::lookAt(Intrinsics::fromFieldOfView(55.0 * M_PI / 180.0, 640, 480),
-                               Eigen::Vector3d(2.0, 0.4, 1.2), Eigen::Vector3d(0.0, 0.0, 0.6));
-}
-
-Eigen::Matrix3Xd benchPhi() {
-  Eigen::Matrix3Xd phi(3, 3);
-  phi.col(0) << 0.10, 0.00, 0.05;
-  phi.col(1) << -0.05, 0.08, 0.10;
-  phi.col(2) << 0.00, -0.06, 0.15;
-  return phi;
-}
-
-schema::VirtualLinks benchLinks() {
-  schema::VirtualLinks l;
-  l.parent_link = "iiwa_link_ee";
-  l.phi = benchPhi();
-  return l;
-}
-
-Eigen::VectorXd typical() {
-  Eigen::VectorXd q(7);
-  q << 0.35, 0.7, 0.0, -1.2, 0.0, 0.9, 0.0;
-  return q;
-}
-
 struct RolloutSetup {
-  KeypointModel km{robots::iiwa14(), benchCamera(), benchLinks()};
+  KeypointModel km{robots::iiwa14(), kgtest::iiwaCamera(), kgtest::iiwaVirtualLinks()};
   KeypointModel::Workspace ws{km};
-  Eigen::VectorXd theta0 = typical();
+  Eigen::VectorXd theta0 = kgtest::iiwaTypicalConfiguration();
   Eigen::MatrixXd U;
   HorizonCost cost;
   explicit RolloutSetup(bool all_steps) {
@@ -171,7 +146,7 @@ void BM_RolloutGrad_NaiveDual70(benchmark::State& st, bool AllSteps) {
 
 struct RegressionSetup {
   Model<double> model = robots::iiwa14();
-  PinholeCamera camera = benchCamera();
+  PinholeCamera camera = kgtest::iiwaCamera();
   schema::KeypointDataset ds;
   RegressionSetup() {
     std::mt19937 rng(42);
@@ -179,10 +154,10 @@ struct RegressionSetup {
     Data<double> d(model);
     for (int t = 0; t < 15; ++t) {
       schema::KeypointSample s;
-      s.q = typical();
+      s.q = kgtest::iiwaTypicalConfiguration();
       for (int i = 0; i < 7; ++i) s.q[i] += u(rng);
       Matrix3X<double> z;
-      schema::projectVirtualPoints(model, d, camera, model.linkIndex("iiwa_link_ee"), Matrix3X<double>(benchPhi()),
+      schema::projectVirtualPoints(model, d, camera, model.linkIndex("iiwa_link_ee"), Matrix3X<double>(kgtest::iiwaVirtualPoints()),
                                    s.q, z);
       s.z = z;
       ds.push_back(s);
@@ -201,7 +176,7 @@ void BM_Regression(benchmark::State& st, schema::RegressionMethod method, bool b
     res = schema::fitVirtualLinks(s.model, s.camera, s.ds, o);
     benchmark::DoNotOptimize(res.links.phi.data());
   }
-  const double err = (res.links.phi - benchPhi()).squaredNorm();
+  const double err = (res.links.phi - kgtest::iiwaVirtualPoints()).squaredNorm();
   st.counters["sq_error"] = err;
   st.counters["iterations"] = res.summary.iterations;
   if (err > 1e-12) std::fprintf(stderr, "%s: %s\n", res.summary.message.c_str(), optim::toString(res.summary.status));

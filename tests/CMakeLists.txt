@@ -29,6 +29,10 @@ function(kinegrad_configure_test target)
   target_compile_definitions(${target} PRIVATE
     KINEGRAD_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
     KINEGRAD_BINARY_DIR="${PROJECT_BINARY_DIR}")
+  # The CLI tests (test_cli.cpp) run the built `kinegrad`; without the target they are skipped.
+  if(TARGET kinegrad_cli)
+    target_compile_definitions(${target} PRIVATE KINEGRAD_TEST_CLI="$<TARGET_FILE:kinegrad_cli>")
+  endif()
   if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/extra_deps.cmake)
     include(${CMAKE_CURRENT_SOURCE_DIR}/extra_deps.cmake)
   endif()
@@ -44,7 +48,9 @@ foreach(src ${KINEGRAD_TEST_SOURCES})
   kinegrad_configure_test(kg_test_${area})
 endforeach()
 
-catch_discover_tests(kinegrad_tests)
+# A test whose subject is missing fails with this marker (tests/support/skip.hpp);
+# CTest reports it as skipped, never as passed.
+catch_discover_tests(kinegrad_tests PROPERTIES SKIP_REGULAR_EXPRESSION "KINEGRAD_TEST_SKIPPED:")
 
 # Area-specific CTest entries (e.g. the install/consumer test) live in tests/*.cmake.
 file(GLOB KINEGRAD_TEST_CMAKE CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/ctest_*.cmake)

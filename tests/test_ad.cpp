@@ -832,9 +832,9 @@ TEST_CASE("test support: Eigen matcher, gradient check, seeded RNG", "[ad][suppo
   J(1, 1) = 3.01;
   const auto bad = kgtest::checkJacobian(f, x, J);
   CHECK_FALSE(bad.ok);
-  CHECK(bad.worstRow == 1);
-  CHECK(bad.worstCol == 1);
-  CHECK(bad.maxAbsError == Approx(0.01).epsilon(1e-6));
+  CHECK(bad.worst_row == 1);
+  CHECK(bad.worst_col == 1);
+  CHECK(bad.max_abs_error == Approx(0.01).epsilon(1e-6));
   CHECK(bad.report().find("FAILED") != std::string::npos);
 
   std::mt19937 r1(kgtest::testSeed()), r2(kgtest::testSeed());

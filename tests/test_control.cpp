@@ -11,39 +11,14 @@
 #include "kinegrad/control/rollout.hpp"
 #include "kinegrad/io/builtin_robots.hpp"
 #include "kinegrad/kinematics/model_builder.hpp"
+#include "support/gradient_check.hpp"
+#include "support/iiwa_fixtures.hpp"
+#include "support/random.hpp"
 
 using namespace kinegrad;
 using namespace kinegrad::control;
 
 namespace {
-
-PinholeCamera testCamera() {
-  return PinholeCamera::lookAt(Intrinsics::fromFieldOfView(55.0 * M_PI / 180.0, 640, 480),
-                               Eigen::Vector3d(2.0, 0.4, 1.2), Eigen::Vector3d(0.0, 0.0, 0.6));
-}
-
-schema::VirtualLinks testLinks() {
-  schema::VirtualLinks l;
-  l.parent_link = "iiwa_link_ee";
-  l.phi.resize(3, 3);
-  l.phi.col(0) << 0.10, 0.00, 0.05;
-  l.phi.col(1) << -0.05, 0.08, 0.10;
-  l.phi.col(2) << 0.00, -0.06, 0.15;
-  return l;
-}
-
-Eigen::VectorXd typicalConfiguration() {
-  Eigen::VectorXd q(7);
-  q << 0.35, 0.7, 0.0, -1.2, 0.0, 0.9, 0.0;
-  return q;
-}
-
-Eigen::VectorXd randomNear(const Eigen::VectorXd& q0, double radius, std::mt19937& rng) {
-  std::uniform_real_distribution<double> u(-radius, radius);
-  Eigen::VectorXd q = q0;
-  for (int i = 0; i < q.size(); ++i) q[i] += u(rng);
-  return q;
-}
 
 Eigen::MatrixXd finiteDifferenceGradient(const KeypointModel& km, KeypointModel::Workspace& ws,
                                          const Eigen::VectorXd& theta0, const Eigen::MatrixXd& U,
@@ -75,11 +50,11 @@ Model<double> threeDofArm() {
 }  // namespace
 
 TEST_CASE("rollout follows s_{t+1} = [theta_t + u_t, h(theta_t + u_t)]", "[control]") {
-  const KeypointModel km(robots::iiwa14(), testCamera(), testLinks());
+  const KeypointModel km(robots::iiwa14(), kgtest::iiwaCamera(), kgtest::iiwaVirtualLinks());
   auto ws = km.makeWorkspace();
-  std::mt19937 rng(3);
-  const Eigen::VectorXd theta0 = typicalConfiguration();
-  Eigen::MatrixXd U = Eigen::MatrixXd::Random(7, 5) * 0.05;
+  KGTEST_SEEDED_RNG_FROM(rng, 3);
+  const Eigen::VectorXd theta0 = kgtest::iiwaTypicalConfiguration();
+  const Eigen::MatrixXd U = kgtest::uniformMatrix(rng, 7, 5, -0.05, 0.05);
   const Rollout r = rollout(km, ws, theta0, U);
   REQUIRE(r.horizon() == 5);
   CHECK(r.all_in_front);
@@ -89,31 +64,30 @@ TEST_CASE("rollout follows s_{t+1} = [theta_t + u_t, h(theta_t + u_t)]", "[contr
     CHECK((r.theta.col(t + 1) - theta).norm() < 1e-14);
     CHECK((r.keypoints[t + 1] - goalKeypointsAt(km, theta)).norm() < 1e-12);
   }
-  // Keypoint Jacobian of the model vs finite differences.
+  // Keypoint Jacobian of the model vs five-point differences.
   Eigen::MatrixXd J;
   km.keypoints(ws, theta0, &J);
-  for (int i = 0; i < 7; ++i) {
-    Eigen::VectorXd qp = theta0, qm = theta0;
-    qp[i] += 1e-6;
-    qm[i] -= 1e-6;
-    const Eigen::Matrix3Xd fd = (km.keypoints(ws, qp) - km.keypoints(ws, qm)) / 2e-6;
-    CHECK((Eigen::Map<const Eigen::VectorXd>(fd.data(), 9) - J.col(i)).norm() < 1e-4 * (1 + J.col(i).norm()));
-  }
+  auto keypoints = [&](const Eigen::VectorXd& q) {
+    const Eigen::Matrix3Xd z = km.keypoints(ws, q);
+    return Eigen::VectorXd(Eigen::Map<const Eigen::VectorXd>(z.data(), z.size()));
+  };
+  kgtest::GradientCheckOptions fd;
+  fd.abs_tol = 1e-8;  // they agree to ~1e-10 px/rad (entries up to ~400): a 100× margin
+  fd.rel_tol = 0.0;
+  KGTEST_CHECK_GRADIENT(kgtest::checkJacobian(keypoints, theta0, J, fd));
 }
 
 TEST_CASE("rollout gradients: structured dual = naive dual = analytic = finite differences", "[control]") {
-  const KeypointModel km(robots::iiwa14(), testCamera(), testLinks());
+  const KeypointModel km(robots::iiwa14(), kgtest::iiwaCamera(), kgtest::iiwaVirtualLinks());
   auto ws = km.makeWorkspace();
-  const unsigned seed = 2024;
-  INFO("seed " << seed);
-  std::mt19937 rng(seed);
+  KGTEST_SEEDED_RNG_FROM(rng, 2024);
   std::normal_distribution<double> n01;
-  const Eigen::VectorXd theta0 = typicalConfiguration();
+  const Eigen::VectorXd theta0 = kgtest::iiwaTypicalConfiguration();
   const int T = 10;
   Eigen::MatrixXd U(7, T);
   for (int i = 0; i < U.size(); ++i) U.data()[i] = 0.03 * n01(rng);
   HorizonCost cost;
-  cost.goal = goalKeypointsAt(km, randomNear(theta0, 0.4, rng));
+  cost.goal = goalKeypointsAt(km, kgtest::randomNear(theta0, 0.4, rng));
   for (int variant = 0; variant < 4; ++variant) {
     cost.all_steps = variant % 2 == 1;
     cost.weights = Eigen::Vector3d(1, 1, variant >= 2 ? 1e4 : 0);
@@ -146,7 +120,7 @@ TEST_CASE("the dynamic-lane path (nq != 7) matches the naive dual and finite dif
   l.phi.resize(3, 2);
   l.phi.col(0) << 0.1, 0.0, 0.0;
   l.phi.col(1) << 0.0, 0.05, 0.05;
-  const KeypointModel km(threeDofArm(), testCamera(), l);
+  const KeypointModel km(threeDofArm(), kgtest::iiwaCamera(), l);
   REQUIRE_FALSE(km.hasFastPath());
   auto ws = km.makeWorkspace();
   Eigen::VectorXd theta0(3);
@@ -165,15 +139,14 @@ TEST_CASE("the dynamic-lane path (nq != 7) matches the naive dual and finite dif
 }
 
 TEST_CASE("placing: a reachable goal on the iiwa is reached to < 0.5 px within the joint limits", "[control]") {
-  const KeypointModel km(robots::iiwa14(), testCamera(), testLinks());
-  const Eigen::VectorXd theta0 = typicalConfiguration();
+  const KeypointModel km(robots::iiwa14(), kgtest::iiwaCamera(), kgtest::iiwaVirtualLinks());
+  const Eigen::VectorXd theta0 = kgtest::iiwaTypicalConfiguration();
   const Eigen::VectorXd lo = km.model().lowerLimits(), hi = km.model().upperLimits();
   // From u = 0 a first-order method can also stall in a local minimum (seeds 2 and 5 do,
   // for GD resp. Adam; docs/schema_and_control.md): that is reported as MaxIterations.
   for (unsigned seed : {1u, 3u, 4u, 6u}) {
-    INFO("seed " << seed);
-    std::mt19937 rng(seed);
-    const Eigen::VectorXd theta_goal = randomNear(theta0, 0.3, rng);
+    KGTEST_SEEDED_RNG_FROM(rng, seed);
+    const Eigen::VectorXd theta_goal = kgtest::randomNear(theta0, 0.3, rng);
     const Eigen::Matrix3Xd goal = goalKeypointsAt(km, theta_goal);
     for (auto optimizer : {ActionOptimizer::GradientDescent, ActionOptimizer::Adam}) {
       PlacingOptions o;
@@ -194,8 +167,8 @@ TEST_CASE("placing: a reachable goal on the iiwa is reached to < 0.5 px within t
 }
 
 TEST_CASE("placing with a goal beyond the joint limits never violates them", "[control]") {
-  const KeypointModel km(robots::iiwa14(), testCamera(), testLinks());
-  const Eigen::VectorXd theta0 = typicalConfiguration();
+  const KeypointModel km(robots::iiwa14(), kgtest::iiwaCamera(), kgtest::iiwaVirtualLinks());
+  const Eigen::VectorXd theta0 = kgtest::iiwaTypicalConfiguration();
   Eigen::VectorXd theta_goal = theta0;
   theta_goal[3] = km.model().lowerLimits()[3] - 0.3;  // elbow past its limit
   theta_goal[1] = km.model().upperLimits()[1] - 0.05;
@@ -215,16 +188,14 @@ TEST_CASE("placing with a goal beyond the joint limits never violates them", "[c
 }
 
 TEST_CASE("MPC replans from the measured state and converges under execution noise", "[control]") {
-  const KeypointModel km(robots::iiwa14(), testCamera(), testLinks());
-  const Eigen::VectorXd theta0 = typicalConfiguration();
-  const unsigned seed = 314;
-  INFO("seed " << seed);
-  std::mt19937 rng(seed);
-  const Eigen::Matrix3Xd goal = goalKeypointsAt(km, randomNear(theta0, 0.3, rng));
+  const KeypointModel km(robots::iiwa14(), kgtest::iiwaCamera(), kgtest::iiwaVirtualLinks());
+  const Eigen::VectorXd theta0 = kgtest::iiwaTypicalConfiguration();
+  KGTEST_SEEDED_RNG_FROM(rng, 314);
+  const Eigen::Matrix3Xd goal = goalKeypointsAt(km, kgtest::randomNear(theta0, 0.3, rng));
   HorizonCost cost;
   cost.goal = goal;
   // Execution: each joint moves 70–130 % of the command, plus 1e-4 rad jitter.
-  std::mt19937 noise_rng(seed + 1);
+  KGTEST_SEEDED_RNG_FROM(noise_rng, 315);
   auto noisyStep = [&](const Eigen::VectorXd& theta, const Eigen::VectorXd& u) {
     std::uniform_real_distribution<double> gain(0.7, 1.3);
     std::normal_distribution<double> jitter(0.0, 1e-4);
@@ -255,9 +226,9 @@ TEST_CASE("MPC replans from the measured state and converges under execution noi
 }
 
 TEST_CASE("bad control input gives clear errors", "[control]") {
-  const KeypointModel km(robots::iiwa14(), testCamera(), testLinks());
+  const KeypointModel km(robots::iiwa14(), kgtest::iiwaCamera(), kgtest::iiwaVirtualLinks());
   auto ws = km.makeWorkspace();
-  const Eigen::VectorXd theta0 = typicalConfiguration();
+  const Eigen::VectorXd theta0 = kgtest::iiwaTypicalConfiguration();
   HorizonCost cost;
   cost.goal = goalKeypointsAt(km, theta0);
   Eigen::MatrixXd U = Eigen::MatrixXd::Zero(7, 3);
@@ -283,11 +254,11 @@ TEST_CASE("bad control input gives clear errors", "[control]") {
   outside[3] = -3.0;
   CHECK_THROWS_AS(placeObject(km, outside, cost.goal), ValueError);
   CHECK_THROWS_AS(runMpc(km, theta0, cost, StepFunction{}), ValueError);
-  CHECK_THROWS_AS(KeypointModel(robots::iiwa14(), testCamera(), std::vector<std::string>{"nope"}), LookupError);
+  CHECK_THROWS_AS(KeypointModel(robots::iiwa14(), kgtest::iiwaCamera(), std::vector<std::string>{"nope"}), LookupError);
   // A keypoint pushed behind the camera: the cost is NaN and the optimiser says so.
   const PinholeCamera close = PinholeCamera::lookAt(Intrinsics::fromFieldOfView(1.0, 64, 64),
                                                     Eigen::Vector3d(0.3, 0.0, 1.0), Eigen::Vector3d(-2.0, 0.0, 1.0));
-  const KeypointModel km_close(robots::iiwa14(), close, testLinks());
+  const KeypointModel km_close(robots::iiwa14(), close, kgtest::iiwaVirtualLinks());
   auto ws2 = km_close.makeWorkspace();
   HorizonCost c2;
   c2.goal = Eigen::Matrix3Xd::Zero(3, 3);

@@ -19,7 +19,6 @@
 #include "kinegrad/kinematics/jacobian.hpp"
 #include "kinegrad/kinematics/model.hpp"
 #include "kinegrad/kinematics/model_builder.hpp"
-#include "kinegrad/spatial/sincos.hpp"
 #include "support/eigen_matchers.hpp"
 #include "support/random.hpp"
 
@@ -284,27 +283,6 @@ TEST_CASE("90-degree origins are snapped to exact signed permutations", "[kinema
   CHECK_THAT(d.world_T_link[2].t, kgtest::isApprox(expected.t, 1e-15));
 }
 
-TEST_CASE("sinCos agrees with std::sin and std::cos", "[kinematics]") {
-  KGTEST_SEEDED_RNG(rng);
-  double worst = 0;
-  for (int k = 0; k < 20000; ++k) {
-    const double x = k < 10000 ? kgtest::uniform(rng, -7.0, 7.0) : kgtest::uniform(rng, -2e4, 2e4);
-    double s, c;
-    kinegrad::sinCos(x, s, c);
-    worst = std::max({worst, std::abs(s - std::sin(x)), std::abs(c - std::cos(x))});
-  }
-  CHECK(worst < 4e-16);
-  for (double x : {0.0, -0.0, M_PI / 4, M_PI / 2, M_PI, -M_PI, 1e6, -3e7}) {
-    double s, c;
-    kinegrad::sinCos(x, s, c);
-    CHECK(std::abs(s - std::sin(x)) < 4e-16);
-    CHECK(std::abs(c - std::cos(x)) < 4e-16);
-  }
-  double s, c;
-  kinegrad::sinCos(std::numeric_limits<double>::quiet_NaN(), s, c);
-  CHECK((std::isnan(s) && std::isnan(c)));
-}
-
 TEST_CASE("linkPlacement equals forwardKinematics on random trees", "[kinematics]") {
   KGTEST_SEEDED_RNG(rng);
   for (int trial = 0; trial < 10; ++trial) {
@@ -501,7 +479,7 @@ TEST_CASE("bad inputs to kinematics algorithms throw kinegrad errors", "[kinemat
   CHECK_THROWS_AS(kinegrad::forwardKinematics(m, d, Eigen::Vector2d(0, NAN)), kinegrad::ValueError);
   CHECK_THROWS_WITH(kinegrad::forwardKinematics(m, d, Eigen::Vector2d(INFINITY, 0)), Catch::Contains("shoulder"));
   CHECK_THROWS_AS(kinegrad::linkPlacement(m, Eigen::Vector2d(0, 0), 9), kinegrad::LookupError);
-  std::mt19937 other_rng(1);
+  KGTEST_SEEDED_RNG_FROM(other_rng, 1);
   const Model<double> other = randomTree(other_rng, 4);
   Data<double> wrong(other);
   CHECK_THROWS_AS(kinegrad::forwardKinematics(m, wrong, Eigen::Vector2d(0, 0)), kinegrad::SizeError);

@@ -12,6 +12,7 @@
 #include <vector>
 
 #include "kinegrad/nn/nn.hpp"
+#include "support/gradient_check.hpp"
 
 using namespace kinegrad;
 using namespace kinegrad::nn;
@@ -30,25 +31,9 @@ Tensor<T> randomTensor(Shape s, Rng& rng, double lo = -1, double hi = 1) {
 // Central-difference check of the listed indices only (the rest is skipped).
 void checkGradientAt(const std::string& what, double* values, const std::vector<std::ptrdiff_t>& indices,
                      const std::function<double()>& loss, const std::vector<double>& analytic, double tol) {
-  const double h = 1e-6;
-  double worst = 0;
-  std::ptrdiff_t worstAt = -1;
-  for (std::ptrdiff_t i : indices) {
-    const double v = values[i];
-    values[i] = v + h;
-    const double lp = loss();
-    values[i] = v - h;
-    const double lm = loss();
-    values[i] = v;
-    const double num = (lp - lm) / (2 * h);
-    const double err = std::abs(num - analytic[std::size_t(i)]) / std::max(1.0, std::abs(num));
-    if (err > worst) {
-      worst = err;
-      worstAt = i;
-    }
-  }
-  INFO(what << ": seed " << kSeed << ", worst relative error " << worst << " at " << worstAt);
-  CHECK(worst < tol);
+  const kgtest::BufferGradientCheckResult r = kgtest::checkBufferGradient(values, indices, loss, analytic);
+  INFO(what << ": seed " << kSeed << ", " << r.report());
+  CHECK(r.worst_error < tol);
 }
 
 // Central-difference check of d loss / d values[i] against analytic[i] for
@@ -56,28 +41,7 @@ void checkGradientAt(const std::string& what, double* values, const std::vector<
 void checkGradient(const std::string& what, double* values, std::ptrdiff_t n, const std::function<double()>& loss,
                    const std::vector<double>& analytic, double tol = 1e-6) {
   REQUIRE(std::ptrdiff_t(analytic.size()) == n);
-  const double h = 1e-6;
-  double worst = 0;
-  std::ptrdiff_t worstAt = -1;
-  double worstNum = 0;
-  for (std::ptrdiff_t i = 0; i < n; ++i) {
-    const double v = values[i];
-    values[i] = v + h;
-    const double lp = loss();
-    values[i] = v - h;
-    const double lm = loss();
-    values[i] = v;
-    const double num = (lp - lm) / (2 * h);
-    const double err = std::abs(num - analytic[std::size_t(i)]) / std::max(1.0, std::abs(num));
-    if (err > worst) {
-      worst = err;
-      worstAt = i;
-      worstNum = num;
-    }
-  }
-  INFO(what << ": seed " << kSeed << ", worst relative error " << worst << " at " << worstAt << " (numeric "
-            << worstNum << ", analytic " << (worstAt >= 0 ? analytic[std::size_t(worstAt)] : 0.0) << ")");
-  CHECK(worst < tol);
+  checkGradientAt(what, values, kgtest::allIndices(n), loss, analytic, tol);
 }
 
 std::vector<double> toVector(const Tensor<double>& t) { return std::vector<double>(t.data(), t.data() + t.size()); }

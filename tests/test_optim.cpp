@@ -11,6 +11,7 @@
 #include "kinegrad/optim/adam.hpp"
 #include "kinegrad/optim/gradient_descent.hpp"
 #include "kinegrad/optim/least_squares.hpp"
+#include "support/random.hpp"
 
 using namespace kinegrad;
 using namespace kinegrad::optim;
@@ -103,9 +104,7 @@ TEST_CASE("Levenberg-Marquardt and Gauss-Newton solve Rosenbrock as least square
 }
 
 TEST_CASE("least squares on a linear problem matches QR in one step", "[optim]") {
-  const unsigned seed = 12345;
-  INFO("seed " << seed);
-  std::mt19937 rng(seed);
+  KGTEST_SEEDED_RNG_FROM(rng, 12345);
   std::normal_distribution<double> n01;
   Eigen::MatrixXd A(20, 4);
   Eigen::VectorXd b(20);
@@ -268,9 +267,7 @@ TEST_CASE("box-constrained quadratic: projected GD and Adam find the clamped min
 }
 
 TEST_CASE("robust losses resist outliers in a line fit", "[optim]") {
-  const unsigned seed = 777;
-  INFO("seed " << seed);
-  std::mt19937 rng(seed);
+  KGTEST_SEEDED_RNG_FROM(rng, 777);
   std::normal_distribution<double> noise(0.0, 0.01);
   const int n = 40;
   Eigen::VectorXd t(n), y(n);

@@ -13,30 +13,19 @@
 #include "kinegrad/schema/regression.hpp"
 #include "kinegrad/schema/virtual_links.hpp"
 #include "kinegrad/schema/virtual_links_file.hpp"
+#include "support/gradient_check.hpp"
+#include "support/iiwa_fixtures.hpp"
+#include "support/random.hpp"
 
 using namespace kinegrad;
 using namespace kinegrad::schema;
 
 namespace {
 
-PinholeCamera testCamera() {
-  return PinholeCamera::lookAt(Intrinsics::fromFieldOfView(55.0 * M_PI / 180.0, 640, 480),
-                               Eigen::Vector3d(2.0, 0.4, 1.2), Eigen::Vector3d(0.0, 0.0, 0.6));
-}
-
-Eigen::Matrix3Xd truePhi() {
-  Eigen::Matrix3Xd phi(3, 3);
-  phi.col(0) << 0.10, 0.00, 0.05;
-  phi.col(1) << -0.05, 0.08, 0.10;
-  phi.col(2) << 0.00, -0.06, 0.15;
-  return phi;
-}
-
 // A configuration near a typical pose, within half the joint ranges.
 Eigen::VectorXd randomConfiguration(const Model<double>& m, std::mt19937& rng) {
   std::uniform_real_distribution<double> u(-1.0, 1.0);
-  Eigen::VectorXd q0(7);
-  q0 << 0.35, 0.7, 0.0, -1.2, 0.0, 0.9, 0.0;
+  const Eigen::VectorXd q0 = kgtest::iiwaTypicalConfiguration();
   Eigen::VectorXd q(m.nq());
   for (int i = 0; i < m.nq(); ++i) q[i] = std::min(std::max(q0[i] + 0.6 * u(rng), m.lowerLimits()[i]), m.upperLimits()[i]);
   return q;
@@ -69,11 +58,9 @@ KeypointDataset makeDataset(const Model<double>& m, const PinholeCamera& cam, co
 
 TEST_CASE("regression Jacobian J_z_phi = J_proj R_parent matches the dual number and finite differences", "[schema]") {
   const Model<double> m = robots::iiwa14();
-  const PinholeCamera cam = testCamera();
-  const unsigned seed = 2011;
-  INFO("seed " << seed);
-  std::mt19937 rng(seed);
-  const Eigen::Matrix3Xd phi = truePhi();
+  const PinholeCamera cam = kgtest::iiwaCamera();
+  KGTEST_SEEDED_RNG_FROM(rng, 2011);
+  const Eigen::Matrix3Xd phi = kgtest::iiwaVirtualPoints();
   const KeypointDataset ds = makeDataset(m, cam, phi, 4, rng);
   schema::detail::RegressionProblem prob;
   prob.camera = &cam;
@@ -122,16 +109,16 @@ TEMPLATE_TEST_CASE("projectVirtualPoints compiles and agrees for double, float a
                    (Dual<double, 3>)) {
   using S = TestType;
   const Model<double> m = robots::iiwa14();
-  const PinholeCamera cam = testCamera();
+  const PinholeCamera cam = kgtest::iiwaCamera();
   Eigen::VectorXd q(7);
   q << 0.35, 0.7, 0.0, -1.2, 0.0, 0.9, 0.0;
   Data<double> d(m);
   Matrix3X<double> z;
-  REQUIRE(projectVirtualPoints(m, d, cam, m.linkIndex("iiwa_link_ee"), Matrix3X<double>(truePhi()), q, z));
+  REQUIRE(projectVirtualPoints(m, d, cam, m.linkIndex("iiwa_link_ee"), Matrix3X<double>(kgtest::iiwaVirtualPoints()), q, z));
   const Model<S> ms = m.cast<S>();
   Data<S> ds(ms);
   Matrix3X<S> zs;
-  const Matrix3X<S> phi = truePhi().cast<S>();
+  const Matrix3X<S> phi = kgtest::iiwaVirtualPoints().cast<S>();
   REQUIRE(projectVirtualPoints(ms, ds, cam, ms.linkIndex("iiwa_link_ee"), phi, q.cast<S>().eval(), zs));
   for (int k = 0; k < 3; ++k)
     for (int c = 0; c < 3; ++c) CHECK(toDouble(zs(c, k)) == Approx(z(c, k)).epsilon(1e-4));
@@ -139,11 +126,9 @@ TEMPLATE_TEST_CASE("projectVirtualPoints compiles and agrees for double, float a
 
 TEST_CASE("LM and GN recover a known phi from 15 noise-free samples to 1e-12 in a few iterations", "[schema]") {
   const Model<double> m = robots::iiwa14();
-  const PinholeCamera cam = testCamera();
-  const unsigned seed = 42;
-  INFO("seed " << seed);
-  std::mt19937 rng(seed);
-  const Eigen::Matrix3Xd phi = truePhi();
+  const PinholeCamera cam = kgtest::iiwaCamera();
+  KGTEST_SEEDED_RNG_FROM(rng, 42);
+  const Eigen::Matrix3Xd phi = kgtest::iiwaVirtualPoints();
   const KeypointDataset ds = makeDataset(m, cam, phi, 15, rng);
   for (auto method : {RegressionMethod::LevenbergMarquardt, RegressionMethod::GaussNewton}) {
     RegressionOptions o;
@@ -164,11 +149,9 @@ TEST_CASE("LM and GN recover a known phi from 15 noise-free samples to 1e-12 in 
 
 TEST_CASE("gradient descent as in the paper converges, MSE to the true phi per step", "[schema]") {
   const Model<double> m = robots::iiwa14();
-  const PinholeCamera cam = testCamera();
-  const unsigned seed = 7;
-  INFO("seed " << seed);
-  std::mt19937 rng(seed);
-  const Eigen::Matrix3Xd phi = truePhi();
+  const PinholeCamera cam = kgtest::iiwaCamera();
+  KGTEST_SEEDED_RNG_FROM(rng, 7);
+  const Eigen::Matrix3Xd phi = kgtest::iiwaVirtualPoints();
   const KeypointDataset ds = makeDataset(m, cam, phi, 15, rng);
   RegressionOptions o;
   o.method = RegressionMethod::GradientDescent;
@@ -192,18 +175,17 @@ TEST_CASE("gradient descent as in the paper converges, MSE to the true phi per s
 
 TEST_CASE("with 1 px noise the error is consistent with the reported covariance (chi-square, 3K dof)", "[schema]") {
   const Model<double> m = robots::iiwa14();
-  const PinholeCamera cam = testCamera();
-  const Eigen::Matrix3Xd phi = truePhi();
+  const PinholeCamera cam = kgtest::iiwaCamera();
+  const Eigen::Matrix3Xd phi = kgtest::iiwaVirtualPoints();
   const int trials = 30;
   double sum_nees = 0, sum_rcs = 0;
   for (int trial = 0; trial < trials; ++trial) {
-    const unsigned seed = 1000 + trial;
-    std::mt19937 rng(seed);
+    KGTEST_SEEDED_RNG_FROM(rng, 1000 + trial);
     const KeypointDataset ds = makeDataset(m, cam, phi, 15, rng, 1.0, 0.005);
     RegressionOptions o;
     o.sigma = Eigen::Vector3d(1.0, 1.0, 0.005);
     const RegressionResult res = fitVirtualLinks(m, cam, ds, o);
-    INFO("seed " << seed << ": " << res.summary.message);
+    INFO(res.summary.message);
     REQUIRE(res.summary.converged());
     const Eigen::VectorXd e = Eigen::Map<const Eigen::VectorXd>(Eigen::Matrix3Xd(res.links.phi - phi).data(), 9);
     sum_nees += e.dot(res.covariance.ldlt().solve(e));
@@ -220,11 +202,9 @@ TEST_CASE("with 1 px noise the error is consistent with the reported covariance 
 
 TEST_CASE("outliers are flagged and a robust loss resists them; masked keypoints are ignored", "[schema]") {
   const Model<double> m = robots::iiwa14();
-  const PinholeCamera cam = testCamera();
-  const unsigned seed = 99;
-  INFO("seed " << seed);
-  std::mt19937 rng(seed);
-  const Eigen::Matrix3Xd phi = truePhi();
+  const PinholeCamera cam = kgtest::iiwaCamera();
+  KGTEST_SEEDED_RNG_FROM(rng, 99);
+  const Eigen::Matrix3Xd phi = kgtest::iiwaVirtualPoints();
   KeypointDataset ds = makeDataset(m, cam, phi, 20, rng, 0.5, 0.002);
   ds[3].z(0, 1) += 60;   // bad detections
   ds[11].z(1, 2) -= 45;
@@ -252,11 +232,9 @@ TEST_CASE("outliers are flagged and a robust loss resists them; masked keypoints
 
 TEST_CASE("the block-diagonal LM/GN agrees with the dense generic solver (losses, masks, uv only)", "[schema]") {
   const Model<double> m = robots::iiwa14();
-  const PinholeCamera cam = testCamera();
-  const unsigned seed = 7;
-  INFO("seed " << seed);
-  std::mt19937 rng(seed);
-  const Eigen::Matrix3Xd phi = truePhi();
+  const PinholeCamera cam = kgtest::iiwaCamera();
+  KGTEST_SEEDED_RNG_FROM(rng, 7);
+  const Eigen::Matrix3Xd phi = kgtest::iiwaVirtualPoints();
   KeypointDataset ds = makeDataset(m, cam, phi, 18, rng, 0.5, 0.002);
   ds[2].z(0, 0) += 50;  // a bad detection, so the robust losses matter
   ds[6].visible = {false, true, true};
@@ -322,9 +300,9 @@ TEST_CASE("the block-diagonal LM/GN agrees with the dense generic solver (losses
 
 TEST_CASE("bad regression input gives clear errors", "[schema]") {
   const Model<double> m = robots::iiwa14();
-  const PinholeCamera cam = testCamera();
-  std::mt19937 rng(5);
-  const KeypointDataset good = makeDataset(m, cam, truePhi(), 15, rng);
+  const PinholeCamera cam = kgtest::iiwaCamera();
+  KGTEST_SEEDED_RNG_FROM(rng, 5);
+  const KeypointDataset good = makeDataset(m, cam, kgtest::iiwaVirtualPoints(), 15, rng);
   auto message = [&](const KeypointDataset& ds, RegressionOptions o = {}) {
     try {
       fitVirtualLinks(m, cam, ds, o);
@@ -384,9 +362,9 @@ TEST_CASE("bad regression input gives clear errors", "[schema]") {
 
 TEST_CASE("the extended model carries the learned frames; files round-trip and reject corruption", "[schema]") {
   const Model<double> m = robots::iiwa14();
-  const PinholeCamera cam = testCamera();
-  std::mt19937 rng(11);
-  const KeypointDataset ds = makeDataset(m, cam, truePhi(), 15, rng, 1.0, 0.01);
+  const PinholeCamera cam = kgtest::iiwaCamera();
+  KGTEST_SEEDED_RNG_FROM(rng, 11);
+  const KeypointDataset ds = makeDataset(m, cam, kgtest::iiwaVirtualPoints(), 15, rng, 1.0, 0.01);
   const RegressionResult res = fitVirtualLinks(m, cam, ds);
   const Model<double> ext = extendModel(m, res.links);
   REQUIRE(ext.numFrames() == m.numFrames() + 3);
@@ -399,19 +377,17 @@ TEST_CASE("the extended model carries the learned frames; files round-trip and r
   Data<double> d0(m);
   REQUIRE(projectVirtualPoints(m, d0, cam, m.linkIndex("iiwa_link_ee"), Matrix3X<double>(res.links.phi), ds[0].q, z2));
   CHECK((z - z2).norm() < 1e-9);
-  // J_z_q of the frames by central differences.
-  for (int i = 0; i < 7; ++i) {
-    Eigen::VectorXd qp = ds[0].q, qm = ds[0].q;
-    qp[i] += 1e-6;
-    qm[i] -= 1e-6;
-    Matrix3X<double> zp, zm;
-    forwardKinematics(ext, d, qp);
-    projectFrames(ext, d, cam, frames, zp);
-    forwardKinematics(ext, d, qm);
-    projectFrames(ext, d, cam, frames, zm);
-    const Eigen::Matrix3Xd fd = (zp - zm) / 2e-6;
-    CHECK((Eigen::Map<const Eigen::VectorXd>(fd.data(), 9) - J.col(i)).norm() < 1e-4 * (1 + J.col(i).norm()));
-  }
+  // J_z_q of the frames against five-point differences.
+  auto frames_z = [&](const Eigen::VectorXd& q) {
+    forwardKinematics(ext, d, q);
+    Matrix3X<double> zq;
+    projectFrames(ext, d, cam, frames, zq);
+    return Eigen::VectorXd(Eigen::Map<const Eigen::VectorXd>(zq.data(), zq.size()));
+  };
+  kgtest::GradientCheckOptions fd;
+  fd.abs_tol = 1e-8;  // they agree to ~1e-10 px/rad (entries up to ~400): a 100× margin
+  fd.rel_tol = 0.0;
+  KGTEST_CHECK_GRADIENT(kgtest::checkJacobian(frames_z, ds[0].q, J, fd));
   CHECK_THROWS_AS(extendModel(ext, res.links), ValueError);  // names already used
 
   const std::string path = std::string(KINEGRAD_BINARY_DIR) + "/test_schema_links.txt";

@@ -1,14 +1,11 @@
-// URDF loading (kinegrad::urdf), the built-in iiwa14 and the `kinegrad` CLI.
+// URDF loading (kinegrad::urdf) and the built-in iiwa14. (The `kinegrad` CLI: test_cli.cpp.)
 
 #include <catch2/catch.hpp>
 
+#include "support/skip.hpp"
+
 #if defined(KINEGRAD_TEST_HAVE_URDF)
 
-#include <sys/wait.h>
-
-#include <cstdio>
-#include <fstream>
-#include <sstream>
 #include <string>
 #include <vector>
 
@@ -17,27 +14,13 @@
 #include "kinegrad/kinematics/forward_kinematics.hpp"
 #include "kinegrad/kinematics/jacobian.hpp"
 #include "support/eigen_matchers.hpp"
-
-#if defined(KINEGRAD_TEST_HAVE_IO)
-#include <nlohmann/json.hpp>
-#endif
+#include "support/files.hpp"
 
 namespace {
 
 using kinegrad::JointType;
 using kinegrad::Model;
 namespace kgurdf = kinegrad::urdf;
-
-std::string fixturePath(const std::string& name) {
-  return std::string(KINEGRAD_SOURCE_DIR) + "/tests/support/urdf/" + name;
-}
-
-std::string readFile(const std::string& path) {
-  std::ifstream in(path, std::ios::binary);
-  std::ostringstream ss;
-  ss << in.rdbuf();
-  return ss.str();
-}
 
 /// A small valid robot with a placeholder for one extra joint / replacement text.
 std::string robotWith(const std::string& joints, const std::string& extra_links = "") {
@@ -59,7 +42,7 @@ std::string replaced(std::string s, const std::string& from, const std::string& 
 
 TEST_CASE("URDF fixtures load with file-order joints, mimic, limits and visuals", "[urdf]") {
   SECTION("planar arm: visuals and materials") {
-    const Model<double> m = kgurdf::loadModelFromFile(fixturePath("planar2.urdf"));
+    const Model<double> m = kgurdf::loadModelFromFile(kgtest::urdfFixture("planar2.urdf"));
     CHECK(m.name() == "planar2");
     REQUIRE(m.nq() == 2);
     CHECK(m.numLinks() == 4);
@@ -89,7 +72,7 @@ TEST_CASE("URDF fixtures load with file-order joints, mimic, limits and visuals"
     CHECK_THAT(tool.size, kgtest::isApprox(Eigen::Vector3d::Constant(0.001), 1e-18));
   }
   SECTION("tree with a mimic gripper: sibling order is the file order, not alphabetical") {
-    const Model<double> m = kgurdf::loadModelFromFile(fixturePath("tree_gripper.urdf"));
+    const Model<double> m = kgurdf::loadModelFromFile(kgtest::urdfFixture("tree_gripper.urdf"));
     REQUIRE(m.nq() == 8);
     const std::vector<std::string> expected{"waist", "z_left_shoulder", "left_elbow", "left_wrist_roll",
                                             "a_right_shoulder", "right_elbow", "finger_a_joint", "neck"};
@@ -114,7 +97,7 @@ TEST_CASE("URDF fixtures load with file-order joints, mimic, limits and visuals"
     CHECK(d.joint_value[m.jointIndex("left_wrist_roll")] == 10.0);
   }
   SECTION("oblique axes are normalised; a mimic of a mimic composes to the master") {
-    const Model<double> m = kgurdf::loadModelFromFile(fixturePath("oblique_prismatic.urdf"));
+    const Model<double> m = kgurdf::loadModelFromFile(kgtest::urdfFixture("oblique_prismatic.urdf"));
     REQUIRE(m.nq() == 3);
     CHECK_THAT(m.joint(0).axis, kgtest::isApprox(Eigen::Vector3d(1, 2, 2) / 3.0, 1e-15));
     CHECK_THAT(m.joint(1).axis, kgtest::isApprox(Eigen::Vector3d(0, -0.6, 0.8), 1e-15));
@@ -128,7 +111,7 @@ TEST_CASE("URDF fixtures load with file-order joints, mimic, limits and visuals"
 }
 
 TEST_CASE("the built-in iiwa14 matches data/robots/iiwa14.urdf and its public parameters", "[urdf]") {
-  CHECK(kinegrad::robots::iiwa14Urdf() == readFile(std::string(KINEGRAD_SOURCE_DIR) + "/data/robots/iiwa14.urdf"));
+  CHECK(kinegrad::robots::iiwa14Urdf() == kgtest::readFile(kgtest::sourcePath("data/robots/iiwa14.urdf")));
   const Model<double> m = kinegrad::robots::iiwa14();
   CHECK(m.name() == "iiwa14");
   REQUIRE(m.nq() == 7);
@@ -239,153 +222,10 @@ TEST_CASE("bad URDF input raises FileError naming the file and the problem", "[u
   CHECK_THROWS_AS(kgurdf::loadModelFromFile("/nonexistent/robot.urdf"), kinegrad::Error);
 }
 
-#if defined(KINEGRAD_TEST_HAVE_IO)
-namespace {
+#else
 
-struct RunResult {
-  int code = -1;
-  std::string out, err;
-};
-
-std::string cliPath() { return std::string(KINEGRAD_BINARY_DIR) + "/tools/kinegrad"; }
-
-bool haveCli() { return std::ifstream(cliPath()).good(); }
-
-RunResult runCli(const std::string& args) {
-  static int counter = 0;
-  const std::string base = std::string(KINEGRAD_BINARY_DIR) + "/test_cli_" + std::to_string(++counter);
-  const std::string cmd = cliPath() + " " + args + " >" + base + ".out 2>" + base + ".err";
-  const int status = std::system(cmd.c_str());
-  RunResult r;
-  r.code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
-  r.out = readFile(base + ".out");
-  r.err = readFile(base + ".err");
-  std::remove((base + ".out").c_str());
-  std::remove((base + ".err").c_str());
-  return r;
+TEST_CASE("URDF fixtures load with file-order joints, mimic, limits and visuals", "[urdf]") {
+  KGTEST_SKIP("urdfdom not found at configure time");
 }
-
-std::string qArg(const Eigen::VectorXd& q) {
-  std::string s = "--q ";
-  char buf[64];
-  for (int i = 0; i < q.size(); ++i) {
-    std::snprintf(buf, sizeof buf, "%.17g", q[i]);
-    s += (i ? "," : "") + std::string(buf);
-  }
-  return s;
-}
-
-}  // namespace
-
-TEST_CASE("kinegrad info/fk/jacobian print the documented JSON", "[urdf][cli]") {
-  if (!haveCli()) {
-    WARN("kinegrad binary not found at " << cliPath() << ": skipping CLI tests");
-    return;
-  }
-  const std::vector<std::string> robots{std::string(KINEGRAD_SOURCE_DIR) + "/data/robots/iiwa14.urdf",
-                                        fixturePath("planar2.urdf"), fixturePath("tree_gripper.urdf"),
-                                        fixturePath("oblique_prismatic.urdf")};
-  for (const std::string& path : robots) {
-    INFO("robot " << path);
-    const Model<double> m = kgurdf::loadModelFromFile(path);
-    const RunResult info = runCli("info " + path + " --json");
-    REQUIRE(info.code == 0);
-    CHECK(info.err.empty());
-    const auto ji = nlohmann::json::parse(info.out);
-    CHECK(ji["name"] == m.name());
-    REQUIRE(ji["joints"].size() == static_cast<size_t>(m.nq()));
-    for (int i = 0; i < m.nq(); ++i) {
-      CHECK(ji["joints"][i]["name"] == m.coordinateName(i));
-      if (std::isfinite(m.lowerLimits()[i])) {
-        CHECK(ji["joints"][i]["lower"].get<double>() == m.lowerLimits()[i]);
-        CHECK(ji["joints"][i]["upper"].get<double>() == m.upperLimits()[i]);
-      } else {
-        CHECK(ji["joints"][i]["lower"].is_null());
-        CHECK(ji["joints"][i]["type"] == "continuous");
-      }
-    }
-    REQUIRE(ji["links"].size() == static_cast<size_t>(m.numLinks()));
-    CHECK(ji["tree"][m.link(0).name]["parent"].is_null());
-    const RunResult text = runCli("info " + path);
-    CHECK(text.code == 0);
-    CHECK(text.out.find(m.name()) != std::string::npos);
-
-    Eigen::VectorXd q(m.nq());
-    for (int i = 0; i < m.nq(); ++i) q[i] = 0.1 * (i + 1) - 0.25 + 1.0 / 3.0;
-    kinegrad::Data<double> d(m);
-    kinegrad::forwardKinematics(m, d, q);
-    const RunResult fk = runCli("fk " + path + " " + qArg(q));
-    REQUIRE(fk.code == 0);
-    const auto jf = nlohmann::json::parse(fk.out);
-    REQUIRE(jf["links"].size() == static_cast<size_t>(m.numLinks()));
-    for (int l = 0; l < m.numLinks(); ++l) {
-      const auto& e = jf["links"][m.link(l).name];
-      for (int r = 0; r < 3; ++r) {
-        CHECK(e["position"][r].get<double>() == d.world_T_link[l].t[r]);  // full round-trip precision
-        for (int c = 0; c < 3; ++c) CHECK(e["rotation"][r][c].get<double>() == d.world_T_link[l].R(r, c));
-      }
-    }
-    const int last = m.numLinks() - 1;
-    const RunResult jac = runCli("jacobian " + path + " --frame " + m.link(last).name + " " + qArg(q));
-    REQUIRE(jac.code == 0);
-    const auto jj = nlohmann::json::parse(jac.out);
-    CHECK(jj["frame"] == m.link(last).name);
-    const kinegrad::Matrix6X<double> J = kinegrad::linkJacobian(m, d, last);
-    REQUIRE(jj["jacobian"].size() == 6);
-    for (int r = 0; r < 6; ++r) {
-      REQUIRE(jj["jacobian"][r].size() == static_cast<size_t>(m.nq()));
-      for (int c = 0; c < m.nq(); ++c) CHECK(jj["jacobian"][r][c].get<double>() == J(r, c));
-    }
-  }
-}
-
-TEST_CASE("kinegrad reports bad input on one stderr line with exit code 1 or 2", "[urdf][cli]") {
-  if (!haveCli()) {
-    WARN("kinegrad binary not found at " << cliPath() << ": skipping CLI tests");
-    return;
-  }
-  const std::string iiwa = std::string(KINEGRAD_SOURCE_DIR) + "/data/robots/iiwa14.urdf";
-  const std::string bad = std::string(KINEGRAD_BINARY_DIR) + "/test_cli_bad.urdf";
-  {
-    std::ofstream(bad) << robotWith(replaced(kGoodJoint, "revolute", "hinge"));
-  }
-  struct Case {
-    std::string args;
-    int code;
-    std::string word;
-  };
-  const std::vector<Case> cases{
-      {"fk " + iiwa + " --q 1,2", 2, "expected 7"},
-      {"fk " + iiwa + " --q 0,0,0,0,0,0,nan", 2, "not a finite number"},
-      {"fk " + iiwa + " --q 0,0,0,x,0,0,0", 2, "'x'"},
-      {"fk " + iiwa, 2, "--q is required"},
-      {"fk /nonexistent.urdf --q 1", 1, "/nonexistent.urdf"},
-      {"info " + bad, 1, "hinge"},
-      {"info " + bad + " --json", 1, "test_cli_bad.urdf"},
-      {"jacobian " + iiwa + " --frame nope --q 0,0,0,0,0,0,0", 2, "no link named 'nope'"},
-      {"jacobian " + iiwa + " --q 0,0,0,0,0,0,0", 2, "--frame"},
-      {"info " + iiwa + " --bogus", 2, "unknown option"},
-      {"info", 2, "missing ROBOT.urdf"},
-      {"frobnicate", 2, "unknown command"},
-  };
-  for (const Case& c : cases) {
-    INFO("kinegrad " << c.args);
-    const RunResult r = runCli(c.args);
-    CHECK(r.code == c.code);
-    CHECK(r.out.empty());
-    INFO("stderr: " << r.err);
-    CHECK(r.err.find(c.word) != std::string::npos);
-    REQUIRE(!r.err.empty());
-    CHECK(r.err.find('\n') == r.err.size() - 1);
-  }
-  for (const std::string& sub : std::vector<std::string>{"info", "fk", "jacobian"}) {
-    const RunResult r = runCli(sub + " --help");
-    CHECK(r.code == 0);
-    CHECK(r.out.find("usage: kinegrad " + sub) != std::string::npos);
-  }
-  CHECK(runCli("--help").code == 0);
-  std::remove(bad.c_str());
-}
-#endif  // KINEGRAD_TEST_HAVE_IO
 
 #endif  // KINEGRAD_TEST_HAVE_URDF

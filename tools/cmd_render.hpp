@@ -6,6 +6,7 @@
 
 #include <cmath>
 #include <cstdint>
+#include <cstdio>
 #include <cstdlib>
 #include <iostream>
 #include <stdexcept>
@@ -202,14 +203,23 @@ inline int run(int argc, char** argv) {
     for (const auto& k : gt.keypoints_uvd) scene::drawMarker(img, k.x(), k.y(), m, {255, 230, 0});
     scene::drawBox(img, gt.ee_uvd.x(), gt.ee_uvd.y(), m + 1, {0, 255, 255});
   }
-  io::writePng(out, img);
-  if (!depth_out.empty()) {
-    if (endsWith(depth_out, ".pfm"))
-      io::writeDepthPfm(depth_out, r.depth);
-    else
-      io::writeDepthPng16(depth_out, r.depth);
+  // All or nothing: when one output cannot be written, the ones already written are removed.
+  std::vector<std::string> written;
+  try {
+    io::writePng(out, img);
+    written.push_back(out);
+    if (!depth_out.empty()) {
+      if (endsWith(depth_out, ".pfm"))
+        io::writeDepthPfm(depth_out, r.depth);
+      else
+        io::writeDepthPng16(depth_out, r.depth);
+      written.push_back(depth_out);
+    }
+    if (!labels_out.empty()) io::writePng16(labels_out, r.labels);
+  } catch (...) {
+    for (const std::string& path : written) std::remove(path.c_str());
+    throw;
   }
-  if (!labels_out.empty()) io::writePng16(labels_out, r.labels);
 
   nlohmann::ordered_json j;
   j["robot"] = sc.robot.name();

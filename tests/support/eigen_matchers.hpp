@@ -24,8 +24,8 @@ namespace kgtest {
 
 class EigenApproxMatcher : public Catch::Matchers::Impl::MatcherUntypedBase {
  public:
-  EigenApproxMatcher(Eigen::MatrixXd expected, double absTol, double relTol)
-      : expected_(std::move(expected)), absTol_(absTol), relTol_(relTol) {}
+  EigenApproxMatcher(Eigen::MatrixXd expected, double abs_tol, double rel_tol)
+      : expected_(std::move(expected)), abs_tol_(abs_tol), rel_tol_(rel_tol) {}
 
   template <typename Derived>
   bool match(const Eigen::MatrixBase<Derived>& actualIn) const {
@@ -38,7 +38,7 @@ class EigenApproxMatcher : public Catch::Matchers::Impl::MatcherUntypedBase {
       worst_ = os.str();
       return false;
     }
-    double worstExcess = -1.0;
+    double worst_excess = -1.0;
     bool ok = true;
     for (Eigen::Index c = 0; c < actual.cols(); ++c) {
       for (Eigen::Index r = 0; r < actual.rows(); ++r) {
@@ -53,13 +53,13 @@ class EigenApproxMatcher : public Catch::Matchers::Impl::MatcherUntypedBase {
           excess = good ? 0.0 : std::numeric_limits<double>::infinity();
         } else {
           const double err = std::abs(a - e);
-          const double allowed = absTol_ + relTol_ * std::max(std::abs(a), std::abs(e));
+          const double allowed = abs_tol_ + rel_tol_ * std::max(std::abs(a), std::abs(e));
           good = err <= allowed;
           excess = err - allowed;
         }
         if (!good) ok = false;
-        if (!good && excess > worstExcess) {
-          worstExcess = excess;
+        if (!good && excess > worst_excess) {
+          worst_excess = excess;
           std::ostringstream os;
           os.precision(17);
           os << "worst element (" << r << ", " << c << "): actual " << a << ", expected " << e
@@ -74,21 +74,21 @@ class EigenApproxMatcher : public Catch::Matchers::Impl::MatcherUntypedBase {
   std::string describe() const override {
     std::ostringstream os;
     os.precision(10);
-    os << "\nis approx. (abs " << absTol_ << ", rel " << relTol_ << ")\n" << expected_;
+    os << "\nis approx. (abs " << abs_tol_ << ", rel " << rel_tol_ << ")\n" << expected_;
     if (!worst_.empty()) os << "\n" << worst_;
     return os.str();
   }
 
  private:
   Eigen::MatrixXd expected_;
-  double absTol_, relTol_;
+  double abs_tol_, rel_tol_;
   mutable std::string worst_;
 };
 
 template <typename Derived>
-EigenApproxMatcher isApprox(const Eigen::MatrixBase<Derived>& expected, double absTol,
-                            double relTol) {
-  return EigenApproxMatcher(expected.template cast<double>(), absTol, relTol);
+EigenApproxMatcher isApprox(const Eigen::MatrixBase<Derived>& expected, double abs_tol,
+                            double rel_tol) {
+  return EigenApproxMatcher(expected.template cast<double>(), abs_tol, rel_tol);
 }
 
 template <typename Derived>

@@ -1,13 +1,17 @@
 #pragma once
 // Seeded randomness for tests. Every random test starts with
 //
-//   KGTEST_SEEDED_RNG(rng);          // std::mt19937 rng, seed reported on failure
+//   KGTEST_SEEDED_RNG(rng);              // std::mt19937 rng, seed reported on failure
+//   KGTEST_SEEDED_RNG_FROM(rng, 42);     // the same with the test's own default seed
 //
 // which INFOs the seed (shown with any failing assertion in that scope) and
-// WARNs when it was overridden. The seed is, in order of precedence: the
-// KINEGRAD_TEST_SEED environment variable, Catch's --rng-seed if non-zero, or
-// the fixed default 20201106. Reproduce a failure with
+// WARNs when it was overridden. The override is the KINEGRAD_TEST_SEED
+// environment variable, else Catch's --rng-seed if non-zero. KGTEST_SEEDED_RNG
+// uses the override, else the fixed default 20201106; reproduce a failure with
 //   KINEGRAD_TEST_SEED=<seed> ./kg_test_<area> "<test name>"
+// KGTEST_SEEDED_RNG_FROM(rng, s) uses s shifted by the override (s + override),
+// so a test that loops over several seeds keeps them distinct; without an
+// override it is exactly s.
 
 #include <cstdint>
 #include <cstdlib>
@@ -31,6 +35,14 @@ inline std::uint32_t testSeed(bool* overridden = nullptr) {
     return static_cast<std::uint32_t>(Catch::rngSeed());
   }
   return kDefaultSeed;
+}
+
+/// The test's own default `seed`, shifted by the override if there is one.
+inline std::uint32_t testSeedFrom(std::uint32_t seed, bool* overridden = nullptr) {
+  bool shifted = false;
+  const std::uint32_t offset = testSeed(&shifted);
+  if (overridden) *overridden = shifted;
+  return shifted ? seed + offset : seed;
 }
 
 /// Uniform double in [lo, hi).
@@ -61,11 +73,20 @@ inline Eigen::MatrixXd uniformMatrix(std::mt19937& rng, Eigen::Index rows, Eigen
 
 /// Declares `std::mt19937 name` seeded by kgtest::testSeed(); the seed is
 /// INFOed for every assertion in the enclosing scope.
-#define KGTEST_SEEDED_RNG(name)                                                                  \
-  bool KGTEST_CONCAT(name, _seed_overridden) = false;                                            \
-  const std::uint32_t KGTEST_CONCAT(name, _seed) =                                               \
-      ::kgtest::testSeed(&KGTEST_CONCAT(name, _seed_overridden));                                \
+#define KGTEST_SEEDED_RNG(name)                                                                       \
+  KGTEST_SEEDED_RNG_IMPL(name, ::kgtest::testSeed(&KGTEST_CONCAT(name, _seed_overridden)),           \
+                         "reproduce with KINEGRAD_TEST_SEED=" << KGTEST_CONCAT(name, _seed))
+
+/// Declares `std::mt19937 name` seeded by kgtest::testSeedFrom(seed); INFOed likewise.
+#define KGTEST_SEEDED_RNG_FROM(name, seed)                                                            \
+  KGTEST_SEEDED_RNG_IMPL(name, ::kgtest::testSeedFrom((seed), &KGTEST_CONCAT(name, _seed_overridden)), \
+                         "the test's seed " << (seed) << (KGTEST_CONCAT(name, _seed_overridden)        \
+                                                           ? " shifted by KINEGRAD_TEST_SEED/--rng-seed" \
+                                                           : ""))
+
+#define KGTEST_SEEDED_RNG_IMPL(name, seed_expression, note)                                           \
+  bool KGTEST_CONCAT(name, _seed_overridden) = false;                                                 \
+  const std::uint32_t KGTEST_CONCAT(name, _seed) = seed_expression;                                   \
   if (KGTEST_CONCAT(name, _seed_overridden)) WARN("random seed overridden: " << KGTEST_CONCAT(name, _seed)); \
-  INFO("random seed: " << KGTEST_CONCAT(name, _seed)                                             \
-                       << " (reproduce with KINEGRAD_TEST_SEED=" << KGTEST_CONCAT(name, _seed) << ")"); \
+  INFO("random seed: " << KGTEST_CONCAT(name, _seed) << " (" << note << ")");                         \
   std::mt19937 name(KGTEST_CONCAT(name, _seed))
