@@ -17,6 +17,7 @@
 #include "kinegrad/io/builtin_robots.hpp"
 #include "kinegrad/kinematics/forward_kinematics.hpp"
 #include "kinegrad/kinematics/jacobian.hpp"
+#include "kinegrad/robots/iiwa14.hpp"
 
 #if defined(KINEGRAD_BENCH_HAVE_KDL)
 #include <kdl/chain.hpp>

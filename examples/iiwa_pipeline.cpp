@@ -27,15 +27,15 @@
 #include <vector>
 
 #include "kinegrad/control/action_optimization.hpp"
-#include "kinegrad/io/dataset.hpp"
+#include "kinegrad/io/dataset_file.hpp"
 #include "kinegrad/io/image.hpp"
+#include "kinegrad/io/virtual_links_file.hpp"
+#include "kinegrad/random.hpp"
 #include "kinegrad/scene/data_collection.hpp"
 #include "kinegrad/scene/default_scene.hpp"
 #include "kinegrad/scene/draw.hpp"
-#include "kinegrad/scene/random.hpp"
 #include "kinegrad/scene/renderer.hpp"
 #include "kinegrad/schema/regression.hpp"
-#include "kinegrad/schema/virtual_links_file.hpp"
 
 using namespace kinegrad;
 
@@ -66,12 +66,12 @@ struct Observations {
   int missed = 0;
 };
 
-Observations observe(const scene::Dataset& ds, std::uint64_t seed, double bad_fraction, double miss_fraction) {
+Observations observe(const kinegrad::Dataset& ds, std::uint64_t seed, double bad_fraction, double miss_fraction) {
   Observations obs;
-  scene::Rng rng(seed);
+  kinegrad::Rng rng(seed);
   const int K = static_cast<int>(ds.keypoints_in_ee.size());
   for (size_t t = 0; t < ds.samples.size(); ++t) {
-    const scene::Sample& s = ds.samples[t];
+    const kinegrad::Sample& s = ds.samples[t];
     schema::KeypointSample ks;
     ks.q = s.q;
     ks.z = toMatrix(s.ground_truth.keypoints_uvd);
@@ -84,7 +84,7 @@ Observations observe(const scene::Dataset& ds, std::uint64_t seed, double bad_fr
       if (rng.uniform() < 0.5) {
         ks.z.col(k).head<2>() = ks.z.col((k + 1) % K).head<2>();
       } else {
-        const double a = rng.uniform(0.0, 2.0 * M_PI), d = rng.uniform(6.0, 15.0);
+        const double a = rng.uniform(0.0, 2.0 * kinegrad::kPi), d = rng.uniform(6.0, 15.0);
         ks.z(0, k) += d * std::cos(a);
         ks.z(1, k) += d * std::sin(a);
       }
@@ -114,7 +114,7 @@ void printPhiTable(const schema::RegressionResult& fit, const Eigen::Matrix3Xd& 
 double maxPointError(const Eigen::Matrix3Xd& a, const Eigen::Matrix3Xd& b) { return (a - b).colwise().norm().maxCoeff(); }
 
 /// Pixel distance per keypoint between ground-truth (u, v) and a goal.
-Eigen::VectorXd pixelErrors(const scene::GroundTruth& gt, const Eigen::Matrix3Xd& goal) {
+Eigen::VectorXd pixelErrors(const kinegrad::GroundTruth& gt, const Eigen::Matrix3Xd& goal) {
   Eigen::VectorXd e(goal.cols());
   for (Eigen::Index k = 0; k < goal.cols(); ++k)
     e[k] = (gt.keypoints_uvd[static_cast<size_t>(k)].head<2>() - goal.col(k).head<2>()).norm();
@@ -130,18 +130,18 @@ void limits(const Model<double>& model, double margin, Eigen::VectorXd& lo, Eige
 /// A seeded reachable goal: a configuration near `home`, within the limits, every keypoint
 /// well inside the image, the object visible in the render and moved visibly from home.
 Eigen::VectorXd pickGoal(const scene::Scene& sc, const Eigen::VectorXd& home, std::uint64_t seed, int& attempts) {
-  scene::Rng rng(seed);
+  kinegrad::Rng rng(seed);
   Eigen::VectorXd lo, hi;
   limits(sc.robot, 0.1, lo, hi);
   scene::CollectionOptions accept;
   accept.image_margin = 0.1 * sc.camera.width();
-  const scene::GroundTruth gt_home = scene::computeGroundTruth(sc, home);
+  const kinegrad::GroundTruth gt_home = scene::computeGroundTruth(sc, home);
   Data<double> data(sc.robot);
   for (attempts = 1; attempts <= 10000; ++attempts) {
     Eigen::VectorXd q = home;
     for (Eigen::Index i = 0; i < q.size(); ++i) q[i] = std::min(hi[i], std::max(lo[i], q[i] + rng.uniform(-0.6, 0.6)));
     forwardKinematics(sc.robot, data, q);
-    const scene::GroundTruth gt = scene::computeGroundTruth(sc, data);
+    const kinegrad::GroundTruth gt = scene::computeGroundTruth(sc, data);
     if (!scene::configurationAcceptable(sc, data, gt, accept)) continue;
     double moved = 0;
     for (size_t k = 0; k < gt.keypoints_uvd.size(); ++k)
@@ -165,10 +165,10 @@ Eigen::VectorXd pickGoal(const scene::Scene& sc, const Eigen::VectorXd& home, st
 /// and keeps the plan with the lowest predicted cost — judged by the model only, never by the
 /// scene's ground truth.
 struct PlacingRun {
-  control::ActionPlan plan;
+  control::ActionResult plan;
   int restarts = 0;
   std::vector<Eigen::VectorXd> executed;
-  scene::GroundTruth achieved;
+  kinegrad::GroundTruth achieved;
   Eigen::VectorXd actual_error;  // px per keypoint, from the scene
   double seconds = 0;
 };
@@ -187,14 +187,14 @@ PlacingRun place(const scene::Scene& sc, const schema::VirtualLinks& links, cons
   control::HorizonCost cost;  // the cost placeObject minimises
   cost.goal = goal;
   auto ws = km.makeWorkspace();
-  scene::Rng rng(seed);
+  kinegrad::Rng rng(seed);
   const int nq = sc.robot.nq();
   while (!(run.plan.max_pixel_error <= kReplanPx) && run.restarts < kMaxRestarts) {
     ++run.restarts;
     Eigen::MatrixXd init(nq, opt.horizon);
     for (int i = 0; i < nq; ++i) init.row(i).setConstant(rng.uniform(-0.8, 0.8) / opt.horizon);
-    control::ActionPlan p = control::optimizeActions(km, ws, home, cost, opt.horizon, opt.optimization, &init);
-    if (p.summary.final_cost < run.plan.summary.final_cost) run.plan = std::move(p);
+    control::ActionResult p = control::optimizeActions(km, ws, home, cost, opt.horizon, opt.optimization, &init);
+    if (p.final_cost < run.plan.final_cost) run.plan = std::move(p);
   }
   Eigen::VectorXd lo, hi;
   limits(sc.robot, 0.0, lo, hi);
@@ -208,12 +208,12 @@ PlacingRun place(const scene::Scene& sc, const schema::VirtualLinks& links, cons
 }
 
 void printPlacing(const PlacingRun& run, const Eigen::Matrix3Xd& goal, const schema::VirtualLinks& links) {
-  const control::ActionPlan& p = run.plan;
+  const control::ActionResult& p = run.plan;
   std::printf("  planner: gradient descent, T = %d, from u = 0%s: %s after %d iterations, cost %.3g -> %.3g px^2 "
               "(%.2f s)\n",
               int(p.actions.cols()),
               run.restarts ? (" + " + std::to_string(run.restarts) + " restart(s) from random actions").c_str() : "",
-              optim::toString(p.summary.status), p.summary.iterations, p.summary.initial_cost, p.summary.final_cost,
+              optim::toString(p.status), p.iterations, p.initial_cost, p.final_cost,
               run.seconds);
   const Eigen::Matrix3Xd& zp = p.predicted.keypoints.back();
   std::printf("  %-12s %-20s %-20s %-20s %s\n", "point", "goal (u, v) px", "predicted", "achieved (scene)",
@@ -226,7 +226,7 @@ void printPlacing(const PlacingRun& run, const Eigen::Matrix3Xd& goal, const sch
 }
 
 /// A frame with goal keypoints ("+") and achieved keypoints (squares) drawn.
-scene::RgbImage annotated(const scene::Scene& sc, const Eigen::VectorXd& q, const Eigen::Matrix3Xd* goal,
+kinegrad::RgbImage annotated(const scene::Scene& sc, const Eigen::VectorXd& q, const Eigen::Matrix3Xd* goal,
                           bool draw_achieved) {
   scene::RenderOptions ro;
   ro.supersample = 3;
@@ -257,7 +257,7 @@ int main(int argc, char** argv) {
     // 1. Data collection with the paper's protocol (defaults: 60 sequences x 25 frames at 5 Hz), 64x64.
     const scene::Scene sc = scene::defaultIiwaScene(64);
     Clock::time_point t0 = Clock::now();
-    const scene::Dataset ds = scene::collectDataset(sc);
+    const kinegrad::Dataset ds = scene::collectDataset(sc);
     const double t_collect = secondsSince(t0);
     t0 = Clock::now();
     io::writeDataset(out + "/dataset", ds);
@@ -289,7 +289,7 @@ int main(int argc, char** argv) {
     fit.links.names = {"kp_bar_left", "kp_bar_right", "kp_stem"};
     std::printf("\n3. virtual-link regression on %s (%d residuals)\n", fo.parent_link.c_str(), fit.num_residuals);
     std::printf("  LM + Cauchy loss: %s after %d iterations (%.3f s), rms pixel error %.3f px, reduced chi-square %.3f\n",
-                optim::toString(fit.summary.status), fit.summary.iterations, t_lm, fit.rms_pixel_error,
+                optim::toString(fit.status), fit.iterations, t_lm, fit.rms_pixel_error,
                 fit.reduced_chi_square);
     printPhiTable(fit, phi_true);
     int caught = 0;
@@ -299,12 +299,12 @@ int main(int argc, char** argv) {
     for (size_t i = 0; i < fit.outlier_samples.size() && i < 24; ++i) std::printf(" %d", fit.outlier_samples[i]);
     std::printf("%s\n", fit.outlier_samples.size() > 24 ? " ..." : "");
     const double lm_error = maxPointError(fit.links.phi, phi_true);
-    if (!fit.summary.converged() || !(lm_error <= kMaxFitErrorM)) {
+    if (!fit.converged() || !(lm_error <= kMaxFitErrorM)) {
       std::printf("FAIL: LM regression error %.2f mm > %.0f mm (or not converged: %s)\n", 1e3 * lm_error,
-                  1e3 * kMaxFitErrorM, optim::toString(fit.summary.status));
+                  1e3 * kMaxFitErrorM, optim::toString(fit.status));
       ok = false;
     }
-    schema::saveVirtualLinks(out + "/virtual_links.txt", fit.links);
+    io::saveVirtualLinks(out + "/virtual_links.txt", fit.links);
     std::printf("  saved the schema to %s/virtual_links.txt\n", out.c_str());
 
     // Gradient descent (the paper's method), from phi = 0, same data and loss.
@@ -321,7 +321,7 @@ int main(int argc, char** argv) {
     const schema::RegressionResult gd = schema::fitVirtualLinks(sc.robot, cam64, obs.data, go);
     const double t_gd = secondsSince(t0);
     std::printf("  gradient descent (Armijo, first step 1/lambda_max): %s after %d steps (%.3f s)\n",
-                optim::toString(gd.summary.status), gd.summary.iterations, t_gd);
+                optim::toString(gd.status), gd.iterations, t_gd);
     std::printf("    MSE to true phi [m^2] per step:");
     for (size_t i : {0, 1, 2, 3, 5, 10, 20, 30, 50, 100, 200, 500, 1000})
       if (i < gd.mse_to_truth.size()) std::printf(" %zu:%.2e", i, gd.mse_to_truth[i]);
@@ -346,14 +346,14 @@ int main(int argc, char** argv) {
     // The paper's noise-free setting: exact keypoints, plain least squares.
     {
       schema::KeypointDataset clean;
-      for (const scene::Sample& s : ds.samples) clean.push_back({s.q, toMatrix(s.ground_truth.keypoints_uvd), {}});
+      for (const kinegrad::Sample& s : ds.samples) clean.push_back({s.q, toMatrix(s.ground_truth.keypoints_uvd), {}});
       schema::RegressionOptions co = go;
       co.loss = optim::RobustLoss();
       co.gradient_descent.callback = nullptr;
       const schema::RegressionResult cg = schema::fitVirtualLinks(sc.robot, cam64, clean, co);
       std::printf("    noise-free keypoints (the paper's check): %s after %d steps, MSE < 1e-10 m^2 after %d steps, "
                   "< 1e-20 after %d, final %.1e\n",
-                  optim::toString(cg.summary.status), cg.summary.iterations, firstBelow(cg.mse_to_truth, 1e-10),
+                  optim::toString(cg.status), cg.iterations, firstBelow(cg.mse_to_truth, 1e-10),
                   firstBelow(cg.mse_to_truth, 1e-20), cg.mse_to_truth.back());
     }
 
@@ -362,9 +362,9 @@ int main(int argc, char** argv) {
     const Eigen::VectorXd home = scene::defaultIiwaConfiguration();
     int attempts = 0;
     const Eigen::VectorXd q_goal = pickGoal(sc256, home, seed * 7919 + 17, attempts);
-    const scene::GroundTruth gt_goal = scene::computeGroundTruth(sc256, q_goal);
+    const kinegrad::GroundTruth gt_goal = scene::computeGroundTruth(sc256, q_goal);
     const Eigen::Matrix3Xd goal = toMatrix(gt_goal.keypoints_uvd);  // the goal image's true keypoints
-    const schema::VirtualLinks links = schema::loadVirtualLinks(out + "/virtual_links.txt");
+    const schema::VirtualLinks links = io::loadVirtualLinks(out + "/virtual_links.txt");
     std::printf("\n4. placing (256x256 image) from the home configuration to a seeded goal configuration "
                 "(attempt %d)\n  q_home = (%s)\n  q_goal = (", attempts, "0.3, 1.2, 0, 0.6, 0, -0.5, 0.6");
     for (Eigen::Index i = 0; i < q_goal.size(); ++i) std::printf("%s%.3f", i ? ", " : "", q_goal[i]);
@@ -383,7 +383,7 @@ int main(int argc, char** argv) {
       ok = false;
     }
     {
-      const scene::RgbImage strip = scene::contactSheet(
+      const kinegrad::RgbImage strip = scene::contactSheet(
           {annotated(sc256, home, &goal, true), annotated(sc256, q_goal, &goal, false),
            annotated(sc256, run.executed.back(), &goal, true)},
           3, 4);
@@ -397,7 +397,7 @@ int main(int argc, char** argv) {
     re_opt.num_sequences = 12;
     re_opt.seed = 1;
     t0 = Clock::now();
-    const scene::Dataset ds_re = scene::collectDataset(sc_re, re_opt);
+    const kinegrad::Dataset ds_re = scene::collectDataset(sc_re, re_opt);
     const double t_re_collect = secondsSince(t0);
     const Observations obs_re = observe(ds_re, seed + 1000, 0.01, 0.01);
     const Eigen::Matrix3Xd phi_re_true = toMatrix(sc_re.object.keypointsInEe());
@@ -413,7 +413,7 @@ int main(int argc, char** argv) {
                 ds_re.numSequences(), re_opt.frames_per_sequence, ds_re.samples.size(), t_re_collect,
                 obs_re.corrupted.size(), obs_re.missed);
     std::printf("  LM + Cauchy loss from the old phi: %s after %d iterations (%.3f s), rms pixel error %.3f px\n",
-                optim::toString(fit_re.summary.status), fit_re.summary.iterations, t_re_fit, fit_re.rms_pixel_error);
+                optim::toString(fit_re.status), fit_re.iterations, t_re_fit, fit_re.rms_pixel_error);
     printPhiTable(fit_re, phi_re_true);
     std::printf("  phi moved by");
     for (int k = 0; k < K; ++k) std::printf(" %.1f", 1e3 * (fit_re.links.phi.col(k) - fit.links.phi.col(k)).norm());
@@ -421,16 +421,16 @@ int main(int argc, char** argv) {
     for (int k = 0; k < K; ++k) std::printf(" %.1f", 1e3 * (phi_re_true.col(k) - phi_true.col(k)).norm());
     std::printf(" mm)\n");
     const double re_error = maxPointError(fit_re.links.phi, phi_re_true);
-    if (!fit_re.summary.converged() || !(re_error <= kMaxFitErrorM)) {
+    if (!fit_re.converged() || !(re_error <= kMaxFitErrorM)) {
       std::printf("FAIL: re-grasp fit error %.2f mm > %.0f mm (or not converged: %s)\n", 1e3 * re_error,
-                  1e3 * kMaxFitErrorM, optim::toString(fit_re.summary.status));
+                  1e3 * kMaxFitErrorM, optim::toString(fit_re.status));
       ok = false;
     }
-    schema::saveVirtualLinks(out + "/virtual_links_regrasped.txt", fit_re.links);
+    io::saveVirtualLinks(out + "/virtual_links_regrasped.txt", fit_re.links);
 
     // Placing with the re-grasped object: the stale schema versus the re-learned one.
     const scene::Scene sc_re256 = scene::defaultIiwaScene(256, sc_re.object);
-    const scene::GroundTruth gt_goal_re = scene::computeGroundTruth(sc_re256, q_goal);
+    const kinegrad::GroundTruth gt_goal_re = scene::computeGroundTruth(sc_re256, q_goal);
     const Eigen::Matrix3Xd goal_re = toMatrix(gt_goal_re.keypoints_uvd);
     const PlacingRun stale = place(sc_re256, fit.links, home, goal_re, seed + 3);
     const PlacingRun fresh = place(sc_re256, fit_re.links, home, goal_re, seed + 4);
@@ -457,10 +457,10 @@ int main(int argc, char** argv) {
         if (ds.samples[i].frame == 0) picks.push_back(i);
       for (int t : obs.corrupted)
         if (picks.size() < 12) picks.push_back(static_cast<size_t>(t));
-      std::vector<scene::RgbImage> tiles;
+      std::vector<kinegrad::RgbImage> tiles;
       for (size_t i : picks) {
-        const scene::Sample& s = ds.samples[i];
-        scene::RgbImage img = scene::upscale(s.rgb, f);
+        const kinegrad::Sample& s = ds.samples[i];
+        kinegrad::RgbImage img = scene::upscale(s.rgb, f);
         const schema::KeypointSample& o = obs.data[i];
         std::vector<int> bad;
         for (int k = 0; k < K; ++k) {

@@ -34,7 +34,6 @@ using kgtest::CliResult;
 using kgtest::ReferenceJoint;
 using kgtest::ReferenceRobot;
 using kinegrad::Model;
-namespace kgurdf = kinegrad::urdf;
 
 /// A robot file that parses as XML but names an unknown joint type.
 const char* kHingeRobot =
@@ -85,7 +84,7 @@ void checkPoseJson(const nlohmann::json& e, const kinegrad::RigidTransform<doubl
 TEST_CASE("kinegrad info/fk/jacobian print the documented JSON", "[cli]") {
   for (const std::string& path : kgtest::fixtureRobots()) {
     INFO("robot " << path);
-    const Model<double> m = kgurdf::loadModelFromFile(path);
+    const Model<double> m = kinegrad::loadUrdf(path);
     const CliResult info = kgtest::runCli("info " + path + " --json");
     REQUIRE(info.code == 0);
     CHECK(info.err.empty());
@@ -162,7 +161,7 @@ TEST_CASE("kinegrad info/fk/jacobian on real-world URDFs match the library exact
     INFO("robot " << file);
     const std::string path = kgtest::realRobotPath(file);
     const ReferenceRobot ref = kgtest::referenceRobot(kgtest::readFile(path));
-    const Model<double> m = kinegrad::urdf::loadModelFromFile(path);
+    const Model<double> m = kinegrad::loadUrdf(path);
 
     const CliResult info = kgtest::runCli("info " + path + " --json");
     REQUIRE(info.code == 0);
@@ -245,7 +244,7 @@ TEST_CASE("kinegrad info/fk/jacobian on real-world URDFs match the library exact
 
 TEST_CASE("kinegrad argument handling: number spellings, counts, files that are not URDFs", "[cli][real]") {
   const std::string panda = kgtest::realRobotPath("panda_like.urdf");
-  const Model<double> m = kinegrad::urdf::loadModelFromFile(panda);
+  const Model<double> m = kinegrad::loadUrdf(panda);
   REQUIRE(m.nq() == 8);
   // Number spellings and separators: all the same configuration.
   Eigen::VectorXd q(8);
@@ -310,7 +309,7 @@ TEST_CASE("kinegrad argument handling: number spellings, counts, files that are 
 TEST_CASE("kinegrad info prints the name, every coordinate and every link", "[cli]") {
   for (const std::string& path : kgtest::fixtureRobots()) {
     INFO("robot " << path);
-    const Model<double> m = kgurdf::loadModelFromFile(path);
+    const Model<double> m = kinegrad::loadUrdf(path);
     const CliResult r = kgtest::runCli("info " + path);
     REQUIRE(r.code == 0);
     CHECK(r.err.empty());

@@ -23,8 +23,8 @@
 #include "support/random.hpp"
 
 #if defined(KINEGRAD_TEST_HAVE_URDF)
-#include "kinegrad/io/builtin_robots.hpp"
 #include "kinegrad/io/urdf.hpp"
+#include "kinegrad/robots/iiwa14.hpp"
 #endif
 
 namespace {
@@ -80,7 +80,7 @@ Model<double> randomTree(std::mt19937& rng, int n) {
     const Eigen::Vector3d xyz = kgtest::uniformVector(rng, 3, -0.4, 0.4);
     Eigen::Vector3d rpy = kgtest::uniformVector(rng, 3, -3.0, 3.0);
     if (std::uniform_int_distribution<int>(0, 1)(rng))
-      for (int k = 0; k < 3; ++k) rpy[k] = M_PI / 2 * std::uniform_int_distribution<int>(-2, 2)(rng);
+      for (int k = 0; k < 3; ++k) rpy[k] = kinegrad::kPi / 2 * std::uniform_int_distribution<int>(-2, 2)(rng);
     s.parent_T_joint = RigidTransform<double>::fromXyzRpy(xyz, rpy);
     s.axis = randomUnitishAxis(rng);
     s.has_position_limits = true;
@@ -97,9 +97,9 @@ Model<double> randomTree(std::mt19937& rng, int n) {
   Model<double> m = b.build();
   for (int f = 0; f < 3; ++f) {
     const int link = std::uniform_int_distribution<int>(0, m.numLinks() - 1)(rng);
-    m.addFrame("frame" + std::to_string(f), link,
-               RigidTransform<double>::fromXyzRpy(kgtest::uniformVector(rng, 3, -0.3, 0.3),
-                                                  kgtest::uniformVector(rng, 3, -3.0, 3.0)));
+    m = kinegrad::withFrame(m, "frame" + std::to_string(f), link,
+                            RigidTransform<double>::fromXyzRpy(kgtest::uniformVector(rng, 3, -0.3, 0.3),
+                                                               kgtest::uniformVector(rng, 3, -3.0, 3.0)));
   }
   return m;
 }
@@ -217,7 +217,7 @@ TEST_CASE("forward kinematics of the planar arm matches hand-computed poses", "[
   const Model<double> m = planarArm(1.0, 0.5);
   REQUIRE(m.nq() == 2);
   Data<double> d(m);
-  for (const auto& q2 : {Eigen::Vector2d(0, 0), Eigen::Vector2d(M_PI / 2, 0), Eigen::Vector2d(0.3, -1.1),
+  for (const auto& q2 : {Eigen::Vector2d(0, 0), Eigen::Vector2d(kinegrad::kPi / 2, 0), Eigen::Vector2d(0.3, -1.1),
                          Eigen::Vector2d(-2.0, 2.5)}) {
     kinegrad::forwardKinematics(m, d, q2);
     const double a = q2[0], b = q2[0] + q2[1];
@@ -242,9 +242,9 @@ TEST_CASE("forward kinematics of the planar arm matches hand-computed poses", "[
 TEST_CASE("forward kinematics of prismatic and rotated-origin chains", "[kinematics]") {
   ModelBuilder<double> b("slider");
   b.addLink("base").addLink("carriage").addLink("arm");
-  b.addJoint("slide", JointType::Prismatic, "base", "carriage", xyzRpy(0, 0, 1, 0, 0, M_PI / 2),
+  b.addJoint("slide", JointType::Prismatic, "base", "carriage", xyzRpy(0, 0, 1, 0, 0, kinegrad::kPi / 2),
              Eigen::Vector3d(2, 0, 0), -1, 1);  // non-unit axis along x (normalised)
-  b.addJoint("turn", JointType::Revolute, "carriage", "arm", xyzRpy(0.5, 0, 0, M_PI / 2, 0, 0), Eigen::Vector3d::UnitZ(),
+  b.addJoint("turn", JointType::Revolute, "carriage", "arm", xyzRpy(0.5, 0, 0, kinegrad::kPi / 2, 0, 0), Eigen::Vector3d::UnitZ(),
              -3, 3);
   const Model<double> m = b.build();
   Data<double> d(m);
@@ -254,8 +254,8 @@ TEST_CASE("forward kinematics of prismatic and rotated-origin chains", "[kinemat
   // Arm origin: 0.5 along the carriage x (world y) from the carriage.
   CHECK_THAT(d.world_T_link[2].t, kgtest::isApprox(Eigen::Vector3d(0, 0.75, 1), 1e-15));
   // Arm axes: Rz(90°) · Rx(90°) · Rz(0.4).
-  const Eigen::Matrix3d expected = kinegrad::rotationFromRpy(0.0, 0.0, M_PI / 2) *
-                                   kinegrad::rotationFromRpy(M_PI / 2, 0.0, 0.0) *
+  const Eigen::Matrix3d expected = kinegrad::rotationFromRpy(0.0, 0.0, kinegrad::kPi / 2) *
+                                   kinegrad::rotationFromRpy(kinegrad::kPi / 2, 0.0, 0.0) *
                                    kinegrad::rotationFromRpy(0.0, 0.0, 0.4);
   CHECK_THAT(d.world_T_link[2].R, kgtest::isApprox(expected, 1e-15));
   CHECK_THAT(d.world_T_joint[1].t, kgtest::isApprox(d.world_T_link[2].t, 1e-15));
@@ -264,13 +264,13 @@ TEST_CASE("forward kinematics of prismatic and rotated-origin chains", "[kinemat
 TEST_CASE("90-degree origins are snapped to exact signed permutations", "[kinematics]") {
   ModelBuilder<double> b("perm");
   b.addLink("a").addLink("b").addLink("c");
-  b.addJoint("j1", JointType::Revolute, "a", "b", xyzRpy(0.1, 0.2, 0.3, M_PI / 2, 0, M_PI), Eigen::Vector3d::UnitZ(), -3, 3);
+  b.addJoint("j1", JointType::Revolute, "a", "b", xyzRpy(0.1, 0.2, 0.3, kinegrad::kPi / 2, 0, kinegrad::kPi), Eigen::Vector3d::UnitZ(), -3, 3);
   b.addJoint("j2", JointType::Revolute, "b", "c", xyzRpy(0, 0, 0.1, 0.3, 0, 0), Eigen::Vector3d::UnitZ(), -3, 3);
   const Model<double> m = b.build();
   CHECK(m.joint(0).origin_rotation_kind == kinegrad::RotationKind::SignedPermutation);
   CHECK(m.joint(1).origin_rotation_kind == kinegrad::RotationKind::General);
   const Eigen::Matrix3d R = m.joint(0).parent_T_joint.R;
-  CHECK_THAT(R, kgtest::isApprox(kinegrad::rotationFromRpy(M_PI / 2, 0.0, M_PI), 1e-15));
+  CHECK_THAT(R, kgtest::isApprox(kinegrad::rotationFromRpy(kinegrad::kPi / 2, 0.0, kinegrad::kPi), 1e-15));
   for (int i = 0; i < 9; ++i) CHECK((R.data()[i] == 0.0 || std::abs(R.data()[i]) == 1.0));
   // FK with the permutation shortcut equals the general composition.
   Data<double> d(m);
@@ -392,7 +392,7 @@ TEMPLATE_TEST_CASE("every kinematics algorithm compiles and agrees for float, do
   auto val = [](const auto& M) {
     Eigen::MatrixXd out(M.rows(), M.cols());
     for (Eigen::Index r = 0; r < M.rows(); ++r)
-      for (Eigen::Index c = 0; c < M.cols(); ++c) out(r, c) = kinegrad::toDouble(M(r, c));
+      for (Eigen::Index c = 0; c < M.cols(); ++c) out(r, c) = kinegrad::value(M(r, c));
     return out;
   };
   const int last = m.numLinks() - 1;
@@ -427,7 +427,7 @@ TEST_CASE("virtual-link frame translations carry dual derivatives", "[kinematics
   const Eigen::Vector3d t0 = kgtest::uniformVector(rng, 3, -0.3, 0.3);
   RigidTransform<AD3> link_T_frame = m.frame(f).link_T_frame;
   for (int k = 0; k < 3; ++k) link_T_frame.t[k] = AD3(t0[k], k);
-  m.setFramePlacement(f, link_T_frame);
+  m = kinegrad::withFramePlacement(m, f, link_T_frame);
   Data<AD3> d(m);
   const Eigen::VectorXd q = randomConfiguration(rng, md);
   kinegrad::forwardKinematics(m, d, q.cast<AD3>().eval());
@@ -440,7 +440,7 @@ TEST_CASE("virtual-link frame translations carry dual derivatives", "[kinematics
   CHECK_THAT(J_p_t, kgtest::isApprox(R_parent, 1e-14));
   // And the frame's q-Jacobian is unaffected by the dual parameter.
   Model<double> m2 = md;
-  m2.setFramePlacement(f, RigidTransform<double>(md.frame(f).link_T_frame.R, t0));
+  m2 = kinegrad::withFramePlacement(m2, f, RigidTransform<double>(md.frame(f).link_T_frame.R, t0));
   Data<double> d2(m2);
   kinegrad::forwardKinematics(m2, d2, q);
   for (int r = 0; r < 3; ++r) CHECK(d.world_T_frame[f].t[r].a == Approx(d2.world_T_frame[f].t[r]).margin(1e-14));
@@ -528,7 +528,7 @@ TEST_CASE("ModelBuilder rejects invalid trees with named problems", "[kinematics
 #if defined(KINEGRAD_TEST_HAVE_URDF)
 namespace {
 Model<double> fixture(const std::string& name) {
-  return kinegrad::urdf::loadModelFromFile(std::string(KINEGRAD_SOURCE_DIR) + "/tests/support/urdf/" + name);
+  return kinegrad::loadUrdf(std::string(KINEGRAD_SOURCE_DIR) + "/tests/support/urdf/" + name);
 }
 }  // namespace
 
@@ -537,7 +537,7 @@ TEST_CASE("analytic Jacobians agree with dual and finite differences on the URDF
   std::vector<Model<double>> robots{kinegrad::robots::iiwa14(), fixture("planar2.urdf"), fixture("tree_gripper.urdf"),
                                     fixture("oblique_prismatic.urdf")};
   for (Model<double>& m : robots) {
-    m.addFrame("virtual_link", m.numLinks() - 1, xyzRpy(0.05, -0.02, 0.1, 0.3, 0.2, 0.1));
+    m = kinegrad::withFrame(m, "virtual_link", m.numLinks() - 1, xyzRpy(0.05, -0.02, 0.1, 0.3, 0.2, 0.1));
     checkAllJacobians(m, Eigen::VectorXd::Zero(m.nq()));  // straight arm / zero angles: singular for the iiwa
     for (int k = 0; k < 3; ++k) checkAllJacobians(m, randomConfiguration(rng, m));
   }

@@ -25,7 +25,7 @@ TEST_CASE("FK and Jacobians agree with Orocos KDL", "[kinematics][kdl]") {
     INFO("robot " << path);
     KDL::Tree tree;
     REQUIRE(kdl_parser::treeFromString(kgtest::readFile(path), tree));
-    const kinegrad::Model<double> m = kinegrad::urdf::loadModelFromFile(path);
+    const kinegrad::Model<double> m = kinegrad::loadUrdf(path);
     kinegrad::Data<double> d(m);
     auto value_of = [&](const std::string& joint) { return d.joint_value[m.jointIndex(joint)]; };
     auto column_of = [&](const std::string& joint) {

@@ -9,10 +9,10 @@
 #include <random>
 
 #include "kinegrad/ad/dual.hpp"
-#include "kinegrad/io/builtin_robots.hpp"
+#include "kinegrad/io/virtual_links_file.hpp"
+#include "kinegrad/robots/iiwa14.hpp"
 #include "kinegrad/schema/regression.hpp"
 #include "kinegrad/schema/virtual_links.hpp"
-#include "kinegrad/schema/virtual_links_file.hpp"
 #include "support/gradient_check.hpp"
 #include "support/iiwa_fixtures.hpp"
 #include "support/random.hpp"
@@ -121,7 +121,7 @@ TEMPLATE_TEST_CASE("projectVirtualPoints compiles and agrees for double, float a
   const Matrix3X<S> phi = kgtest::iiwaVirtualPoints().cast<S>();
   REQUIRE(projectVirtualPoints(ms, ds, cam, ms.linkIndex("iiwa_link_ee"), phi, q.cast<S>().eval(), zs));
   for (int k = 0; k < 3; ++k)
-    for (int c = 0; c < 3; ++c) CHECK(toDouble(zs(c, k)) == Approx(z(c, k)).epsilon(1e-4));
+    for (int c = 0; c < 3; ++c) CHECK(value(zs(c, k)) == Approx(z(c, k)).epsilon(1e-4));
 }
 
 TEST_CASE("LM and GN recover a known phi from 15 noise-free samples to 1e-12 in a few iterations", "[schema]") {
@@ -135,14 +135,14 @@ TEST_CASE("LM and GN recover a known phi from 15 noise-free samples to 1e-12 in 
     o.method = method;
     o.true_phi = phi;
     const RegressionResult res = fitVirtualLinks(m, cam, ds, o);
-    INFO(res.summary.message << ", " << res.summary.iterations << " iterations");
-    CHECK(res.summary.converged());
+    INFO(res.message << ", " << res.iterations << " iterations");
+    CHECK(res.converged());
     CHECK((res.links.phi - phi).squaredNorm() < 1e-12);
-    CHECK(res.summary.iterations <= 8);
+    CHECK(res.iterations <= 8);
     CHECK(res.links.parent_link == "iiwa_link_ee");
     CHECK(res.outlier_samples.empty());
     CHECK(res.rms_pixel_error < 1e-6);
-    CHECK(res.mse_to_truth.size() == static_cast<size_t>(res.summary.iterations + 1));
+    CHECK(res.mse_to_truth.size() == static_cast<size_t>(res.iterations + 1));
     CHECK(res.mse_to_truth.back() < res.mse_to_truth.front());
   }
 }
@@ -158,10 +158,10 @@ TEST_CASE("gradient descent as in the paper converges, MSE to the true phi per s
   o.true_phi = phi;
   o.gradient_descent.gradient_tolerance = 1e-6;
   const RegressionResult gd = fitVirtualLinks(m, cam, ds, o);
-  INFO("GD: " << gd.summary.message << ", " << gd.summary.iterations << " steps, final MSE "
+  INFO("GD: " << gd.message << ", " << gd.iterations << " steps, final MSE "
               << gd.mse_to_truth.back());
-  CHECK(gd.summary.converged());
-  CHECK(gd.summary.iterations < 400);
+  CHECK(gd.converged());
+  CHECK(gd.iterations < 400);
   CHECK(gd.mse_to_truth.back() < 1e-10);
   // The paper reports ~50 steps; the MSE falls monotonically by orders of magnitude.
   REQUIRE(gd.mse_to_truth.size() > 20);
@@ -169,7 +169,7 @@ TEST_CASE("gradient descent as in the paper converges, MSE to the true phi per s
   for (size_t i = 1; i < gd.mse_to_truth.size(); ++i) CHECK(gd.mse_to_truth[i] <= gd.mse_to_truth[i - 1] * (1 + 1e-9));
   o.method = RegressionMethod::Adam;
   const RegressionResult ad = fitVirtualLinks(m, cam, ds, o);
-  INFO("Adam: " << ad.summary.message << ", " << ad.summary.iterations << " steps");
+  INFO("Adam: " << ad.message << ", " << ad.iterations << " steps");
   CHECK((ad.links.phi - phi).norm() < 1e-4);
 }
 
@@ -185,8 +185,8 @@ TEST_CASE("with 1 px noise the error is consistent with the reported covariance 
     RegressionOptions o;
     o.sigma = Eigen::Vector3d(1.0, 1.0, 0.005);
     const RegressionResult res = fitVirtualLinks(m, cam, ds, o);
-    INFO(res.summary.message);
-    REQUIRE(res.summary.converged());
+    INFO(res.message);
+    REQUIRE(res.converged());
     const Eigen::VectorXd e = Eigen::Map<const Eigen::VectorXd>(Eigen::Matrix3Xd(res.links.phi - phi).data(), 9);
     sum_nees += e.dot(res.covariance.ldlt().solve(e));
     sum_rcs += res.reduced_chi_square;
@@ -272,20 +272,20 @@ TEST_CASE("the block-diagonal LM/GN agrees with the dense generic solver (losses
     };
     const RegressionResult dense = fitVirtualLinks(m, cam, ds, o);
     INFO("method " << static_cast<int>(c.method) << ", loss " << optim::toString(c.loss.kind) << ", depth "
-                   << c.use_depth << "; block: " << blk.summary.message << " after " << blk.summary.iterations
-                   << ", dense: " << dense.summary.message << " after " << dense.summary.iterations);
-    CHECK(blk.summary.status == dense.summary.status);
+                   << c.use_depth << "; block: " << blk.message << " after " << blk.iterations
+                   << ", dense: " << dense.message << " after " << dense.iterations);
+    CHECK(blk.status == dense.status);
     // The same iterates: the cost per accepted step agrees until the rounding-level tail
     // (the robust fits stop on |d cost| <= 1e-14 cost, where rounding decides the step count).
     const size_t common = std::min(costs_blk.size(), costs_dense.size());
     REQUIRE(common >= 3);
     for (size_t i = 0; i < common; ++i) CHECK(costs_blk[i] == Approx(costs_dense[i]).epsilon(1e-10));
     if (c.loss.kind == optim::RobustLoss::Kind::Trivial) {
-      CHECK(blk.summary.iterations == dense.summary.iterations);
-      CHECK(blk.summary.cost_evaluations <= dense.summary.cost_evaluations);
+      CHECK(blk.iterations == dense.iterations);
+      CHECK(blk.cost_evaluations <= dense.cost_evaluations);
     }
-    CHECK(blk.summary.final_cost == Approx(dense.summary.final_cost).epsilon(1e-9));
-    CHECK(blk.summary.initial_cost == Approx(dense.summary.initial_cost).epsilon(1e-12));
+    CHECK(blk.final_cost == Approx(dense.final_cost).epsilon(1e-9));
+    CHECK(blk.initial_cost == Approx(dense.initial_cost).epsilon(1e-12));
     CHECK((blk.links.phi - dense.links.phi).cwiseAbs().maxCoeff() < 1e-9);
     CHECK((blk.covariance - dense.covariance).cwiseAbs().maxCoeff() <= 1e-6 * dense.covariance.cwiseAbs().maxCoeff());
     CHECK(blk.reduced_chi_square == Approx(dense.reduced_chi_square).epsilon(1e-8));
@@ -391,18 +391,18 @@ TEST_CASE("the extended model carries the learned frames; files round-trip and r
   CHECK_THROWS_AS(extendModel(ext, res.links), ValueError);  // names already used
 
   const std::string path = std::string(KINEGRAD_BINARY_DIR) + "/test_schema_links.txt";
-  saveVirtualLinks(path, res.links);
+  io::saveVirtualLinks(path, res.links);
   CHECK_FALSE(std::ifstream(path + ".tmp.0").good());
-  const VirtualLinks back = loadVirtualLinks(path);
+  const VirtualLinks back = io::loadVirtualLinks(path);
   CHECK(back.parent_link == "iiwa_link_ee");
   CHECK(back.phi == res.links.phi);  // exact: 17 significant digits
   CHECK(back.covariance == res.links.covariance);
   CHECK(back.names == std::vector<std::string>{"virtual_0", "virtual_1", "virtual_2"});
 
-  const std::string text = virtualLinksToString(res.links);
+  const std::string text = io::virtualLinksToString(res.links);
   auto loadError = [&](const std::string& t) {
     try {
-      virtualLinksFromString(t, "corrupt.txt");
+      io::virtualLinksFromString(t, "corrupt.txt");
     } catch (const FileError& e) {
       return std::string(e.what());
     }
@@ -423,6 +423,6 @@ TEST_CASE("the extended model carries the learned frames; files round-trip and r
   CHECK_THAT(loadError(replace(text, "covariance 9", "covariance 4")), Catch::Contains("expected 0 or 9"));
   CHECK_THAT(loadError(replace(text, "points 3", "points 4")), Catch::Contains("line"));
   CHECK_THAT(loadError(text + "junk\n"), Catch::Contains("after 'end'"));
-  CHECK_THROWS_AS(loadVirtualLinks(path + ".missing"), FileError);
+  CHECK_THROWS_AS(io::loadVirtualLinks(path + ".missing"), FileError);
   std::remove(path.c_str());
 }

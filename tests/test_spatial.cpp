@@ -34,7 +34,7 @@ constexpr double kPi = 3.14159265358979323846;
 template <class S, int R, int C>
 Eigen::Matrix<double, R, C> values(const Eigen::Matrix<S, R, C>& m) {
   Eigen::Matrix<double, R, C> out(m.rows(), m.cols());
-  for (Eigen::Index i = 0; i < m.size(); ++i) out.data()[i] = kinegrad::toDouble(m.data()[i]);
+  for (Eigen::Index i = 0; i < m.size(); ++i) out.data()[i] = kinegrad::value(m.data()[i]);
   return out;
 }
 

@@ -10,13 +10,14 @@
 #include <Eigen/Core>
 
 #include "kinegrad/camera/pinhole_camera.hpp"
+#include "kinegrad/port.hpp"
 #include "kinegrad/schema/virtual_links.hpp"
 
 namespace kgtest {
 
 /// 55° horizontal field of view, 640 × 480, from (2, 0.4, 1.2) towards (0, 0, 0.6).
 inline kinegrad::PinholeCamera iiwaCamera() {
-  return kinegrad::PinholeCamera::lookAt(kinegrad::Intrinsics::fromFieldOfView(55.0 * M_PI / 180.0, 640, 480),
+  return kinegrad::PinholeCamera::lookAt(kinegrad::Intrinsics::fromFieldOfView(55.0 * kinegrad::kPi / 180.0, 640, 480),
                                          Eigen::Vector3d(2.0, 0.4, 1.2), Eigen::Vector3d(0.0, 0.0, 0.6));
 }
 

@@ -1,6 +1,7 @@
 #pragma once
-// A small seeded random generator with a fixed, documented algorithm, so that
-// scenes, noise and data sets are identical on every standard library
+// kinegrad's one random generator (scenes, noise, data sets, network
+// initialisation): a small seeded generator with a fixed, documented algorithm,
+// so that results are identical on every standard library
 // (std::normal_distribution and friends are not specified bit-for-bit).
 //
 // Generator: SplitMix64 (Steele, Lea, Flood 2014). Uniform doubles take the top
@@ -10,8 +11,9 @@
 #include <cmath>
 #include <cstdint>
 
+#include "kinegrad/port.hpp"
+
 namespace kinegrad {
-namespace scene {
 
 class Rng {
  public:
@@ -46,7 +48,7 @@ class Rng {
     while (u1 <= 0.0) u1 = uniform();
     const double u2 = uniform();
     const double r = std::sqrt(-2.0 * std::log(u1));
-    const double a = 2.0 * M_PI * u2;
+    const double a = 2.0 * kPi * u2;
     spare_ = r * std::sin(a);
     has_spare_ = true;
     return r * std::cos(a);
@@ -58,5 +60,4 @@ class Rng {
   bool has_spare_ = false;
 };
 
-}  // namespace scene
 }  // namespace kinegrad
