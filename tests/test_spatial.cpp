@@ -13,6 +13,7 @@
 #include <Eigen/LU>
 
 #include "kinegrad/ad/dual.hpp"
+#include "kinegrad/port.hpp"
 #include "kinegrad/scalar.hpp"
 #include "kinegrad/spatial/rigid_transform.hpp"
 #include "kinegrad/spatial/rotation.hpp"
@@ -27,8 +28,7 @@ using kinegrad::Matrix3;
 using kinegrad::RigidTransform;
 using kinegrad::Vector3;
 using D3 = kinegrad::Dual<double, 3>;
-
-constexpr double kPi = 3.14159265358979323846;
+using kinegrad::kPi;
 
 /// The double values of a matrix of any scalar.
 template <class S, int R, int C>
