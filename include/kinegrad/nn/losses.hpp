@@ -81,12 +81,8 @@ T temporalSeparationLoss(const Tensor<T>& traj, double sigma, detail::NonDeduced
   const T pair_scale = weight / (T(N) * T(K) * T(K - 1));
   const T inv2s2 = T(1) / T(2 * sigma * sigma);
   T loss = 0;
-  // Reused between calls: no allocation once the sizes have been seen.
-  thread_local MatrixX<T> ux, uy, gx, gy;
-  ux.resize(Tn, K);
-  uy.resize(Tn, K);
-  gx.resize(Tn, K);
-  gy.resize(Tn, K);
+  // T x K scratch (a few dozen scalars): local, so the function keeps no state between calls.
+  MatrixX<T> ux(Tn, K), uy(Tn, K), gx(Tn, K), gy(Tn, K);
   for (int i = 0; i < N; ++i) {
     for (int t = 0; t < Tn; ++t)
       for (int k = 0; k < K; ++k) {
