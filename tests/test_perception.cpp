@@ -20,7 +20,11 @@
 #include "kinegrad/perception/detector_network.hpp"
 #include "kinegrad/perception/scoring.hpp"
 #include "kinegrad/random.hpp"
+#include "support/files.hpp"
 #include "support/gradient_check.hpp"
+#if defined(KINEGRAD_TEST_CLI)
+#include "support/cli.hpp"
+#endif
 
 #if defined(KINEGRAD_TEST_HAVE_URDF)
 #include "kinegrad/scene/data_collection.hpp"
@@ -29,7 +33,6 @@
 #include "kinegrad/robots/iiwa14.hpp"
 #endif
 #if defined(KINEGRAD_TEST_HAVE_IO) && defined(KINEGRAD_TEST_HAVE_URDF)
-#include <sys/wait.h>
 #include <nlohmann/json.hpp>
 #include "kinegrad/io/dataset_file.hpp"
 #include "kinegrad/io/image.hpp"
@@ -127,8 +130,8 @@ TEST_CASE("perception: L_kin gradient matches finite differences (position and d
     kgtest::GradientCheckOptions opt;
     opt.step = 1e-5;
     opt.order = 2;
-    opt.absTol = 1e-7;
-    opt.relTol = 1e-5;
+    opt.abs_tol = 1e-7;
+    opt.rel_tol = 1e-5;
     KGTEST_REQUIRE_GRADIENT(kgtest::checkJacobian(f, x, J, opt));
     if (second_absent) {
       for (int k = 0; k < K; ++k) CHECK(grad(1, 0, k, 0) == 0.0);  // frames without joint angles: no L_kin
@@ -189,8 +192,8 @@ TEST_CASE("perception: fused encoder parameter gradients match finite difference
       kgtest::GradientCheckOptions opt;
       opt.step = 1e-7;
       opt.order = 2;
-      opt.absTol = 1e-6;
-      opt.relTol = 1e-4;
+      opt.abs_tol = 1e-6;
+      opt.rel_tol = 1e-4;
       KGTEST_REQUIRE_GRADIENT(kgtest::checkJacobian(f, v0, g.transpose(), opt));
     }
   }
@@ -573,55 +576,26 @@ TEST_CASE("perception: bad training inputs throw naming the problem", "[percepti
 }
 #endif
 
-#if defined(KINEGRAD_TEST_HAVE_IO) && defined(KINEGRAD_TEST_HAVE_URDF)
+#if defined(KINEGRAD_TEST_HAVE_IO) && defined(KINEGRAD_TEST_HAVE_URDF) && defined(KINEGRAD_TEST_CLI)
 // ---------------------------------------------------------------------------
-// The detector CLI commands (the binary the CLI tests use: ${build}/tools/kinegrad)
+// The detector CLI commands (the binary the CLI tests use: tests/support/cli.hpp)
 
 namespace {
 
-struct CliRun {
-  int code = -1;
-  std::string out, err;
-};
-
-std::string slurp(const std::string& path) {
-  std::ifstream f(path, std::ios::binary);
-  return std::string(std::istreambuf_iterator<char>(f), {});
-}
-
-CliRun kinegradCli(const std::string& args) {
-  static int counter = 0;
-  const std::string base = tempPath("cli_" + std::to_string(++counter));
-  const std::string cmd =
-      std::string(KINEGRAD_BINARY_DIR) + "/tools/kinegrad " + args + " >" + base + ".out 2>" + base + ".err";
-  const int status = std::system(cmd.c_str());
-  CliRun r;
-  r.code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
-  r.out = slurp(base + ".out");
-  r.err = slurp(base + ".err");
-  std::remove((base + ".out").c_str());
-  std::remove((base + ".err").c_str());
-  return r;
-}
-
-bool exists(const std::string& p) { return std::ifstream(p).good(); }
+bool exists(const std::string& p) { return kgtest::fileExists(p); }
 
 int lines(const std::string& s) { return int(std::count(s.begin(), s.end(), '\n')); }
 
 }  // namespace
 
 TEST_CASE("perception CLI: train-keypoints and keypoints, and their errors", "[perception][cli]") {
-  if (!exists(std::string(KINEGRAD_BINARY_DIR) + "/tools/kinegrad")) {
-    WARN("kinegrad CLI not built; skipped");
-    return;
-  }
   const int S = 16;
   const std::string dir = tempPath("dataset");
   const Dataset ds = smallDataset(S, 2, 7);
   io::writeDataset(dir, ds);
   const std::string det = tempPath("cli.kgw");
   std::remove(det.c_str());
-  CliRun r = kinegradCli("train-keypoints " + dir + " --out " + det + " --steps 4 --keypoints 2 --multimodal --seed 3");
+  kgtest::CliResult r = kgtest::runCli("train-keypoints " + dir + " --out " + det + " --steps 4 --keypoints 2 --multimodal --seed 3");
   INFO(r.err);
   REQUIRE(r.code == 0);
   CHECK_THAT(r.err, Catch::Contains("step 4/4") && Catch::Contains("img/s") && Catch::Contains("ETA"));
@@ -634,7 +608,7 @@ TEST_CASE("perception CLI: train-keypoints and keypoints, and their errors", "[p
   io::writePng(rgb, ds.samples[0].rgb);
   io::writeDepthPng16(depth, ds.samples[0].depth);
   io::writeDepthPfm(depth_pfm, ds.samples[0].depth);
-  r = kinegradCli("keypoints " + det + " " + rgb + " " + depth + " --json");
+  r = kgtest::runCli("keypoints " + det + " " + rgb + " " + depth + " --json");
   REQUIRE(r.code == 0);
   const auto j = nlohmann::json::parse(r.out);
   REQUIRE(j["keypoints"].size() == 2);
@@ -652,11 +626,11 @@ TEST_CASE("perception CLI: train-keypoints and keypoints, and their errors", "[p
     else
       CHECK(e["depth"].is_null());
   }
-  CHECK(kinegradCli("keypoints " + det + " " + rgb + " " + depth_pfm).code == 0);
+  CHECK(kgtest::runCli("keypoints " + det + " " + rgb + " " + depth_pfm).code == 0);
 
   // Bad inputs: one line on stderr naming the file and the problem, non-zero exit, nothing on stdout.
   auto bad = [&](const std::string& args, int code, const std::string& a, const std::string& b) {
-    const CliRun e = kinegradCli(args);
+    const kgtest::CliResult e = kgtest::runCli(args);
     INFO(args << "\n" << e.err);
     CHECK(e.code == code);
     CHECK(lines(e.err) == 1);
