@@ -85,33 +85,56 @@ inline Eigen::VectorXd pixelErrors(const Eigen::Matrix3Xd& z, const Eigen::Matri
   return e;
 }
 
+/// The joint limits of `model` less `margin`; a joint narrower than twice the margin is pinned at its centre.
+inline void limitsWithMargin(const Model<double>& model, double margin, Eigen::VectorXd& lo, Eigen::VectorXd& hi) {
+  lo = model.lowerLimits().array() + margin;
+  hi = model.upperLimits().array() - margin;
+  for (int i = 0; i < model.nq(); ++i)
+    if (lo[i] > hi[i]) lo[i] = hi[i] = 0.5 * (model.lowerLimits()[i] + model.upperLimits()[i]);
+}
+
 inline void limitsWithMargin(const KeypointModel& km, double margin, Eigen::VectorXd& lo, Eigen::VectorXd& hi) {
-  lo = km.model().lowerLimits().array() + margin;
-  hi = km.model().upperLimits().array() - margin;
-  for (int i = 0; i < km.nq(); ++i)
-    if (lo[i] > hi[i]) lo[i] = hi[i] = 0.5 * (km.model().lowerLimits()[i] + km.model().upperLimits()[i]);
+  limitsWithMargin(km.model(), margin, lo, hi);
 }
 
 }  // namespace detail
 
-/// Optimises the actions (nq × horizon) from θ_0 for `cost`, starting from
-/// `initial_actions` (or u = 0). Non-convergence is reported in plan.summary.
-inline ActionPlan optimizeActions(const KeypointModel& km, KeypointModel::Workspace& ws, const Eigen::VectorXd& theta0,
-                                  const HorizonCost& cost, int horizon, const ActionOptimizationOptions& options = {},
-                                  const Eigen::MatrixXd* initial_actions = nullptr) {
-  const char* fn = "optimizeActions";
+/// A cost over an action sequence, whatever the predictive model behind it:
+/// C(U) for U (nq × T) and, when `dC_dU` is not null, ∂C/∂U (resized to nq × T).
+/// The schema planner (optimizeActions below) and the network-dynamics planner
+/// (dynamics/planning.hpp) both hand one to optimizeActionSequence, so the
+/// optimiser, its options and the joint-limit projection are the same for every model.
+using ActionCost = std::function<double(const Eigen::MatrixXd& actions, Eigen::MatrixXd* dC_dU)>;
+
+struct ActionSequenceResult {
+  Eigen::MatrixXd actions;  ///< nq × T, the last accepted iterate
+  optim::Summary summary;
+};
+
+/// Minimises `cost` over the actions from θ_0 (commanded trajectory θ_t = θ_0 + Σ_{s<t} u_s),
+/// starting from `initial_actions` (or u = 0). With options.respect_limits every iterate is
+/// projected so that the commanded trajectory stays within [lower, upper] (the limits less
+/// the margin, see detail::limitsWithMargin); θ_0 outside them is a ValueError.
+inline ActionSequenceResult optimizeActionSequence(const ActionCost& cost, const Eigen::VectorXd& theta0,
+                                                   const Eigen::VectorXd& lower, const Eigen::VectorXd& upper,
+                                                   int horizon, const ActionOptimizationOptions& options = {},
+                                                   const Eigen::MatrixXd* initial_actions = nullptr,
+                                                   const std::vector<std::string>& coordinate_names = {}) {
+  const char* fn = "optimizeActionSequence";
+  KINEGRAD_CHECK(static_cast<bool>(cost), ValueError, fn, ": the cost function is empty");
   KINEGRAD_CHECK(horizon >= 1, ValueError, fn, ": horizon must be >= 1, got ", horizon);
-  KINEGRAD_CHECK(theta0.size() == km.nq(), SizeError, fn, ": theta0: expected ", km.nq(), ", got ", theta0.size());
+  const Eigen::Index nq = theta0.size();
+  KINEGRAD_CHECK(nq >= 1, SizeError, fn, ": theta0: expected at least 1 coordinate, got 0");
   KINEGRAD_CHECK(theta0.allFinite(), ValueError, fn, ": theta0 is not finite");
-  cost.validate(km.numKeypoints(), fn);
-  const int nq = km.nq();
-  Eigen::VectorXd lo, hi;
-  detail::limitsWithMargin(km, options.limit_margin, lo, hi);
+  KINEGRAD_CHECK(lower.size() == nq && upper.size() == nq, SizeError, fn, ": limits: expected ", nq,
+                 " entries, got ", lower.size(), " and ", upper.size());
   if (options.respect_limits)
-    for (int i = 0; i < nq; ++i)
-      KINEGRAD_CHECK(theta0[i] >= lo[i] - 1e-12 && theta0[i] <= hi[i] + 1e-12, ValueError, fn, ": theta0[", i,
-                     "] (joint '", km.model().coordinateName(i), "') = ", theta0[i], " is outside the limits [", lo[i],
-                     ", ", hi[i], "]");
+    for (Eigen::Index i = 0; i < nq; ++i)
+      KINEGRAD_CHECK(theta0[i] >= lower[i] - 1e-12 && theta0[i] <= upper[i] + 1e-12, ValueError, fn, ": theta0[", i,
+                     "]", (static_cast<size_t>(i) < coordinate_names.size()
+                               ? " (joint '" + coordinate_names[static_cast<size_t>(i)] + "')"
+                               : std::string()),
+                     " = ", theta0[i], " is outside the limits [", lower[i], ", ", upper[i], "]");
   Eigen::MatrixXd U = Eigen::MatrixXd::Zero(nq, horizon);
   if (initial_actions) {
     KINEGRAD_CHECK(initial_actions->rows() == nq && initial_actions->cols() == horizon, SizeError, fn,
@@ -123,30 +146,59 @@ inline ActionPlan optimizeActions(const KeypointModel& km, KeypointModel::Worksp
   Eigen::MatrixXd A(nq, horizon), G(nq, horizon);
   auto f = [&](const Eigen::VectorXd& v, Eigen::VectorXd* g) {
     A = Eigen::Map<const Eigen::MatrixXd>(v.data(), nq, horizon);
-    const double c = rolloutCost(km, ws, theta0, A, cost, g ? &G : nullptr, options.gradient);
-    if (g) *g = Eigen::Map<const Eigen::VectorXd>(G.data(), G.size());
+    const double c = cost(A, g ? &G : nullptr);
+    if (g) {
+      KINEGRAD_CHECK(G.rows() == nq && G.cols() == horizon, SizeError, fn, ": the cost's gradient: expected ", nq,
+                     "x", horizon, ", got ", G.rows(), "x", G.cols());
+      *g = Eigen::Map<const Eigen::VectorXd>(G.data(), G.size());
+    }
     return c;
   };
-  optim::FeasibleSet feasible;
+  std::function<void(Eigen::VectorXd&)> projection;
   if (options.respect_limits) {
-    feasible.projection = [&](Eigen::VectorXd& v) {
+    projection = [&](Eigen::VectorXd& v) {
       Eigen::Map<Eigen::MatrixXd> M(v.data(), nq, horizon);
       Eigen::MatrixXd tmp = M;
-      projectActionsToLimits(lo, hi, theta0, tmp);
+      projectActionsToLimits(lower, upper, theta0, tmp);
       M = tmp;
     };
   }
-  ActionPlan plan;
+  ActionSequenceResult res;
   if (options.optimizer == ActionOptimizer::GradientDescent) {
     optim::GradientDescentOptions o = options.gradient_descent;
-    if (options.respect_limits) o.bounds.projection = feasible.projection;
-    plan.summary = optim::gradientDescent(f, x, o);
+    if (options.respect_limits) o.bounds.projection = projection;
+    res.summary = optim::gradientDescent(f, x, o);
   } else {
     optim::AdamOptions o = options.adam;
-    if (options.respect_limits) o.bounds.projection = feasible.projection;
-    plan.summary = optim::adam(f, x, o);
+    if (options.respect_limits) o.bounds.projection = projection;
+    res.summary = optim::adam(f, x, o);
   }
-  plan.actions = Eigen::Map<const Eigen::MatrixXd>(x.data(), nq, horizon);
+  res.actions = Eigen::Map<const Eigen::MatrixXd>(x.data(), nq, horizon);
+  return res;
+}
+
+/// Optimises the actions (nq × horizon) from θ_0 for `cost` under the schema's
+/// keypoint model, starting from `initial_actions` (or u = 0). Non-convergence is
+/// reported in plan.summary.
+inline ActionPlan optimizeActions(const KeypointModel& km, KeypointModel::Workspace& ws, const Eigen::VectorXd& theta0,
+                                  const HorizonCost& cost, int horizon, const ActionOptimizationOptions& options = {},
+                                  const Eigen::MatrixXd* initial_actions = nullptr) {
+  const char* fn = "optimizeActions";
+  KINEGRAD_CHECK(horizon >= 1, ValueError, fn, ": horizon must be >= 1, got ", horizon);
+  KINEGRAD_CHECK(theta0.size() == km.nq(), SizeError, fn, ": theta0: expected ", km.nq(), ", got ", theta0.size());
+  KINEGRAD_CHECK(theta0.allFinite(), ValueError, fn, ": theta0 is not finite");
+  cost.validate(km.numKeypoints(), fn);
+  Eigen::VectorXd lo, hi;
+  detail::limitsWithMargin(km, options.limit_margin, lo, hi);
+  std::vector<std::string> names;
+  for (int i = 0; i < km.nq(); ++i) names.push_back(km.model().coordinateName(i));
+  const ActionCost f = [&](const Eigen::MatrixXd& U, Eigen::MatrixXd* G) {
+    return rolloutCost(km, ws, theta0, U, cost, G, options.gradient);
+  };
+  ActionSequenceResult r = optimizeActionSequence(f, theta0, lo, hi, horizon, options, initial_actions, names);
+  ActionPlan plan;
+  plan.summary = std::move(r.summary);
+  plan.actions = std::move(r.actions);
   plan.predicted = rollout(km, ws, theta0, plan.actions);
   plan.final_pixel_error = detail::pixelErrors(plan.predicted.keypoints.back(), cost.goal);
   plan.max_pixel_error = plan.final_pixel_error.maxCoeff();
