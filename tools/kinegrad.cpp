@@ -31,6 +31,10 @@
 #include "cmd_render.hpp"
 #define KINEGRAD_CLI_HAVE_RENDER 1
 #endif
+#if __has_include("cmd_place.hpp") && __has_include("kinegrad/perception/detector.hpp")
+#include "cmd_place.hpp"
+#define KINEGRAD_CLI_HAVE_PLACE 1
+#endif
 
 namespace {
 
@@ -50,6 +54,10 @@ const char* kMainHelp =
     "  jacobian ROBOT.urdf --frame LINK --q v1,...    6xn Jacobian of a link frame (JSON)\n"
 #if defined(KINEGRAD_CLI_HAVE_RENDER)
     "  render ...                                     render a synthetic scene (see kinegrad render --help)\n"
+#endif
+#if defined(KINEGRAD_CLI_HAVE_PLACE)
+    "  place ROBOT --schema F --detector F --goal RGB DEPTH --q0 v1,...\n"
+    "                                                 plan a placing motion to a goal image (JSON with --json)\n"
 #endif
     "\n"
     "q lists the independent joints in configuration order (the order of `kinegrad info --json`).\n"
@@ -348,6 +356,9 @@ int main(int argc, char** argv) {
     if (command == "jacobian") return cmdJacobian(argc, argv);
 #if defined(KINEGRAD_CLI_HAVE_RENDER)
     if (command == "render") return kinegrad_cmd_render(argc - 1, argv + 1);
+#endif
+#if defined(KINEGRAD_CLI_HAVE_PLACE)
+    if (command == "place") return kinegrad_cmd_place(argc - 1, argv + 1);
 #endif
     throw UsageError("unknown command '" + command + "' (try kinegrad --help)");
   } catch (const UsageError& e) {
