@@ -1,138 +1,134 @@
-// The paper's pipeline (arXiv 2011.03882) on the built-in default scene — the
-// KUKA iiwa14 holding the T object — with no robot: collect a data set with the
-// paper's protocol, regress the virtual links (the extended body schema) from
-// keypoint observations, plan a placing motion with gradients, execute it in
-// the scene and measure the achieved keypoints, then re-grasp and re-learn.
+// The paper's pipeline (arXiv 2011.03882) end to end on the built-in default
+// scene — the KUKA iiwa14 holding the T object — with no ground truth in the
+// loop: collect data with the paper's protocol, train the multimodal keypoint
+// detector, detect keypoints on the regression set, regress the virtual links
+// (the extended body schema) robustly, detect the keypoints of a goal *image*,
+// plan a placing motion with gradients (T = 10), execute it in the scene, detect
+// the keypoints on the final image; then notice a re-grasp from the schema's
+// residuals, re-learn φ from a few new frames and place again.
 //
-//   iiwa_pipeline [OUT_DIR] [SEED]        (defaults: . 1)
+//   iiwa_pipeline [OUT_DIR] [SEED] [--ground-truth-keypoints] [--detector-steps N]
+//                                                         (defaults: . 1, detector mode)
 //
-// Keypoint observations are NOT from the keypoint network (nn/ is not wired in
-// yet): they are the scene's ground-truth object keypoints per frame plus seeded
-// noise (σ = 1 px in u, v at 64×64, σ = 5 mm in depth), a few gross bad
-// detections and a few missed ones.
+// The scene's ground truth only scores: the paper's metric (RMSE in pixels between
+// the keypoints detected on the final and on the goal image) and the ground-truth
+// metric (RMSE between the object's true keypoints at the final and at the goal
+// configuration), both at 64×64, the detector's input size.
 //
-// Writes OUT_DIR/dataset/ (docs/dataset_format.md), OUT_DIR/virtual_links.txt,
-// OUT_DIR/virtual_links_regrasped.txt, OUT_DIR/pipeline_dataset.png,
-// OUT_DIR/pipeline_placing.png and OUT_DIR/pipeline_regrasp.png. Exits non-zero
-// with a FAIL line if the regression error exceeds 5 mm, the re-grasp fit
-// fails, or the executed placing error exceeds 1 px (256×256 image); prints OK otherwise.
+// --ground-truth-keypoints: the earlier variant, for comparison — no detector; the
+// "detections" are the scene's true object keypoints plus seeded noise (σ = 1 px,
+// 5 mm), ~1 % gross errors and ~1 % misses, and the goal and final keypoints are the
+// true ones.
+//
+// Writes OUT_DIR/dataset/, OUT_DIR/detector.kgw (detector mode), OUT_DIR/virtual_links.txt,
+// OUT_DIR/virtual_links_regrasped.txt and the pictures pipeline_placing.png,
+// pipeline_regrasp.png, pipeline_dataset.png. Exits non-zero with a FAIL line when a
+// step fails (see docs/pipeline.md for the thresholds); prints OK otherwise.
 
 #include <Eigen/Core>
 #include <algorithm>
 #include <chrono>
+#include <cmath>
 #include <cstdio>
 #include <cstdlib>
+#include <cstring>
+#include <memory>
 #include <set>
 #include <string>
 #include <vector>
 
 #include "kinegrad/control/action_optimization.hpp"
+#include "kinegrad/control/placing.hpp"
 #include "kinegrad/io/dataset.hpp"
 #include "kinegrad/io/image.hpp"
+#include "kinegrad/perception/detector.hpp"
 #include "kinegrad/scene/data_collection.hpp"
 #include "kinegrad/scene/default_scene.hpp"
 #include "kinegrad/scene/draw.hpp"
 #include "kinegrad/scene/random.hpp"
 #include "kinegrad/scene/renderer.hpp"
+#include "kinegrad/schema/grasp_change.hpp"
 #include "kinegrad/schema/regression.hpp"
 #include "kinegrad/schema/virtual_links_file.hpp"
 
+#include "pipeline_support.hpp"
+
 using namespace kinegrad;
+using namespace kinegrad_examples;
 
 namespace {
 
-using Clock = std::chrono::steady_clock;
-double secondsSince(Clock::time_point t0) { return std::chrono::duration<double>(Clock::now() - t0).count(); }
-
-constexpr double kSigmaPx = 1.0;       // keypoint pixel noise at 64×64
-constexpr double kSigmaDepth = 0.005;  // keypoint depth noise, m
-constexpr double kMaxFitErrorM = 0.005;
-constexpr double kMaxPlacingErrorPx = 1.0;  // at 256×256
+constexpr int kImageSize = 64;           // the detector's input, the data set's images
+constexpr double kSigmaPx = 1.0;         // simulated keypoint noise (ground-truth mode), px at 64×64
+constexpr double kSigmaDepth = 0.005;    // m
+constexpr double kMaxHeldOutMedianPx = 2.0;  // schema vs held-out detections, median |error|
+constexpr double kMaxPlacingRmsePx = 2.0;    // the paper's metric and the ground-truth one, at 64×64
+constexpr double kMaxGtFitErrorM = 0.005;    // ground-truth mode: |φ − φ̄|
+constexpr int kMaxFramesToNotice = 5;
 
 const scene::Rgb kGoalColour{255, 230, 0};      // goal keypoints: yellow "+"
-const scene::Rgb kAchievedColour{0, 255, 255};  // achieved (ground truth): cyan square
-const scene::Rgb kBadColour{255, 40, 40};       // simulated bad detection: red square
+const scene::Rgb kAchievedColour{0, 255, 255};  // detected / achieved keypoints: cyan square
+const scene::Rgb kBadColour{255, 40, 40};       // outlier-flagged detections: red square
 
-Eigen::Matrix3Xd toMatrix(const std::vector<Eigen::Vector3d>& points) {
-  Eigen::Matrix3Xd m(3, static_cast<Eigen::Index>(points.size()));
-  for (size_t k = 0; k < points.size(); ++k) m.col(static_cast<Eigen::Index>(k)) = points[k];
-  return m;
-}
+/// Where keypoints come from: the trained detector, or (ground-truth mode) the scene's truth.
+class KeypointSource {
+ public:
+  KeypointSource(perception::KeypointDetector* detector, std::uint64_t noise_seed)
+      : detector_(detector), rng_(noise_seed) {}
+  bool usesDetector() const { return detector_ != nullptr; }
 
-/// Simulated detections for a data set: ground truth + noise, some gross errors, some misses.
-struct Observations {
-  schema::KeypointDataset data;
-  std::set<int> corrupted;  // samples with a simulated bad detection
-  int missed = 0;
+  /// One keypoint sample per frame. Detector: (u, v, depth), a keypoint without valid depth
+  /// is marked missing. Ground truth: truth + noise, `bad_fraction` gross errors, `miss_fraction` misses.
+  schema::KeypointDataset observe(const std::vector<const scene::Sample*>& frames, double bad_fraction = 0.01,
+                                  double miss_fraction = 0.01) {
+    if (detector_) return detectFrames(*detector_, frames);
+    schema::KeypointDataset out;
+    for (const scene::Sample* s : frames) {
+      schema::KeypointSample ks;
+      ks.q = s->q;
+      ks.z = toMatrix(s->ground_truth.keypoints_uvd);
+      const int K = static_cast<int>(ks.z.cols());
+      for (int k = 0; k < K; ++k)
+        ks.z.col(k) += Eigen::Vector3d(kSigmaPx * rng_.normal(), kSigmaPx * rng_.normal(), kSigmaDepth * rng_.normal());
+      const double r = rng_.uniform();
+      const int k = static_cast<int>(rng_.uniform(0.0, double(K) - 1e-9));
+      if (r < bad_fraction) {
+        // A gross error: half the time two keypoints are confused, otherwise one lands 6–15 px away.
+        if (rng_.uniform() < 0.5) {
+          ks.z.col(k).head<2>() = ks.z.col((k + 1) % K).head<2>();
+        } else {
+          const double a = rng_.uniform(0.0, 2.0 * M_PI), d = rng_.uniform(6.0, 15.0);
+          ks.z(0, k) += d * std::cos(a);
+          ks.z(1, k) += d * std::sin(a);
+        }
+      } else if (r < bad_fraction + miss_fraction) {
+        ks.visible.assign(static_cast<size_t>(K), true);
+        ks.visible[static_cast<size_t>(k)] = false;
+        ks.z.col(k).setConstant(std::numeric_limits<double>::quiet_NaN());
+      }
+      out.push_back(std::move(ks));
+    }
+    return out;
+  }
+
+  /// The keypoints of one image (a goal or a final image): detected, or the exact truth.
+  Eigen::Matrix3Xd keypointsOf(const scene::RenderResult& r, const Eigen::VectorXd& q) {
+    if (!detector_) return toMatrix(r.ground_truth.keypoints_uvd);
+    return keypointSample(q, detector_->detect(r.rgb, r.depth)).z;
+  }
+
+ private:
+  perception::KeypointDetector* detector_;
+  scene::Rng rng_;
 };
 
-Observations observe(const scene::Dataset& ds, std::uint64_t seed, double bad_fraction, double miss_fraction) {
-  Observations obs;
-  scene::Rng rng(seed);
-  const int K = static_cast<int>(ds.keypoints_in_ee.size());
-  for (size_t t = 0; t < ds.samples.size(); ++t) {
-    const scene::Sample& s = ds.samples[t];
-    schema::KeypointSample ks;
-    ks.q = s.q;
-    ks.z = toMatrix(s.ground_truth.keypoints_uvd);
-    for (int k = 0; k < K; ++k)
-      ks.z.col(k) += Eigen::Vector3d(kSigmaPx * rng.normal(), kSigmaPx * rng.normal(), kSigmaDepth * rng.normal());
-    const double r = rng.uniform();
-    const int k = static_cast<int>(rng.uniform(0.0, double(K) - 1e-9));
-    if (r < bad_fraction) {
-      // A gross error: half the time the detector confuses two keypoints, otherwise it lands 6–15 px away.
-      if (rng.uniform() < 0.5) {
-        ks.z.col(k).head<2>() = ks.z.col((k + 1) % K).head<2>();
-      } else {
-        const double a = rng.uniform(0.0, 2.0 * M_PI), d = rng.uniform(6.0, 15.0);
-        ks.z(0, k) += d * std::cos(a);
-        ks.z(1, k) += d * std::sin(a);
-      }
-      obs.corrupted.insert(static_cast<int>(t));
-    } else if (r < bad_fraction + miss_fraction) {
-      ks.visible.assign(static_cast<size_t>(K), true);
-      ks.visible[static_cast<size_t>(k)] = false;
-      ks.z.col(k).setConstant(std::numeric_limits<double>::quiet_NaN());
-      ++obs.missed;
-    }
-    obs.data.push_back(std::move(ks));
-  }
-  return obs;
-}
-
-void printPhiTable(const schema::RegressionResult& fit, const Eigen::Matrix3Xd& truth) {
-  const Eigen::Matrix3Xd sd = fit.links.stddev();
-  std::printf("  %-12s %-40s %-25s %s\n", "point", "phi [m] (+- 1 sd [mm])", "true phi [m]", "error [mm]");
-  for (int k = 0; k < fit.links.size(); ++k) {
-    const Eigen::Vector3d p = fit.links.phi.col(k);
-    std::printf("  %-12s % .4f(%.2f) % .4f(%.2f) % .4f(%.2f)   % .4f % .4f % .4f   %.2f\n", fit.links.name(k).c_str(),
-                p.x(), 1e3 * sd(0, k), p.y(), 1e3 * sd(1, k), p.z(), 1e3 * sd(2, k), truth(0, k), truth(1, k),
-                truth(2, k), 1e3 * (p - truth.col(k)).norm());
-  }
-}
-
-double maxPointError(const Eigen::Matrix3Xd& a, const Eigen::Matrix3Xd& b) { return (a - b).colwise().norm().maxCoeff(); }
-
-/// Pixel distance per keypoint between ground-truth (u, v) and a goal.
-Eigen::VectorXd pixelErrors(const scene::GroundTruth& gt, const Eigen::Matrix3Xd& goal) {
-  Eigen::VectorXd e(goal.cols());
-  for (Eigen::Index k = 0; k < goal.cols(); ++k)
-    e[k] = (gt.keypoints_uvd[static_cast<size_t>(k)].head<2>() - goal.col(k).head<2>()).norm();
-  return e;
-}
-
-/// Joint limits less a margin.
-void limits(const Model<double>& model, double margin, Eigen::VectorXd& lo, Eigen::VectorXd& hi) {
-  lo = model.lowerLimits().array() + margin;
-  hi = model.upperLimits().array() - margin;
-}
-
-/// A seeded reachable goal: a configuration near `home`, within the limits, every keypoint
-/// well inside the image, the object visible in the render and moved visibly from home.
+/// A seeded reachable goal: near `home`, within the limits less 0.1 rad, keypoints at least 10 % of the
+/// width inside the image, arm and object above the table, the object covering >= 1 % of the image, and
+/// some keypoint moved by >= 15 % of the width from home.
 Eigen::VectorXd pickGoal(const scene::Scene& sc, const Eigen::VectorXd& home, std::uint64_t seed, int& attempts) {
   scene::Rng rng(seed);
   Eigen::VectorXd lo, hi;
-  limits(sc.robot, 0.1, lo, hi);
+  control::detail::limitsWithMargin(sc.robot, 0.1, lo, hi);
   scene::CollectionOptions accept;
   accept.image_margin = 0.1 * sc.camera.width();
   const scene::GroundTruth gt_home = scene::computeGroundTruth(sc, home);
@@ -155,339 +151,365 @@ Eigen::VectorXd pickGoal(const scene::Scene& sc, const Eigen::VectorXd& home, st
   KINEGRAD_THROW(ValueError, "pickGoal: no acceptable goal configuration after 10000 attempts");
 }
 
-/// Plans with the schema `links` from `home` to the ground-truth goal keypoints, executes the
-/// plan feedforward in the scene (perfect joint tracking, clamped to the limits) and measures
-/// the achieved keypoints from the scene's ground truth.
-///
-/// Planning is control::placeObject's problem (final-step pixel cost, T = 10, gradient descent
-/// from u = 0). A first-order method can stall in a local minimum (against a joint limit, say),
-/// so when the *predicted* error stays above kReplanPx it restarts from seeded random actions
-/// and keeps the plan with the lowest predicted cost — judged by the model only, never by the
-/// scene's ground truth.
+/// One placing run: goal image → goal keypoints → plan (schema, T = 10, restarts) → feedforward
+/// execution in the scene → final image → final keypoints; scored by both metrics.
 struct PlacingRun {
+  Eigen::Matrix3Xd goal;        // keypoints of the goal image (detected, or true in ground-truth mode)
+  Eigen::Matrix3Xd final_kp;    // keypoints of the final image
   control::ActionPlan plan;
   int restarts = 0;
   std::vector<Eigen::VectorXd> executed;
-  scene::GroundTruth achieved;
-  Eigen::VectorXd actual_error;  // px per keypoint, from the scene
+  double paper_rmse = 0;        // px, detections final vs goal
+  double truth_rmse = 0;        // px, the object's true keypoints final vs goal
   double seconds = 0;
 };
 
-constexpr double kReplanPx = 0.1;
-constexpr int kMaxRestarts = 8;
-
-PlacingRun place(const scene::Scene& sc, const schema::VirtualLinks& links, const Eigen::VectorXd& home,
-                 const Eigen::Matrix3Xd& goal, std::uint64_t seed) {
+PlacingRun place(const scene::Scene& sc, KeypointSource& source, const schema::VirtualLinks& links,
+                 const Eigen::VectorXd& home, const Eigen::VectorXd& q_goal, std::uint64_t seed) {
   PlacingRun run;
   const Clock::time_point t0 = Clock::now();
+  const scene::RenderResult goal_image = scene::render(sc, q_goal);
+  run.goal = source.keypointsOf(goal_image, q_goal);
   const control::KeypointModel km(sc.robot, sc.camera, links);
-  control::PlacingOptions opt;
-  opt.horizon = 10;
-  run.plan = control::placeObject(km, home, goal, opt);
-  control::HorizonCost cost;  // the cost placeObject minimises
-  cost.goal = goal;
+  control::HorizonCost cost;  // the paper's: final-step pixel error
+  cost.goal = run.goal;
+  for (Eigen::Index k = 0; k < cost.goal.cols(); ++k)
+    if (!std::isfinite(cost.goal(2, k))) cost.goal(2, k) = 0;  // depth is not costed
   auto ws = km.makeWorkspace();
-  scene::Rng rng(seed);
-  const int nq = sc.robot.nq();
-  while (!(run.plan.max_pixel_error <= kReplanPx) && run.restarts < kMaxRestarts) {
-    ++run.restarts;
-    Eigen::MatrixXd init(nq, opt.horizon);
-    for (int i = 0; i < nq; ++i) init.row(i).setConstant(rng.uniform(-0.8, 0.8) / opt.horizon);
-    control::ActionPlan p = control::optimizeActions(km, ws, home, cost, opt.horizon, opt.optimization, &init);
-    if (p.summary.final_cost < run.plan.summary.final_cost) run.plan = std::move(p);
-  }
-  Eigen::VectorXd lo, hi;
-  limits(sc.robot, 0.0, lo, hi);
-  run.executed = control::executeFeedforward(home, run.plan.actions, [&](const Eigen::VectorXd& q, const Eigen::VectorXd& u) {
-    return Eigen::VectorXd((q + u).cwiseMax(lo).cwiseMin(hi));
-  });
-  run.achieved = scene::computeGroundTruth(sc, run.executed.back());
-  run.actual_error = pixelErrors(run.achieved, goal);
+  const int T = 10;
+  control::PlanRestartOptions ro;
+  ro.seed = seed;
+  const control::ActionOptimizationOptions oo;
+  run.plan = control::planWithRestarts(
+      [&](const Eigen::MatrixXd* init) { return control::optimizeActions(km, ws, home, cost, T, oo, init); },
+      sc.robot.nq(), T, ro, &run.restarts);
+  run.executed = executeClamped(sc.robot, home, run.plan.actions);
+  const scene::RenderResult final_image = scene::render(sc, run.executed.back());
+  run.final_kp = source.keypointsOf(final_image, run.executed.back());
+  run.paper_rmse = pixelRmse(run.final_kp, run.goal);
+  run.truth_rmse = pixelRmse(toMatrix(final_image.ground_truth.keypoints_uvd), toMatrix(goal_image.ground_truth.keypoints_uvd));
   run.seconds = secondsSince(t0);
   return run;
 }
 
-void printPlacing(const PlacingRun& run, const Eigen::Matrix3Xd& goal, const schema::VirtualLinks& links) {
+void printPlacing(const char* what, const PlacingRun& run) {
   const control::ActionPlan& p = run.plan;
-  std::printf("  planner: gradient descent, T = %d, from u = 0%s: %s after %d iterations, cost %.3g -> %.3g px^2 "
-              "(%.2f s)\n",
-              int(p.actions.cols()),
-              run.restarts ? (" + " + std::to_string(run.restarts) + " restart(s) from random actions").c_str() : "",
-              optim::toString(p.summary.status), p.summary.iterations, p.summary.initial_cost, p.summary.final_cost,
-              run.seconds);
-  const Eigen::Matrix3Xd& zp = p.predicted.keypoints.back();
-  std::printf("  %-12s %-20s %-20s %-20s %s\n", "point", "goal (u, v) px", "predicted", "achieved (scene)",
-              "error predicted / achieved [px]");
-  for (int k = 0; k < links.size(); ++k) {
-    const Eigen::Vector3d& a = run.achieved.keypoints_uvd[static_cast<size_t>(k)];
-    std::printf("  %-12s (%7.2f, %7.2f)   (%7.2f, %7.2f)   (%7.2f, %7.2f)   %.4f / %.4f\n", links.name(k).c_str(),
-                goal(0, k), goal(1, k), zp(0, k), zp(1, k), a.x(), a.y(), p.final_pixel_error[k], run.actual_error[k]);
-  }
+  std::printf("  %s: planner %s after %d iterations%s, predicted max error %.3f px; paper's metric (detections "
+              "final vs goal) %.3f px RMSE, ground truth (object keypoints) %.3f px RMSE (%.2f s)\n",
+              what, optim::toString(p.summary.status), p.summary.iterations,
+              run.restarts ? (" + " + std::to_string(run.restarts) + " restart(s)").c_str() : "", p.max_pixel_error,
+              run.paper_rmse, run.truth_rmse, run.seconds);
 }
 
-/// A frame with goal keypoints ("+") and achieved keypoints (squares) drawn.
-scene::RgbImage annotated(const scene::Scene& sc, const Eigen::VectorXd& q, const Eigen::Matrix3Xd* goal,
-                          bool draw_achieved) {
+/// A 256×256 render (3×3 supersampled) with 64×64 keypoints drawn: goal "+", others squares.
+scene::RgbImage annotated(const scene::Scene& sc64, const Eigen::VectorXd& q, const Eigen::Matrix3Xd* goal,
+                          const Eigen::Matrix3Xd* achieved) {
+  const scene::Scene big = scene::defaultIiwaScene(256, sc64.object);
   scene::RenderOptions ro;
   ro.supersample = 3;
-  scene::RenderResult r = scene::render(sc, q, ro);
-  if (draw_achieved)
-    for (const auto& k : r.ground_truth.keypoints_uvd) scene::drawBox(r.rgb, k.x(), k.y(), 9, kAchievedColour);
+  scene::RenderResult r = scene::render(big, q, ro);
+  auto px = [](double u) { return (u + 0.5) * 4.0 - 0.5; };
+  if (achieved)
+    for (Eigen::Index k = 0; k < achieved->cols(); ++k)
+      scene::drawBox(r.rgb, px((*achieved)(0, k)), px((*achieved)(1, k)), 9, kAchievedColour);
   if (goal)
-    for (Eigen::Index k = 0; k < goal->cols(); ++k) scene::drawMarker(r.rgb, (*goal)(0, k), (*goal)(1, k), 6, kGoalColour);
+    for (Eigen::Index k = 0; k < goal->cols(); ++k)
+      scene::drawMarker(r.rgb, px((*goal)(0, k)), px((*goal)(1, k)), 6, kGoalColour);
   return std::move(r.rgb);
+}
+
+struct Args {
+  std::string out = ".";
+  std::uint64_t seed = 1;
+  bool ground_truth = false;
+  int detector_steps = 0;  // 0: the detector's default (the fast configuration)
+};
+
+Args parseArgs(int argc, char** argv) {
+  Args a;
+  int positional = 0;
+  for (int i = 1; i < argc; ++i) {
+    const std::string s = argv[i];
+    if (s == "--ground-truth-keypoints") {
+      a.ground_truth = true;
+    } else if (s == "--detector-steps" && i + 1 < argc) {
+      a.detector_steps = std::atoi(argv[++i]);
+    } else if (s == "--help" || s == "-h") {
+      std::printf("usage: iiwa_pipeline [OUT_DIR] [SEED] [--ground-truth-keypoints] [--detector-steps N]\n");
+      std::exit(0);
+    } else if (!s.empty() && s[0] == '-') {
+      std::fprintf(stderr, "iiwa_pipeline: unknown option '%s'\n", s.c_str());
+      std::exit(2);
+    } else if (positional == 0) {
+      a.out = s;
+      ++positional;
+    } else if (positional == 1) {
+      a.seed = std::strtoull(s.c_str(), nullptr, 10);
+      ++positional;
+    } else {
+      std::fprintf(stderr, "iiwa_pipeline: unexpected argument '%s'\n", s.c_str());
+      std::exit(2);
+    }
+  }
+  return a;
 }
 
 }  // namespace
 
 int main(int argc, char** argv) {
-  const std::string out = argc > 1 ? argv[1] : ".";
-  const std::uint64_t seed = argc > 2 ? std::strtoull(argv[2], nullptr, 10) : 1u;
+  const Args args = parseArgs(argc, argv);
+  const std::string& out = args.out;
+  const std::uint64_t seed = args.seed;
   const Clock::time_point t_start = Clock::now();
   bool ok = true;
-  // The products in the regression are tall and thin (13 452 x 9); Eigen's OpenMP threads
-  // only contend for the cores there (8 s instead of 0.06 s for the LM fit on a loaded machine).
+  auto fail = [&](const std::string& msg) {
+    std::printf("FAIL: %s\n", msg.c_str());
+    ok = false;
+  };
+  // The regression's products are tall and thin; Eigen's own threads only contend for the cores there.
   Eigen::setNbThreads(1);
+  std::vector<std::pair<std::string, std::string>> table;  // the summary
+  auto row = [&](const std::string& step, const char* fmt, auto... v) {
+    char buf[512];
+    std::snprintf(buf, sizeof buf, fmt, v...);
+    table.emplace_back(step, buf);
+  };
   try {
-    std::printf("iiwa_pipeline: seed %llu, output in %s\n", static_cast<unsigned long long>(seed), out.c_str());
-    std::printf("NOTE: the keypoint network (nn/) is not wired into this pipeline yet. The keypoint observations\n"
-                "      are the scene's GROUND-TRUTH object keypoints per frame plus seeded noise (1 px, 5 mm),\n"
-                "      about 1%% simulated gross bad detections and 1%% missed detections.\n");
+    std::printf("iiwa_pipeline: seed %llu, output in %s, keypoints from %s\n", static_cast<unsigned long long>(seed),
+                out.c_str(), args.ground_truth ? "the GROUND TRUTH plus noise (--ground-truth-keypoints)" : "the trained detector");
 
-    // 1. Data collection with the paper's protocol (defaults: 60 sequences x 25 frames at 5 Hz), 64x64.
-    const scene::Scene sc = scene::defaultIiwaScene(64);
+    // 1. Data collection with the paper's protocol (60 sequences x 25 frames at 5 Hz), 64x64.
+    const scene::Scene sc = scene::defaultIiwaScene(kImageSize);
     Clock::time_point t0 = Clock::now();
     const scene::Dataset ds = scene::collectDataset(sc);
     const double t_collect = secondsSince(t0);
     t0 = Clock::now();
     io::writeDataset(out + "/dataset", ds);
-    const double t_write = secondsSince(t0);
-    std::printf("\n1. data collection (paper protocol, %dx%d, seed 0): %d sequences x %d frames = %zu frames "
-                "in %.2f s; written to %s/dataset in %.2f s\n",
-                sc.camera.width(), sc.camera.height(), ds.numSequences(),
-                ds.numSequences() ? int(ds.samples.size()) / ds.numSequences() : 0, ds.samples.size(), t_collect,
-                out.c_str(), t_write);
+    std::printf("\n1. data collection: %d sequences x 25 frames = %zu frames (%dx%d) in %.2f s; written to "
+                "%s/dataset in %.2f s\n",
+                ds.numSequences(), ds.samples.size(), kImageSize, kImageSize, t_collect, out.c_str(), secondsSince(t0));
+    row("data collection", "%zu frames (%d x 25, %dx%d) in %.1f s", ds.samples.size(), ds.numSequences(), kImageSize,
+        kImageSize, t_collect);
 
-    // 2. Keypoint observations (simulated detector, see NOTE).
-    const Observations obs = observe(ds, seed, 0.01, 0.01);
-    const int K = static_cast<int>(ds.keypoints_in_ee.size());
-    std::printf("\n2. keypoint observations: %zu samples x %d keypoints, noise sigma %.1f px / %.0f mm, "
-                "%zu samples with a simulated bad detection, %d missed detections\n",
-                obs.data.size(), K, kSigmaPx, 1e3 * kSigmaDepth, obs.corrupted.size(), obs.missed);
+    // 2. The multimodal detector (helper P's fast configuration: the TrainDetectorOptions defaults).
+    std::unique_ptr<perception::KeypointDetector> detector;
+    if (!args.ground_truth) {
+      perception::TrainDetectorOptions to;
+      to.multimodal = true;
+      to.seed = seed;
+      if (args.detector_steps > 0) to.steps = args.detector_steps;
+      to.progress = [](const perception::TrainProgress& p) {
+        std::fprintf(stderr, "\r  detector step %d/%d loss %.4f (rec %.4f, kin %.4f) %.0f img/s ETA %.0f s   ", p.step,
+                     p.steps, p.total, p.reconstruction, p.kinematic, p.images_per_second, p.eta_seconds);
+        if (p.step == p.steps) std::fprintf(stderr, "\n");
+      };
+      perception::TrainDetectorResult tr = perception::trainDetector(ds, to, &sc.robot);
+      std::printf("\n2. multimodal detector: %d steps, batch %d, K = %d, %s (%s) in %.1f s; loss %.4f -> %.4f\n",
+                  to.steps, to.batch_size, tr.detector.numKeypoints(), optim::toString(tr.status), tr.message.c_str(),
+                  tr.seconds, tr.history.empty() ? 0.0 : tr.history.front().total,
+                  tr.history.empty() ? 0.0 : tr.history.back().total);
+      row("detector training", "%d steps in %.0f s, %s, loss %.4f -> %.4f", to.steps, tr.seconds,
+          optim::toString(tr.status), tr.history.empty() ? 0.0 : tr.history.front().total,
+          tr.history.empty() ? 0.0 : tr.history.back().total);
+      detector = std::make_unique<perception::KeypointDetector>(std::move(tr.detector));
+      detector->save(out + "/detector.kgw");
+      std::printf("  saved to %s/detector.kgw\n", out.c_str());
+    }
+    KeypointSource source(detector.get(), seed);
 
-    // 3. Virtual-link regression: LM (+ Cauchy loss), then gradient descent as in the paper.
-    const Eigen::Matrix3Xd phi_true = toMatrix(sc.object.keypointsInEe());
+    // 3. Keypoints on the regression set: sequences 0-47 fit, 48-59 held out (the paper fits 15
+    //    configurations; more frames average the detector's noise down).
+    t0 = Clock::now();
+    const schema::KeypointDataset fit_frames = source.observe(framesOf(ds, 0, 48));
+    const schema::KeypointDataset held_out = source.observe(framesOf(ds, 48, 60));
+    const double t_detect = secondsSince(t0);
+    const int K = static_cast<int>(fit_frames.front().z.cols());
+    int missing = 0;
+    for (const auto& f : fit_frames)
+      for (int k = 0; k < K; ++k) missing += f.isVisible(k) ? 0 : 1;
+    std::printf("\n3. keypoints on %zu + %zu frames (%s) in %.2f s; %d of %zu keypoints without valid depth (missing)\n",
+                fit_frames.size(), held_out.size(), source.usesDetector() ? "detected" : "truth + noise", t_detect,
+                missing, fit_frames.size() * size_t(K));
+
+    // 4. Virtual-link regression: LM + Cauchy loss on the detections.
     schema::RegressionOptions fo;
     fo.parent_link = sc.eeLinkName();
-    fo.sigma = Eigen::Vector3d(kSigmaPx, kSigmaPx, kSigmaDepth);
+    fo.sigma = Eigen::Vector3d(kSigmaPx, kSigmaPx, source.usesDetector() ? 0.02 : kSigmaDepth);
     fo.loss = optim::RobustLoss::cauchy(3.0);
-    fo.true_phi = phi_true;
-    const PinholeCamera cam64 = ds.camera();
     t0 = Clock::now();
-    schema::RegressionResult fit = schema::fitVirtualLinks(sc.robot, cam64, obs.data, fo);
-    const double t_lm = secondsSince(t0);
-    fit.links.names = {"kp_bar_left", "kp_bar_right", "kp_stem"};
-    std::printf("\n3. virtual-link regression on %s (%d residuals)\n", fo.parent_link.c_str(), fit.num_residuals);
-    std::printf("  LM + Cauchy loss: %s after %d iterations (%.3f s), rms pixel error %.3f px, reduced chi-square %.3f\n",
-                optim::toString(fit.summary.status), fit.summary.iterations, t_lm, fit.rms_pixel_error,
-                fit.reduced_chi_square);
-    printPhiTable(fit, phi_true);
-    int caught = 0;
-    for (int t : fit.outlier_samples) caught += obs.corrupted.count(t) ? 1 : 0;
-    std::printf("  flagged outlier samples: %zu (%d of the %zu corrupted, %zu false flags):", fit.outlier_samples.size(),
-                caught, obs.corrupted.size(), fit.outlier_samples.size() - size_t(caught));
-    for (size_t i = 0; i < fit.outlier_samples.size() && i < 24; ++i) std::printf(" %d", fit.outlier_samples[i]);
-    std::printf("%s\n", fit.outlier_samples.size() > 24 ? " ..." : "");
-    const double lm_error = maxPointError(fit.links.phi, phi_true);
-    if (!fit.summary.converged() || !(lm_error <= kMaxFitErrorM)) {
-      std::printf("FAIL: LM regression error %.2f mm > %.0f mm (or not converged: %s)\n", 1e3 * lm_error,
-                  1e3 * kMaxFitErrorM, optim::toString(fit.summary.status));
-      ok = false;
+    schema::RegressionResult fit = schema::fitVirtualLinks(sc.robot, sc.camera, fit_frames, fo);
+    const double t_fit = secondsSince(t0);
+    for (int k = 0; k < K; ++k) fit.links.names.push_back("kp" + std::to_string(k));
+    const std::vector<double> err = predictionErrors(sc.robot, sc.camera, fit.links, held_out);
+    std::printf("\n4. virtual-link regression on %s from %zu frames: %s after %d iterations (%.3f s), rms pixel error "
+                "%.3f px, %zu samples flagged as outliers\n",
+                fo.parent_link.c_str(), fit_frames.size(), optim::toString(fit.summary.status), fit.summary.iterations,
+                t_fit, fit.rms_pixel_error, fit.outlier_samples.size());
+    const Eigen::Matrix3Xd sd = fit.links.stddev();
+    for (int k = 0; k < K; ++k)
+      std::printf("  %s: phi = (% .4f, % .4f, % .4f) m, 1 sd (%.2f, %.2f, %.2f) mm\n", fit.links.name(k).c_str(),
+                  fit.links.phi(0, k), fit.links.phi(1, k), fit.links.phi(2, k), 1e3 * sd(0, k), 1e3 * sd(1, k),
+                  1e3 * sd(2, k));
+    std::printf("  held-out prediction (%zu keypoints on %zu frames, sequences 48-59): median %.3f px, 90 %% %.3f px, "
+                "rms %.3f px\n",
+                err.size(), held_out.size(), quantile(err, 0.5), quantile(err, 0.9), rms(err));
+    row("schema (LM + Cauchy)", "%s, %d it.; held-out |h_phi - detection| median %.2f px, 90%% %.2f px, rms %.2f px",
+        optim::toString(fit.summary.status), fit.summary.iterations, quantile(err, 0.5), quantile(err, 0.9), rms(err));
+    if (!fit.summary.converged()) fail(std::string("regression did not converge: ") + fit.summary.message);
+    if (!(quantile(err, 0.5) <= kMaxHeldOutMedianPx))
+      fail("the schema predicts held-out keypoints with a median error of " + std::to_string(quantile(err, 0.5)) +
+           " px > " + std::to_string(kMaxHeldOutMedianPx) + " px");
+    if (!source.usesDetector()) {
+      // The simulated detections are of the T's own keypoints: φ̄ is known.
+      const double e = (fit.links.phi - toMatrix(sc.object.keypointsInEe())).colwise().norm().maxCoeff();
+      std::printf("  ground-truth mode: max |phi - phi_true| = %.2f mm\n", 1e3 * e);
+      if (!(e <= kMaxGtFitErrorM)) fail("regression error " + std::to_string(1e3 * e) + " mm > 5 mm");
     }
     schema::saveVirtualLinks(out + "/virtual_links.txt", fit.links);
-    std::printf("  saved the schema to %s/virtual_links.txt\n", out.c_str());
+    const schema::VirtualLinks links = schema::loadVirtualLinks(out + "/virtual_links.txt");
+    std::printf("  saved the schema to %s/virtual_links.txt (placing reloads it)\n", out.c_str());
 
-    // Gradient descent (the paper's method), from phi = 0, same data and loss.
-    schema::RegressionOptions go = fo;
-    go.method = schema::RegressionMethod::GradientDescent;
-    go.gradient_descent.function_tolerance = 1e-12;  // stop at the noise floor (relative cost change)
-    std::vector<double> dist_to_lm;
-    const Eigen::VectorXd x_lm = Eigen::Map<const Eigen::VectorXd>(fit.links.phi.data(), 3 * K);
-    go.gradient_descent.callback = [&](const optim::IterationInfo& info) {
-      dist_to_lm.push_back((*info.x - x_lm).cwiseAbs().maxCoeff());
-      return true;
-    };
-    t0 = Clock::now();
-    const schema::RegressionResult gd = schema::fitVirtualLinks(sc.robot, cam64, obs.data, go);
-    const double t_gd = secondsSince(t0);
-    std::printf("  gradient descent (Armijo, first step 1/lambda_max): %s after %d steps (%.3f s)\n",
-                optim::toString(gd.summary.status), gd.summary.iterations, t_gd);
-    std::printf("    MSE to true phi [m^2] per step:");
-    for (size_t i : {0, 1, 2, 3, 5, 10, 20, 30, 50, 100, 200, 500, 1000})
-      if (i < gd.mse_to_truth.size()) std::printf(" %zu:%.2e", i, gd.mse_to_truth[i]);
-    std::printf(" final(%zu):%.2e (LM: %.2e)\n", gd.mse_to_truth.size() - 1, gd.mse_to_truth.back(),
-                fit.mse_to_truth.back());
-    auto firstBelow = [](const std::vector<double>& v, double thr) {
-      for (size_t i = 0; i < v.size(); ++i)
-        if (v[i] <= thr) return int(i);
-      return -1;
-    };
-    const double floor = gd.mse_to_truth.back();
-    std::printf("    steps to converge: MSE within 1%% of its final value (the noise floor) after %d steps; "
-                "MSE < 1e-6 m^2 (1 mm rms) after %d; |phi_GD - phi_LM| < 0.1 mm after %d\n",
-                firstBelow(gd.mse_to_truth, 1.01 * floor), firstBelow(gd.mse_to_truth, 1e-6),
-                firstBelow(dist_to_lm, 1e-4) < 0 ? -1 : firstBelow(dist_to_lm, 1e-4) + 1);
-    const double gd_error = maxPointError(gd.links.phi, phi_true);
-    std::printf("    GD max point error %.2f mm (LM %.2f mm)\n", 1e3 * gd_error, 1e3 * lm_error);
-    if (!(gd_error <= kMaxFitErrorM)) {
-      std::printf("FAIL: gradient-descent regression error %.2f mm > %.0f mm\n", 1e3 * gd_error, 1e3 * kMaxFitErrorM);
-      ok = false;
-    }
-    // The paper's noise-free setting: exact keypoints, plain least squares.
-    {
-      schema::KeypointDataset clean;
-      for (const scene::Sample& s : ds.samples) clean.push_back({s.q, toMatrix(s.ground_truth.keypoints_uvd), {}});
-      schema::RegressionOptions co = go;
-      co.loss = optim::RobustLoss();
-      co.gradient_descent.callback = nullptr;
-      const schema::RegressionResult cg = schema::fitVirtualLinks(sc.robot, cam64, clean, co);
-      std::printf("    noise-free keypoints (the paper's check): %s after %d steps, MSE < 1e-10 m^2 after %d steps, "
-                  "< 1e-20 after %d, final %.1e\n",
-                  optim::toString(cg.summary.status), cg.summary.iterations, firstBelow(cg.mse_to_truth, 1e-10),
-                  firstBelow(cg.mse_to_truth, 1e-20), cg.mse_to_truth.back());
-    }
-
-    // 4. Placing, planned at 256x256 (the learned phi is metric, the camera only changes scale).
-    const scene::Scene sc256 = scene::defaultIiwaScene(256);
+    // 5. Placing: goal image at a seeded goal configuration, its keypoints, plan, execute, final image.
     const Eigen::VectorXd home = scene::defaultIiwaConfiguration();
     int attempts = 0;
-    const Eigen::VectorXd q_goal = pickGoal(sc256, home, seed * 7919 + 17, attempts);
-    const scene::GroundTruth gt_goal = scene::computeGroundTruth(sc256, q_goal);
-    const Eigen::Matrix3Xd goal = toMatrix(gt_goal.keypoints_uvd);  // the goal image's true keypoints
-    const schema::VirtualLinks links = schema::loadVirtualLinks(out + "/virtual_links.txt");
-    std::printf("\n4. placing (256x256 image) from the home configuration to a seeded goal configuration "
-                "(attempt %d)\n  q_home = (%s)\n  q_goal = (", attempts, "0.3, 1.2, 0, 0.6, 0, -0.5, 0.6");
+    const Eigen::VectorXd q_goal = pickGoal(sc, home, seed * 7919 + 17, attempts);
+    std::printf("\n5. placing from home to the goal image at q_goal = (");
     for (Eigen::Index i = 0; i < q_goal.size(); ++i) std::printf("%s%.3f", i ? ", " : "", q_goal[i]);
-    std::printf("); goal keypoints projected from the scene's true object there\n");
-    const PlacingRun run = place(sc256, links, home, goal, seed + 2);
-    printPlacing(run, goal, links);
-    const double placing_error = run.actual_error.maxCoeff();
-    double world_error = 0;
-    for (size_t k = 0; k < gt_goal.keypoints_world.size(); ++k)
-      world_error = std::max(world_error, (run.achieved.keypoints_world[k] - gt_goal.keypoints_world[k]).norm());
-    std::printf("  executed (feedforward) in the scene: max achieved error %.4f px at 256x256 (%.4f px at 64x64), "
-                "object keypoints within %.2f mm of the goal in 3-D\n",
-                placing_error, placing_error / 4.0, 1e3 * world_error);
-    if (!(placing_error <= kMaxPlacingErrorPx)) {
-      std::printf("FAIL: executed placing error %.3f px > %.1f px\n", placing_error, kMaxPlacingErrorPx);
-      ok = false;
-    }
-    {
-      const scene::RgbImage strip = scene::contactSheet(
-          {annotated(sc256, home, &goal, true), annotated(sc256, q_goal, &goal, false),
-           annotated(sc256, run.executed.back(), &goal, true)},
-          3, 4);
-      io::writePng(out + "/pipeline_placing.png", strip);
-    }
+    std::printf(") (attempt %d)\n", attempts);
+    const PlacingRun run = place(sc, source, links, home, q_goal, seed + 2);
+    printPlacing("learned schema", run);
+    for (int k = 0; k < K; ++k)
+      std::printf("    keypoint %d: goal (%6.2f, %6.2f), predicted (%6.2f, %6.2f), final image (%6.2f, %6.2f)\n", k,
+                  run.goal(0, k), run.goal(1, k), run.plan.predicted.keypoints.back()(0, k),
+                  run.plan.predicted.keypoints.back()(1, k), run.final_kp(0, k), run.final_kp(1, k));
+    row("placing", "paper's metric %.3f px RMSE, ground truth %.3f px RMSE (64x64); predicted max %.3f px",
+        run.paper_rmse, run.truth_rmse, run.plan.max_pixel_error);
+    if (!(run.paper_rmse <= kMaxPlacingRmsePx) || !(run.truth_rmse <= kMaxPlacingRmsePx))
+      fail("placing RMSE (paper's metric " + std::to_string(run.paper_rmse) + " px, ground truth " +
+           std::to_string(run.truth_rmse) + " px) above " + std::to_string(kMaxPlacingRmsePx) + " px");
+    io::writePng(out + "/pipeline_placing.png",
+                 scene::contactSheet({annotated(sc, home, &run.goal, nullptr), annotated(sc, q_goal, &run.goal, nullptr),
+                                      annotated(sc, run.executed.back(), &run.goal, &run.final_kp)},
+                                     3, 4));
 
-    // Re-grasping: the object slips to a new grasp; recollect a smaller data set, refit.
+    // 6. Re-grasp, noticed from the schema's residuals. Calibrate on the held-out frames (same grasp).
+    schema::GraspChangeMonitor monitor(sc.robot, sc.camera, links);
+    monitor.calibrate(held_out);
+    std::printf("\n6. grasp-change monitor: sigma %.3f px, threshold %.2f, window %d, alarm at >= %d exceeding "
+                "(false-alarm probability %.1e per frame)\n",
+                monitor.sigmaPixels(), monitor.threshold(), monitor.options().window, monitor.options().min_exceeding,
+                monitor.falseAlarmProbability());
+    scene::CollectionOptions quiet_opt;
+    quiet_opt.num_sequences = 40;  // 1000 frames without a re-grasp
+    quiet_opt.seed = 2;
+    t0 = Clock::now();
+    const scene::Dataset quiet_ds = scene::collectDataset(sc, quiet_opt);
+    const schema::KeypointDataset quiet = source.observe(framesOf(quiet_ds, 0, quiet_opt.num_sequences));
+    int false_alarms = 0;
+    for (const auto& f : quiet) false_alarms += monitor.update(f).alarm ? 1 : 0;
+    std::printf("  %zu frames without a re-grasp: %d false alarm(s) (%.1f s)\n", quiet.size(), false_alarms,
+                secondsSince(t0));
+    if (false_alarms != 0) fail(std::to_string(false_alarms) + " false re-grasp alarm(s) in " +
+                                std::to_string(quiet.size()) + " frames without a re-grasp");
+
     const RigidTransform<double> new_grasp = scene::flangeGrasp(0.05, 0.6, 0.35);
-    scene::Scene sc_re = scene::defaultIiwaScene(64, sc.object.regrasped(new_grasp));
+    const scene::Scene sc_re = scene::defaultIiwaScene(kImageSize, sc.object.regrasped(new_grasp));
     scene::CollectionOptions re_opt;
     re_opt.num_sequences = 12;
     re_opt.seed = 1;
-    t0 = Clock::now();
     const scene::Dataset ds_re = scene::collectDataset(sc_re, re_opt);
-    const double t_re_collect = secondsSince(t0);
-    const Observations obs_re = observe(ds_re, seed + 1000, 0.01, 0.01);
-    const Eigen::Matrix3Xd phi_re_true = toMatrix(sc_re.object.keypointsInEe());
+    const schema::KeypointDataset stream = source.observe(framesOf(ds_re, 0, re_opt.num_sequences));
+    monitor.reset();
+    int noticed = -1;
+    for (size_t t = 0; t < stream.size() && noticed < 0; ++t)
+      if (monitor.update(stream[t]).alarm) noticed = static_cast<int>(t) + 1;
+    std::printf("  re-grasp flangeGrasp(0.05 m, roll 0.6, pitch 0.35): noticed after %d frame(s)\n", noticed);
+    if (noticed < 0 || noticed > kMaxFramesToNotice)
+      fail("the re-grasp was " + (noticed < 0 ? std::string("not noticed") : "noticed only after " + std::to_string(noticed) +
+                                                                               " frames") +
+           " (goal: within " + std::to_string(kMaxFramesToNotice) + ")");
+    const int relearn_frames = 50;
+    const size_t from = static_cast<size_t>(std::max(noticed, 0));
+    const schema::KeypointDataset fresh(stream.begin() + long(from),
+                                        stream.begin() + long(std::min(stream.size(), from + relearn_frames)));
+    const schema::KeypointDataset after(stream.begin() + long(std::min(stream.size(), from + relearn_frames)), stream.end());
     schema::RegressionOptions ro = fo;
-    ro.true_phi = phi_re_true;
-    ro.initial_phi = fit.links.phi;  // start from the old schema
-    t0 = Clock::now();
-    schema::RegressionResult fit_re = schema::fitVirtualLinks(sc_re.robot, ds_re.camera(), obs_re.data, ro);
-    const double t_re_fit = secondsSince(t0);
+    ro.initial_phi = links.phi;
+    schema::RegressionResult fit_re = schema::fitVirtualLinks(sc_re.robot, sc_re.camera, fresh, ro);
     fit_re.links.names = fit.links.names;
-    std::printf("\n4b. re-grasp: flangeGrasp(offset 0.05 m, roll 0.6, pitch 0.35); recollected %d x %d = %zu frames "
-                "in %.2f s (%zu bad, %d missed detections)\n",
-                ds_re.numSequences(), re_opt.frames_per_sequence, ds_re.samples.size(), t_re_collect,
-                obs_re.corrupted.size(), obs_re.missed);
-    std::printf("  LM + Cauchy loss from the old phi: %s after %d iterations (%.3f s), rms pixel error %.3f px\n",
-                optim::toString(fit_re.summary.status), fit_re.summary.iterations, t_re_fit, fit_re.rms_pixel_error);
-    printPhiTable(fit_re, phi_re_true);
-    std::printf("  phi moved by");
-    for (int k = 0; k < K; ++k) std::printf(" %.1f", 1e3 * (fit_re.links.phi.col(k) - fit.links.phi.col(k)).norm());
-    std::printf(" mm (true change");
-    for (int k = 0; k < K; ++k) std::printf(" %.1f", 1e3 * (phi_re_true.col(k) - phi_true.col(k)).norm());
-    std::printf(" mm)\n");
-    const double re_error = maxPointError(fit_re.links.phi, phi_re_true);
-    if (!fit_re.summary.converged() || !(re_error <= kMaxFitErrorM)) {
-      std::printf("FAIL: re-grasp fit error %.2f mm > %.0f mm (or not converged: %s)\n", 1e3 * re_error,
-                  1e3 * kMaxFitErrorM, optim::toString(fit_re.summary.status));
-      ok = false;
+    const std::vector<double> err_stale = predictionErrors(sc.robot, sc.camera, links, after);
+    const std::vector<double> err_fresh = predictionErrors(sc.robot, sc.camera, fit_re.links, after);
+    std::printf("  re-learned phi from the %zu frames after the alarm: %s after %d iterations; on the %zu later frames "
+                "median error %.3f px (stale schema %.3f px)\n",
+                fresh.size(), optim::toString(fit_re.summary.status), fit_re.summary.iterations, after.size(),
+                quantile(err_fresh, 0.5), quantile(err_stale, 0.5));
+    monitor.setLinks(fit_re.links);
+    int alarms_after = 0;
+    for (const auto& f : after) alarms_after += monitor.update(f).alarm ? 1 : 0;
+    std::printf("  alarms on the later frames with the re-learned schema: %d\n", alarms_after);
+    row("re-grasp noticed", "after %d frames; %d false alarms in %zu frames without re-grasp", noticed, false_alarms,
+        quiet.size());
+    row("re-learned schema", "%zu frames; later frames median %.2f px (stale %.2f px); %d alarms after", fresh.size(),
+        quantile(err_fresh, 0.5), quantile(err_stale, 0.5), alarms_after);
+    if (!fit_re.summary.converged()) fail("re-grasp regression did not converge: " + fit_re.summary.message);
+    if (!(quantile(err_fresh, 0.5) <= kMaxHeldOutMedianPx))
+      fail("the re-learned schema predicts later keypoints with a median error of " +
+           std::to_string(quantile(err_fresh, 0.5)) + " px");
+    if (!source.usesDetector()) {
+      const double e = (fit_re.links.phi - toMatrix(sc_re.object.keypointsInEe())).colwise().norm().maxCoeff();
+      std::printf("  ground-truth mode: max |phi - phi_true| after the re-grasp = %.2f mm\n", 1e3 * e);
+      if (!(e <= kMaxGtFitErrorM)) fail("re-grasp regression error " + std::to_string(1e3 * e) + " mm > 5 mm");
     }
     schema::saveVirtualLinks(out + "/virtual_links_regrasped.txt", fit_re.links);
 
-    // Placing with the re-grasped object: the stale schema versus the re-learned one.
-    const scene::Scene sc_re256 = scene::defaultIiwaScene(256, sc_re.object);
-    const scene::GroundTruth gt_goal_re = scene::computeGroundTruth(sc_re256, q_goal);
-    const Eigen::Matrix3Xd goal_re = toMatrix(gt_goal_re.keypoints_uvd);
-    const PlacingRun stale = place(sc_re256, fit.links, home, goal_re, seed + 3);
-    const PlacingRun fresh = place(sc_re256, fit_re.links, home, goal_re, seed + 4);
-    std::printf("  placing the re-grasped object at the same goal configuration: achieved max error with the "
-                "stale schema %.2f px, with the re-learned schema %.4f px (predicted %.4f px)\n",
-                stale.actual_error.maxCoeff(), fresh.actual_error.maxCoeff(), fresh.plan.max_pixel_error);
-    if (!(fresh.actual_error.maxCoeff() <= kMaxPlacingErrorPx)) {
-      std::printf("FAIL: re-grasped placing error %.3f px > %.1f px\n", fresh.actual_error.maxCoeff(),
-                  kMaxPlacingErrorPx);
-      ok = false;
-    }
+    const PlacingRun stale = place(sc_re, source, links, home, q_goal, seed + 3);
+    const PlacingRun relearned = place(sc_re, source, fit_re.links, home, q_goal, seed + 4);
+    printPlacing("re-grasped, stale schema", stale);
+    printPlacing("re-grasped, re-learned schema", relearned);
+    row("re-grasped placing", "re-learned: paper %.3f px, truth %.3f px; stale: paper %.3f px, truth %.3f px",
+        relearned.paper_rmse, relearned.truth_rmse, stale.paper_rmse, stale.truth_rmse);
+    if (!(relearned.paper_rmse <= kMaxPlacingRmsePx) || !(relearned.truth_rmse <= kMaxPlacingRmsePx))
+      fail("re-grasped placing RMSE (paper's metric " + std::to_string(relearned.paper_rmse) + " px, ground truth " +
+           std::to_string(relearned.truth_rmse) + " px) above " + std::to_string(kMaxPlacingRmsePx) + " px");
     io::writePng(out + "/pipeline_regrasp.png",
-                 scene::contactSheet({annotated(sc_re256, q_goal, &goal_re, false),
-                                      annotated(sc_re256, stale.executed.back(), &goal_re, true),
-                                      annotated(sc_re256, fresh.executed.back(), &goal_re, true)},
+                 scene::contactSheet({annotated(sc_re, q_goal, &relearned.goal, nullptr),
+                                      annotated(sc_re, stale.executed.back(), &stale.goal, &stale.final_kp),
+                                      annotated(sc_re, relearned.executed.back(), &relearned.goal, &relearned.final_kp)},
                                      3, 4));
 
-    // 5. Contact sheet of collected frames: 8 sequence starts and 4 frames with a bad detection.
+    // 7. Contact sheet: 12 collected frames with their keypoints (outlier-flagged ones in red).
     {
       const int f = 4;
       auto px = [f](double u) { return (u + 0.5) * f - 0.5; };
+      std::set<int> flagged(fit.outlier_samples.begin(), fit.outlier_samples.end());
       std::vector<size_t> picks;
-      for (size_t i = 0; i < ds.samples.size() && picks.size() < 8; ++i)
+      for (size_t i = 0; i < fit_frames.size() && picks.size() < 8; ++i)
         if (ds.samples[i].frame == 0) picks.push_back(i);
-      for (int t : obs.corrupted)
+      for (int t : fit.outlier_samples)
         if (picks.size() < 12) picks.push_back(static_cast<size_t>(t));
       std::vector<scene::RgbImage> tiles;
       for (size_t i : picks) {
-        const scene::Sample& s = ds.samples[i];
-        scene::RgbImage img = scene::upscale(s.rgb, f);
-        const schema::KeypointSample& o = obs.data[i];
-        std::vector<int> bad;
+        scene::RgbImage img = scene::upscale(ds.samples[i].rgb, f);
+        const schema::KeypointSample& o = fit_frames[i];
         for (int k = 0; k < K; ++k) {
-          const Eigen::Vector3d& g = s.ground_truth.keypoints_uvd[static_cast<size_t>(k)];
-          scene::drawMarker(img, px(g.x()), px(g.y()), 5, kGoalColour);
-          if (!o.isVisible(k)) continue;
-          if (obs.corrupted.count(static_cast<int>(i)) && (o.z.col(k).head<2>() - g.head<2>()).norm() > 4.0)
-            bad.push_back(k);
-          else
-            scene::drawBox(img, px(o.z(0, k)), px(o.z(1, k)), 4, kAchievedColour);
-        }
-        for (int k : bad) {  // on top, and larger
-          scene::drawBox(img, px(o.z(0, k)), px(o.z(1, k)), 7, kBadColour);
-          scene::drawBox(img, px(o.z(0, k)), px(o.z(1, k)), 8, kBadColour);
+          if (!std::isfinite(o.z(0, k))) continue;
+          scene::drawBox(img, px(o.z(0, k)), px(o.z(1, k)), 4, flagged.count(int(i)) ? kBadColour : kAchievedColour);
         }
         tiles.push_back(std::move(img));
       }
       io::writePng(out + "/pipeline_dataset.png", scene::contactSheet(tiles, 4, 3));
     }
-    std::printf("\n5. pictures: %s/pipeline_placing.png (start | goal | final, 256x256; yellow + goal keypoints, cyan "
-                "squares achieved keypoints), %s/pipeline_regrasp.png (goal | stale schema | re-learned schema), "
-                "%s/pipeline_dataset.png (collected frames: yellow + ground truth, cyan/red squares observed/bad)\n",
+    std::printf("\n7. pictures: %s/pipeline_placing.png (start | goal | final, 256x256 renders; yellow + goal "
+                "keypoints, cyan squares final keypoints), %s/pipeline_regrasp.png (goal | stale | re-learned), "
+                "%s/pipeline_dataset.png (collected frames with their keypoints; red: outlier-flagged samples)\n",
                 out.c_str(), out.c_str(), out.c_str());
   } catch (const kinegrad::Error& e) {
     std::printf("FAIL: %s\n", e.what());
     return EXIT_FAILURE;
   }
-  std::printf("\ntotal time %.2f s\n%s\n", secondsSince(t_start), ok ? "OK" : "FAILED");
+  row("total time", "%.1f s", secondsSince(t_start));
+  std::printf("\nsummary (%s)\n", args.ground_truth ? "ground-truth keypoints + noise" : "detected keypoints");
+  for (const auto& r : table) std::printf("  %-22s %s\n", r.first.c_str(), r.second.c_str());
+  std::printf("%s\n", ok ? "OK" : "FAILED");
   return ok ? EXIT_SUCCESS : EXIT_FAILURE;
 }
