@@ -5,11 +5,14 @@
 // Per frame t with joint angles θ_t and detected keypoints z_t, the residual of
 // keypoint k is r_tk = (u, v)_tk − h_φ(θ_t)_k^(u,v) (pixels; depth is left out:
 // it has holes and depends on the surface the keypoint lands on). The frame's
-// statistic is the median over the visible keypoints of |r_tk|² / σ², robust
-// to one bad detection per frame, with σ the detector's pixel noise estimated
-// on calibration frames taken under the current grasp (the robust scale
-// σ² = median_tk |r_tk|² / (2 ln 2): for Gaussian noise |r|²/σ² is χ²₂, whose
-// median is 2 ln 2).
+// statistic is the mean over the visible keypoints of min(|r_tk|²/σ², c²): each
+// keypoint's squared residual in units of the detector's pixel noise σ, clipped
+// at c = clip_sigma so that one gross detection error adds at most c²/K. σ is
+// estimated on calibration frames taken under the current grasp, robustly:
+// σ² = median_tk |r_tk|² / (2 ln 2) (for Gaussian noise |r|²/σ² is χ²₂, whose
+// median is 2 ln 2). Without the clipping this is χ²_{2K}/K; averaging over the
+// keypoints (rather than taking their median) keeps the power to see a shift of a
+// few σ that every keypoint shares, which is what a re-grasp causes.
 //
 // Decision (a windowed run test): frame t "exceeds" when its statistic is above
 // τ, the (1 − α) quantile of the statistic over the calibration frames; an
@@ -40,11 +43,12 @@ struct GraspMonitorOptions {
   int window = 5;                    ///< W: frames in the decision window
   int min_exceeding = 3;             ///< m: exceeding frames in the window that raise the alarm
   int min_calibration_frames = 50;   ///< calibrate() needs at least this many frames with a visible keypoint
+  double clip_sigma = 4.0;           ///< c: a keypoint's |r|/σ is clipped here (one gross error adds at most c²/K)
 };
 
 /// One frame's outcome.
 struct GraspMonitorUpdate {
-  double statistic = 0;   ///< median_k |r_k|² / σ² (NaN when no keypoint is visible: then not counted)
+  double statistic = 0;   ///< mean_k min(|r_k|²/σ², c²) (NaN when no keypoint is visible: then not counted)
   bool exceeded = false;  ///< statistic > τ
   int exceeding_in_window = 0;
   bool alarm = false;     ///< at least m of the last W frames exceeded
@@ -57,6 +61,8 @@ class GraspChangeMonitor {
       : model_(model), data_(model_), camera_(camera), options_(options) {
     KINEGRAD_CHECK(options.exceed_probability > 0 && options.exceed_probability < 1, ValueError,
                    "GraspChangeMonitor: exceed_probability must be in (0, 1), got ", options.exceed_probability);
+    KINEGRAD_CHECK(options.clip_sigma > 0, ValueError, "GraspChangeMonitor: clip_sigma must be positive, got ",
+                   options.clip_sigma);
     KINEGRAD_CHECK(options.window >= 1 && options.min_exceeding >= 1 && options.min_exceeding <= options.window,
                    ValueError, "GraspChangeMonitor: need 1 <= min_exceeding <= window, got ", options.min_exceeding,
                    " and ", options.window);
@@ -86,7 +92,7 @@ class GraspChangeMonitor {
                    " frames with a visible keypoint, got ", per_frame.size());
     sigma2_ = std::max(median(r2_all) / (2.0 * std::log(2.0)), 1e-12);
     std::vector<double> stats;
-    for (auto& r2 : per_frame) stats.push_back(median(r2) / sigma2_);
+    for (auto& r2 : per_frame) stats.push_back(frameStatistic(r2));
     std::sort(stats.begin(), stats.end());
     const double pos = (1.0 - options_.exceed_probability) * double(stats.size() - 1);
     const size_t lo = static_cast<size_t>(std::floor(pos)), hi = std::min(lo + 1, stats.size() - 1);
@@ -103,7 +109,7 @@ class GraspChangeMonitor {
     if (r2.empty()) {
       u.statistic = std::numeric_limits<double>::quiet_NaN();
     } else {
-      u.statistic = median(r2) / sigma2_;
+      u.statistic = frameStatistic(r2);
       u.exceeded = u.statistic > threshold_;
       window_.push_back(u.exceeded);
       if (static_cast<int>(window_.size()) > options_.window) window_.pop_front();
@@ -129,6 +135,12 @@ class GraspChangeMonitor {
   }
 
  private:
+  double frameStatistic(const std::vector<double>& r2) const {
+    const double c2 = options_.clip_sigma * options_.clip_sigma;
+    double s = 0;
+    for (double x : r2) s += std::min(x / sigma2_, c2);
+    return s / double(r2.size());
+  }
   static double binomial(int n, int k) {
     double c = 1;
     for (int i = 1; i <= k; ++i) c = c * double(n - k + i) / double(i);

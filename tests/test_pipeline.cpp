@@ -1,0 +1,147 @@
+// The main job end to end at a small size: collect 32×32 frames with the
+// protocol, train the multimodal detector briefly, detect keypoints, fit the
+// virtual links to the DETECTED keypoints, and check that the schema predicts
+// the detections on held-out sequences within a few pixels; then plan to a goal
+// image's detected keypoints and check the final image's detections.
+
+#include <catch2/catch.hpp>
+
+#if defined(KINEGRAD_TEST_HAVE_URDF)
+
+#include <algorithm>
+
+#include "kinegrad/control/action_optimization.hpp"
+#include "kinegrad/control/keypoint_model.hpp"
+#include "kinegrad/control/placing.hpp"
+#include "kinegrad/io/builtin_robots.hpp"
+#include "kinegrad/perception/detector.hpp"
+#include "kinegrad/scene/data_collection.hpp"
+#include "kinegrad/scene/default_scene.hpp"
+#include "kinegrad/scene/renderer.hpp"
+#include "kinegrad/schema/regression.hpp"
+
+using namespace kinegrad;
+
+namespace {
+
+constexpr std::uint64_t kSeed = 5;
+
+schema::KeypointDataset detected(perception::KeypointDetector& det, const std::vector<scene::Sample>& samples) {
+  schema::KeypointDataset out;
+  for (const scene::Sample& s : samples) {
+    const auto kp = det.detect(s.rgb, s.depth);
+    schema::KeypointSample k;
+    k.q = s.q;
+    k.z.resize(3, static_cast<Eigen::Index>(kp.size()));
+    k.visible.assign(kp.size(), true);
+    for (size_t i = 0; i < kp.size(); ++i) {
+      k.z.col(static_cast<Eigen::Index>(i)) << kp[i].u, kp[i].v, kp[i].depth;
+      k.visible[i] = kp[i].valid;
+    }
+    out.push_back(std::move(k));
+  }
+  return out;
+}
+
+}  // namespace
+
+TEST_CASE("pipeline (small): the schema learned from detected keypoints predicts held-out detections",
+          "[pipeline]") {
+  INFO("seed " << kSeed);
+  const int S = 32;
+  const scene::Scene sc = scene::defaultIiwaScene(S);
+  scene::CollectionOptions co;
+  co.num_sequences = 12;
+  co.frames_per_sequence = 10;
+  co.seed = kSeed;
+  const scene::Dataset train = scene::collectDataset(sc, co);
+  co.num_sequences = 4;
+  co.seed = kSeed + 1;
+  const scene::Dataset test = scene::collectDataset(sc, co);
+
+  perception::TrainDetectorOptions o;
+  o.network.image_size = S;
+  o.network.feature_map_size = S / 4;
+  o.network.initial_filters = 4;
+  o.network.layers_per_scale = 0;
+  o.network.num_keypoints = 3;
+  o.multimodal = true;
+  o.steps = 300;
+  o.batch_size = 4;
+  o.learning_rate = 3e-3;
+  o.sparsity_weight = 0.002;
+  o.kinematic_weight = 2.0;
+  o.seed = kSeed;
+  const Model<double> robot = robots::iiwa14();
+  perception::TrainDetectorResult tr = perception::trainDetector(train, o, &robot);
+
+  const schema::KeypointDataset fit_set = detected(tr.detector, train.samples), held_out = detected(tr.detector, test.samples);
+  schema::RegressionOptions fo;
+  fo.parent_link = sc.eeLinkName();
+  fo.sigma = Eigen::Vector3d(0.5, 0.5, 0.02);
+  fo.loss = optim::RobustLoss::cauchy(3.0);
+  const schema::RegressionResult fit = schema::fitVirtualLinks(sc.robot, sc.camera, fit_set, fo);
+  REQUIRE(fit.summary.converged());
+
+  // Held-out prediction errors |(u, v)_detected − h_φ(θ)|, px at 32×32.
+  Data<double> data(sc.robot);
+  Matrix3X<double> h;
+  std::vector<double> err;
+  for (const auto& f : held_out) {
+    schema::projectVirtualPoints(sc.robot, data, sc.camera, sc.robot.linkIndex(fo.parent_link), fit.links.phi, f.q, h);
+    for (int k = 0; k < 3; ++k)
+      if (f.isVisible(k)) err.push_back((f.z.col(k).head<2>() - h.col(k).head<2>()).norm());
+  }
+  std::sort(err.begin(), err.end());
+  REQUIRE(err.size() >= 60);
+  const double median = err[err.size() / 2], p90 = err[err.size() * 9 / 10];
+  INFO("held-out |h_phi - detection|: median " << median << " px, 90% " << p90 << " px (" << err.size()
+                                                << " keypoints); fit rms " << fit.rms_pixel_error << " px");
+  CHECK(median < 1.0);
+  CHECK(p90 < 2.5);
+  // The schema moves with the arm: a constant predictor (the mean detection) is far worse.
+  Eigen::Vector2d mean = Eigen::Vector2d::Zero();
+  int n = 0;
+  for (const auto& f : held_out)
+    for (int k = 0; k < 3; ++k)
+      if (f.isVisible(k)) {
+        mean += f.z.col(k).head<2>();
+        ++n;
+      }
+  mean /= n;
+  std::vector<double> spread;
+  for (const auto& f : held_out)
+    for (int k = 0; k < 3; ++k)
+      if (f.isVisible(k)) spread.push_back((f.z.col(k).head<2>() - mean).norm());
+  std::sort(spread.begin(), spread.end());
+  CHECK(spread[spread.size() / 2] > 3 * median);
+
+  // Place: detect a goal image's keypoints, plan with the schema, detect on the final image.
+  const Eigen::VectorXd home = scene::defaultIiwaConfiguration();
+  Eigen::VectorXd q_goal = home;
+  q_goal[0] += 0.25;
+  q_goal[3] -= 0.2;
+  const scene::RenderResult goal_img = scene::render(sc, q_goal);
+  scene::Sample goal_frame;
+  goal_frame.q = q_goal;
+  goal_frame.rgb = goal_img.rgb;
+  goal_frame.depth = goal_img.depth;
+  const schema::KeypointDataset goal = detected(tr.detector, {goal_frame});
+  control::HorizonCost cost;
+  cost.goal = goal[0].z;
+  for (int k = 0; k < 3; ++k)
+    if (!std::isfinite(cost.goal(2, k))) cost.goal(2, k) = 0;
+  const control::KeypointModel km(sc.robot, sc.camera, fit.links);
+  auto ws = km.makeWorkspace();
+  const control::ActionPlan plan = control::planWithRestarts(
+      [&](const Eigen::MatrixXd* init) { return control::optimizeActions(km, ws, home, cost, 10, {}, init); }, 7, 10);
+  const Eigen::VectorXd q_final = plan.predicted.theta.col(10);
+  const scene::RenderResult final_img = scene::render(sc, q_final);
+  const auto kp = tr.detector.detect(final_img.rgb, final_img.depth);
+  double se = 0;
+  for (int k = 0; k < 3; ++k) se += (Eigen::Vector2d(kp[k].u, kp[k].v) - cost.goal.col(k).head<2>()).squaredNorm();
+  INFO("placing: predicted " << plan.max_pixel_error << " px, paper's metric " << std::sqrt(se / 3) << " px");
+  CHECK(std::sqrt(se / 3) < 1.5);
+}
+
+#endif
