@@ -95,15 +95,17 @@ double heightAboveTable(const scene::Scene& sc, const Data<double>& data, const 
   return h;
 }
 
-/// Seeded search for the three tasks on the default scene: start = home perturbed (object in view,
-/// held up), goal = the object put down on the table (lowest keypoint 1–6 cm above it), with the
-/// largest keypoint motion in [8, 14), [14, 22), [22, 32) px at 64×64: increasing difficulty.
+/// Seeded search for the three tasks on the default scene: start = home perturbed by up to ±0.4 rad per
+/// joint (object in view, held at least 15 cm above the table), goal = the object put down on the table
+/// (its lowest keypoint at most 8 cm above it, every moving link origin at least 2 cm above it, the
+/// object in view and covering >= 1 % of the image), with the largest keypoint motion in [6, 12),
+/// [12, 20), [20, 32) px at 64×64: increasing difficulty.
 std::vector<PlacingTask> placingTasks() {
   const scene::Scene sc = scene::defaultIiwaScene(kImageSize);
   const Eigen::VectorXd home = scene::defaultIiwaConfiguration();
   Eigen::VectorXd lo, hi;
   control::detail::limitsWithMargin(sc.robot, 0.1, lo, hi);
-  const double bands[3][2] = {{8, 14}, {14, 22}, {22, 32}};
+  const double bands[3][2] = {{6, 12}, {12, 20}, {20, 32}};
   const char* names[3] = {"task 1 (near)", "task 2 (middle)", "task 3 (far)"};
   std::vector<PlacingTask> tasks;
   Data<double> data(sc.robot);
@@ -113,21 +115,22 @@ std::vector<PlacingTask> placingTasks() {
   for (int i = 0; i < 3; ++i) {
     scene::Rng rng(1000 + static_cast<std::uint64_t>(i));
     bool found = false;
-    for (int attempt = 0; attempt < 200000 && !found; ++attempt) {
+    double lowest = std::numeric_limits<double>::infinity();
+    for (int attempt = 0; attempt < 4000 && !found; ++attempt) {
       Eigen::VectorXd start = home;
-      if (i > 0)
-        for (Eigen::Index j = 0; j < start.size(); ++j) start[j] = std::clamp(home[j] + rng.uniform(-0.3, 0.3), lo[j], hi[j]);
+      for (Eigen::Index j = 0; j < start.size(); ++j) start[j] = std::clamp(home[j] + rng.uniform(-0.4, 0.4), lo[j], hi[j]);
       forwardKinematics(sc.robot, data, start);
       const scene::GroundTruth gs = scene::computeGroundTruth(sc, data);
       if (!scene::configurationAcceptable(sc, data, gs, view) || heightAboveTable(sc, data, gs) < 0.15) continue;
-      for (int g = 0; g < 200 && !found; ++g) {
+      for (int g = 0; g < 100 && !found; ++g) {
         Eigen::VectorXd goal = start;
-        for (Eigen::Index j = 0; j < goal.size(); ++j) goal[j] = std::clamp(start[j] + rng.uniform(-0.9, 0.9), lo[j], hi[j]);
+        for (Eigen::Index j = 0; j < goal.size(); ++j) goal[j] = std::clamp(start[j] + rng.uniform(-1.0, 1.0), lo[j], hi[j]);
         forwardKinematics(sc.robot, data, goal);
         const scene::GroundTruth gg = scene::computeGroundTruth(sc, data);
         if (!scene::configurationAcceptable(sc, data, gg, view)) continue;
         const double h = heightAboveTable(sc, data, gg);
-        if (h < 0.01 || h > 0.06) continue;
+        lowest = std::min(lowest, h);
+        if (h < 0.0 || h > 0.08) continue;
         double moved = 0;
         for (size_t k = 0; k < gg.keypoints_uvd.size(); ++k)
           moved = std::max(moved, (gg.keypoints_uvd[k] - gs.keypoints_uvd[k]).head<2>().norm());
@@ -139,7 +142,8 @@ std::vector<PlacingTask> placingTasks() {
         found = true;
       }
     }
-    KINEGRAD_CHECK(found, ValueError, "placingTasks: no configuration pair found for ", names[i]);
+    KINEGRAD_CHECK(found, ValueError, "placingTasks: no configuration pair found for ", names[i],
+                   " (lowest acceptable object keypoint seen: ", lowest, " m above the table)");
   }
   return tasks;
 }
