@@ -39,17 +39,17 @@
 
 #include "kinegrad/control/action_optimization.hpp"
 #include "kinegrad/control/placing.hpp"
-#include "kinegrad/io/dataset.hpp"
+#include "kinegrad/io/dataset_file.hpp"
 #include "kinegrad/io/image.hpp"
 #include "kinegrad/perception/detector.hpp"
 #include "kinegrad/scene/data_collection.hpp"
 #include "kinegrad/scene/default_scene.hpp"
 #include "kinegrad/scene/draw.hpp"
-#include "kinegrad/scene/random.hpp"
+#include "kinegrad/random.hpp"
 #include "kinegrad/scene/renderer.hpp"
 #include "kinegrad/schema/grasp_change.hpp"
 #include "kinegrad/schema/regression.hpp"
-#include "kinegrad/schema/virtual_links_file.hpp"
+#include "kinegrad/io/virtual_links_file.hpp"
 
 #include "pipeline_support.hpp"
 
@@ -79,11 +79,11 @@ class KeypointSource {
 
   /// One keypoint sample per frame. Detector: (u, v, depth), a keypoint without valid depth
   /// is marked missing. Ground truth: truth + noise, `bad_fraction` gross errors, `miss_fraction` misses.
-  schema::KeypointDataset observe(const std::vector<const scene::Sample*>& frames, double bad_fraction = 0.01,
+  schema::KeypointDataset observe(const std::vector<const Sample*>& frames, double bad_fraction = 0.01,
                                   double miss_fraction = 0.01) {
     if (detector_) return detectFrames(*detector_, frames);
     schema::KeypointDataset out;
-    for (const scene::Sample* s : frames) {
+    for (const Sample* s : frames) {
       schema::KeypointSample ks;
       ks.q = s->q;
       ks.z = toMatrix(s->ground_truth.keypoints_uvd);
@@ -97,7 +97,7 @@ class KeypointSource {
         if (rng_.uniform() < 0.5) {
           ks.z.col(k).head<2>() = ks.z.col((k + 1) % K).head<2>();
         } else {
-          const double a = rng_.uniform(0.0, 2.0 * M_PI), d = rng_.uniform(6.0, 15.0);
+          const double a = rng_.uniform(0.0, 2.0 * kPi), d = rng_.uniform(6.0, 15.0);
           ks.z(0, k) += d * std::cos(a);
           ks.z(1, k) += d * std::sin(a);
         }
@@ -119,25 +119,25 @@ class KeypointSource {
 
  private:
   perception::KeypointDetector* detector_;
-  scene::Rng rng_;
+  Rng rng_;
 };
 
 /// A seeded reachable goal: near `home`, within the limits less 0.1 rad, keypoints at least 10 % of the
 /// width inside the image, arm and object above the table, the object covering >= 1 % of the image, and
 /// some keypoint moved by >= 15 % of the width from home.
 Eigen::VectorXd pickGoal(const scene::Scene& sc, const Eigen::VectorXd& home, std::uint64_t seed, int& attempts) {
-  scene::Rng rng(seed);
+  Rng rng(seed);
   Eigen::VectorXd lo, hi;
   control::detail::limitsWithMargin(sc.robot, 0.1, lo, hi);
   scene::CollectionOptions accept;
   accept.image_margin = 0.1 * sc.camera.width();
-  const scene::GroundTruth gt_home = scene::computeGroundTruth(sc, home);
+  const GroundTruth gt_home = scene::computeGroundTruth(sc, home);
   Data<double> data(sc.robot);
   for (attempts = 1; attempts <= 10000; ++attempts) {
     Eigen::VectorXd q = home;
     for (Eigen::Index i = 0; i < q.size(); ++i) q[i] = std::min(hi[i], std::max(lo[i], q[i] + rng.uniform(-0.6, 0.6)));
     forwardKinematics(sc.robot, data, q);
-    const scene::GroundTruth gt = scene::computeGroundTruth(sc, data);
+    const GroundTruth gt = scene::computeGroundTruth(sc, data);
     if (!scene::configurationAcceptable(sc, data, gt, accept)) continue;
     double moved = 0;
     for (size_t k = 0; k < gt.keypoints_uvd.size(); ++k)
@@ -156,7 +156,7 @@ Eigen::VectorXd pickGoal(const scene::Scene& sc, const Eigen::VectorXd& home, st
 struct PlacingRun {
   Eigen::Matrix3Xd goal;        // keypoints of the goal image (detected, or true in ground-truth mode)
   Eigen::Matrix3Xd final_kp;    // keypoints of the final image
-  control::ActionPlan plan;
+  control::ActionResult plan;
   int restarts = 0;
   std::vector<Eigen::VectorXd> executed;
   double paper_rmse = 0;        // px, detections final vs goal
@@ -193,16 +193,16 @@ PlacingRun place(const scene::Scene& sc, KeypointSource& source, const schema::V
 }
 
 void printPlacing(const char* what, const PlacingRun& run) {
-  const control::ActionPlan& p = run.plan;
+  const control::ActionResult& p = run.plan;
   std::printf("  %s: planner %s after %d iterations%s, predicted max error %.3f px; paper's metric (detections "
               "final vs goal) %.3f px RMSE, ground truth (object keypoints) %.3f px RMSE (%.2f s)\n",
-              what, optim::toString(p.summary.status), p.summary.iterations,
+              what, optim::toString(p.status), p.iterations,
               run.restarts ? (" + " + std::to_string(run.restarts) + " restart(s)").c_str() : "", p.max_pixel_error,
               run.paper_rmse, run.truth_rmse, run.seconds);
 }
 
 /// A 256×256 render (3×3 supersampled) with 64×64 keypoints drawn: goal "+", others squares.
-scene::RgbImage annotated(const scene::Scene& sc64, const Eigen::VectorXd& q, const Eigen::Matrix3Xd* goal,
+RgbImage annotated(const scene::Scene& sc64, const Eigen::VectorXd& q, const Eigen::Matrix3Xd* goal,
                           const Eigen::Matrix3Xd* achieved) {
   const scene::Scene big = scene::defaultIiwaScene(256, sc64.object);
   scene::RenderOptions ro;
@@ -281,7 +281,7 @@ int main(int argc, char** argv) {
     // 1. Data collection with the paper's protocol (60 sequences x 25 frames at 5 Hz), 64x64.
     const scene::Scene sc = scene::defaultIiwaScene(kImageSize);
     Clock::time_point t0 = Clock::now();
-    const scene::Dataset ds = scene::collectDataset(sc);
+    const Dataset ds = scene::collectDataset(sc);
     const double t_collect = secondsSince(t0);
     t0 = Clock::now();
     io::writeDataset(out + "/dataset", ds);
@@ -343,7 +343,7 @@ int main(int argc, char** argv) {
     const std::vector<double> err = predictionErrors(sc.robot, sc.camera, fit.links, held_out);
     std::printf("\n4. virtual-link regression on %s from %zu frames: %s after %d iterations (%.3f s), rms pixel error "
                 "%.3f px, %zu samples flagged as outliers\n",
-                fo.parent_link.c_str(), fit_frames.size(), optim::toString(fit.summary.status), fit.summary.iterations,
+                fo.parent_link.c_str(), fit_frames.size(), optim::toString(fit.status), fit.iterations,
                 t_fit, fit.rms_pixel_error, fit.outlier_samples.size());
     const Eigen::Matrix3Xd sd = fit.links.stddev();
     for (int k = 0; k < K; ++k)
@@ -354,8 +354,8 @@ int main(int argc, char** argv) {
                 "rms %.3f px\n",
                 err.size(), held_out.size(), quantile(err, 0.5), quantile(err, 0.9), rms(err));
     row("schema (LM + Cauchy)", "%s, %d it.; held-out |h_phi - detection| median %.2f px, 90%% %.2f px, rms %.2f px",
-        optim::toString(fit.summary.status), fit.summary.iterations, quantile(err, 0.5), quantile(err, 0.9), rms(err));
-    if (!fit.summary.converged()) fail(std::string("regression did not converge: ") + fit.summary.message);
+        optim::toString(fit.status), fit.iterations, quantile(err, 0.5), quantile(err, 0.9), rms(err));
+    if (!fit.converged()) fail(std::string("regression did not converge: ") + fit.message);
     if (!(quantile(err, 0.5) <= kMaxHeldOutMedianPx))
       fail("the schema predicts held-out keypoints with a median error of " + std::to_string(quantile(err, 0.5)) +
            " px > " + std::to_string(kMaxHeldOutMedianPx) + " px");
@@ -365,8 +365,8 @@ int main(int argc, char** argv) {
       std::printf("  ground-truth mode: max |phi - phi_true| = %.2f mm\n", 1e3 * e);
       if (!(e <= kMaxGtFitErrorM)) fail("regression error " + std::to_string(1e3 * e) + " mm > 5 mm");
     }
-    schema::saveVirtualLinks(out + "/virtual_links.txt", fit.links);
-    const schema::VirtualLinks links = schema::loadVirtualLinks(out + "/virtual_links.txt");
+    io::saveVirtualLinks(out + "/virtual_links.txt", fit.links);
+    const schema::VirtualLinks links = io::loadVirtualLinks(out + "/virtual_links.txt");
     std::printf("  saved the schema to %s/virtual_links.txt (placing reloads it)\n", out.c_str());
 
     // 5. Placing: goal image at a seeded goal configuration, its keypoints, plan, execute, final image.
@@ -403,7 +403,7 @@ int main(int argc, char** argv) {
     quiet_opt.num_sequences = 40;  // 1000 frames without a re-grasp
     quiet_opt.seed = 2;
     t0 = Clock::now();
-    const scene::Dataset quiet_ds = scene::collectDataset(sc, quiet_opt);
+    const Dataset quiet_ds = scene::collectDataset(sc, quiet_opt);
     const schema::KeypointDataset quiet = source.observe(framesOf(quiet_ds, 0, quiet_opt.num_sequences));
     int false_alarms = 0;
     for (const auto& f : quiet) false_alarms += monitor.update(f).alarm ? 1 : 0;
@@ -417,7 +417,7 @@ int main(int argc, char** argv) {
     scene::CollectionOptions re_opt;
     re_opt.num_sequences = 12;
     re_opt.seed = 1;
-    const scene::Dataset ds_re = scene::collectDataset(sc_re, re_opt);
+    const Dataset ds_re = scene::collectDataset(sc_re, re_opt);
     const schema::KeypointDataset stream = source.observe(framesOf(ds_re, 0, re_opt.num_sequences));
     monitor.reset();
     int noticed = -1;
@@ -441,7 +441,7 @@ int main(int argc, char** argv) {
     const std::vector<double> err_fresh = predictionErrors(sc.robot, sc.camera, fit_re.links, after);
     std::printf("  re-learned phi from the %zu frames after the alarm: %s after %d iterations; on the %zu later frames "
                 "median error %.3f px (stale schema %.3f px)\n",
-                fresh.size(), optim::toString(fit_re.summary.status), fit_re.summary.iterations, after.size(),
+                fresh.size(), optim::toString(fit_re.status), fit_re.iterations, after.size(),
                 quantile(err_fresh, 0.5), quantile(err_stale, 0.5));
     monitor.setLinks(fit_re.links);
     int alarms_after = 0;
@@ -451,7 +451,7 @@ int main(int argc, char** argv) {
         quiet.size());
     row("re-learned schema", "%zu frames; later frames median %.2f px (stale %.2f px); %d alarms after", fresh.size(),
         quantile(err_fresh, 0.5), quantile(err_stale, 0.5), alarms_after);
-    if (!fit_re.summary.converged()) fail("re-grasp regression did not converge: " + fit_re.summary.message);
+    if (!fit_re.converged()) fail("re-grasp regression did not converge: " + fit_re.message);
     if (!(quantile(err_fresh, 0.5) <= kMaxHeldOutMedianPx))
       fail("the re-learned schema predicts later keypoints with a median error of " +
            std::to_string(quantile(err_fresh, 0.5)) + " px");
@@ -460,7 +460,7 @@ int main(int argc, char** argv) {
       std::printf("  ground-truth mode: max |phi - phi_true| after the re-grasp = %.2f mm\n", 1e3 * e);
       if (!(e <= kMaxGtFitErrorM)) fail("re-grasp regression error " + std::to_string(1e3 * e) + " mm > 5 mm");
     }
-    schema::saveVirtualLinks(out + "/virtual_links_regrasped.txt", fit_re.links);
+    io::saveVirtualLinks(out + "/virtual_links_regrasped.txt", fit_re.links);
 
     const PlacingRun stale = place(sc_re, source, links, home, q_goal, seed + 3);
     const PlacingRun relearned = place(sc_re, source, fit_re.links, home, q_goal, seed + 4);
@@ -487,9 +487,9 @@ int main(int argc, char** argv) {
         if (ds.samples[i].frame == 0) picks.push_back(i);
       for (int t : fit.outlier_samples)
         if (picks.size() < 12) picks.push_back(static_cast<size_t>(t));
-      std::vector<scene::RgbImage> tiles;
+      std::vector<RgbImage> tiles;
       for (size_t i : picks) {
-        scene::RgbImage img = scene::upscale(ds.samples[i].rgb, f);
+        RgbImage img = scene::upscale(ds.samples[i].rgb, f);
         const schema::KeypointSample& o = fit_frames[i];
         for (int k = 0; k < K; ++k) {
           if (!std::isfinite(o.z(0, k))) continue;

@@ -12,6 +12,7 @@
 
 #include "kinegrad/control/action_optimization.hpp"
 #include "kinegrad/perception/detector.hpp"
+#include "kinegrad/port.hpp"
 #include "kinegrad/scene/data_collection.hpp"
 #include "kinegrad/scene/renderer.hpp"
 #include "kinegrad/schema/keypoint_dataset.hpp"
@@ -35,9 +36,9 @@ inline double pixelRmse(const Eigen::Matrix3Xd& a, const Eigen::Matrix3Xd& b) {
 }
 
 /// The frames of sequences [first, end).
-inline std::vector<const scene::Sample*> framesOf(const scene::Dataset& ds, int first_sequence, int end_sequence) {
-  std::vector<const scene::Sample*> f;
-  for (const scene::Sample& s : ds.samples)
+inline std::vector<const Sample*> framesOf(const Dataset& ds, int first_sequence, int end_sequence) {
+  std::vector<const Sample*> f;
+  for (const Sample& s : ds.samples)
     if (s.sequence >= first_sequence && s.sequence < end_sequence) f.push_back(&s);
   return f;
 }
@@ -58,11 +59,11 @@ inline schema::KeypointSample keypointSample(const Eigen::VectorXd& q,
 
 /// Runs the detector on recorded frames (batches of 64), vision only.
 inline schema::KeypointDataset detectFrames(perception::KeypointDetector& detector,
-                                            const std::vector<const scene::Sample*>& frames) {
+                                            const std::vector<const Sample*>& frames) {
   schema::KeypointDataset out;
   for (size_t start = 0; start < frames.size(); start += 64) {
-    std::vector<const scene::RgbImage*> rgb;
-    std::vector<const scene::DepthImage*> depth;
+    std::vector<const RgbImage*> rgb;
+    std::vector<const DepthImage*> depth;
     for (size_t i = start; i < std::min(frames.size(), start + 64); ++i) {
       rgb.push_back(&frames[i]->rgb);
       depth.push_back(&frames[i]->depth);

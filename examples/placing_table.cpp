@@ -54,7 +54,7 @@
 #include "kinegrad/scene/data_collection.hpp"
 #include "kinegrad/scene/default_scene.hpp"
 #include "kinegrad/scene/draw.hpp"
-#include "kinegrad/scene/random.hpp"
+#include "kinegrad/random.hpp"
 #include "kinegrad/scene/renderer.hpp"
 #include "kinegrad/schema/regression.hpp"
 #include "pipeline_support.hpp"
@@ -83,7 +83,7 @@ struct PlacingTask {
 };
 
 /// Lowest object keypoint above the table, or -inf when a link origin (other than the base) is below 2 cm.
-double heightAboveTable(const scene::Scene& sc, const Data<double>& data, const scene::GroundTruth& gt) {
+double heightAboveTable(const scene::Scene& sc, const Data<double>& data, const GroundTruth& gt) {
   for (int li = 1; li < sc.robot.numLinks(); ++li) {
     const Joint<double>& j = sc.robot.joint(sc.robot.link(li).parent_joint);
     if (j.parent_link == 0 && !j.isMoving()) continue;
@@ -113,20 +113,20 @@ std::vector<PlacingTask> placingTasks() {
   view.image_margin = 4;
   view.min_height_above_table = 0.0;
   for (int i = 0; i < 3; ++i) {
-    scene::Rng rng(1000 + static_cast<std::uint64_t>(i));
+    Rng rng(1000 + static_cast<std::uint64_t>(i));
     bool found = false;
     double lowest = std::numeric_limits<double>::infinity();
     for (int attempt = 0; attempt < 4000 && !found; ++attempt) {
       Eigen::VectorXd start = home;
       for (Eigen::Index j = 0; j < start.size(); ++j) start[j] = std::clamp(home[j] + rng.uniform(-0.4, 0.4), lo[j], hi[j]);
       forwardKinematics(sc.robot, data, start);
-      const scene::GroundTruth gs = scene::computeGroundTruth(sc, data);
+      const GroundTruth gs = scene::computeGroundTruth(sc, data);
       if (!scene::configurationAcceptable(sc, data, gs, view) || heightAboveTable(sc, data, gs) < 0.15) continue;
       for (int g = 0; g < 100 && !found; ++g) {
         Eigen::VectorXd goal = start;
         for (Eigen::Index j = 0; j < goal.size(); ++j) goal[j] = std::clamp(start[j] + rng.uniform(-1.0, 1.0), lo[j], hi[j]);
         forwardKinematics(sc.robot, data, goal);
-        const scene::GroundTruth gg = scene::computeGroundTruth(sc, data);
+        const GroundTruth gg = scene::computeGroundTruth(sc, data);
         if (!scene::configurationAcceptable(sc, data, gg, view)) continue;
         const double h = heightAboveTable(sc, data, gg);
         lowest = std::min(lowest, h);
@@ -154,7 +154,7 @@ Json vectorJson(const Eigen::VectorXd& v) {
   return a;
 }
 
-scene::RgbImage annotatedRender(const scene::Scene& sc64, const Eigen::VectorXd& q, const Eigen::Matrix3Xd* goal) {
+RgbImage annotatedRender(const scene::Scene& sc64, const Eigen::VectorXd& q, const Eigen::Matrix3Xd* goal) {
   const scene::Scene big = scene::defaultIiwaScene(256, sc64.object);
   scene::RenderOptions ro;
   ro.supersample = 3;
@@ -170,7 +170,7 @@ int drawTasks(const std::string& out) {
   std::filesystem::create_directories(out);
   const std::vector<PlacingTask> tasks = placingTasks();
   const scene::Scene sc = scene::defaultIiwaScene(kImageSize);
-  std::vector<scene::RgbImage> tiles;
+  std::vector<RgbImage> tiles;
   for (const PlacingTask& t : tasks) {
     const Eigen::Matrix3Xd goal = toMatrix(scene::computeGroundTruth(sc, t.goal).keypoints_uvd);
     tiles.push_back(annotatedRender(sc, t.start, &goal));
@@ -234,7 +234,7 @@ void sineTransitions(const scene::Scene& sc, perception::KeypointDetector& mm, p
   scene::SineMotionOptions so;
   so.num_transitions = 12 * wanted;
   so.seed = seed;
-  const std::vector<scene::Transition> all = scene::sineMotionDataset(sc.robot, so);
+  const std::vector<Transition> all = scene::sineMotionDataset(sc.robot, so);
   scene::CollectionOptions accept;
   accept.min_height_above_table = 0.02;
   Data<double> data(sc.robot);
@@ -242,21 +242,21 @@ void sineTransitions(const scene::Scene& sc, perception::KeypointDetector& mm, p
     forwardKinematics(sc.robot, data, q);
     return scene::configurationAcceptable(sc, data, scene::computeGroundTruth(sc, data), accept);
   };
-  std::vector<const scene::Transition*> kept;
+  std::vector<const Transition*> kept;
   for (const auto& t : all)
     if (static_cast<int>(kept.size()) < 2 * wanted && ok(t.theta) && ok(t.theta_next)) kept.push_back(&t);
-  std::vector<scene::Sample> frames;
+  std::vector<Sample> frames;
   frames.reserve(2 * kept.size());
   for (const auto* t : kept)
     for (const Eigen::VectorXd* q : {&t->theta, &t->theta_next}) {
-      scene::Sample s;
+      Sample s;
       s.q = *q;
       scene::RenderResult r = scene::render(sc, *q);
       s.rgb = std::move(r.rgb);
       s.depth = std::move(r.depth);
       frames.push_back(std::move(s));
     }
-  std::vector<const scene::Sample*> ptrs;
+  std::vector<const Sample*> ptrs;
   for (const auto& f : frames) ptrs.push_back(&f);
   const schema::KeypointDataset dm = detectFrames(mm, ptrs), dv = detectFrames(vo, ptrs);
   auto valid = [](const schema::KeypointSample& s) {
@@ -286,7 +286,7 @@ Json runJob(const JobSpec& job, const RunOptions& ro, const std::vector<PlacingT
   // Data and detectors.
   scene::CollectionOptions co;
   co.seed = static_cast<std::uint64_t>(job.seed);
-  const scene::Dataset ds = scene::collectDataset(sc, co);
+  const Dataset ds = scene::collectDataset(sc, co);
   auto train = [&](bool multimodal) {
     perception::TrainDetectorOptions to;
     to.multimodal = multimodal;
@@ -309,7 +309,7 @@ Json runJob(const JobSpec& job, const RunOptions& ro, const std::vector<PlacingT
   fo.sigma = Eigen::Vector3d(1.0, 1.0, 0.02);
   fo.loss = optim::RobustLoss::cauchy(3.0);
   const schema::RegressionResult fit = schema::fitVirtualLinks(sc.robot, sc.camera, obs, fo);
-  result["schema"] = {{"status", optim::toString(fit.summary.status)}, {"rms_pixel_error", fit.rms_pixel_error}};
+  result["schema"] = {{"status", optim::toString(fit.status)}, {"rms_pixel_error", fit.rms_pixel_error}};
   const control::KeypointModel km(sc.robot, sc.camera, fit.links);
 
   // Baselines: the sine-motion transitions, 2 000 to train and 400 held out.
@@ -373,24 +373,24 @@ Json runJob(const JobSpec& job, const RunOptions& ro, const std::vector<PlacingT
       const Clock::time_point t0 = Clock::now();
       if (!me.net) {
         auto ws = km.makeWorkspace();
-        const control::ActionPlan p = control::planWithRestarts(
+        const control::ActionResult p = control::planWithRestarts(
             [&](const Eigen::MatrixXd* init) {
               return control::optimizeActions(km, ws, task.start, cost, kHorizon, oo, init);
             },
             sc.robot.nq(), kHorizon, pr, &restarts);
         actions = p.actions;
         predicted = p.max_pixel_error;
-        status = optim::toString(p.summary.status);
+        status = optim::toString(p.status);
       } else {
         const Eigen::Matrix3Xd z0 = keypointSample(task.start, me.detector->detect(start_img.rgb, start_img.depth)).z;
-        const dynamics::NetworkActionPlan p = control::planWithRestarts(
+        const dynamics::NetworkActionResult p = control::planWithRestarts(
             [&](const Eigen::MatrixXd* init) {
               return dynamics::planWithNetwork(*me.net, task.start, z0, lo, hi, cost, kHorizon, oo, init);
             },
             sc.robot.nq(), kHorizon, pr, &restarts);
         actions = p.actions;
         predicted = p.max_pixel_error;
-        status = optim::toString(p.summary.status);
+        status = optim::toString(p.status);
       }
       const double plan_seconds = secondsSince(t0);
       const std::vector<Eigen::VectorXd> executed = executeClamped(sc.robot, task.start, actions);
@@ -406,7 +406,7 @@ Json runJob(const JobSpec& job, const RunOptions& ro, const std::vector<PlacingT
                                {"plan_seconds", plan_seconds}};
     }
     // Long-horizon prediction along ours' placing actions and along a random sequence.
-    scene::Rng rng(static_cast<std::uint64_t>(job.seed) * 97 + ti);
+    Rng rng(static_cast<std::uint64_t>(job.seed) * 97 + ti);
     Eigen::MatrixXd random_actions(sc.robot.nq(), kHorizon);
     for (Eigen::Index i = 0; i < random_actions.size(); ++i) random_actions.data()[i] = rng.uniform(-0.06, 0.06);
     const std::pair<const char*, const Eigen::MatrixXd*> sequences[2] = {{"placing", &ours_executed_actions},

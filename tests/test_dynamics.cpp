@@ -10,6 +10,8 @@
 #include "kinegrad/dynamics/network_dynamics.hpp"
 #include "kinegrad/dynamics/planning.hpp"
 #include "kinegrad/dynamics/training.hpp"
+#include "kinegrad/port.hpp"
+#include "kinegrad/random.hpp"
 #include "support/gradient_check.hpp"
 
 using namespace kinegrad;
@@ -31,14 +33,14 @@ Eigen::Matrix3Xd planarKeypoints(const Eigen::VectorXd& q) {
 
 /// Sine-motion transitions of the planar arm (seeded; the seed is printed on failure).
 KeypointTransitions planarTransitions(int n, std::uint64_t seed) {
-  nn::Rng rng(seed);
+  Rng rng(seed);
   KeypointTransitions out;
   while (static_cast<int>(out.size()) < n) {
     Eigen::Vector2d c(rng.uniform(-1.0, 1.0), rng.uniform(0.3, 1.5)), a(rng.uniform(0.2, 0.8), rng.uniform(0.2, 0.8)),
         f(rng.uniform(0.05, 0.4), rng.uniform(0.05, 0.4)), ph(rng.uniform(0, 6.28), rng.uniform(0, 6.28));
     auto theta = [&](int s) {
       Eigen::VectorXd q(2);
-      for (int j = 0; j < 2; ++j) q[j] = c[j] + a[j] * std::sin(2 * 3.141592653589793 * f[j] * 0.2 * s + ph[j]);
+      for (int j = 0; j < 2; ++j) q[j] = c[j] + a[j] * std::sin(2 * kPi * f[j] * 0.2 * s + ph[j]);
       return q;
     };
     for (int s = 0; s < 50 && static_cast<int>(out.size()) < n; ++s) {
@@ -99,7 +101,7 @@ TEST_CASE("network dynamics: rollout-cost gradient (BPTT) matches central differ
       cost.weights = Eigen::Vector3d(1.0, 0.5, dims == 3 ? 40.0 : 0.0);
       cost.all_steps = all_steps;
       cost.action_weight = 0.3;
-      nn::Rng rng(3);
+      Rng rng(3);
       Eigen::MatrixXd U(2, 4);
       for (Eigen::Index i = 0; i < U.size(); ++i) U.data()[i] = rng.uniform(-0.1, 0.1);
       Eigen::MatrixXd G;
@@ -133,9 +135,9 @@ TEST_CASE("network dynamics: planning reaches a goal the network can represent",
   cost.goal = target.keypoints.back();
   const Eigen::Matrix3Xd start_z = rolloutNetwork(net, ws, net.state(theta0, z0), Eigen::MatrixXd::Zero(2, 10)).keypoints.back();
   const double start_error = (start_z - cost.goal).topRows(2).colwise().norm().maxCoeff();
-  const NetworkActionPlan plan =
+  const NetworkActionResult plan =
       planWithNetwork(net, theta0, z0, Eigen::Vector2d(-3, -3), Eigen::Vector2d(3, 3), cost, 10);
-  INFO(plan.summary.message << "; start error " << start_error << " px");
+  INFO(plan.message << "; start error " << start_error << " px");
   CHECK(start_error > 1.0);
   CHECK(plan.max_pixel_error < 1e-2);
   CHECK(plan.actions.cols() == 10);
@@ -147,7 +149,7 @@ TEST_CASE("network dynamics: planning keeps the commanded trajectory within the 
   control::HorizonCost cost;
   cost.goal = planarKeypoints(Eigen::Vector2d(1.5, -0.5));
   const Eigen::Vector2d lo(0.0, 0.9), hi(0.4, 1.1);
-  const NetworkActionPlan plan = planWithNetwork(net, theta0, planarKeypoints(theta0), lo, hi, cost, 10);
+  const NetworkActionResult plan = planWithNetwork(net, theta0, planarKeypoints(theta0), lo, hi, cost, 10);
   Eigen::VectorXd th = theta0;
   for (int t = 0; t < 10; ++t) {
     th += plan.actions.col(t);

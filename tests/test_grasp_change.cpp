@@ -7,7 +7,7 @@
 
 #include "kinegrad/scene/data_collection.hpp"
 #include "kinegrad/scene/default_scene.hpp"
-#include "kinegrad/scene/random.hpp"
+#include "kinegrad/random.hpp"
 #include "kinegrad/schema/grasp_change.hpp"
 #include "kinegrad/schema/regression.hpp"
 
@@ -23,10 +23,10 @@ schema::KeypointDataset observedFrames(const scene::Scene& sc, int sequences, st
   o.num_sequences = sequences;
   o.seed = seed;
   o.render_images = false;
-  const scene::Dataset ds = scene::collectDataset(sc, o);
-  scene::Rng rng(seed + 99);
+  const Dataset ds = scene::collectDataset(sc, o);
+  Rng rng(seed + 99);
   schema::KeypointDataset out;
-  for (const scene::Sample& s : ds.samples) {
+  for (const Sample& s : ds.samples) {
     schema::KeypointSample k;
     k.q = s.q;
     k.z.resize(3, static_cast<Eigen::Index>(s.ground_truth.keypoints_uvd.size()));

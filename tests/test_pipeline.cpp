@@ -13,7 +13,7 @@
 #include "kinegrad/control/action_optimization.hpp"
 #include "kinegrad/control/keypoint_model.hpp"
 #include "kinegrad/control/placing.hpp"
-#include "kinegrad/io/builtin_robots.hpp"
+#include "kinegrad/robots/iiwa14.hpp"
 #include "kinegrad/perception/detector.hpp"
 #include "kinegrad/scene/data_collection.hpp"
 #include "kinegrad/scene/default_scene.hpp"
@@ -26,9 +26,9 @@ namespace {
 
 constexpr std::uint64_t kSeed = 5;
 
-schema::KeypointDataset detected(perception::KeypointDetector& det, const std::vector<scene::Sample>& samples) {
+schema::KeypointDataset detected(perception::KeypointDetector& det, const std::vector<Sample>& samples) {
   schema::KeypointDataset out;
-  for (const scene::Sample& s : samples) {
+  for (const Sample& s : samples) {
     const auto kp = det.detect(s.rgb, s.depth);
     schema::KeypointSample k;
     k.q = s.q;
@@ -54,10 +54,10 @@ TEST_CASE("pipeline (small): the schema learned from detected keypoints predicts
   co.num_sequences = 12;
   co.frames_per_sequence = 10;
   co.seed = kSeed;
-  const scene::Dataset train = scene::collectDataset(sc, co);
+  const Dataset train = scene::collectDataset(sc, co);
   co.num_sequences = 4;
   co.seed = kSeed + 1;
-  const scene::Dataset test = scene::collectDataset(sc, co);
+  const Dataset test = scene::collectDataset(sc, co);
 
   perception::TrainDetectorOptions o;
   o.network.image_size = S;
@@ -81,7 +81,7 @@ TEST_CASE("pipeline (small): the schema learned from detected keypoints predicts
   fo.sigma = Eigen::Vector3d(0.5, 0.5, 0.02);
   fo.loss = optim::RobustLoss::cauchy(3.0);
   const schema::RegressionResult fit = schema::fitVirtualLinks(sc.robot, sc.camera, fit_set, fo);
-  REQUIRE(fit.summary.converged());
+  REQUIRE(fit.converged());
 
   // Held-out prediction errors |(u, v)_detected − h_φ(θ)|, px at 32×32.
   Data<double> data(sc.robot);
@@ -122,7 +122,7 @@ TEST_CASE("pipeline (small): the schema learned from detected keypoints predicts
   q_goal[0] += 0.25;
   q_goal[3] -= 0.2;
   const scene::RenderResult goal_img = scene::render(sc, q_goal);
-  scene::Sample goal_frame;
+  Sample goal_frame;
   goal_frame.q = q_goal;
   goal_frame.rgb = goal_img.rgb;
   goal_frame.depth = goal_img.depth;
@@ -133,7 +133,7 @@ TEST_CASE("pipeline (small): the schema learned from detected keypoints predicts
     if (!std::isfinite(cost.goal(2, k))) cost.goal(2, k) = 0;
   const control::KeypointModel km(sc.robot, sc.camera, fit.links);
   auto ws = km.makeWorkspace();
-  const control::ActionPlan plan = control::planWithRestarts(
+  const control::ActionResult plan = control::planWithRestarts(
       [&](const Eigen::MatrixXd* init) { return control::optimizeActions(km, ws, home, cost, 10, {}, init); }, 7, 10);
   const Eigen::VectorXd q_final = plan.predicted.theta.col(10);
   const scene::RenderResult final_img = scene::render(sc, q_final);

@@ -4,7 +4,8 @@
 //   kinegrad info ROBOT.urdf [--json]
 //   kinegrad fk ROBOT.urdf --q v1,v2,...
 //   kinegrad jacobian ROBOT.urdf --frame LINK --q v1,v2,...
-//   kinegrad render ...            (when tools/cmd_render.hpp is present)
+//   kinegrad render ...            (tools/cmd_render.cpp)
+//   kinegrad place ...             (tools/cmd_place.cpp)
 //
 // Exit codes: 0 success, 1 a bad or unreadable robot file, 2 bad usage (unknown
 // option, malformed number, wrong count, unknown link). Errors print one line
@@ -27,14 +28,9 @@
 #include "kinegrad/kinematics/forward_kinematics.hpp"
 #include "kinegrad/kinematics/jacobian.hpp"
 
-#if __has_include("cmd_render.hpp")
-#include "cmd_render.hpp"
-#define KINEGRAD_CLI_HAVE_RENDER 1
-#endif
-#if __has_include("cmd_place.hpp") && __has_include("kinegrad/perception/detector.hpp")
-#include "cmd_place.hpp"
-#define KINEGRAD_CLI_HAVE_PLACE 1
-#endif
+// `kinegrad render` and `kinegrad place`, in their own translation units (tools/cmd_render.cpp, cmd_place.cpp).
+int kinegrad_cmd_render(int argc, char** argv);
+int kinegrad_cmd_place(int argc, char** argv);
 
 namespace {
 
@@ -52,13 +48,9 @@ const char* kMainHelp =
     "  info ROBOT.urdf [--json]                       robot name, links, joints, tree, limits, mimic joints\n"
     "  fk ROBOT.urdf --q v1,v2,...                    world pose of every link (JSON)\n"
     "  jacobian ROBOT.urdf --frame LINK --q v1,...    6xn Jacobian of a link frame (JSON)\n"
-#if defined(KINEGRAD_CLI_HAVE_RENDER)
     "  render ...                                     render a synthetic scene (see kinegrad render --help)\n"
-#endif
-#if defined(KINEGRAD_CLI_HAVE_PLACE)
     "  place ROBOT --schema F --detector F --goal RGB DEPTH --q0 v1,...\n"
-    "                                                 plan a placing motion to a goal image (JSON with --json)\n"
-#endif
+    "                                                 plan a placing motion to a goal image (see kinegrad place --help)\n"
     "\n"
     "q lists the independent joints in configuration order (the order of `kinegrad info --json`).\n"
     "Run `kinegrad <command> --help` for details. Exit codes: 0 ok, 1 bad robot file, 2 bad usage.\n";
@@ -282,7 +274,7 @@ int cmdInfo(int argc, char** argv) {
     std::cout << kInfoHelp;
     return 0;
   }
-  const kinegrad::Model<double> m = kinegrad::urdf::loadModelFromFile(a.robot);
+  const kinegrad::Model<double> m = kinegrad::loadUrdf(a.robot);
   if (a.json) {
     std::cout << infoJson(m).dump(2, ' ', false, Json::error_handler_t::replace) << "\n";
   } else {
@@ -297,7 +289,7 @@ int cmdFk(int argc, char** argv) {
     std::cout << kFkHelp;
     return 0;
   }
-  const kinegrad::Model<double> m = kinegrad::urdf::loadModelFromFile(a.robot);
+  const kinegrad::Model<double> m = kinegrad::loadUrdf(a.robot);
   const Eigen::VectorXd q = configuration(m, a);
   kinegrad::Data<double> d(m);
   kinegrad::forwardKinematics(m, d, q);
@@ -317,7 +309,7 @@ int cmdJacobian(int argc, char** argv) {
     return 0;
   }
   if (!a.have_frame) throw UsageError("--frame LINK is required");
-  const kinegrad::Model<double> m = kinegrad::urdf::loadModelFromFile(a.robot);
+  const kinegrad::Model<double> m = kinegrad::loadUrdf(a.robot);
   const int link = m.findLink(a.frame);
   if (link < 0) throw UsageError("--frame: robot '" + m.name() + "' has no link named '" + a.frame + "'");
   const Eigen::VectorXd q = configuration(m, a);
@@ -354,12 +346,8 @@ int main(int argc, char** argv) {
     if (command == "info") return cmdInfo(argc, argv);
     if (command == "fk") return cmdFk(argc, argv);
     if (command == "jacobian") return cmdJacobian(argc, argv);
-#if defined(KINEGRAD_CLI_HAVE_RENDER)
     if (command == "render") return kinegrad_cmd_render(argc - 1, argv + 1);
-#endif
-#if defined(KINEGRAD_CLI_HAVE_PLACE)
     if (command == "place") return kinegrad_cmd_place(argc - 1, argv + 1);
-#endif
     throw UsageError("unknown command '" + command + "' (try kinegrad --help)");
   } catch (const UsageError& e) {
     std::cerr << prefix << ": error: " << oneLine(e.what()) << "\n";

@@ -1,7 +1,7 @@
 #pragma once
 // Gaussian heat maps of pixel locations: the paper's kinematic feature maps.
 //
-//   H(u_px, v_px) = exp(−((u_px − u)² + (v_px − v)²) / (2σ²))
+//   H(u_px, v_px) = exp(−((u_px − u)² + (v_px − v)²) / (2σ²))   (GaussianKernel, gaussian_kernel.hpp)
 //
 // evaluated at pixel centres (u_px = column, v_px = row; the same pixel
 // convention as PinholeCamera: pixel (0, 0) is centred at (0, 0)). Images are
@@ -15,14 +15,16 @@
 #include <cmath>
 #include <vector>
 
+#include "kinegrad/camera/gaussian_kernel.hpp"
 #include "kinegrad/errors.hpp"
 #include "kinegrad/scalar.hpp"
 
 namespace kinegrad {
 
-/// A height×width image, row-major: image(row, col) = image(v, u).
+/// A height×width heat map (an Eigen matrix, so it can carry dual numbers), row-major:
+/// map(row, col) = map(v, u). Pixel images are kinegrad::Image (data/image.hpp).
 template <class S>
-using Image = Eigen::Matrix<S, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>;
+using HeatMap = Eigen::Matrix<S, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>;
 
 template <class S>
 using Vector2 = Eigen::Matrix<S, 2, 1>;
@@ -43,25 +45,24 @@ inline void checkHeatmapArguments(double sigma, int width, int height, const cha
 /// `out` (resized to height×width). Optionally writes ∂out/∂u and ∂out/∂v.
 /// Throws ValueError for a non-finite uv or sigma ≤ 0, SizeError for an empty image.
 template <class S>
-void renderGaussianHeatmap(const Vector2<S>& uv, double sigma, int width, int height, Image<S>& out,
-                           Image<S>* d_out_du = nullptr, Image<S>* d_out_dv = nullptr) {
-  using std::exp;
+void renderGaussianHeatmap(const Vector2<S>& uv, double sigma, int width, int height, HeatMap<S>& out,
+                           HeatMap<S>* d_out_du = nullptr, HeatMap<S>* d_out_dv = nullptr) {
   detail::checkHeatmapArguments(sigma, width, height, "renderGaussianHeatmap");
-  KINEGRAD_CHECK(std::isfinite(toDouble(uv.x())) && std::isfinite(toDouble(uv.y())), ValueError,
-                 "renderGaussianHeatmap: location is not finite: (", toDouble(uv.x()), ", ", toDouble(uv.y()), ")");
-  const S inv_two_var = S(1.0 / (2.0 * sigma * sigma));
-  const S inv_var = S(1.0 / (sigma * sigma));
+  KINEGRAD_CHECK(std::isfinite(value(uv.x())) && std::isfinite(value(uv.y())), ValueError,
+                 "renderGaussianHeatmap: location is not finite: (", value(uv.x()), ", ", value(uv.y()), ")");
+  const GaussianKernel<S> kernel = GaussianKernel<S>::fromSigma(sigma);
+  // Separable: G(d_u, d_v) = G(d_u) G(d_v), and ∂H/∂u = H · 2 (u_px − u) / w.
   Eigen::Matrix<S, 1, Eigen::Dynamic> gu(width), du(width);
   Eigen::Matrix<S, Eigen::Dynamic, 1> gv(height), dv(height);
   for (int c = 0; c < width; ++c) {
     const S d = S(double(c)) - uv.x();
-    gu[c] = exp(-(d * d) * inv_two_var);
-    du[c] = d * inv_var;
+    gu[c] = kernel(d * d);
+    du[c] = kernel.dLocation(S(1), d);
   }
   for (int r = 0; r < height; ++r) {
     const S d = S(double(r)) - uv.y();
-    gv[r] = exp(-(d * d) * inv_two_var);
-    dv[r] = d * inv_var;
+    gv[r] = kernel(d * d);
+    dv[r] = kernel.dLocation(S(1), d);
   }
   out.resize(height, width);
   out.noalias() = gv * gu;
@@ -78,8 +79,8 @@ void renderGaussianHeatmap(const Vector2<S>& uv, double sigma, int width, int he
 /// One heat map per column of `uvs` (2×K pixel locations): out[k] is the map
 /// of keypoint k; derivative images likewise, when requested.
 template <class S>
-void renderGaussianHeatmaps(const Matrix2X<S>& uvs, double sigma, int width, int height, std::vector<Image<S>>& out,
-                            std::vector<Image<S>>* d_out_du = nullptr, std::vector<Image<S>>* d_out_dv = nullptr) {
+void renderGaussianHeatmaps(const Matrix2X<S>& uvs, double sigma, int width, int height, std::vector<HeatMap<S>>& out,
+                            std::vector<HeatMap<S>>* d_out_du = nullptr, std::vector<HeatMap<S>>* d_out_dv = nullptr) {
   detail::checkHeatmapArguments(sigma, width, height, "renderGaussianHeatmaps");
   const size_t K = static_cast<size_t>(uvs.cols());
   out.resize(K);

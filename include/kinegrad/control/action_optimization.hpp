@@ -17,21 +17,20 @@
 
 #include "kinegrad/control/keypoint_model.hpp"
 #include "kinegrad/control/rollout.hpp"
-#include "kinegrad/optim/adam.hpp"
-#include "kinegrad/optim/gradient_descent.hpp"
+#include "kinegrad/optim/first_order_method.hpp"
 
 namespace kinegrad {
 namespace control {
 
-enum class ActionOptimizer { GradientDescent, Adam };
-
-struct ActionOptimizationOptions {
-  ActionOptimizer optimizer = ActionOptimizer::GradientDescent;
-  /// Gradient descent from u = 0 as in the paper; the backtracking line search
-  /// (with Barzilai-Borwein first trials) makes it independent of the pixel
-  /// scale of the cost and copes with its poor conditioning.
-  optim::GradientDescentOptions gradient_descent = defaultGradientDescent();
-  optim::AdamOptions adam = defaultAdam();
+/// method (GradientDescent), gradient_descent, adam: the solver (optim::minimizeFirstOrder).
+/// Gradient descent from u = 0 as in the paper; the backtracking line search
+/// (with Barzilai-Borwein first trials) makes it independent of the pixel
+/// scale of the cost and copes with its poor conditioning.
+struct ActionOptimizationOptions : optim::FirstOrderMethodOptions {
+  ActionOptimizationOptions() {
+    gradient_descent = defaultGradientDescent();
+    adam = defaultAdam();
+  }
   RolloutGradient gradient = RolloutGradient::StructuredDual;
   bool respect_limits = true;   ///< project every iterate into the joint limits
   double limit_margin = 0;      ///< stay this far inside the limits (rad or m)
@@ -58,12 +57,12 @@ struct ActionOptimizationOptions {
   }
 };
 
-struct ActionPlan {
+/// The solver's status, message and costs, and the plan they describe.
+struct ActionResult : optim::SolverResult {
   Eigen::MatrixXd actions;            ///< nq × T
   Rollout predicted;                  ///< θ_0 … θ_T and z_0 … z_T under the actions
   Eigen::VectorXd final_pixel_error;  ///< per keypoint |(u, v)_T − goal| in pixels
   double max_pixel_error = 0;
-  optim::Summary summary;
 };
 
 /// Clamps the trajectory θ_t = θ_0 + Σ u into [lower, upper] in order and rewrites the actions.
@@ -106,21 +105,21 @@ inline void limitsWithMargin(const KeypointModel& km, double margin, Eigen::Vect
 /// optimiser, its options and the joint-limit projection are the same for every model.
 using ActionCost = std::function<double(const Eigen::MatrixXd& actions, Eigen::MatrixXd* dC_dU)>;
 
-struct ActionSequenceResult {
+/// The solver's status, message and costs, and the actions they describe.
+struct ActionSequenceResult : optim::SolverResult {
   Eigen::MatrixXd actions;  ///< nq × T, the last accepted iterate
-  optim::Summary summary;
 };
 
 /// Minimises `cost` over the actions from θ_0 (commanded trajectory θ_t = θ_0 + Σ_{s<t} u_s),
 /// starting from `initial_actions` (or u = 0). With options.respect_limits every iterate is
-/// projected so that the commanded trajectory stays within [lower, upper] (the limits less
-/// the margin, see detail::limitsWithMargin); θ_0 outside them is a ValueError.
+/// projected so that the commanded trajectory stays within [lower, upper] (the limits, with
+/// options.limit_margin already applied by the caller); θ_0 outside them is a ValueError.
 inline ActionSequenceResult optimizeActionSequence(const ActionCost& cost, const Eigen::VectorXd& theta0,
                                                    const Eigen::VectorXd& lower, const Eigen::VectorXd& upper,
                                                    int horizon, const ActionOptimizationOptions& options = {},
                                                    const Eigen::MatrixXd* initial_actions = nullptr,
-                                                   const std::vector<std::string>& coordinate_names = {}) {
-  const char* fn = "optimizeActionSequence";
+                                                   const std::vector<std::string>& coordinate_names = {},
+                                                   const char* fn = "optimizeActionSequence") {
   KINEGRAD_CHECK(static_cast<bool>(cost), ValueError, fn, ": the cost function is empty");
   KINEGRAD_CHECK(horizon >= 1, ValueError, fn, ": horizon must be >= 1, got ", horizon);
   const Eigen::Index nq = theta0.size();
@@ -131,9 +130,10 @@ inline ActionSequenceResult optimizeActionSequence(const ActionCost& cost, const
   if (options.respect_limits)
     for (Eigen::Index i = 0; i < nq; ++i)
       KINEGRAD_CHECK(theta0[i] >= lower[i] - 1e-12 && theta0[i] <= upper[i] + 1e-12, ValueError, fn, ": theta0[", i,
-                     "]", (static_cast<size_t>(i) < coordinate_names.size()
-                               ? " (joint '" + coordinate_names[static_cast<size_t>(i)] + "')"
-                               : std::string()),
+                     "]",
+                     (static_cast<size_t>(i) < coordinate_names.size()
+                          ? " (joint '" + coordinate_names[static_cast<size_t>(i)] + "')"
+                          : std::string()),
                      " = ", theta0[i], " is outside the limits [", lower[i], ", ", upper[i], "]");
   Eigen::MatrixXd U = Eigen::MatrixXd::Zero(nq, horizon);
   if (initial_actions) {
@@ -154,9 +154,9 @@ inline ActionSequenceResult optimizeActionSequence(const ActionCost& cost, const
     }
     return c;
   };
-  std::function<void(Eigen::VectorXd&)> projection;
+  optim::FirstOrderMethodOptions solver = options;
   if (options.respect_limits) {
-    projection = [&](Eigen::VectorXd& v) {
+    solver.selected().bounds.projection = [&](Eigen::VectorXd& v) {
       Eigen::Map<Eigen::MatrixXd> M(v.data(), nq, horizon);
       Eigen::MatrixXd tmp = M;
       projectActionsToLimits(lower, upper, theta0, tmp);
@@ -164,25 +164,17 @@ inline ActionSequenceResult optimizeActionSequence(const ActionCost& cost, const
     };
   }
   ActionSequenceResult res;
-  if (options.optimizer == ActionOptimizer::GradientDescent) {
-    optim::GradientDescentOptions o = options.gradient_descent;
-    if (options.respect_limits) o.bounds.projection = projection;
-    res.summary = optim::gradientDescent(f, x, o);
-  } else {
-    optim::AdamOptions o = options.adam;
-    if (options.respect_limits) o.bounds.projection = projection;
-    res.summary = optim::adam(f, x, o);
-  }
+  static_cast<optim::SolverResult&>(res) = optim::minimizeFirstOrder(f, x, solver);
   res.actions = Eigen::Map<const Eigen::MatrixXd>(x.data(), nq, horizon);
   return res;
 }
 
-/// Optimises the actions (nq × horizon) from θ_0 for `cost` under the schema's
-/// keypoint model, starting from `initial_actions` (or u = 0). Non-convergence is
-/// reported in plan.summary.
-inline ActionPlan optimizeActions(const KeypointModel& km, KeypointModel::Workspace& ws, const Eigen::VectorXd& theta0,
-                                  const HorizonCost& cost, int horizon, const ActionOptimizationOptions& options = {},
-                                  const Eigen::MatrixXd* initial_actions = nullptr) {
+/// Optimises the actions (nq × horizon) from θ_0 for `cost` under the schema's keypoint
+/// model, starting from `initial_actions` (or u = 0). Non-convergence is reported in the
+/// result's status.
+inline ActionResult optimizeActions(const KeypointModel& km, KeypointModel::Workspace& ws, const Eigen::VectorXd& theta0,
+                                    const HorizonCost& cost, int horizon, const ActionOptimizationOptions& options = {},
+                                    const Eigen::MatrixXd* initial_actions = nullptr) {
   const char* fn = "optimizeActions";
   KINEGRAD_CHECK(horizon >= 1, ValueError, fn, ": horizon must be >= 1, got ", horizon);
   KINEGRAD_CHECK(theta0.size() == km.nq(), SizeError, fn, ": theta0: expected ", km.nq(), ", got ", theta0.size());
@@ -195,9 +187,9 @@ inline ActionPlan optimizeActions(const KeypointModel& km, KeypointModel::Worksp
   const ActionCost f = [&](const Eigen::MatrixXd& U, Eigen::MatrixXd* G) {
     return rolloutCost(km, ws, theta0, U, cost, G, options.gradient);
   };
-  ActionSequenceResult r = optimizeActionSequence(f, theta0, lo, hi, horizon, options, initial_actions, names);
-  ActionPlan plan;
-  plan.summary = std::move(r.summary);
+  ActionSequenceResult r = optimizeActionSequence(f, theta0, lo, hi, horizon, options, initial_actions, names, fn);
+  ActionResult plan;
+  static_cast<optim::SolverResult&>(plan) = std::move(static_cast<optim::SolverResult&>(r));
   plan.actions = std::move(r.actions);
   plan.predicted = rollout(km, ws, theta0, plan.actions);
   plan.final_pixel_error = detail::pixelErrors(plan.predicted.keypoints.back(), cost.goal);
@@ -227,7 +219,7 @@ struct PlacingOptions {
 /// The placing task: move the held object so that its keypoints reach `goal`
 /// (3×K; from a goal image's detected keypoints, or goalKeypointsAt). Returns the
 /// optimised actions, the predicted trajectory and the final predicted pixel error.
-inline ActionPlan placeObject(const KeypointModel& km, const Eigen::VectorXd& theta0, const Eigen::Matrix3Xd& goal,
+inline ActionResult placeObject(const KeypointModel& km, const Eigen::VectorXd& theta0, const Eigen::Matrix3Xd& goal,
                               const PlacingOptions& options = {}) {
   HorizonCost cost;
   cost.goal = goal;
@@ -259,14 +251,17 @@ struct MpcOptions {
   ActionOptimizationOptions optimization;
 };
 
+/// status: CostBelowThreshold when every keypoint came within tolerance_px, else MaxIterations.
 struct MpcResult {
+  optim::Status status = optim::Status::MaxIterations;
+  std::string message;
   std::vector<Eigen::VectorXd> states;   ///< measured θ_0 … θ_n
   std::vector<Eigen::VectorXd> actions;  ///< applied u_0 … u_{n−1}
   Eigen::VectorXd final_pixel_error;     ///< per keypoint, predicted at the last measured state
   double max_pixel_error = 0;
-  bool converged = false;
   int steps = 0;
-  std::string message;
+
+  bool converged() const { return optim::isConverged(status); }
 };
 
 /// Receding-horizon control: plan from the measured state, apply the first
@@ -299,7 +294,7 @@ inline MpcResult runMpc(const KeypointModel& km, const Eigen::VectorXd& theta0, 
       const int keep = std::min<int>(T, static_cast<int>(warm.cols()) - 1);
       if (keep > 0) init.leftCols(keep) = warm.middleCols(1, keep);
     }
-    const ActionPlan plan =
+    const ActionResult plan =
         optimizeActions(km, ws, theta, cost, T, options.optimization, init.cols() ? &init : nullptr);
     warm = plan.actions;
     const Eigen::VectorXd u = plan.actions.col(0);
@@ -311,8 +306,9 @@ inline MpcResult runMpc(const KeypointModel& km, const Eigen::VectorXd& theta0, 
     ++res.steps;
     measure(res.states.back());
   }
-  res.converged = res.max_pixel_error <= options.tolerance_px;
-  res.message = res.converged ? "converged after " + std::to_string(res.steps) + " steps"
+  res.status = res.max_pixel_error <= options.tolerance_px ? optim::Status::CostBelowThreshold
+                                                          : optim::Status::MaxIterations;
+  res.message = res.converged() ? "converged after " + std::to_string(res.steps) + " steps"
                               : "not converged after " + std::to_string(res.steps) + " steps (max error " +
                                     std::to_string(res.max_pixel_error) + " px)";
   return res;

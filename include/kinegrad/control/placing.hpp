@@ -11,7 +11,7 @@
 #include <utility>
 
 #include "kinegrad/errors.hpp"
-#include "kinegrad/scene/random.hpp"  // the seeded SplitMix64 generator (kinegrad/random.hpp after the restructure)
+#include "kinegrad/random.hpp"
 
 namespace kinegrad {
 namespace control {
@@ -23,7 +23,7 @@ struct PlanRestartOptions {
   std::uint64_t seed = 1;      ///< the random initial actions
 };
 
-/// plan_from(init) returns a plan (with max_pixel_error and summary.final_cost) from the initial
+/// plan_from(init) returns a result (with max_pixel_error and final_cost) from the initial
 /// actions `init` (nullptr: u = 0). Returns the best plan; *restarts gets the number of restarts run.
 template <class PlanFn>
 auto planWithRestarts(PlanFn&& plan_from, int nq, int horizon, const PlanRestartOptions& options = {},
@@ -32,7 +32,7 @@ auto planWithRestarts(PlanFn&& plan_from, int nq, int horizon, const PlanRestart
                  "planWithRestarts: need nq >= 1, horizon >= 1 and max_restarts >= 0, got ", nq, ", ", horizon, ", ",
                  options.max_restarts);
   auto best = plan_from(static_cast<const Eigen::MatrixXd*>(nullptr));
-  scene::Rng rng(options.seed);
+  Rng rng(options.seed);
   int n = 0;
   while (!(best.max_pixel_error <= options.replan_px) && n < options.max_restarts) {
     ++n;
@@ -40,7 +40,7 @@ auto planWithRestarts(PlanFn&& plan_from, int nq, int horizon, const PlanRestart
     for (int i = 0; i < nq; ++i)
       init.row(i).setConstant(rng.uniform(-options.max_total_angle, options.max_total_angle) / horizon);
     auto p = plan_from(&init);
-    if (p.summary.final_cost < best.summary.final_cost) best = std::move(p);
+    if (p.final_cost < best.final_cost) best = std::move(p);
   }
   if (restarts) *restarts = n;
   return best;

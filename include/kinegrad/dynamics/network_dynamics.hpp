@@ -33,6 +33,7 @@
 #include "kinegrad/nn/dense.hpp"
 #include "kinegrad/nn/parameter.hpp"
 #include "kinegrad/nn/tensor.hpp"
+#include "kinegrad/random.hpp"
 
 namespace kinegrad {
 namespace dynamics {
@@ -80,7 +81,7 @@ class NetworkDynamics {
       in = options.hidden[i];
     }
     layers_.emplace_back("dynamics/out", in, stateSize(), nn::Activation::None);
-    nn::Rng rng(options.seed);
+    Rng rng(options.seed);
     for (auto& l : layers_) l.initialize(rng);
     state_norm_ = Normalization::identity(stateSize());
     action_norm_ = Normalization::identity(nq);

@@ -121,20 +121,20 @@ inline double networkRolloutCost(const NetworkDynamics& net, NetworkDynamics::Wo
   return c;
 }
 
-/// A plan through the network: actions, the network's predicted trajectory and its
-/// final pixel error per keypoint (predicted by the network, not achieved).
-struct NetworkActionPlan {
+/// The solver's status, message and costs, and the plan they describe: actions, the
+/// network's predicted trajectory and its final pixel error per keypoint (predicted by
+/// the network, not achieved).
+struct NetworkActionResult : optim::SolverResult {
   Eigen::MatrixXd actions;
   NetworkRollout predicted;
   Eigen::VectorXd final_pixel_error;
   double max_pixel_error = 0;
-  optim::Summary summary;
 };
 
 /// Plans from (θ_0, z_0) with control::optimizeActionSequence — the schema planner's
 /// optimiser, options and joint-limit projection; `lower`/`upper` are the joint limits
 /// (detail::limitsWithMargin applies options.limit_margin).
-inline NetworkActionPlan planWithNetwork(const NetworkDynamics& net, const Eigen::VectorXd& theta0,
+inline NetworkActionResult planWithNetwork(const NetworkDynamics& net, const Eigen::VectorXd& theta0,
                                          const Eigen::Matrix3Xd& z0, const Eigen::VectorXd& lower,
                                          const Eigen::VectorXd& upper, const control::HorizonCost& cost, int horizon,
                                          const control::ActionOptimizationOptions& options = {},
@@ -153,9 +153,9 @@ inline NetworkActionPlan planWithNetwork(const NetworkDynamics& net, const Eigen
     return networkRolloutCost(net, ws, s0, U, cost, G);
   };
   control::ActionSequenceResult r =
-      control::optimizeActionSequence(f, theta0, lo, hi, horizon, options, initial_actions);
-  NetworkActionPlan plan;
-  plan.summary = std::move(r.summary);
+      control::optimizeActionSequence(f, theta0, lo, hi, horizon, options, initial_actions, {}, fn);
+  NetworkActionResult plan;
+  static_cast<optim::SolverResult&>(plan) = std::move(static_cast<optim::SolverResult&>(r));
   plan.actions = std::move(r.actions);
   plan.predicted = rolloutNetwork(net, ws, s0, plan.actions);
   plan.final_pixel_error = control::detail::pixelErrors(plan.predicted.keypoints.back(), cost.goal);

@@ -28,6 +28,8 @@
 #include "kinegrad/errors.hpp"
 #include "kinegrad/nn/adam.hpp"
 #include "kinegrad/optim/solver_types.hpp"
+#include "kinegrad/port.hpp"
+#include "kinegrad/random.hpp"
 
 namespace kinegrad {
 namespace dynamics {
@@ -157,10 +159,10 @@ inline NetworkTrainingResult trainNetworkDynamics(NetworkDynamics& net, const Ke
   NetworkDynamics::Workspace ws = net.makeWorkspace();
   nn::ParameterList<double> params;
   for (auto& l : ws.layers) l.parameters(params);
-  nn::AdamOptions ao;
-  ao.learningRate = options.learning_rate;
+  nn::AdamStepOptions ao;
+  ao.learning_rate = options.learning_rate;
   nn::Adam<double> adam(params, ao);
-  nn::Rng rng(options.seed);
+  Rng rng(options.seed);
   const Eigen::Index n = X.cols();
   std::vector<Eigen::Index> order(static_cast<size_t>(n));
   std::iota(order.begin(), order.end(), Eigen::Index(0));
@@ -177,7 +179,7 @@ inline NetworkTrainingResult trainNetworkDynamics(NetworkDynamics& net, const Ke
   for (int epoch = 1; epoch <= options.max_epochs; ++epoch) {
     const double progress = double(epoch - 1) / std::max(1, options.max_epochs - 1);
     adam.setLearningRate(options.final_learning_rate + 0.5 * (options.learning_rate - options.final_learning_rate) *
-                                                           (1 + std::cos(3.141592653589793 * progress)));
+                                                           (1 + std::cos(kPi * progress)));
     for (Eigen::Index i = n - 1; i > 0; --i)
       std::swap(order[static_cast<size_t>(i)], order[static_cast<size_t>(rng.next() % std::uint64_t(i + 1))]);
     double loss_sum = 0;

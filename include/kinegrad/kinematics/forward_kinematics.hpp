@@ -5,9 +5,9 @@
 #include <vector>
 
 #include "kinegrad/errors.hpp"
-#include "kinegrad/scalar.hpp"
 #include "kinegrad/kinematics/data.hpp"
 #include "kinegrad/kinematics/model.hpp"
+#include "kinegrad/scalar.hpp"
 #include "kinegrad/spatial/sincos.hpp"
 
 namespace kinegrad {
@@ -27,8 +27,8 @@ template <class S, class Derived>
 void checkConfiguration(const Model<S>& model, const Eigen::MatrixBase<Derived>& q, const char* fn) {
   KINEGRAD_CHECK(q.size() == model.nq(), SizeError, fn, ": q: expected ", model.nq(), " coordinates, got ", q.size());
   for (Eigen::Index i = 0; i < q.size(); ++i)
-    KINEGRAD_CHECK(std::isfinite(toDouble(q[i])), ValueError, fn, ": q[", i, "] (joint '",
-                   model.coordinateName(static_cast<int>(i)), "') is not finite: ", toDouble(q[i]));
+    KINEGRAD_CHECK(std::isfinite(value(q[i])), ValueError, fn, ": q[", i, "] (joint '",
+                   model.coordinateName(static_cast<int>(i)), "') is not finite: ", value(q[i]));
 }
 
 /// parent_T_joint · motion(value): the joint's child link pose in its parent link frame.
@@ -168,7 +168,7 @@ inline void applyJointMotion(const Joint<S>& j, const RigidTransform<S>& world_T
 
 /// The FK recursion on data.joint_value (already filled).
 template <class S>
-__attribute__((flatten)) inline void forwardRecursion(const Model<S>& model, Data<S>& data) {
+KINEGRAD_FLATTEN inline void forwardRecursion(const Model<S>& model, Data<S>& data) {
   data.world_T_link[0] = RigidTransform<S>::Identity();
   const Joint<S>* joints = model.joints().data();
   RigidTransform<S>* world_T_link = data.world_T_link.data();
@@ -205,7 +205,7 @@ void forwardKinematics(const Model<S>& model, Data<S>& data, const Eigen::Matrix
 /// The pose world_T_link of one link for configuration q, without a Data
 /// (composes only the joints on the path from the root). Checks q like forwardKinematics.
 template <class S, class Derived>
-__attribute__((flatten)) RigidTransform<S> linkPlacement(const Model<S>& model, const Eigen::MatrixBase<Derived>& q, int link) {
+KINEGRAD_FLATTEN RigidTransform<S> linkPlacement(const Model<S>& model, const Eigen::MatrixBase<Derived>& q, int link) {
   detail::checkConfiguration(model, q, "linkPlacement");
   KINEGRAD_CHECK(link >= 0 && link < model.numLinks(), LookupError, "linkPlacement: link index: expected 0..",
                  model.numLinks() - 1, ", got ", link);

@@ -1,9 +1,8 @@
-#pragma once
 // `kinegrad place`: the paper's placing step from the command line. Detects the
 // keypoints of a goal image with a trained detector, plans from q0 with a
 // learned schema (virtual links; T steps of gradient descent on the final-step
 // pixel cost, restarts from random actions when the predicted error stays above
-// 0.1 px) and prints the plan. Dispatched by tools/kinegrad.cpp; self-contained.
+// 0.1 px) and prints the plan. Dispatched by tools/kinegrad.cpp (its own translation unit).
 //
 // The camera is the detector's, at the goal image's size: a goal image larger than
 // the detector's input (an integer multiple) is box-filtered down for detection and
@@ -23,19 +22,22 @@
 #include "kinegrad/control/action_optimization.hpp"
 #include "kinegrad/control/keypoint_model.hpp"
 #include "kinegrad/control/placing.hpp"
-#include "kinegrad/io/builtin_robots.hpp"
 #include "kinegrad/io/image.hpp"
 #include "kinegrad/io/urdf.hpp"
+#include "kinegrad/io/virtual_links_file.hpp"
 #include "kinegrad/perception/detector.hpp"
+#include "kinegrad/robots/iiwa14.hpp"
 #include "kinegrad/scene/scene.hpp"
-#include "kinegrad/schema/virtual_links_file.hpp"
-#include "cmd_render.hpp"  // numbers, endsWith, Usage
+#include "cli_args.hpp"
 
-namespace kinegrad_place_detail {
+namespace {
 
 using namespace kinegrad;
+using kinegrad_cli::endsWith;
+using kinegrad_cli::numbers;
+using kinegrad_cli::Usage;
 
-inline const char* placeHelp() {
+const char* placeHelp() {
   return "usage: kinegrad place ROBOT.urdf|iiwa14 --schema virtual_links.txt --detector detector.kgw\n"
          "                      --goal GOAL.png GOAL_DEPTH.png --q0 v1,v2,... [--horizon T] [--json]\n"
          "Detects the goal image's keypoints, plans T steps from q0 with the schema (gradient descent on\n"
@@ -53,13 +55,9 @@ inline const char* placeHelp() {
          "detector or image file, 2 bad usage.\n";
 }
 
-using kinegrad_render_detail::endsWith;
-using kinegrad_render_detail::numbers;
-using kinegrad_render_detail::Usage;
-
 /// Box filter by an integer factor (RGB).
-inline scene::RgbImage shrink(const scene::RgbImage& in, int f) {
-  scene::RgbImage out(in.width / f, in.height / f, 3);
+RgbImage shrink(const RgbImage& in, int f) {
+  RgbImage out(in.width / f, in.height / f, 3);
   for (int y = 0; y < out.height; ++y)
     for (int x = 0; x < out.width; ++x)
       for (int c = 0; c < 3; ++c) {
@@ -72,8 +70,8 @@ inline scene::RgbImage shrink(const scene::RgbImage& in, int f) {
 }
 
 /// Depth by an integer factor: the median of the valid (finite, > 0) depths of each block; 0 (a hole) if none.
-inline scene::DepthImage shrink(const scene::DepthImage& in, int f) {
-  scene::DepthImage out(in.width / f, in.height / f, 1);
+DepthImage shrink(const DepthImage& in, int f) {
+  DepthImage out(in.width / f, in.height / f, 1);
   std::vector<float> block;
   for (int y = 0; y < out.height; ++y)
     for (int x = 0; x < out.width; ++x) {
@@ -93,13 +91,13 @@ inline scene::DepthImage shrink(const scene::DepthImage& in, int f) {
   return out;
 }
 
-inline nlohmann::ordered_json row(const Eigen::VectorXd& v) {
+nlohmann::ordered_json row(const Eigen::VectorXd& v) {
   nlohmann::ordered_json a = nlohmann::ordered_json::array();
   for (Eigen::Index i = 0; i < v.size(); ++i) a.push_back(v[i]);
   return a;
 }
 
-inline nlohmann::ordered_json keypointRows(const Eigen::Matrix3Xd& z) {
+nlohmann::ordered_json keypointRows(const Eigen::Matrix3Xd& z) {
   nlohmann::ordered_json a = nlohmann::ordered_json::array();
   for (Eigen::Index k = 0; k < z.cols(); ++k) {
     nlohmann::ordered_json r = nlohmann::ordered_json::array();
@@ -126,7 +124,7 @@ auto readFile(const std::string& option, const std::string& path, F&& read) {
   }
 }
 
-inline int run(int argc, char** argv) {
+int run(int argc, char** argv) {
   std::string robot_arg, schema_path, detector_path, goal_rgb, goal_depth, q0_text;
   int horizon = 10;
   bool json = false;
@@ -158,11 +156,7 @@ inline int run(int argc, char** argv) {
     } else if (arg == "--q0") {
       q0_text = next("--q0");
     } else if (arg == "--horizon") {
-      const std::string t = next("--horizon");
-      const std::vector<double> v = numbers(t, "--horizon");
-      if (v.size() != 1 || v[0] != std::floor(v[0]) || v[0] < 1 || v[0] > 1000)
-        throw Usage("--horizon: expected an integer in [1, 1000], got '" + t + "'");
-      horizon = static_cast<int>(v[0]);
+      horizon = kinegrad_cli::positiveInt(next("--horizon"), "--horizon", 1, 1000);
     } else if (arg == "--json") {
       json = true;
     } else if (!arg.empty() && arg[0] == '-') {
@@ -179,7 +173,7 @@ inline int run(int argc, char** argv) {
   if (goal_rgb.empty()) throw Usage("missing --goal GOAL.png GOAL_DEPTH.png");
   if (q0_text.empty()) throw Usage("missing --q0 v1,v2,...");
 
-  const Model<double> model = robot_arg == "iiwa14" ? robots::iiwa14() : kinegrad::urdf::loadModelFromFile(robot_arg);
+  const Model<double> model = robot_arg == "iiwa14" ? robots::iiwa14() : kinegrad::loadUrdf(robot_arg);
   const std::vector<double> q0v = numbers(q0_text, "--q0");
   if (static_cast<int>(q0v.size()) != model.nq())
     throw Usage("--q0: expected " + std::to_string(model.nq()) + " values, got " + std::to_string(q0v.size()));
@@ -191,7 +185,7 @@ inline int run(int argc, char** argv) {
                   std::to_string(q0[i]) + " is outside the limits [" + std::to_string(model.lowerLimits()[i]) + ", " +
                   std::to_string(model.upperLimits()[i]) + "]");
   }
-  const schema::VirtualLinks links = schema::loadVirtualLinks(schema_path);
+  const schema::VirtualLinks links = io::loadVirtualLinks(schema_path);
   if (!links.parent_link.empty() && model.findLink(links.parent_link) < 0)
     throw kinegrad::FileError(schema_path + ": the schema's parent link '" + links.parent_link +
                               "' is not a link of robot '" + model.name() + "'");
@@ -199,8 +193,8 @@ inline int run(int argc, char** argv) {
   if (detector.numKeypoints() != links.size())
     throw kinegrad::FileError(detector_path + ": the detector has " + std::to_string(detector.numKeypoints()) +
                               " keypoints, the schema " + schema_path + " has " + std::to_string(links.size()));
-  const scene::RgbImage rgb = readFile("--goal", goal_rgb, [&] { return io::readPng(goal_rgb, 3); });
-  const scene::DepthImage depth = readFile("--goal", goal_depth, [&] {
+  const RgbImage rgb = readFile("--goal", goal_rgb, [&] { return io::readPng(goal_rgb, 3); });
+  const DepthImage depth = readFile("--goal", goal_depth, [&] {
     return endsWith(goal_depth, ".pfm") ? io::readDepthPfm(goal_depth) : io::readDepthPng16(goal_depth);
   });
   if (depth.width != rgb.width || depth.height != rgb.height)
@@ -232,7 +226,7 @@ inline int run(int argc, char** argv) {
   cost.goal = goal;
   auto ws = km.makeWorkspace();
   int restarts = 0;
-  const control::ActionPlan plan = control::planWithRestarts(
+  const control::ActionResult plan = control::planWithRestarts(
       [&](const Eigen::MatrixXd* init) {
         return control::optimizeActions(km, ws, q0, cost, horizon, po.optimization, init);
       },
@@ -241,7 +235,7 @@ inline int run(int argc, char** argv) {
   const Eigen::Matrix3Xd& predicted = plan.predicted.keypoints.back();
   if (json) {
     nlohmann::ordered_json j;
-    j["status"] = optim::toString(plan.summary.status);
+    j["status"] = optim::toString(plan.status);
     nlohmann::ordered_json actions = nlohmann::ordered_json::array();
     for (Eigen::Index t = 0; t < plan.actions.cols(); ++t) actions.push_back(row(plan.actions.col(t)));
     j["actions"] = actions;
@@ -252,7 +246,7 @@ inline int run(int argc, char** argv) {
     j["restarts"] = restarts;
     std::cout << j.dump(2) << "\n";
   } else {
-    std::cout << "planner: " << optim::toString(plan.summary.status) << " after " << plan.summary.iterations
+    std::cout << "planner: " << optim::toString(plan.status) << " after " << plan.iterations
               << " iterations (" << restarts << " restarts), predicted max error " << plan.max_pixel_error
               << " px at " << rgb.width << "x" << rgb.height << "\n";
     for (Eigen::Index k = 0; k < goal.cols(); ++k)
@@ -265,23 +259,7 @@ inline int run(int argc, char** argv) {
   return 0;
 }
 
-}  // namespace kinegrad_place_detail
+}  // namespace
 
-/// Entry point for `kinegrad place ...` (argv[0] == "place").
-inline int kinegrad_cmd_place(int argc, char** argv) {
-  try {
-    return kinegrad_place_detail::run(argc, argv);
-  } catch (const kinegrad_place_detail::Usage& e) {
-    std::cerr << "kinegrad place: error: " << e.what() << "\n";
-    return 2;
-  } catch (const kinegrad::LookupError& e) {
-    std::cerr << "kinegrad place: error: " << e.what() << "\n";
-    return 2;
-  } catch (const std::exception& e) {
-    std::string msg = e.what();
-    for (char& c : msg)
-      if (c == '\n') c = ' ';
-    std::cerr << "kinegrad place: error: " << msg << "\n";
-    return 1;
-  }
-}
+/// Entry point for `kinegrad place ...` (argv[0] == "place"), declared in tools/kinegrad.cpp.
+int kinegrad_cmd_place(int argc, char** argv) { return kinegrad_cli::runSubcommand("place", run, argc, argv); }
