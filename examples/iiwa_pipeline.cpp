@@ -40,6 +40,7 @@
 #include "kinegrad/control/action_optimization.hpp"
 #include "kinegrad/control/placing.hpp"
 #include "kinegrad/io/dataset_file.hpp"
+#include "kinegrad/io/detector_file.hpp"
 #include "kinegrad/io/image.hpp"
 #include "kinegrad/perception/detector.hpp"
 #include "kinegrad/scene/data_collection.hpp"
@@ -312,7 +313,7 @@ int main(int argc, char** argv) {
           optim::toString(tr.status), tr.history.empty() ? 0.0 : tr.history.front().total,
           tr.history.empty() ? 0.0 : tr.history.back().total);
       detector = std::make_unique<perception::KeypointDetector>(std::move(tr.detector));
-      detector->save(out + "/detector.kgw");
+      io::saveDetector(out + "/detector.kgw", *detector);
       std::printf("  saved to %s/detector.kgw\n", out.c_str());
     }
     KeypointSource source(detector.get(), seed);

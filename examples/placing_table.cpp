@@ -82,27 +82,24 @@ struct PlacingTask {
   double goal_height = 0;      // lowest object keypoint above the table at the goal (m)
 };
 
-/// Lowest object keypoint above the table, or -inf when a link origin (other than the base) is below 2 cm.
+/// Lowest object keypoint above the table, or -inf when a link origin beyond the first two is below 2 cm.
 double heightAboveTable(const scene::Scene& sc, const Data<double>& data, const GroundTruth& gt) {
-  for (int li = 1; li < sc.robot.numLinks(); ++li) {
-    const Joint<double>& j = sc.robot.joint(sc.robot.link(li).parent_joint);
-    if (j.parent_link == 0 && !j.isMoving()) continue;
+  for (int li = 2; li < sc.robot.numLinks(); ++li)
     if (data.world_T_link[static_cast<size_t>(li)].t.z() < sc.table.height + 0.02)
       return -std::numeric_limits<double>::infinity();
-  }
   double h = std::numeric_limits<double>::infinity();
   for (const auto& k : gt.keypoints_world) h = std::min(h, k.z() - sc.table.height);
   return h;
 }
 
-/// Seeded search for the three tasks on the default scene: start = home perturbed by up to ±0.4 rad per
-/// joint (object in view, held at least 15 cm above the table), goal = the object put down on the table
-/// (its lowest keypoint at most 8 cm above it, every moving link origin at least 2 cm above it, the
-/// object in view and covering >= 1 % of the image), with the largest keypoint motion in [6, 12),
-/// [12, 20), [20, 32) px at 64×64: increasing difficulty.
+/// Seeded search for the three tasks on the default scene. Goal: the object put down on the table
+/// (its lowest keypoint 0.5–8 cm above it, every link origin beyond the base at least 2 cm above it,
+/// the keypoints at least 4 px inside the 64×64 image and the object covering >= 1 % of it), drawn
+/// uniformly within the joint limits less 0.1 rad. Start: the goal perturbed by up to ±0.5 rad per
+/// joint with the object lifted (lowest keypoint >= 12 cm) and in view, such that the largest keypoint
+/// motion start -> goal is in [6, 12), [12, 20), [20, 32) px: increasing difficulty.
 std::vector<PlacingTask> placingTasks() {
   const scene::Scene sc = scene::defaultIiwaScene(kImageSize);
-  const Eigen::VectorXd home = scene::defaultIiwaConfiguration();
   Eigen::VectorXd lo, hi;
   control::detail::limitsWithMargin(sc.robot, 0.1, lo, hi);
   const double bands[3][2] = {{6, 12}, {12, 20}, {20, 32}};
@@ -115,35 +112,33 @@ std::vector<PlacingTask> placingTasks() {
   for (int i = 0; i < 3; ++i) {
     Rng rng(1000 + static_cast<std::uint64_t>(i));
     bool found = false;
-    double lowest = std::numeric_limits<double>::infinity();
-    for (int attempt = 0; attempt < 4000 && !found; ++attempt) {
-      Eigen::VectorXd start = home;
-      for (Eigen::Index j = 0; j < start.size(); ++j) start[j] = std::clamp(home[j] + rng.uniform(-0.4, 0.4), lo[j], hi[j]);
-      forwardKinematics(sc.robot, data, start);
-      const GroundTruth gs = scene::computeGroundTruth(sc, data);
-      if (!scene::configurationAcceptable(sc, data, gs, view) || heightAboveTable(sc, data, gs) < 0.15) continue;
-      for (int g = 0; g < 100 && !found; ++g) {
-        Eigen::VectorXd goal = start;
-        for (Eigen::Index j = 0; j < goal.size(); ++j) goal[j] = std::clamp(start[j] + rng.uniform(-1.0, 1.0), lo[j], hi[j]);
-        forwardKinematics(sc.robot, data, goal);
-        const GroundTruth gg = scene::computeGroundTruth(sc, data);
-        if (!scene::configurationAcceptable(sc, data, gg, view)) continue;
-        const double h = heightAboveTable(sc, data, gg);
-        lowest = std::min(lowest, h);
-        if (h < 0.0 || h > 0.08) continue;
+    for (int attempt = 0; attempt < 200000 && !found; ++attempt) {
+      Eigen::VectorXd goal(sc.robot.nq());
+      for (Eigen::Index j = 0; j < goal.size(); ++j) goal[j] = rng.uniform(lo[j], hi[j]);
+      forwardKinematics(sc.robot, data, goal);
+      const GroundTruth gg = scene::computeGroundTruth(sc, data);
+      if (!scene::configurationAcceptable(sc, data, gg, view)) continue;
+      const double h = heightAboveTable(sc, data, gg);
+      if (h < 0.005 || h > 0.08) continue;
+      const scene::RenderResult r = scene::render(sc, data);
+      if (std::count(r.labels.pixels.begin(), r.labels.pixels.end(), scene::kLabelObject) <
+          0.01 * double(r.labels.pixels.size()))
+        continue;
+      for (int g = 0; g < 300 && !found; ++g) {
+        Eigen::VectorXd start = goal;
+        for (Eigen::Index j = 0; j < start.size(); ++j) start[j] = std::clamp(goal[j] + rng.uniform(-0.5, 0.5), lo[j], hi[j]);
+        forwardKinematics(sc.robot, data, start);
+        const GroundTruth gs = scene::computeGroundTruth(sc, data);
+        if (!scene::configurationAcceptable(sc, data, gs, view) || heightAboveTable(sc, data, gs) < 0.12) continue;
         double moved = 0;
         for (size_t k = 0; k < gg.keypoints_uvd.size(); ++k)
           moved = std::max(moved, (gg.keypoints_uvd[k] - gs.keypoints_uvd[k]).head<2>().norm());
         if (moved < bands[i][0] || moved >= bands[i][1]) continue;
-        const scene::RenderResult r = scene::render(sc, data);
-        if (std::count(r.labels.pixels.begin(), r.labels.pixels.end(), scene::kLabelObject) < 0.01 * double(r.labels.pixels.size()))
-          continue;
         tasks.push_back({names[i], start, goal, moved, h});
         found = true;
       }
     }
-    KINEGRAD_CHECK(found, ValueError, "placingTasks: no configuration pair found for ", names[i],
-                   " (lowest acceptable object keypoint seen: ", lowest, " m above the table)");
+    KINEGRAD_CHECK(found, ValueError, "placingTasks: no configuration pair found for ", names[i]);
   }
   return tasks;
 }

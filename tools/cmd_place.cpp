@@ -22,6 +22,7 @@
 #include "kinegrad/control/action_optimization.hpp"
 #include "kinegrad/control/keypoint_model.hpp"
 #include "kinegrad/control/placing.hpp"
+#include "kinegrad/io/detector_file.hpp"
 #include "kinegrad/io/image.hpp"
 #include "kinegrad/io/urdf.hpp"
 #include "kinegrad/io/virtual_links_file.hpp"
@@ -189,7 +190,7 @@ int run(int argc, char** argv) {
   if (!links.parent_link.empty() && model.findLink(links.parent_link) < 0)
     throw kinegrad::FileError(schema_path + ": the schema's parent link '" + links.parent_link +
                               "' is not a link of robot '" + model.name() + "'");
-  perception::KeypointDetector detector = perception::KeypointDetector::load(detector_path);
+  perception::KeypointDetector detector = io::loadDetector(detector_path);
   if (detector.numKeypoints() != links.size())
     throw kinegrad::FileError(detector_path + ": the detector has " + std::to_string(detector.numKeypoints()) +
                               " keypoints, the schema " + schema_path + " has " + std::to_string(links.size()));
