@@ -9,7 +9,7 @@
 //
 //   placing_table tasks --out DIR                     draw the three tasks (DIR/placing_tasks.png)
 //   placing_table run --out DIR [--shard i/N] [--full] [--seeds N] [--objects t,mug,box]
-//                 [--grasps N] [--detector-steps N] [--max-epochs N]
+//                 [--grasps N] [--detector-steps N] [--max-epochs N] [--multimodal-detector FILE]
 //   placing_table summarise --out DIR                 DIR/placing_table.md, DIR/long_horizon.png
 //
 // A job is (object, grasp, seed): collect the protocol's data with that object and grasp,
@@ -49,6 +49,7 @@
 #include "kinegrad/dynamics/network_dynamics.hpp"
 #include "kinegrad/dynamics/planning.hpp"
 #include "kinegrad/dynamics/training.hpp"
+#include "kinegrad/io/detector_file.hpp"
 #include "kinegrad/io/image.hpp"
 #include "kinegrad/perception/detector.hpp"
 #include "kinegrad/scene/data_collection.hpp"
@@ -211,6 +212,7 @@ struct RunOptions {
   int grasps = 1;
   int detector_steps = 0;
   int max_epochs = 1500;
+  std::string multimodal_detector;  ///< load this multimodal detector instead of training one (object t, grasp 0 only)
 };
 
 /// A method's model: the schema, or a network with its detector.
@@ -295,7 +297,14 @@ Json runJob(const JobSpec& job, const RunOptions& ro, const std::vector<PlacingT
         {"seconds", tr.seconds}, {"status", optim::toString(tr.status)}, {"steps", to.steps}};
     return std::make_unique<perception::KeypointDetector>(std::move(tr.detector));
   };
-  std::unique_ptr<perception::KeypointDetector> mm = train(true), vo = train(false);
+  std::unique_ptr<perception::KeypointDetector> mm;
+  if (!ro.multimodal_detector.empty() && job.object == "t" && job.grasp == 0) {
+    mm = std::make_unique<perception::KeypointDetector>(io::loadDetector(ro.multimodal_detector));
+    result["detectors"]["multimodal"] = {{"file", ro.multimodal_detector}};
+  } else {
+    mm = train(true);
+  }
+  std::unique_ptr<perception::KeypointDetector> vo = train(false);
 
   // Ours: the schema from the multimodal detections.
   const schema::KeypointDataset obs = detectFrames(*mm, framesOf(ds, 0, ds.numSequences()));
@@ -608,7 +617,7 @@ int summarise(const std::string& out) {
   std::fprintf(stderr,
                "usage: placing_table tasks --out DIR\n"
                "       placing_table run --out DIR [--shard i/N] [--full] [--seeds N] [--objects t,mug,box] "
-               "[--grasps N] [--detector-steps N] [--max-epochs N]\n"
+               "[--grasps N] [--detector-steps N] [--max-epochs N] [--multimodal-detector FILE]\n"
                "       placing_table summarise --out DIR\n");
   std::exit(2);
 }
@@ -650,6 +659,8 @@ int main(int argc, char** argv) {
       }
     } else if (a == "--detector-steps") {
       ro.detector_steps = std::atoi(value().c_str());
+    } else if (a == "--multimodal-detector") {
+      ro.multimodal_detector = value();
     } else if (a == "--max-epochs") {
       ro.max_epochs = std::max(1, std::atoi(value().c_str()));
     } else {
