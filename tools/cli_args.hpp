@@ -1,13 +1,11 @@
 #pragma once
-// Argument helpers shared by the CLI's subcommands in their own translation units
-// (cmd_render.cpp, cmd_place.cpp): usage errors, number lists, and the one-line
-// error reporting with the exit codes of docs/cli.md.
+// Argument helpers shared by the kinegrad CLI's commands (tools/cmd_*.cpp).
 
 #include <cmath>
 #include <cstdlib>
+#include <stdexcept>
 #include <exception>
 #include <iostream>
-#include <stdexcept>
 #include <string>
 #include <vector>
 
@@ -15,12 +13,11 @@
 
 namespace kinegrad_cli {
 
-/// Bad usage: exit code 2.
+/// Bad usage (exit code 2).
 struct Usage : std::runtime_error {
   using std::runtime_error::runtime_error;
 };
 
-/// Comma-separated finite numbers; `expected` >= 0 checks the count.
 inline std::vector<double> numbers(const std::string& text, const std::string& option, long expected = -1) {
   std::vector<double> out;
   size_t start = 0;
@@ -40,7 +37,6 @@ inline std::vector<double> numbers(const std::string& text, const std::string& o
   return out;
 }
 
-/// One integer in [lo, hi].
 inline int positiveInt(const std::string& text, const std::string& option, int lo, int hi) {
   const std::vector<double> v = numbers(text, option, 1);
   if (v[0] != std::floor(v[0]) || v[0] < lo || v[0] > hi)
@@ -51,6 +47,22 @@ inline int positiveInt(const std::string& text, const std::string& option, int l
 
 inline bool endsWith(const std::string& s, const std::string& suffix) {
   return s.size() >= suffix.size() && s.compare(s.size() - suffix.size(), suffix.size(), suffix) == 0;
+}
+
+/// argv[1..] with "--opt=value" split into "--opt", "value".
+inline std::vector<std::string> splitArgs(int argc, char** argv) {
+  std::vector<std::string> a;
+  for (int i = 1; i < argc; ++i) {
+    const std::string s = argv[i];
+    const size_t eq = s.find('=');
+    if (s.rfind("--", 0) == 0 && eq != std::string::npos) {
+      a.push_back(s.substr(0, eq));
+      a.push_back(s.substr(eq + 1));
+    } else {
+      a.push_back(s);
+    }
+  }
+  return a;
 }
 
 /// Runs a subcommand: usage errors and unknown names exit 2, every other error 1, each as one

@@ -21,6 +21,8 @@
 #include "kinegrad/scene/renderer.hpp"
 #include "cli_args.hpp"
 
+#include "cli_args.hpp"
+
 namespace {
 
 const char* renderHelp() {

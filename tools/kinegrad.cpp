@@ -31,6 +31,9 @@
 // `kinegrad render` and `kinegrad place`, in their own translation units (tools/cmd_render.cpp, cmd_place.cpp).
 int kinegrad_cmd_render(int argc, char** argv);
 int kinegrad_cmd_place(int argc, char** argv);
+// `kinegrad train-keypoints` and `kinegrad keypoints` (tools/cmd_keypoints.cpp).
+int kinegrad_cmd_train_keypoints(int argc, char** argv);
+int kinegrad_cmd_keypoints(int argc, char** argv);
 
 namespace {
 
@@ -49,6 +52,8 @@ const char* kMainHelp =
     "  fk ROBOT.urdf --q v1,v2,...                    world pose of every link (JSON)\n"
     "  jacobian ROBOT.urdf --frame LINK --q v1,...    6xn Jacobian of a link frame (JSON)\n"
     "  render ...                                     render a synthetic scene (see kinegrad render --help)\n"
+    "  train-keypoints DATASET_DIR --out DET.kgw ...  train the keypoint detector (see --help)\n"
+    "  keypoints DET.kgw RGB.png DEPTH.png [--json]   detect keypoints in one RGB-D frame\n"
     "  place ROBOT --schema F --detector F --goal RGB DEPTH --q0 v1,...\n"
     "                                                 plan a placing motion to a goal image (see kinegrad place --help)\n"
     "\n"
@@ -348,6 +353,8 @@ int main(int argc, char** argv) {
     if (command == "jacobian") return cmdJacobian(argc, argv);
     if (command == "render") return kinegrad_cmd_render(argc - 1, argv + 1);
     if (command == "place") return kinegrad_cmd_place(argc - 1, argv + 1);
+    if (command == "train-keypoints") return kinegrad_cmd_train_keypoints(argc - 1, argv + 1);
+    if (command == "keypoints") return kinegrad_cmd_keypoints(argc - 1, argv + 1);
     throw UsageError("unknown command '" + command + "' (try kinegrad --help)");
   } catch (const UsageError& e) {
     std::cerr << prefix << ": error: " << oneLine(e.what()) << "\n";

@@ -210,21 +210,26 @@ void decodeWeights(const std::string& path, const std::vector<unsigned char>& by
   }
 }
 
-/// Loads `path` into the parameters (matched by name); throws FileError and
-/// leaves them unchanged if the file is unreadable, truncated, corrupt, of
-/// another version, or does not match the parameters' names and shapes.
-template <class T>
-void loadWeights(const std::string& path, const nn::ParameterList<T>& params) {
+/// The bytes of a weight file (IoError "<who>(<path>): cannot open file" / "read error").
+inline std::vector<unsigned char> readWeightFileBytes(const std::string& path, const char* who) {
   std::FILE* f = std::fopen(path.c_str(), "rb");
-  KINEGRAD_CHECK(f != nullptr, IoError, "loadWeights(", path, "): cannot open file");
+  KINEGRAD_CHECK(f != nullptr, IoError, who, "(", path, "): cannot open file");
   std::vector<unsigned char> bytes;
   unsigned char buf[65536];
   std::size_t n;
   while ((n = std::fread(buf, 1, sizeof buf, f)) > 0) bytes.insert(bytes.end(), buf, buf + n);
   const bool failed = std::ferror(f) != 0;
   std::fclose(f);
-  KINEGRAD_CHECK(!failed, IoError, "loadWeights(", path, "): read error");
-  decodeWeights(path, bytes, params);
+  KINEGRAD_CHECK(!failed, IoError, who, "(", path, "): read error");
+  return bytes;
+}
+
+/// Loads `path` into the parameters (matched by name); throws FileError and
+/// leaves them unchanged if the file is unreadable, truncated, corrupt, of
+/// another version, or does not match the parameters' names and shapes.
+template <class T>
+void loadWeights(const std::string& path, const nn::ParameterList<T>& params) {
+  decodeWeights(path, readWeightFileBytes(path, "loadWeights"), params);
 }
 
 }  // namespace io
