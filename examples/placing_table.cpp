@@ -46,6 +46,7 @@
 #include "kinegrad/control/action_optimization.hpp"
 #include "kinegrad/control/keypoint_model.hpp"
 #include "kinegrad/control/placing.hpp"
+#include "kinegrad/detail/atomic_file.hpp"
 #include "kinegrad/dynamics/network_dynamics.hpp"
 #include "kinegrad/dynamics/planning.hpp"
 #include "kinegrad/dynamics/training.hpp"
@@ -468,7 +469,7 @@ int run(const RunOptions& ro) {
     std::printf("%s: job %zu of %zu (shard %d/%d)\n", jobs[i].id().c_str(), i + 1, jobs.size(), ro.shard, ro.shards);
     std::fflush(stdout);
     const Json r = runJob(jobs[i], ro, tasks);
-    io::writeFileAtomic(path, r.dump(1) + "\n");
+    kinegrad::detail::writeFileAtomic(path, r.dump(1) + "\n", "placing_table");
     std::printf("%s: done in %.0f s -> %s\n", jobs[i].id().c_str(), r["seconds"].get<double>(), path.c_str());
     ++done;
   }
@@ -571,7 +572,7 @@ int summarise(const std::string& out) {
     md += b;
   }
   md += "\n";
-  io::writeFileAtomic(out + "/placing_table.md", md);
+  kinegrad::detail::writeFileAtomic(out + "/placing_table.md", md, "placing_table summarise");
   std::printf("%s", md.c_str());
 
   // Long-horizon plot (gnuplot: scripts/install_deps.sh --experiments).
