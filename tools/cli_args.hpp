@@ -4,8 +4,12 @@
 #include <cmath>
 #include <cstdlib>
 #include <stdexcept>
+#include <exception>
+#include <iostream>
 #include <string>
 #include <vector>
+
+#include "kinegrad/errors.hpp"
 
 namespace kinegrad_cli {
 
@@ -59,6 +63,27 @@ inline std::vector<std::string> splitArgs(int argc, char** argv) {
     }
   }
   return a;
+}
+
+/// Runs a subcommand: usage errors and unknown names exit 2, every other error 1, each as one
+/// line "kinegrad NAME: error: ..." on stderr.
+template <class Run>
+int runSubcommand(const char* name, Run&& run, int argc, char** argv) {
+  try {
+    return run(argc, argv);
+  } catch (const Usage& e) {
+    std::cerr << "kinegrad " << name << ": error: " << e.what() << "\n";
+    return 2;
+  } catch (const kinegrad::LookupError& e) {
+    std::cerr << "kinegrad " << name << ": error: " << e.what() << "\n";
+    return 2;
+  } catch (const std::exception& e) {
+    std::string msg = e.what();
+    for (char& c : msg)
+      if (c == '\n') c = ' ';
+    std::cerr << "kinegrad " << name << ": error: " << msg << "\n";
+    return 1;
+  }
 }
 
 }  // namespace kinegrad_cli

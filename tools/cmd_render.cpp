@@ -20,6 +20,7 @@
 #include "kinegrad/scene/default_scene.hpp"
 #include "kinegrad/scene/draw.hpp"
 #include "kinegrad/scene/renderer.hpp"
+#include "cli_args.hpp"
 
 #include "cli_args.hpp"
 
@@ -220,20 +221,4 @@ int run(int argc, char** argv) {
 }  // namespace
 
 /// Entry point for `kinegrad render ...` (argv[0] == "render"), declared in tools/kinegrad.cpp.
-int kinegrad_cmd_render(int argc, char** argv) {
-  try {
-    return run(argc, argv);
-  } catch (const Usage& e) {
-    std::cerr << "kinegrad render: error: " << e.what() << "\n";
-    return 2;
-  } catch (const kinegrad::LookupError& e) {
-    std::cerr << "kinegrad render: error: " << e.what() << "\n";
-    return 2;
-  } catch (const std::exception& e) {
-    std::string msg = e.what();
-    for (char& c : msg)
-      if (c == '\n') c = ' ';
-    std::cerr << "kinegrad render: error: " << msg << "\n";
-    return 1;
-  }
-}
+int kinegrad_cmd_render(int argc, char** argv) { return kinegrad_cli::runSubcommand("render", run, argc, argv); }

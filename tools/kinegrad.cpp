@@ -5,6 +5,7 @@
 //   kinegrad fk ROBOT.urdf --q v1,v2,...
 //   kinegrad jacobian ROBOT.urdf --frame LINK --q v1,v2,...
 //   kinegrad render ...            (tools/cmd_render.cpp)
+//   kinegrad place ...             (tools/cmd_place.cpp)
 //
 // Exit codes: 0 success, 1 a bad or unreadable robot file, 2 bad usage (unknown
 // option, malformed number, wrong count, unknown link). Errors print one line
@@ -27,8 +28,9 @@
 #include "kinegrad/kinematics/forward_kinematics.hpp"
 #include "kinegrad/kinematics/jacobian.hpp"
 
-// `kinegrad render`, in its own translation unit (tools/cmd_render.cpp).
+// `kinegrad render` and `kinegrad place`, in their own translation units (tools/cmd_render.cpp, cmd_place.cpp).
 int kinegrad_cmd_render(int argc, char** argv);
+int kinegrad_cmd_place(int argc, char** argv);
 // `kinegrad train-keypoints` and `kinegrad keypoints` (tools/cmd_keypoints.cpp).
 int kinegrad_cmd_train_keypoints(int argc, char** argv);
 int kinegrad_cmd_keypoints(int argc, char** argv);
@@ -49,11 +51,11 @@ const char* kMainHelp =
     "  info ROBOT.urdf [--json]                       robot name, links, joints, tree, limits, mimic joints\n"
     "  fk ROBOT.urdf --q v1,v2,...                    world pose of every link (JSON)\n"
     "  jacobian ROBOT.urdf --frame LINK --q v1,...    6xn Jacobian of a link frame (JSON)\n"
-#if defined(KINEGRAD_CLI_HAVE_RENDER)
     "  render ...                                     render a synthetic scene (see kinegrad render --help)\n"
-#endif
     "  train-keypoints DATASET_DIR --out DET.kgw ...  train the keypoint detector (see --help)\n"
     "  keypoints DET.kgw RGB.png DEPTH.png [--json]   detect keypoints in one RGB-D frame\n"
+    "  place ROBOT --schema F --detector F --goal RGB DEPTH --q0 v1,...\n"
+    "                                                 plan a placing motion to a goal image (see kinegrad place --help)\n"
     "\n"
     "q lists the independent joints in configuration order (the order of `kinegrad info --json`).\n"
     "Run `kinegrad <command> --help` for details. Exit codes: 0 ok, 1 bad robot file, 2 bad usage.\n";
@@ -350,6 +352,7 @@ int main(int argc, char** argv) {
     if (command == "fk") return cmdFk(argc, argv);
     if (command == "jacobian") return cmdJacobian(argc, argv);
     if (command == "render") return kinegrad_cmd_render(argc - 1, argv + 1);
+    if (command == "place") return kinegrad_cmd_place(argc - 1, argv + 1);
     if (command == "train-keypoints") return kinegrad_cmd_train_keypoints(argc - 1, argv + 1);
     if (command == "keypoints") return kinegrad_cmd_keypoints(argc - 1, argv + 1);
     throw UsageError("unknown command '" + command + "' (try kinegrad --help)");
