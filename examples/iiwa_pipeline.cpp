@@ -7,8 +7,13 @@
 // the keypoints on the final image; then notice a re-grasp from the schema's
 // residuals, re-learn φ from a few new frames and place again.
 //
-//   iiwa_pipeline [OUT_DIR] [SEED] [--ground-truth-keypoints] [--detector-steps N]
-//                                                         (defaults: . 1, detector mode)
+//   iiwa_pipeline [OUT_DIR] [SEED] [--detector [--detector-steps N]] [--ground-truth-keypoints]
+//                                                 (defaults: . 1, ground-truth mode)
+//
+// The default (and scripts/main.sh) is still the ground-truth-keypoint variant:
+// the detector mode (--detector) runs end to end but misses its placing and
+// re-grasp goals and its 10-minute budget today (docs/pipeline.md, issue 11), so
+// it is opt-in until the phase-1 detector meets its goals.
 //
 // The scene's ground truth only scores: the paper's metric (RMSE in pixels between
 // the keypoints detected on the final and on the goal image) and the ground-truth
@@ -222,7 +227,7 @@ RgbImage annotated(const scene::Scene& sc64, const Eigen::VectorXd& q, const Eig
 struct Args {
   std::string out = ".";
   std::uint64_t seed = 1;
-  bool ground_truth = false;
+  bool ground_truth = true;  // --detector switches to the trained detector
   int detector_steps = 0;  // 0: the detector's default (the fast configuration)
 };
 
@@ -233,10 +238,12 @@ Args parseArgs(int argc, char** argv) {
     const std::string s = argv[i];
     if (s == "--ground-truth-keypoints") {
       a.ground_truth = true;
+    } else if (s == "--detector") {
+      a.ground_truth = false;
     } else if (s == "--detector-steps" && i + 1 < argc) {
       a.detector_steps = std::atoi(argv[++i]);
     } else if (s == "--help" || s == "-h") {
-      std::printf("usage: iiwa_pipeline [OUT_DIR] [SEED] [--ground-truth-keypoints] [--detector-steps N]\n");
+      std::printf("usage: iiwa_pipeline [OUT_DIR] [SEED] [--detector [--detector-steps N]] [--ground-truth-keypoints]\n");
       std::exit(0);
     } else if (!s.empty() && s[0] == '-') {
       std::fprintf(stderr, "iiwa_pipeline: unknown option '%s'\n", s.c_str());
