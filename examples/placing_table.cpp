@@ -145,12 +145,6 @@ std::vector<PlacingTask> placingTasks() {
   return tasks;
 }
 
-Json vectorJson(const Eigen::VectorXd& v) {
-  Json a = Json::array();
-  for (Eigen::Index i = 0; i < v.size(); ++i) a.push_back(v[i]);
-  return a;
-}
-
 RgbImage annotatedRender(const scene::Scene& sc64, const Eigen::VectorXd& q, const Eigen::Matrix3Xd* goal) {
   const scene::Scene big = scene::defaultIiwaScene(256, sc64.object);
   scene::RenderOptions ro;

@@ -112,8 +112,8 @@ TEST_CASE("network dynamics: rollout-cost gradient (BPTT) matches central differ
       const Eigen::VectorXd x = Eigen::Map<const Eigen::VectorXd>(U.data(), U.size());
       const Eigen::RowVectorXd g = Eigen::Map<const Eigen::RowVectorXd>(G.data(), G.size());
       kgtest::GradientCheckOptions o;
-      o.absTol = 1e-6;
-      o.relTol = 1e-6;
+      o.abs_tol = 1e-6;
+      o.rel_tol = 1e-6;
       KGTEST_CHECK_GRADIENT(kgtest::checkJacobian(f, x, g, o));
     }
 }
