@@ -53,7 +53,14 @@ endforeach()
 catch_discover_tests(kinegrad_tests PROPERTIES SKIP_REGULAR_EXPRESSION "KINEGRAD_TEST_SKIPPED:")
 
 # Area-specific CTest entries (e.g. the install/consumer test) live in tests/*.cmake.
+# The header-alone and install checks compile and install rather than run our
+# code, so a sanitizer build (CI's second stage) would only repeat them: they
+# are registered in ordinary builds only.
 file(GLOB KINEGRAD_TEST_CMAKE CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/ctest_*.cmake)
 foreach(f ${KINEGRAD_TEST_CMAKE})
+  get_filename_component(_kg_ctest_name ${f} NAME_WE)
+  if(KINEGRAD_SANITIZE AND _kg_ctest_name MATCHES "^ctest_(headers|install)$")
+    continue()
+  endif()
   include(${f})
 endforeach()

@@ -46,6 +46,9 @@ if(KINEGRAD_HAVE_IO)
 endif()
 target_compile_options(kinegrad_header_alone PRIVATE -O0
   $<$<OR:$<CXX_COMPILER_ID:GNU>,$<CXX_COMPILER_ID:Clang>>:-fsyntax-only>)
+# CTest runs the suite one test at a time, so this build may use every core.
+cmake_host_system_information(RESULT _kg_cores QUERY NUMBER_OF_LOGICAL_CORES)
 add_test(NAME headers_compile_alone
-         COMMAND ${CMAKE_COMMAND} --build ${CMAKE_BINARY_DIR} --target kinegrad_header_alone)
+         COMMAND ${CMAKE_COMMAND} --build ${CMAKE_BINARY_DIR} --target kinegrad_header_alone
+                 --parallel ${_kg_cores})
 set_tests_properties(headers_compile_alone PROPERTIES TIMEOUT 900)
