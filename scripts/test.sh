@@ -10,4 +10,4 @@ jobs="${KINEGRAD_JOBS:-$(nproc)}"
 cmake -S . -B "$build" -DCMAKE_BUILD_TYPE=Release -DKINEGRAD_BUILD_TESTS=ON -DKINEGRAD_BUILD_EXAMPLES=ON \
   -DKINEGRAD_BUILD_TOOLS=ON ${KINEGRAD_CMAKE_ARGS:-}
 cmake --build "$build" -j "$jobs"
-ctest --test-dir "$build" --output-on-failure -j 1 --timeout 1200
+ctest --test-dir "$build" --output-on-failure -j "$jobs" --timeout 1200

@@ -49,8 +49,15 @@ foreach(src ${KINEGRAD_TEST_SOURCES})
 endforeach()
 
 # A test whose subject is missing fails with this marker (tests/support/skip.hpp);
-# CTest reports it as skipped, never as passed.
-catch_discover_tests(kinegrad_tests PROPERTIES SKIP_REGULAR_EXPRESSION "KINEGRAD_TEST_SKIPPED:")
+# CTest reports it as skipped, never as passed. The cases are discovered file by
+# file (Catch's `-#` tags every case with [#<file>]) so that the cases of one file
+# share a RESOURCE_LOCK: `ctest -j N` runs files side by side, never two cases of
+# one file at once (they may share scratch files), and no lock spans two files.
+foreach(src ${KINEGRAD_TEST_SOURCES})
+  get_filename_component(_kg_file ${src} NAME_WE)
+  catch_discover_tests(kinegrad_tests TEST_SPEC "-#" "[#${_kg_file}]"
+    PROPERTIES SKIP_REGULAR_EXPRESSION "KINEGRAD_TEST_SKIPPED:" RESOURCE_LOCK "kinegrad_${_kg_file}")
+endforeach()
 
 # Area-specific CTest entries (e.g. the install/consumer test) live in tests/*.cmake.
 # The header-alone and install checks compile and install rather than run our

@@ -51,4 +51,5 @@ cmake_host_system_information(RESULT _kg_cores QUERY NUMBER_OF_LOGICAL_CORES)
 add_test(NAME headers_compile_alone
          COMMAND ${CMAKE_COMMAND} --build ${CMAKE_BINARY_DIR} --target kinegrad_header_alone
                  --parallel ${_kg_cores})
-set_tests_properties(headers_compile_alone PROPERTIES TIMEOUT 900)
+# It builds with every core: alone, not beside other tests under `ctest -j`.
+set_tests_properties(headers_compile_alone PROPERTIES TIMEOUT 900 RUN_SERIAL TRUE)

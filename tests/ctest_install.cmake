@@ -6,4 +6,5 @@ add_test(NAME install_and_find_package
     -DWORK_DIR=${PROJECT_BINARY_DIR}/install_test
     -DGENERATOR=${CMAKE_GENERATOR}
     -P ${CMAKE_CURRENT_SOURCE_DIR}/support/install_consumer_test.cmake)
-set_tests_properties(install_and_find_package PROPERTIES TIMEOUT 600)
+# Alone under `ctest -j`: it configures, builds and installs a second copy of the project.
+set_tests_properties(install_and_find_package PROPERTIES TIMEOUT 600 RUN_SERIAL TRUE)
