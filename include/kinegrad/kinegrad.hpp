@@ -21,7 +21,9 @@
 #include "kinegrad/spatial/rigid_transform.hpp"
 #include "kinegrad/spatial/rotation.hpp"
 
+#include "kinegrad/kinematics/configuration.hpp"
 #include "kinegrad/kinematics/data.hpp"
+#include "kinegrad/kinematics/dual_jacobian.hpp"
 #include "kinegrad/kinematics/forward_kinematics.hpp"
 #include "kinegrad/kinematics/geometry_model.hpp"
 #include "kinegrad/kinematics/jacobian.hpp"

@@ -11,6 +11,7 @@
 #include <Eigen/LU>
 #include <cmath>
 #include <limits>
+#include <type_traits>
 
 #include "kinegrad/errors.hpp"
 #include "kinegrad/scalar.hpp"
@@ -135,6 +136,25 @@ class PinholeCamera {
     return pr.uvd;
   }
 
+  /// project and projectOrThrow of any Eigen 3-vector expression (camera.project(p + offset),
+  /// a column of a 3×K matrix, a Map): it is evaluated once into a Vector3 of its scalar.
+  template <class Derived, class = std::enable_if_t<!std::is_same<
+                               Derived, Vector3<typename Eigen::MatrixBase<Derived>::Scalar>>::value>>
+  Projection<typename Derived::Scalar> project(const Eigen::MatrixBase<Derived>& p_world,
+                                               Matrix3<typename Derived::Scalar>* J_uvd_p = nullptr) const {
+    using S = typename Derived::Scalar;
+    checkPointShape(p_world.rows(), p_world.cols(), "PinholeCamera::project");
+    return project(Vector3<S>(p_world), J_uvd_p);
+  }
+  template <class Derived, class = std::enable_if_t<!std::is_same<
+                               Derived, Vector3<typename Eigen::MatrixBase<Derived>::Scalar>>::value>>
+  Vector3<typename Derived::Scalar> projectOrThrow(const Eigen::MatrixBase<Derived>& p_world,
+                                                   Matrix3<typename Derived::Scalar>* J_uvd_p = nullptr) const {
+    using S = typename Derived::Scalar;
+    checkPointShape(p_world.rows(), p_world.cols(), "PinholeCamera::projectOrThrow");
+    return projectOrThrow(Vector3<S>(p_world), J_uvd_p);
+  }
+
   /// True when (u, v) lies inside the image (pixel centres 0..width-1 with half-pixel borders).
   bool inImage(double u, double v) const {
     return u >= -0.5 && v >= -0.5 && u < K_.width - 0.5 && v < K_.height - 0.5;
@@ -145,8 +165,17 @@ class PinholeCamera {
     const Eigen::Vector3d p((u - K_.cx) / K_.fx * depth, (v - K_.cy) / K_.fy * depth, depth);
     return world_T_camera_ * p;
   }
+  /// unproject of (u, v, depth) as one vector, e.g. the uvd that project returned.
+  template <class Derived>
+  Eigen::Vector3d unproject(const Eigen::MatrixBase<Derived>& uvd) const {
+    checkPointShape(uvd.rows(), uvd.cols(), "PinholeCamera::unproject");
+    return unproject(double(value(uvd(0))), double(value(uvd(1))), double(value(uvd(2))));
+  }
 
  private:
+  static void checkPointShape(Eigen::Index rows, Eigen::Index cols, const char* fn) {
+    KINEGRAD_CHECK(rows == 3 && cols == 1, SizeError, fn, ": expected a 3x1 vector, got ", rows, "x", cols);
+  }
 
   Intrinsics K_;
   RigidTransform<double> world_T_camera_;

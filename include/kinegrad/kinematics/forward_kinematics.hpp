@@ -2,6 +2,8 @@
 // Forward kinematics of every link and extra frame.
 
 #include <cmath>
+#include <string>
+#include <type_traits>
 #include <vector>
 
 #include "kinegrad/errors.hpp"
@@ -13,6 +15,19 @@
 namespace kinegrad {
 namespace detail {
 
+/// q's scalar must be the model's, except that plain numbers convert to each
+/// other (a float q on a double model). A dual model with a double q would give
+/// zero derivatives with respect to q, and a double model with a dual q cannot
+/// carry them: both are compile errors saying so.
+template <class ModelScalar, class QScalar>
+constexpr void checkScalarsAgree() {
+  static_assert(std::is_same<ModelScalar, QScalar>::value ||
+                    (std::is_arithmetic<ModelScalar>::value && std::is_arithmetic<QScalar>::value),
+                "kinegrad: the scalar type of q differs from the model's. To differentiate with dual numbers, cast "
+                "the model once (model.cast<Dual<double, N>>(), or use DualKinematics in kinematics/dual_jacobian.hpp) "
+                "and seed q's lanes: q[i] = Dual<double, N>(value, i). For derivatives only with respect to the "
+                "model's parameters, pass q.cast<Dual<double, N>>() explicitly.");
+}
 
 template <class S>
 void checkModelData(const Model<S>& model, const Data<S>& data, const char* fn) {
@@ -75,6 +90,7 @@ RigidTransform<S> jointTransform(const Joint<S>& j, const RigidTransform<S>& par
 /// Joint values for every joint from the configuration q (mimic relations applied).
 template <class S, class Derived>
 void computeJointValues(const Model<S>& model, const Eigen::MatrixBase<Derived>& q, std::vector<S>& values) {
+  detail::checkScalarsAgree<S, typename Derived::Scalar>();
   values.resize(static_cast<size_t>(model.numJoints()));
   for (int ji = 0; ji < model.numJoints(); ++ji) {
     const Joint<S>& j = model.joints()[ji];
@@ -195,6 +211,9 @@ void forwardKinematicsUnchecked(const Model<S>& model, Data<S>& data, const Eige
 
 /// Computes data.world_T_link, data.world_T_joint and data.world_T_frame for configuration q
 /// (size model.nq(), finite; throws SizeError / ValueError otherwise). The world frame is the root link.
+/// q is not checked against the joint limits (q = 100 rad on a revolute joint is a valid
+/// pose); see withinLimits / clampToLimits (kinematics/configuration.hpp). q's scalar must be
+/// the model's (a static_assert says so otherwise).
 template <class S, class Derived>
 void forwardKinematics(const Model<S>& model, Data<S>& data, const Eigen::MatrixBase<Derived>& q) {
   detail::checkModelData(model, data, "forwardKinematics");
@@ -206,6 +225,7 @@ void forwardKinematics(const Model<S>& model, Data<S>& data, const Eigen::Matrix
 /// (composes only the joints on the path from the root). Checks q like forwardKinematics.
 template <class S, class Derived>
 KINEGRAD_FLATTEN RigidTransform<S> linkPlacement(const Model<S>& model, const Eigen::MatrixBase<Derived>& q, int link) {
+  detail::checkScalarsAgree<S, typename Derived::Scalar>();
   detail::checkConfiguration(model, q, "linkPlacement");
   KINEGRAD_CHECK(link >= 0 && link < model.numLinks(), LookupError, "linkPlacement: link index: expected 0..",
                  model.numLinks() - 1, ", got ", link);
@@ -238,6 +258,27 @@ KINEGRAD_FLATTEN RigidTransform<S> linkPlacement(const Model<S>& model, const Ei
     detail::applyJointMotion(j, world_T_joint, value, world_T_link);
   }
   return world_T_link;
+}
+
+/// linkPlacement of the link named `link` (LookupError, with suggestions, for an unknown name).
+template <class S, class Derived>
+RigidTransform<S> linkPlacement(const Model<S>& model, const Eigen::MatrixBase<Derived>& q, const std::string& link) {
+  return linkPlacement(model, q, model.linkIndex(link));
+}
+
+/// The pose world_T_frame of an extra frame (model.frames()) for configuration q, without a Data.
+template <class S, class Derived>
+RigidTransform<S> framePlacement(const Model<S>& model, const Eigen::MatrixBase<Derived>& q, int frame) {
+  KINEGRAD_CHECK(frame >= 0 && frame < model.numFrames(), LookupError, "framePlacement: frame index: expected 0..",
+                 model.numFrames() - 1, ", got ", frame);
+  const Frame<S>& f = model.frames()[static_cast<size_t>(frame)];
+  return linkPlacement(model, q, f.parent_link) * f.link_T_frame;
+}
+
+/// framePlacement of the frame named `frame`.
+template <class S, class Derived>
+RigidTransform<S> framePlacement(const Model<S>& model, const Eigen::MatrixBase<Derived>& q, const std::string& frame) {
+  return framePlacement(model, q, model.frameIndex(frame));
 }
 
 }  // namespace kinegrad

@@ -19,6 +19,8 @@
 // which is what a camera projection chains onto.
 
 #include <Eigen/Core>
+#include <string>
+#include <type_traits>
 #include <vector>
 
 #include "kinegrad/errors.hpp"
@@ -156,6 +158,13 @@ Matrix6X<S> linkJacobian(const Model<S>& model, const Data<S>& data, int link,
   return J;
 }
 
+/// linkJacobian of the link named `link` (LookupError, with suggestions, for an unknown name).
+template <class S>
+Matrix6X<S> linkJacobian(const Model<S>& model, const Data<S>& data, const std::string& link,
+                         ReferenceFrame rf = ReferenceFrame::WorldAligned) {
+  return linkJacobian(model, data, model.linkIndex(link), rf);
+}
+
 /// 6×nq Jacobian of extra frame `frame` (model.frames()); needs forwardKinematics first.
 template <class S>
 void frameJacobian(const Model<S>& model, const Data<S>& data, int frame, ReferenceFrame rf, Matrix6X<S>& J_frame_q) {
@@ -172,8 +181,16 @@ Matrix6X<S> frameJacobian(const Model<S>& model, const Data<S>& data, int frame,
   return J;
 }
 
+/// frameJacobian of the extra frame named `frame`.
+template <class S>
+Matrix6X<S> frameJacobian(const Model<S>& model, const Data<S>& data, const std::string& frame,
+                          ReferenceFrame rf = ReferenceFrame::WorldAligned) {
+  return frameJacobian(model, data, model.frameIndex(frame), rf);
+}
+
 /// World position of the point p_link fixed to link `link` (given in link
-/// coordinates), and optionally its 3×nq Jacobian J_p_q = ∂p_world/∂q.
+/// coordinates; any Eigen 3-vector expression), and optionally its 3×nq Jacobian
+/// J_p_q = ∂p_world/∂q (a Matrix3X<S>, a MatrixX<S> or any resizable matrix of S).
 /// Needs forwardKinematics first.
 template <class S, class P>
 Vector3<S> pointPosition(const Model<S>& model, const Data<S>& data, int link, const Eigen::MatrixBase<P>& p_link,
@@ -190,11 +207,44 @@ Vector3<S> pointPosition(const Model<S>& model, const Data<S>& data, int link, c
   return p_world;
 }
 
+template <class S, class P, class JD>
+Vector3<S> pointPosition(const Model<S>& model, const Data<S>& data, int link, const Eigen::MatrixBase<P>& p_link,
+                         Eigen::PlainObjectBase<JD>* J_p_q) {
+  static_assert(std::is_same<typename JD::Scalar, S>::value,
+                "kinegrad::pointPosition: the Jacobian's scalar must be the model's");
+  if (!J_p_q) return pointPosition(model, data, link, p_link);
+  Matrix3X<S> J;
+  const Vector3<S> p = pointPosition(model, data, link, p_link, &J);
+  *J_p_q = J;
+  return p;
+}
+
+/// pointPosition on the link named `link` (LookupError, with suggestions, for an unknown name).
+template <class S, class P>
+Vector3<S> pointPosition(const Model<S>& model, const Data<S>& data, const std::string& link,
+                         const Eigen::MatrixBase<P>& p_link, Matrix3X<S>* J_p_q = nullptr) {
+  return pointPosition(model, data, model.linkIndex(link), p_link, J_p_q);
+}
+
+template <class S, class P, class JD>
+Vector3<S> pointPosition(const Model<S>& model, const Data<S>& data, const std::string& link,
+                         const Eigen::MatrixBase<P>& p_link, Eigen::PlainObjectBase<JD>* J_p_q) {
+  return pointPosition(model, data, model.linkIndex(link), p_link, J_p_q);
+}
+
 /// 3×nq Jacobian of the point p_link fixed to link `link`; needs forwardKinematics first.
 template <class S, class P>
 void pointJacobian(const Model<S>& model, const Data<S>& data, int link, const Eigen::MatrixBase<P>& p_link,
                    Matrix3X<S>& J_p_q) {
   pointPosition(model, data, link, p_link, &J_p_q);
+}
+
+template <class S, class P>
+Matrix3X<S> pointJacobian(const Model<S>& model, const Data<S>& data, const std::string& link,
+                          const Eigen::MatrixBase<P>& p_link) {
+  Matrix3X<S> J;
+  pointPosition(model, data, model.linkIndex(link), p_link, &J);
+  return J;
 }
 
 /// K points, point k fixed to link links[k] at points_link.col(k) (link

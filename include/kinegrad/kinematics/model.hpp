@@ -22,15 +22,61 @@
 //   reuse their master's coordinate; fixed joints have q_index = -1.
 
 #include <Eigen/Core>
+#include <algorithm>
 #include <array>
 #include <limits>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include "kinegrad/errors.hpp"
 #include "kinegrad/spatial/rigid_transform.hpp"
 
 namespace kinegrad {
+namespace detail {
+
+/// Levenshtein distance (insert, delete, substitute: cost 1 each).
+inline std::size_t editDistance(const std::string& a, const std::string& b) {
+  std::vector<std::size_t> row(b.size() + 1);
+  for (std::size_t j = 0; j <= b.size(); ++j) row[j] = j;
+  for (std::size_t i = 1; i <= a.size(); ++i) {
+    std::size_t diagonal = row[0];
+    row[0] = i;
+    for (std::size_t j = 1; j <= b.size(); ++j) {
+      const std::size_t above = row[j];
+      row[j] = std::min({row[j] + 1, row[j - 1] + 1, diagonal + (a[i - 1] == b[j - 1] ? 0 : 1)});
+      diagonal = above;
+    }
+  }
+  return row[b.size()];
+}
+
+/// "; did you mean 'x'?" (or "'x' or 'y'") for the names within edit distance
+/// max(2, |name| / 3) of `name`, closest first (at most 3); otherwise the list of
+/// names when there are at most 12 ("; the model has: a, b"), or "" when none.
+inline std::string didYouMean(const std::string& name, const std::vector<std::string>& names) {
+  const std::size_t limit = std::max<std::size_t>(2, name.size() / 3);
+  std::vector<std::pair<std::size_t, std::string>> close;
+  for (const auto& n : names) {
+    const std::size_t d = editDistance(name, n);
+    if (d <= limit) close.emplace_back(d, n);
+  }
+  std::stable_sort(close.begin(), close.end(),
+                   [](const auto& x, const auto& y) { return x.first < y.first; });
+  std::string out;
+  if (!close.empty()) {
+    out = "; did you mean ";
+    for (std::size_t i = 0; i < close.size() && i < 3; ++i)
+      out += (i == 0 ? "'" : " or '") + close[i].second + "'";
+    return out + "?";
+  }
+  if (names.empty() || names.size() > 12) return out;
+  out = "; the model has: ";
+  for (std::size_t i = 0; i < names.size(); ++i) out += (i ? ", " : "") + names[i];
+  return out;
+}
+
+}  // namespace detail
 
 enum class JointType { Fixed, Revolute, Continuous, Prismatic };
 
@@ -162,6 +208,25 @@ class Model {
   int linkIndex(const std::string& n) const { return require(findLink(n), "link", n); }
   int jointIndex(const std::string& n) const { return require(findJoint(n), "joint", n); }
   int frameIndex(const std::string& n) const { return require(findFrame(n), "frame", n); }
+  /// Links without child joints (the tips of the tree), in link order; a chain has one.
+  std::vector<int> leafLinks() const {
+    std::vector<int> out;
+    for (size_t i = 0; i < links_.size(); ++i)
+      if (links_[i].child_joints.empty()) out.push_back(static_cast<int>(i));
+    return out;
+  }
+
+  /// Link / frame indices of several names at once, e.g. for pointSetPositions and framePositions.
+  std::vector<int> linkIndices(const std::vector<std::string>& names) const {
+    std::vector<int> out;
+    for (const auto& n : names) out.push_back(linkIndex(n));
+    return out;
+  }
+  std::vector<int> frameIndices(const std::vector<std::string>& names) const {
+    std::vector<int> out;
+    for (const auto& n : names) out.push_back(frameIndex(n));
+    return out;
+  }
   /// Configuration index of an independent joint (LookupError for fixed or mimic joints).
   int coordinateIndex(const std::string& joint_name) const {
     const Joint<S>& j = joints_[jointIndex(joint_name)];
@@ -198,7 +263,18 @@ class Model {
     return -1;
   }
   int require(int index, const char* what, const std::string& n) const {
-    KINEGRAD_CHECK(index >= 0, LookupError, "model '", name_, "' has no ", what, " named '", n, "'");
+    if (KINEGRAD_UNLIKELY(index < 0)) {
+      std::vector<std::string> names;
+      if (what[0] == 'l') {
+        for (const auto& x : links_) names.push_back(x.name);
+      } else if (what[0] == 'j') {
+        for (const auto& x : joints_) names.push_back(x.name);
+      } else {
+        for (const auto& x : frames_) names.push_back(x.name);
+      }
+      KINEGRAD_THROW(LookupError, "model '", name_, "' has no ", what, " named '", n, "'",
+                     detail::didYouMean(n, names));
+    }
     return index;
   }
 

@@ -341,5 +341,9 @@ template <class S>
 Model<S> withFramePlacement(const Model<S>& model, int frame, const RigidTransform<S>& link_T_frame) {
   return ModelBuilder<S>::withFramePlacement(model, frame, link_T_frame);
 }
+template <class S>
+Model<S> withFramePlacement(const Model<S>& model, const std::string& frame, const RigidTransform<S>& link_T_frame) {
+  return ModelBuilder<S>::withFramePlacement(model, model.frameIndex(frame), link_T_frame);
+}
 
 }  // namespace kinegrad

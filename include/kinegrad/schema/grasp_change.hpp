@@ -72,7 +72,8 @@ class GraspChangeMonitor {
   /// Replaces the schema (after re-learning φ); keeps the calibration (the detector's noise) and clears the window.
   void setLinks(const VirtualLinks& links) {
     KINEGRAD_CHECK(links.size() >= 1, SizeError, "GraspChangeMonitor: expected at least 1 virtual link, got 0");
-    parent_ = links.parent_link.empty() ? model_.numLinks() - 1 : model_.linkIndex(links.parent_link);
+    parent_ = links.parent_link.empty() ? defaultParentLink(model_, "GraspChangeMonitor")
+                                         : model_.linkIndex(links.parent_link);
     phi_ = links.phi;
     reset();
   }

@@ -51,7 +51,8 @@ namespace schema {
 enum class RegressionMethod { LevenbergMarquardt, GaussNewton, GradientDescent, Adam };
 
 struct RegressionOptions {
-  std::string parent_link;          ///< link the points hang from; "" = the last link (the end-effector)
+  std::string parent_link;          ///< link the points hang from; "" = the robot's one leaf link (a chain's
+                                    ///< end-effector; a branched robot must name it: ValueError otherwise)
   RegressionMethod method = RegressionMethod::LevenbergMarquardt;
   bool use_depth = true;            ///< fit (u, v, depth); false: (u, v) only
   Eigen::Vector3d sigma{1.0, 1.0, 0.01};  ///< noise std. dev. per coordinate: px, px, m (residual weights 1/σ)
@@ -238,7 +239,7 @@ inline RegressionResult fitVirtualLinks(const Model<double>& model, const Pinhol
   KINEGRAD_CHECK(K > 0, SizeError, fn, ": sample 0 has no keypoints (z: expected 3xK with K >= 1, got 3x0)");
   KINEGRAD_CHECK(model.numLinks() > 0, ValueError, fn, ": the model has no links");
   const std::string parent_name =
-      options.parent_link.empty() ? model.links().back().name : options.parent_link;
+      options.parent_link.empty() ? model.link(defaultParentLink(model, fn)).name : options.parent_link;
   const int parent = model.linkIndex(parent_name);
   KINEGRAD_CHECK(options.sigma.allFinite() && (options.sigma.array() > 0).all(), ValueError, fn,
                  ": sigma must be finite and positive, got (", options.sigma.transpose(), ")");

@@ -56,6 +56,20 @@ struct VirtualLinks {
   }
 };
 
+/// The link virtual points hang from when none is named: the robot's one leaf link (its
+/// end-effector, the last link of a chain). A branched robot (more than one leaf) has no
+/// such default: ValueError naming the leaves, so that the wrong hand is never picked.
+inline int defaultParentLink(const Model<double>& model, const char* fn) {
+  const std::vector<int> leaves = model.leafLinks();
+  if (KINEGRAD_UNLIKELY(leaves.size() != 1)) {
+    std::string names;
+    for (int l : leaves) names += (names.empty() ? "'" : ", '") + model.link(l).name + "'";
+    KINEGRAD_THROW(ValueError, fn, ": model '", model.name(), "' has ", leaves.size(), " leaf links (", names,
+                   "), so there is no default parent link: name the link that holds the object (parent_link)");
+  }
+  return leaves.front();
+}
+
 /// The model plus one extra frame per virtual point (translation φ_k, identity rotation).
 inline Model<double> extendModel(const Model<double>& model, const VirtualLinks& links) {
   links.validate("extendModel");
