@@ -99,16 +99,21 @@ if(KINEGRAD_TOP_LEVEL)
   include(GNUInstallDirs)
   include(CMakePackageConfigHelpers)
   install(DIRECTORY include/kinegrad DESTINATION ${CMAKE_INSTALL_INCLUDEDIR})
-  set(_kg_targets kinegrad)
-  if(KINEGRAD_HAVE_URDF)
-    list(APPEND _kg_targets kinegrad_urdf)
-  endif()
-  if(KINEGRAD_HAVE_IO)
-    list(APPEND _kg_targets kinegrad_io)
-  endif()
-  install(TARGETS ${_kg_targets} EXPORT kinegradTargets)
+  # One export set per component, so the core's targets file names no urdfdom or
+  # nlohmann-json target (cmake/kinegradConfig.cmake.in loads the others on request).
+  install(TARGETS kinegrad EXPORT kinegradTargets)
   install(EXPORT kinegradTargets NAMESPACE kinegrad::
           DESTINATION ${CMAKE_INSTALL_DATADIR}/kinegrad/cmake)
+  if(KINEGRAD_HAVE_URDF)
+    install(TARGETS kinegrad_urdf EXPORT kinegradUrdfTargets)
+    install(EXPORT kinegradUrdfTargets NAMESPACE kinegrad::
+            DESTINATION ${CMAKE_INSTALL_DATADIR}/kinegrad/cmake)
+  endif()
+  if(KINEGRAD_HAVE_IO)
+    install(TARGETS kinegrad_io EXPORT kinegradIoTargets)
+    install(EXPORT kinegradIoTargets NAMESPACE kinegrad::
+            DESTINATION ${CMAKE_INSTALL_DATADIR}/kinegrad/cmake)
+  endif()
   set(KINEGRAD_INSTALL_HAVE_URDF ${KINEGRAD_HAVE_URDF})
   set(KINEGRAD_INSTALL_HAVE_IO ${KINEGRAD_HAVE_IO})
   configure_package_config_file(cmake/kinegradConfig.cmake.in

@@ -69,6 +69,8 @@ TEST_CASE("LookupError suggests the closest names", "[usability]") {
   const Model<double> m = robots::iiwa14();
   const std::string msg = lookupMessage(m, "iiwa_link_ef");
   CHECK_THAT(msg, Catch::Contains("has no link named 'iiwa_link_ef'; did you mean 'iiwa_link_ee'"));
+  // iiwa_link_0 … iiwa_link_7 are as close to "iiwa_link_e" as iiwa_link_ee; the prefix ranks first.
+  CHECK_THAT(lookupMessage(m, "iiwa_link_e"), Catch::Contains("did you mean 'iiwa_link_ee' or 'iiwa_link_0' or"));
   const Model<double> b = branchedRobot();
   CHECK_THAT(lookupMessage(b, "qqqqqqqqqqqq"), Catch::EndsWith("the model has: base, arm, palm, left, right, mount"));
   CHECK_THROWS_WITH(b.jointIndex("wirst"), Catch::Contains("did you mean 'wrist'"));

@@ -1,11 +1,27 @@
 # A downstream project that uses an installed kinegrad through find_package.
-# The test suite configures and builds it against a fresh `cmake --install`.
+# The test suite configures and builds it against a fresh `cmake --install`
+# (tests/support/install_consumer_test.cmake), three ways:
+#   default                                   find_package(kinegrad): core, plus urdf/io if found
+#   -DKINEGRAD_CONSUMER_COMPONENTS="urdf;io"  find_package(kinegrad COMPONENTS urdf io)
+#   -DKINEGRAD_CONSUMER_CORE_ONLY=ON          only the core target is used (only Eigen needed)
 cmake_minimum_required(VERSION 3.16)
 project(kinegrad_consumer LANGUAGES CXX)
-find_package(kinegrad CONFIG REQUIRED)
+set(KINEGRAD_CONSUMER_COMPONENTS "" CACHE STRING "kinegrad components to require")
+option(KINEGRAD_CONSUMER_CORE_ONLY "build only the core program" OFF)
+if(KINEGRAD_CONSUMER_COMPONENTS)
+  find_package(kinegrad CONFIG REQUIRED COMPONENTS ${KINEGRAD_CONSUMER_COMPONENTS})
+else()
+  find_package(kinegrad CONFIG REQUIRED)
+endif()
+if(TARGET kinegrad::urdf)
+  message(STATUS "kinegrad_consumer: kinegrad::urdf available")
+endif()
+if(TARGET kinegrad::io)
+  message(STATUS "kinegrad_consumer: kinegrad::io available")
+endif()
 add_executable(app main.cpp)
 target_link_libraries(app kinegrad::kinegrad)
-if(TARGET kinegrad::urdf)
+if(TARGET kinegrad::urdf AND NOT KINEGRAD_CONSUMER_CORE_ONLY)
   add_executable(app_urdf main_urdf.cpp)
   target_link_libraries(app_urdf kinegrad::urdf)
 endif()

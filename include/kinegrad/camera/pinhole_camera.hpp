@@ -18,6 +18,17 @@
 #include "kinegrad/spatial/rigid_transform.hpp"
 
 namespace kinegrad {
+namespace detail {
+
+/// True for an Eigen expression other than a plain Vector3 of its scalar (which the
+/// main overloads take), false for anything else (a scalar given as project<S>).
+template <class T, class = void>
+struct IsPointExpression : std::false_type {};
+template <class T>
+struct IsPointExpression<T, std::void_t<decltype(T::RowsAtCompileTime), typename T::Scalar>>
+    : std::integral_constant<bool, !std::is_same<T, Vector3<typename T::Scalar>>::value> {};
+
+}  // namespace detail
 
 struct Intrinsics {
   double fx = 0, fy = 0, cx = 0, cy = 0;
@@ -138,16 +149,14 @@ class PinholeCamera {
 
   /// project and projectOrThrow of any Eigen 3-vector expression (camera.project(p + offset),
   /// a column of a 3×K matrix, a Map): it is evaluated once into a Vector3 of its scalar.
-  template <class Derived, class = std::enable_if_t<!std::is_same<
-                               Derived, Vector3<typename Eigen::MatrixBase<Derived>::Scalar>>::value>>
+  template <class Derived, std::enable_if_t<detail::IsPointExpression<Derived>::value, int> = 0>
   Projection<typename Derived::Scalar> project(const Eigen::MatrixBase<Derived>& p_world,
                                                Matrix3<typename Derived::Scalar>* J_uvd_p = nullptr) const {
     using S = typename Derived::Scalar;
     checkPointShape(p_world.rows(), p_world.cols(), "PinholeCamera::project");
     return project(Vector3<S>(p_world), J_uvd_p);
   }
-  template <class Derived, class = std::enable_if_t<!std::is_same<
-                               Derived, Vector3<typename Eigen::MatrixBase<Derived>::Scalar>>::value>>
+  template <class Derived, std::enable_if_t<detail::IsPointExpression<Derived>::value, int> = 0>
   Vector3<typename Derived::Scalar> projectOrThrow(const Eigen::MatrixBase<Derived>& p_world,
                                                    Matrix3<typename Derived::Scalar>* J_uvd_p = nullptr) const {
     using S = typename Derived::Scalar;

@@ -52,14 +52,17 @@ inline std::size_t editDistance(const std::string& a, const std::string& b) {
 }
 
 /// "; did you mean 'x'?" (or "'x' or 'y'") for the names within edit distance
-/// max(2, |name| / 3) of `name`, closest first (at most 3); otherwise the list of
+/// max(2, |name| / 3) of `name`, closest first (at most 3; at equal distance a name
+/// that `name` is a prefix of, or that is a prefix of `name`, first); otherwise the list of
 /// names when there are at most 12 ("; the model has: a, b"), or "" when none.
 inline std::string didYouMean(const std::string& name, const std::vector<std::string>& names) {
   const std::size_t limit = std::max<std::size_t>(2, name.size() / 3);
+  // Rank: distance, then names that extend or shorten the typed one (a missing last letter).
   std::vector<std::pair<std::size_t, std::string>> close;
   for (const auto& n : names) {
     const std::size_t d = editDistance(name, n);
-    if (d <= limit) close.emplace_back(d, n);
+    const bool prefix = n.compare(0, name.size(), name) == 0 || name.compare(0, n.size(), n) == 0;
+    if (d <= limit) close.emplace_back(2 * d + (prefix ? 0 : 1), n);
   }
   std::stable_sort(close.begin(), close.end(),
                    [](const auto& x, const auto& y) { return x.first < y.first; });
