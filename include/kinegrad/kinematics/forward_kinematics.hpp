@@ -18,16 +18,17 @@ namespace detail {
 /// q's scalar must be the model's, except that plain numbers convert to each
 /// other (a float q on a double model). A dual model with a double q would give
 /// zero derivatives with respect to q, and a double model with a dual q cannot
-/// carry them: both are compile errors saying so.
+/// carry them: both are compile errors with this message (and nothing else: the
+/// functions skip their body after the static_assert).
 template <class ModelScalar, class QScalar>
-constexpr void checkScalarsAgree() {
-  static_assert(std::is_same<ModelScalar, QScalar>::value ||
-                    (std::is_arithmetic<ModelScalar>::value && std::is_arithmetic<QScalar>::value),
-                "kinegrad: the scalar type of q differs from the model's. To differentiate with dual numbers, cast "
-                "the model once (model.cast<Dual<double, N>>(), or use DualKinematics in kinematics/dual_jacobian.hpp) "
-                "and seed q's lanes: q[i] = Dual<double, N>(value, i). For derivatives only with respect to the "
-                "model's parameters, pass q.cast<Dual<double, N>>() explicitly.");
-}
+constexpr bool kScalarsAgree = std::is_same<ModelScalar, QScalar>::value ||
+                               (std::is_arithmetic<ModelScalar>::value && std::is_arithmetic<QScalar>::value);
+
+#define KINEGRAD_DETAIL_SCALAR_MISMATCH_MESSAGE                                                                     \
+  "kinegrad: the scalar type of q differs from the model's. To differentiate with dual numbers, cast the model "   \
+  "once (model.cast<Dual<double, N>>(), or use DualKinematics in kinematics/dual_jacobian.hpp) and seed q's lanes: " \
+  "q[i] = Dual<double, N>(value, i). For derivatives only with respect to the model's parameters, pass "           \
+  "q.cast<Dual<double, N>>() explicitly."
 
 template <class S>
 void checkModelData(const Model<S>& model, const Data<S>& data, const char* fn) {
@@ -90,16 +91,19 @@ RigidTransform<S> jointTransform(const Joint<S>& j, const RigidTransform<S>& par
 /// Joint values for every joint from the configuration q (mimic relations applied).
 template <class S, class Derived>
 void computeJointValues(const Model<S>& model, const Eigen::MatrixBase<Derived>& q, std::vector<S>& values) {
-  detail::checkScalarsAgree<S, typename Derived::Scalar>();
-  values.resize(static_cast<size_t>(model.numJoints()));
-  for (int ji = 0; ji < model.numJoints(); ++ji) {
-    const Joint<S>& j = model.joints()[ji];
-    if (j.q_index < 0) {
-      values[ji] = S(0);
-    } else if (j.isMimic()) {
-      values[ji] = j.multiplier * S(q[j.q_index]) + j.offset;
-    } else {
-      values[ji] = S(q[j.q_index]);
+  constexpr bool agree = detail::kScalarsAgree<S, typename Derived::Scalar>;
+  static_assert(agree, KINEGRAD_DETAIL_SCALAR_MISMATCH_MESSAGE);
+  if constexpr (agree) {
+    values.resize(static_cast<size_t>(model.numJoints()));
+    for (int ji = 0; ji < model.numJoints(); ++ji) {
+      const Joint<S>& j = model.joints()[ji];
+      if (j.q_index < 0) {
+        values[ji] = S(0);
+      } else if (j.isMimic()) {
+        values[ji] = j.multiplier * S(q[j.q_index]) + j.offset;
+      } else {
+        values[ji] = S(q[j.q_index]);
+      }
     }
   }
 }
@@ -225,39 +229,44 @@ void forwardKinematics(const Model<S>& model, Data<S>& data, const Eigen::Matrix
 /// (composes only the joints on the path from the root). Checks q like forwardKinematics.
 template <class S, class Derived>
 KINEGRAD_FLATTEN RigidTransform<S> linkPlacement(const Model<S>& model, const Eigen::MatrixBase<Derived>& q, int link) {
-  detail::checkScalarsAgree<S, typename Derived::Scalar>();
-  detail::checkConfiguration(model, q, "linkPlacement");
-  KINEGRAD_CHECK(link >= 0 && link < model.numLinks(), LookupError, "linkPlacement: link index: expected 0..",
-                 model.numLinks() - 1, ", got ", link);
-  const auto& joints = model.joints();
-  const auto& links = model.links();
-  // The path root → link, collected leaf-first (on the stack for trees up to 64 deep).
-  int path_buffer[64];
-  std::vector<int> path_heap;
-  int* path = path_buffer;
-  int depth = 0;
-  for (int ji = links[link].parent_joint; ji >= 0; ji = links[joints[ji].parent_link].parent_joint) {
-    if (depth == 64 && path == path_buffer) {
-      path_heap.assign(path_buffer, path_buffer + 64);
-      path = nullptr;
+  constexpr bool agree = detail::kScalarsAgree<S, typename Derived::Scalar>;
+  static_assert(agree, KINEGRAD_DETAIL_SCALAR_MISMATCH_MESSAGE);
+  if constexpr (!agree) {
+    return RigidTransform<S>();
+  } else {
+    detail::checkConfiguration(model, q, "linkPlacement");
+    KINEGRAD_CHECK(link >= 0 && link < model.numLinks(), LookupError, "linkPlacement: link index: expected 0..",
+                   model.numLinks() - 1, ", got ", link);
+    const auto& joints = model.joints();
+    const auto& links = model.links();
+    // The path root → link, collected leaf-first (on the stack for trees up to 64 deep).
+    int path_buffer[64];
+    std::vector<int> path_heap;
+    int* path = path_buffer;
+    int depth = 0;
+    for (int ji = links[link].parent_joint; ji >= 0; ji = links[joints[ji].parent_link].parent_joint) {
+      if (depth == 64 && path == path_buffer) {
+        path_heap.assign(path_buffer, path_buffer + 64);
+        path = nullptr;
+      }
+      if (path) {
+        path[depth] = ji;
+      } else {
+        path_heap.push_back(ji);
+      }
+      ++depth;
     }
-    if (path) {
-      path[depth] = ji;
-    } else {
-      path_heap.push_back(ji);
+    if (!path) path = path_heap.data();
+    RigidTransform<S> world_T_link, world_T_joint;
+    for (int k = depth - 1; k >= 0; --k) {
+      const Joint<S>& j = joints[path[k]];
+      S value(0);
+      if (j.q_index >= 0) value = j.isMimic() ? S(j.multiplier * S(q[j.q_index]) + j.offset) : S(q[j.q_index]);
+      detail::composeJointOrigin(j, world_T_link, world_T_joint);
+      detail::applyJointMotion(j, world_T_joint, value, world_T_link);
     }
-    ++depth;
+    return world_T_link;
   }
-  if (!path) path = path_heap.data();
-  RigidTransform<S> world_T_link, world_T_joint;
-  for (int k = depth - 1; k >= 0; --k) {
-    const Joint<S>& j = joints[path[k]];
-    S value(0);
-    if (j.q_index >= 0) value = j.isMimic() ? S(j.multiplier * S(q[j.q_index]) + j.offset) : S(q[j.q_index]);
-    detail::composeJointOrigin(j, world_T_link, world_T_joint);
-    detail::applyJointMotion(j, world_T_joint, value, world_T_link);
-  }
-  return world_T_link;
 }
 
 /// linkPlacement of the link named `link` (LookupError, with suggestions, for an unknown name).
