@@ -99,6 +99,8 @@ TEST_CASE("name overloads give the index results", "[usability]") {
   CHECK_THAT(pointPosition(m, d, "iiwa_link_ee", p), kgtest::isApprox(d.world_T_frame[0].t, 1e-14));
   CHECK_THROWS_WITH(linkJacobian(m, d, "iiwa_link_8"), Catch::Contains("did you mean"));
   CHECK_THROWS_AS(framePlacement(m, q, 3), LookupError);
+  CHECK(m.frameIndices({"tool"}) == std::vector<int>{0});
+  CHECK_THROWS_WITH(m.frameIndices({"tool", "tol"}), Catch::Contains("no frame named 'tol'; did you mean 'tool'"));
 }
 
 TEST_CASE("pointPosition takes Eigen expressions and a MatrixXd Jacobian; central differences", "[usability]") {
