@@ -61,13 +61,14 @@ foreach(src ${KINEGRAD_TEST_SOURCES})
 endforeach()
 
 # Area-specific CTest entries (e.g. the install/consumer test) live in tests/*.cmake.
-# The header-alone and install checks compile and install rather than run our
-# code, so a sanitizer build (CI's second stage) would only repeat them: they
-# are registered in ordinary builds only.
+# The header-alone, install, quick-start and scalar-mismatch checks compile,
+# install or run an example rather than test a code path of their own, so a
+# sanitizer build (CI's second stage, which builds only kinegrad_tests) would
+# only repeat them: they are registered in ordinary builds only.
 file(GLOB KINEGRAD_TEST_CMAKE CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/ctest_*.cmake)
 foreach(f ${KINEGRAD_TEST_CMAKE})
   get_filename_component(_kg_ctest_name ${f} NAME_WE)
-  if(KINEGRAD_SANITIZE AND _kg_ctest_name MATCHES "^ctest_(headers|install)$")
+  if(KINEGRAD_SANITIZE AND _kg_ctest_name MATCHES "^ctest_(headers|install|quickstart|usability)$")
     continue()
   endif()
   include(${f})
