@@ -12,34 +12,24 @@
 #include <sstream>
 #include <thread>
 
+#include <nlohmann/json.hpp>
+
 #include "kinegrad/detail/atomic_file.hpp"
 #include "kinegrad/io/dataset_file.hpp"
 #include "kinegrad/io/transitions_csv.hpp"
 #include "kinegrad/kinematics/model_builder.hpp"
 #include "kinegrad/scene/data_collection.hpp"
 
+#include "support/files.hpp"
+
 using namespace kinegrad;
 namespace fs = std::filesystem;
 
 namespace {
 
-fs::path tempFolder(const std::string& name) {
-  const fs::path p = fs::path(KINEGRAD_BINARY_DIR) / "test_tmp" / ("dataset_" + name);
-  fs::remove_all(p);
-  fs::create_directories(p);
-  return p;
-}
-
-std::string slurp(const fs::path& p) {
-  std::ifstream in(p, std::ios::binary);
-  std::stringstream ss;
-  ss << in.rdbuf();
-  return ss.str();
-}
-void spit(const fs::path& p, const std::string& s) {
-  std::ofstream out(p, std::ios::binary | std::ios::trunc);
-  out << s;
-}
+fs::path tempFolder(const std::string& name) { return kgtest::freshScratchFolder("dataset_" + name); }
+std::string slurp(const fs::path& p) { return kgtest::readFile(p.string()); }
+void spit(const fs::path& p, const std::string& s) { kgtest::writeFile(p.string(), s); }
 
 struct Robot {
   Model<double> model;
@@ -77,6 +67,12 @@ kinegrad::Dataset smallDataset(std::uint64_t seed = 5) {
   opt.seed = seed;
   opt.render.depth_noise_sigma = 0.003;  // sub-millimetre values exercise the quantisation
   return scene::collectDataset(s, opt);
+}
+
+/// The file that index.json names for frames[frame].key (image files are named by content).
+std::string imageName(const fs::path& dir, size_t frame, const char* key) {
+  const nlohmann::json index = nlohmann::json::parse(slurp(dir / "index.json"));
+  return index.at("frames").at(frame).at(key).get<std::string>();
 }
 
 /// Checks that f throws FileError whose message contains every fragment.
@@ -180,8 +176,9 @@ TEST_CASE("a data set round-trips exactly", "[dataset]") {
     const fs::path dir2 = tempFolder(pfm ? "roundtrip_pfm2" : "roundtrip_png2");
     io::writeDataset(dir2.string(), back, wo);
     CHECK(slurp(dir / "index.json") == slurp(dir2 / "index.json"));
-    CHECK(slurp(dir / "depth" / (pfm ? "s0001_f0002.pfm" : "s0001_f0002.png")) ==
-          slurp(dir2 / "depth" / (pfm ? "s0001_f0002.pfm" : "s0001_f0002.png")));
+    CHECK(imageName(dir, 5, "depth") == imageName(dir2, 5, "depth"));
+    CHECK(imageName(dir, 5, "depth").rfind(pfm ? ".pfm" : ".png") != std::string::npos);
+    CHECK(slurp(dir / imageName(dir, 5, "depth")) == slurp(dir2 / imageName(dir2, 5, "depth")));
   }
 }
 
@@ -222,21 +219,21 @@ TEST_CASE("bad data-set files are clear FileErrors", "[dataset]") {
     requireFileError(read, {"index.json", "cannot open"});
   }
   SECTION("missing image file") {
-    fs::remove(dir / "rgb" / "s0001_f0001.png");
-    requireFileError(read, {"index.json", "frames[4].rgb", "s0001_f0001.png", "missing"});
+    fs::remove(dir / imageName(dir, 4, "rgb"));
+    requireFileError(read, {"index.json", "frames[4].rgb", "rgb/s0001_f0001.", "missing"});
   }
   SECTION("image of the wrong size") {
-    io::writePng((dir / "rgb" / "s0000_f0002.png").string(), kinegrad::RgbImage(31, 24, 3));
-    requireFileError(read, {"s0000_f0002.png", "31x24", "expected 32x24"});
+    io::writePng((dir / imageName(dir, 2, "rgb")).string(), kinegrad::RgbImage(31, 24, 3));
+    requireFileError(read, {"rgb/s0000_f0002.", "31x24", "expected 32x24"});
   }
   SECTION("8-bit PNG where a 16-bit depth image is expected") {
-    io::writePng((dir / "depth" / "s0000_f0000.png").string(), kinegrad::RgbImage(32, 24, 1));
-    requireFileError(read, {"depth/s0000_f0000.png", "16-bit greyscale"});
+    io::writePng((dir / imageName(dir, 0, "depth")).string(), kinegrad::RgbImage(32, 24, 1));
+    requireFileError(read, {"depth/s0000_f0000.", "16-bit greyscale"});
   }
   SECTION("truncated PNG") {
-    const std::string png = slurp(dir / "rgb" / "s0000_f0001.png");
-    spit(dir / "rgb" / "s0000_f0001.png", png.substr(0, png.size() / 2));
-    requireFileError(read, {"s0000_f0001.png"});
+    const std::string png = slurp(dir / imageName(dir, 1, "rgb"));
+    spit(dir / imageName(dir, 1, "rgb"), png.substr(0, png.size() / 2));
+    requireFileError(read, {"rgb/s0000_f0001."});
   }
   SECTION("corrupt JSON names the line") {
     std::string bad = index;
@@ -284,9 +281,9 @@ TEST_CASE("bad data-set files are clear FileErrors", "[dataset]") {
     io::DatasetWriteOptions wo;
     wo.depth_format = io::DepthFormat::Float32Pfm;
     io::writeDataset(folder, ds, wo);
-    const std::string pfm = slurp(dir / "depth" / "s0000_f0000.pfm");
-    spit(dir / "depth" / "s0000_f0000.pfm", pfm.substr(0, pfm.size() - 4));
-    requireFileError(read, {"s0000_f0000.pfm", "expected"});
+    const std::string pfm = slurp(dir / imageName(dir, 0, "depth"));
+    spit(dir / imageName(dir, 0, "depth"), pfm.substr(0, pfm.size() - 4));
+    requireFileError(read, {"depth/s0000_f0000.", "expected"});
   }
   restore();
   CHECK_NOTHROW(read());

@@ -239,11 +239,37 @@ std::string formatLimit(double x) {
   return buf;
 }
 
-void printTree(const kinegrad::Model<double>& m, int link, const std::string& indent, std::string& out) {
-  for (int cj : m.link(link).child_joints) {
-    const auto& jt = m.joint(cj);
-    out += indent + "└─ " + m.link(jt.child_link).name + "  (" + jt.name + ", " + kinegrad::toString(jt.type) + ")\n";
-    printTree(m, jt.child_link, indent + "   ", out);
+// The link tree, one line per link below the root, drawn with ├─ (a child with later siblings),
+// └─ (the last child) and │ (an ancestor's later siblings continue below). Iterative, so a
+// 100 000-link chain cannot overflow the stack; past kMaxTreeIndent levels the indentation stops
+// growing and the line says its depth instead, so the output stays linear in the number of links.
+constexpr int kMaxTreeIndent = 40;
+
+void printTree(const kinegrad::Model<double>& m, int root, std::string& out) {
+  struct Level {
+    int link;
+    size_t next_child;
+  };
+  std::vector<Level> stack{{root, 0}};
+  std::vector<bool> more_below;  // per drawn level: does that ancestor have later siblings?
+  while (!stack.empty()) {
+    Level& top = stack.back();
+    const auto& children = m.link(top.link).child_joints;
+    if (top.next_child >= children.size()) {
+      stack.pop_back();
+      if (!more_below.empty()) more_below.pop_back();
+      continue;
+    }
+    const auto& jt = m.joint(children[top.next_child]);
+    const bool last = ++top.next_child == children.size();
+    const size_t depth = more_below.size();  // of the new line, 0-based
+    std::string line;
+    for (size_t d = 0; d < depth && d < static_cast<size_t>(kMaxTreeIndent); ++d) line += more_below[d] ? "│  " : "   ";
+    line += last ? "└─ " : "├─ ";
+    if (depth >= static_cast<size_t>(kMaxTreeIndent)) line += "[depth " + std::to_string(depth + 1) + "] ";
+    out += line + m.link(jt.child_link).name + "  (" + jt.name + ", " + kinegrad::toString(jt.type) + ")\n";
+    more_below.push_back(!last);
+    stack.push_back({jt.child_link, 0});
   }
 }
 
@@ -263,7 +289,7 @@ std::string infoText(const kinegrad::Model<double>& m) {
                formatLimit(jt.offset) + "\n";
   if (!mimic.empty()) out += "\nmimic joints:\n" + mimic;
   out += "\ntree:\n" + m.link(0).name + "\n";
-  printTree(m, 0, "", out);
+  printTree(m, 0, out);
   return out;
 }
 

@@ -2,6 +2,7 @@
 // Paths into the source and build trees (KINEGRAD_SOURCE_DIR and
 // KINEGRAD_BINARY_DIR come from tests/CMakeLists.txt) and whole-file reads.
 
+#include <filesystem>
 #include <fstream>
 #include <sstream>
 #include <string>
@@ -39,6 +40,20 @@ inline std::string readFile(const std::string& path) {
   std::ostringstream ss;
   ss << in.rdbuf();
   return ss.str();
+}
+
+/// Writes `bytes` to `path` (replacing it).
+inline void writeFile(const std::string& path, const std::string& bytes) {
+  std::ofstream out(path, std::ios::binary | std::ios::trunc);
+  out << bytes;
+}
+
+/// An empty scratch folder test_tmp/<name> in the build tree (removed and re-created).
+inline std::filesystem::path freshScratchFolder(const std::string& name) {
+  const std::filesystem::path p = std::filesystem::path(KINEGRAD_BINARY_DIR) / "test_tmp" / name;
+  std::filesystem::remove_all(p);
+  std::filesystem::create_directories(p);
+  return p;
 }
 
 inline bool fileExists(const std::string& path) { return std::ifstream(path).good(); }

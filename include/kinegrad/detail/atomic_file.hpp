@@ -22,7 +22,9 @@
 #include <cstdint>
 #include <cstdio>
 #include <cstring>
+#include <filesystem>
 #include <string>
+#include <vector>
 #include <system_error>
 
 #include "kinegrad/errors.hpp"
@@ -30,6 +32,8 @@
 #if defined(__has_include)
 #if __has_include(<unistd.h>) && __has_include(<fcntl.h>)
 #include <fcntl.h>
+#include <signal.h>
+#include <sys/file.h>
 #include <unistd.h>
 #define KINEGRAD_DETAIL_HAVE_POSIX_FILES 1
 #endif
@@ -66,6 +70,70 @@ inline std::string uniqueTemporaryPath(const std::string& path) {
   std::snprintf(hex, sizeof hex, "%08llx", static_cast<unsigned long long>(salt & 0xffffffffULL));
   return path + ".tmp." + std::to_string(processId()) + "." + std::to_string(counter.fetch_add(1)) + "." + hex;
 }
+
+/// True when `name` (a file name without folder) is a temporary of uniqueTemporaryPath for a
+/// file called `base` whose writing process is gone (POSIX: kill(pid, 0) says ESRCH). A
+/// temporary of a live process, or of this one, is never stale.
+inline bool isStaleTemporary(const std::string& name, const std::string& base) {
+  const std::string prefix = base + ".tmp.";
+  if (name.size() <= prefix.size() || name.compare(0, prefix.size(), prefix) != 0) return false;
+  long pid = 0;
+  size_t i = prefix.size();
+  for (; i < name.size() && name[i] >= '0' && name[i] <= '9' && pid < 100000000L; ++i) pid = pid * 10 + (name[i] - '0');
+  if (i == prefix.size() || i >= name.size() || name[i] != '.' || pid == processId()) return false;
+#if KINEGRAD_DETAIL_HAVE_POSIX_FILES
+  return ::kill(static_cast<pid_t>(pid), 0) != 0 && errno == ESRCH;
+#else
+  return false;
+#endif
+}
+
+/// Removes the temporaries of `path` left by writers that were killed mid-write (see
+/// isStaleTemporary). Best effort: errors are ignored. Linear in the folder's entries, so the
+/// single-file writers (weights, virtual links, CSV) call it once per save.
+inline void removeStaleTemporaries(const std::string& path) {
+  namespace fs = std::filesystem;
+  const fs::path p(path);
+  const fs::path dir = p.has_parent_path() ? p.parent_path() : fs::path(".");
+  const std::string base = p.filename().string();
+  std::error_code ec;
+  std::vector<fs::path> stale;
+  for (fs::directory_iterator it(dir, ec), end; !ec && it != end; it.increment(ec))
+    if (isStaleTemporary(it->path().filename().string(), base)) stale.push_back(it->path());
+  for (const fs::path& s : stale) fs::remove(s, ec);
+}
+
+/// An exclusive advisory lock on `lock_path` (created if needed), held for the object's
+/// lifetime; the OS releases it when the process dies, so a killed writer never leaves it held.
+/// Serialises writers of one data-set folder (POSIX flock; elsewhere a no-op).
+class FileLock {
+ public:
+  explicit FileLock(const std::string& lock_path) {
+#if KINEGRAD_DETAIL_HAVE_POSIX_FILES
+    fd_ = ::open(lock_path.c_str(), O_RDWR | O_CREAT, 0644);
+    KINEGRAD_CHECK(fd_ >= 0, IoError, lock_path, ": cannot open the lock file: ", errnoMessageOf(errno));
+    while (::flock(fd_, LOCK_EX) != 0) {
+      if (errno == EINTR) continue;
+      const int err = errno;
+      ::close(fd_);
+      KINEGRAD_THROW(IoError, lock_path, ": cannot lock: ", errnoMessageOf(err));
+    }
+#else
+    (void)lock_path;
+#endif
+  }
+  ~FileLock() {
+#if KINEGRAD_DETAIL_HAVE_POSIX_FILES
+    if (fd_ >= 0) ::close(fd_);  // closing releases the flock
+#endif
+  }
+  FileLock(const FileLock&) = delete;
+  FileLock& operator=(const FileLock&) = delete;
+
+ private:
+  static std::string errnoMessageOf(int err) { return std::error_code(err, std::generic_category()).message(); }
+  int fd_ = -1;
+};
 
 inline std::string errnoMessage(int err) { return std::error_code(err, std::generic_category()).message(); }
 

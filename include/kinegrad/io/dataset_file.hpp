@@ -5,20 +5,23 @@
 // real robot can be written the same way.
 //
 //   folder/index.json
-//   folder/rgb/s0000_f0000.png       8-bit RGB
-//   folder/depth/s0000_f0000.png     16-bit greyscale, millimetres (or .pfm: float32 metres)
-//   folder/labels/s0000_f0000.png    16-bit instance labels (optional)
+//   folder/rgb/s0000_f0000.<hash>.png       8-bit RGB (files named by content, see writeDataset)
+//   folder/depth/s0000_f0000.<hash>.png     16-bit greyscale, millimetres (or .pfm: float32 metres)
+//   folder/labels/s0000_f0000.<hash>.png    16-bit instance labels (optional)
 //
 // Reading gives back exactly what was written: RGB and labels bit-exact, depth
 // exact to the millimetre for PNG (round(d · 1000) / 1000) and bit-exact float
-// for PFM. Every file is written atomically; the index is written last. Any
+// for PFM. Writes are all-or-nothing (docs/dataset_format.md): content-named images,
+// the index renamed into place last, writers of one folder serialised by a lock. Any
 // problem on reading (missing file, wrong image size, corrupt JSON, a missing
 // or non-numeric field, NaN joint values) is a FileError naming the file and
 // the JSON entry (e.g. "frames[12].q[3]") or the line; a missing or unreadable
 // file is an IoError.
 
 #include <Eigen/Core>
+#include <algorithm>
 #include <cmath>
+#include <cstdint>
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
@@ -100,10 +103,16 @@ struct Reader {
   double number(const json& obj, const std::string& where, const char* key) const {
     return number(member(obj, where, key), where + "." + key);
   }
+  /// An integer that fits in an int: no wrap-around (4294967297 is an error, not 1).
   int integer(const json& obj, const std::string& where, const char* key) const {
     const json& j = member(obj, where, key);
     if (!j.is_number_integer()) fail(where + "." + key, "expected an integer, got " + typeName(j));
-    return j.get<int>();
+    const bool fits = j.is_number_unsigned()
+                          ? j.get<std::uint64_t>() <= static_cast<std::uint64_t>(std::numeric_limits<int>::max())
+                          : (j.get<std::int64_t>() >= std::numeric_limits<int>::min() &&
+                             j.get<std::int64_t>() <= std::numeric_limits<int>::max());
+    if (!fits) fail(where + "." + key, "integer " + j.dump() + " is out of range");
+    return static_cast<int>(j.get<std::int64_t>());
   }
   std::string string(const json& obj, const std::string& where, const char* key) const {
     const json& j = member(obj, where, key);
@@ -145,6 +154,35 @@ inline std::string frameStem(const kinegrad::Sample& s) {
   return buf;
 }
 
+/// FNV-1a 64 of `bytes`, as 16 hex digits: image files are named by their content, so one
+/// write never overwrites a file another index names (see writeDataset).
+inline std::string contentTag(const void* data, size_t n) {
+  const auto* p = static_cast<const unsigned char*>(data);
+  std::uint64_t h = 0xcbf29ce484222325ULL;
+  for (size_t i = 0; i < n; ++i) h = (h ^ p[i]) * 0x100000001b3ULL;
+  char buf[17];
+  std::snprintf(buf, sizeof buf, "%016llx", static_cast<unsigned long long>(h));
+  return buf;
+}
+
+/// Writes `bytes` as `folder/sub/<stem>.<tag><ext>` (atomically, unless an identical file is
+/// already there) and returns the relative name.
+inline std::string writeImageFile(const std::string& folder, const char* sub, const std::string& stem,
+                                  const char* ext, const void* bytes, size_t n) {
+  namespace fs = std::filesystem;
+  const std::string rel = std::string(sub) + "/" + stem + "." + contentTag(bytes, n) + ext;
+  kinegrad::detail::writeFileAtomic((fs::path(folder) / rel).string(), bytes, n);
+  return rel;
+}
+
+/// A file writeDataset made (an image named s<seq>_f<frame>...., or a temporary of one); only
+/// these are ever removed from rgb/, depth/ and labels/.
+inline bool isWriterFile(const std::string& rel) {
+  const size_t slash = rel.find('/');
+  const std::string name = rel.substr(slash + 1);
+  return name.size() > 6 && name[0] == 's' && name.find("_f") != std::string::npos;
+}
+
 inline void checkImageSize(const std::string& file, int w, int h, const Intrinsics& k) {
   KINEGRAD_CHECK(w == k.width && h == k.height, FileError, file, ": image is ", w, "x", h,
                  ", expected ", k.width, "x", k.height, " (the camera size in index.json)");
@@ -163,6 +201,8 @@ inline void writeDataset(const std::string& folder, const kinegrad::Dataset& ds,
     fs::create_directories(fs::path(folder) / sub, ec);
     KINEGRAD_CHECK(!ec, IoError, folder, "/", sub, ": cannot create folder: ", ec.message());
   }
+  // One writer at a time per folder (a killed writer's lock is released by the OS).
+  const kinegrad::detail::FileLock lock((fs::path(folder) / ".kinegrad-write.lock").string());
   const bool pfm = opt.depth_format == DepthFormat::Float32Pfm;
   json frames = json::array();
   for (size_t i = 0; i < ds.samples.size(); ++i) {
@@ -181,27 +221,27 @@ inline void writeDataset(const std::string& folder, const kinegrad::Dataset& ds,
       KINEGRAD_CHECK(s.rgb.width == ds.intrinsics.width && s.rgb.height == ds.intrinsics.height && s.rgb.channels == 3,
                      SizeError, "writeDataset: samples[", i, "].rgb: expected ", ds.intrinsics.width, "x",
                      ds.intrinsics.height, "x3, got ", s.rgb.width, "x", s.rgb.height, "x", s.rgb.channels);
-      const std::string rel = "rgb/" + stem + ".png";
-      writePng((fs::path(folder) / rel).string(), s.rgb);
-      f["rgb"] = rel;
+      const std::vector<std::uint8_t> png = detail::encodePng(s.rgb);
+      f["rgb"] = detail::writeImageFile(folder, "rgb", stem, ".png", png.data(), png.size());
     }
     if (!s.depth.empty()) {
       KINEGRAD_CHECK(s.depth.width == ds.intrinsics.width && s.depth.height == ds.intrinsics.height, SizeError,
                      "writeDataset: samples[", i, "].depth: expected ", ds.intrinsics.width, "x", ds.intrinsics.height,
                      ", got ", s.depth.width, "x", s.depth.height);
-      const std::string rel = "depth/" + stem + (pfm ? ".pfm" : ".png");
-      if (pfm)
-        writeDepthPfm((fs::path(folder) / rel).string(), s.depth);
-      else
-        writeDepthPng16((fs::path(folder) / rel).string(), s.depth);
-      f["depth"] = rel;
+      if (pfm) {
+        const std::string bytes = detail::encodeDepthPfm(s.depth);
+        f["depth"] = detail::writeImageFile(folder, "depth", stem, ".pfm", bytes.data(), bytes.size());
+      } else {
+        const kinegrad::Image<std::uint16_t> mm = detail::depthToMillimetreImage(s.depth);
+        const std::vector<std::uint8_t> png = detail::encodePng16(mm.pixels.data(), mm.width, mm.height);
+        f["depth"] = detail::writeImageFile(folder, "depth", stem, ".png", png.data(), png.size());
+      }
     }
     if (opt.write_labels && !s.labels.empty()) {
       KINEGRAD_CHECK(s.labels.width == ds.intrinsics.width && s.labels.height == ds.intrinsics.height, SizeError,
                      "writeDataset: samples[", i, "].labels: wrong size");
-      const std::string rel = "labels/" + stem + ".png";
-      writePng16((fs::path(folder) / rel).string(), s.labels);
-      f["labels"] = rel;
+      const std::vector<std::uint8_t> png = detail::encodePng16(s.labels.pixels.data(), s.labels.width, s.labels.height);
+      f["labels"] = detail::writeImageFile(folder, "labels", stem, ".png", png.data(), png.size());
     }
     if (s.has_ground_truth) {
       const kinegrad::GroundTruth& g = s.ground_truth;
@@ -235,16 +275,40 @@ inline void writeDataset(const std::string& folder, const kinegrad::Dataset& ds,
     for (const auto& p : ds.keypoints_in_ee) kp.push_back(detail::toJson(p));
     index["object"] = json{{"name", ds.object_name}, {"ee_T_object", detail::toJson(ds.ee_T_object)}, {"keypoints_in_ee", kp}};
   }
+  // The commit point: until the index is renamed into place, readers see the previous index,
+  // whose images are untouched (new images have new, content-derived names).
+  std::vector<std::string> referenced;
+  for (const json& f : frames)
+    for (const char* key : {"rgb", "depth", "labels"})
+      if (f.contains(key)) referenced.push_back(f[key].get<std::string>());
   index["frames"] = std::move(frames);
   kinegrad::detail::writeFileAtomic((fs::path(folder) / "index.json").string(), index.dump(1) + "\n");
+  // Under the lock, remove what no index names any more: images of the previous version and
+  // temporaries and images of writers that were killed. Readers that still hold the old index
+  // retry (readDataset).
+  std::sort(referenced.begin(), referenced.end());
+  for (const char* sub : {"rgb", "depth", "labels"}) {
+    std::vector<fs::path> unused;
+    for (fs::directory_iterator it(fs::path(folder) / sub, ec), end; !ec && it != end; it.increment(ec)) {
+      const std::string rel = std::string(sub) + "/" + it->path().filename().string();
+      if (!std::binary_search(referenced.begin(), referenced.end(), rel) && detail::isWriterFile(rel))
+        unused.push_back(it->path());
+    }
+    for (const fs::path& u : unused) fs::remove(u, ec);
+  }
+  std::vector<fs::path> temporaries;
+  for (fs::directory_iterator it(folder, ec), end; !ec && it != end; it.increment(ec))
+    if (it->path().filename().string().rfind("index.json.tmp.", 0) == 0) temporaries.push_back(it->path());
+  for (const fs::path& t : temporaries) fs::remove(t, ec);
 }
 
-/// Reads a data-set folder written by writeDataset (or by hand, following docs/dataset_format.md).
-inline kinegrad::Dataset readDataset(const std::string& folder, const DatasetReadOptions& opt = {}) {
+namespace detail {
+
+/// readDataset for one version of index.json (`bytes`).
+inline kinegrad::Dataset readDatasetIndex(const std::string& folder, const std::string& index_path,
+                                          const std::vector<std::uint8_t>& bytes, const DatasetReadOptions& opt) {
   namespace fs = std::filesystem;
   using nlohmann::json;
-  const std::string index_path = (fs::path(folder) / "index.json").string();
-  const std::vector<std::uint8_t> bytes = readFileBytes(index_path);
   json index;
   try {
     index = json::parse(bytes.begin(), bytes.end());
@@ -260,7 +324,10 @@ inline kinegrad::Dataset readDataset(const std::string& folder, const DatasetRea
       }
     }
     KINEGRAD_THROW(FileError, index_path, ":", line, ":", col, ": corrupt JSON: ", e.what());
+  } catch (const json::exception& e) {  // e.g. out_of_range for 1e400
+    KINEGRAD_THROW(FileError, index_path, ": corrupt JSON: ", e.what());
   }
+  try {
   const detail::Reader rd{index_path};
   const std::string format = rd.string(index, "index", "format");
   if (format != kDatasetFormatName) rd.fail("format", "expected '" + std::string(kDatasetFormatName) + "', got '" + format + "'");
@@ -320,13 +387,18 @@ inline kinegrad::Dataset readDataset(const std::string& folder, const DatasetRea
     for (long j = 0; j < nq; ++j) s.q[j] = rd.number(q[static_cast<size_t>(j)], where + ".q[" + std::to_string(j) + "]");
     auto imagePath = [&](const char* key, const char* ext_png, const char* ext_alt) {
       const std::string rel = rd.string(f, where, key);
-      if (rel.empty() || rel.find("..") != std::string::npos || rel[0] == '/')
+      bool control = false;
+      for (char ch : rel) control = control || static_cast<unsigned char>(ch) < 0x20;
+      if (rel.empty() || control || rel.find("..") != std::string::npos || rel[0] == '/' || rel[0] == '\\')
         rd.fail(where + "." + key, "bad relative file name '" + rel + "'");
       const std::string ext = fs::path(rel).extension().string();
       if (ext != ext_png && (!ext_alt || ext != ext_alt))
         rd.fail(where + "." + key, "unexpected file type '" + rel + "'");
       const std::string full = (fs::path(folder) / rel).string();
-      if (!fs::exists(full)) rd.fail(where + "." + key, "file '" + full + "' is missing");
+      std::error_code ec;
+      const fs::file_status st = fs::status(full, ec);
+      if (ec || !fs::exists(st)) rd.fail(where + "." + key, "file '" + full + "' is missing");
+      if (!fs::is_regular_file(st)) rd.fail(where + "." + key, "'" + full + "' is not a regular file");
       return full;
     };
     if (rd.has(f, "rgb")) {
@@ -373,6 +445,28 @@ inline kinegrad::Dataset readDataset(const std::string& folder, const DatasetRea
     ds.samples.push_back(std::move(s));
   }
   return ds;
+  } catch (const json::exception& e) {  // a type nlohmann refuses that the checks above let through
+    KINEGRAD_THROW(FileError, index_path, ": bad entry: ", e.what());
+  }
+}
+
+}  // namespace detail
+
+/// Reads a data-set folder written by writeDataset (or by hand, following docs/dataset_format.md).
+/// A concurrent writeDataset may replace the index while this reads: when an error appears and
+/// index.json has changed meanwhile, the read starts again with the new index (a few times).
+inline kinegrad::Dataset readDataset(const std::string& folder, const DatasetReadOptions& opt = {}) {
+  namespace fs = std::filesystem;
+  const std::string index_path = (fs::path(folder) / "index.json").string();
+  for (int attempt = 0;; ++attempt) {
+    const std::vector<std::uint8_t> bytes = readFileBytes(index_path);
+    try {
+      return detail::readDatasetIndex(folder, index_path, bytes, opt);
+    } catch (const Error&) {
+      if (attempt >= 8) throw;
+      if (readFileBytes(index_path) == bytes) throw;  // the same index: the error is real
+    }
+  }
 }
 
 }  // namespace io

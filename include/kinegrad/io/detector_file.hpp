@@ -158,13 +158,40 @@ inline void saveDetector(const std::string& path, const perception::KeypointDete
   saveWeights(path, params);
 }
 
-inline perception::KeypointDetector loadDetector(const std::string& path) {
-  const std::vector<unsigned char> bytes = readWeightFileBytes(path, "loadDetector");
+namespace detail {
+/// Sizes read from the file are bounded, and checked against the file length, before the
+/// network is allocated: with F initial filters doubling over L = log2(image / feature map)
+/// levels, the convolution into the deepest level alone holds 9 (F 2^(L-2)) (F 2^(L-1)) float
+/// weights (L >= 2; else at least 9 F), which the file must contain.
+inline void checkConfigSize(const std::string& path, const perception::DetectorOptions& o, const Intrinsics& k,
+                            std::size_t file_bytes) {
+  KINEGRAD_CHECK(o.image_size >= 1 && o.image_size <= 4096 && o.feature_map_size >= 1 &&
+                     o.feature_map_size <= o.image_size && o.initial_filters >= 1 && o.initial_filters <= 4096 &&
+                     o.num_keypoints >= 1 && o.num_keypoints <= 4096 && o.layers_per_scale >= 0 &&
+                     o.layers_per_scale <= 64 && o.depth_window_radius >= 0 && o.depth_window_radius <= 1024 &&
+                     k.width >= 1 && k.width <= 65536 && k.height >= 1 && k.height <= 65536,
+                 FileError, path, ": configuration: sizes out of range (image ", o.image_size, ", feature map ",
+                 o.feature_map_size, ", filters ", o.initial_filters, ", keypoints ", o.num_keypoints,
+                 ", layers per scale ", o.layers_per_scale, ", depth window ", o.depth_window_radius, ", camera ",
+                 k.width, "x", k.height, ")");
+  int levels = 0;
+  while ((o.feature_map_size << levels) < o.image_size && levels < 12) ++levels;
+  const double deepest = double(o.initial_filters) * std::ldexp(1.0, levels > 0 ? levels - 1 : 0);
+  const double min_weights = levels >= 2 ? 4.5 * deepest * deepest : 9.0 * double(o.initial_filters);
+  KINEGRAD_CHECK(4.0 * min_weights <= double(file_bytes), FileError, path, ": configuration: a network of ",
+                 o.initial_filters, " filters over ", levels, " levels needs at least ", min_weights,
+                 " weights, more than the file's ", file_bytes, " bytes hold");
+}
+}  // namespace detail
+
+/// Decodes a detector file held in memory (`path` names it in errors); see loadDetector.
+inline perception::KeypointDetector detectorFromBytes(const std::string& path, const std::vector<unsigned char>& bytes) {
   const std::vector<double> v = detail::readConfig(path, bytes);
   perception::DetectorOptions o;
   Intrinsics k;
   RigidTransform<double> T;
   detail::decodeConfig(path, v, o, k, T);
+  detail::checkConfigSize(path, o, k, bytes.size());
   std::unique_ptr<perception::KeypointDetector> det;
   try {
     o.validate();
@@ -181,6 +208,10 @@ inline perception::KeypointDetector loadDetector(const std::string& path) {
   for (const auto* p : det->parameters())
     KINEGRAD_CHECK(p->value.allFinite(), FileError, path, ": tensor '", p->name, "' holds NaN or infinite values");
   return std::move(*det);
+}
+
+inline perception::KeypointDetector loadDetector(const std::string& path) {
+  return detectorFromBytes(path, readWeightFileBytes(path, "loadDetector"));
 }
 
 }  // namespace io

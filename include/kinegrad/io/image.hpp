@@ -21,6 +21,7 @@
 #include <cstdint>
 #include <cstdio>
 #include <cstring>
+#include <filesystem>
 #include <fstream>
 #include <string>
 #include <system_error>
@@ -59,16 +60,36 @@
 namespace kinegrad {
 namespace io {
 
-/// Reads a whole file (IoError if it cannot be opened or read).
-inline std::vector<std::uint8_t> readFileBytes(const std::string& path) {
-  std::ifstream in(path, std::ios::binary | std::ios::ate);
+/// The largest file readFileBytes accepts by default (1 GiB): anything bigger is refused
+/// before any allocation.
+constexpr std::uint64_t kMaxFileBytes = std::uint64_t(1) << 30;
+
+/// The largest image the readers decode: 2^24 pixels (e.g. 4096 x 4096). Checked on the PNG
+/// header, before stb allocates.
+constexpr std::uint64_t kMaxImagePixels = std::uint64_t(1) << 24;
+
+/// Reads a whole regular file of at most `max_bytes` bytes. IoError (message starting with the
+/// path) if it is missing, not a regular file (a directory, a device), too large, or unreadable;
+/// the size is checked before anything is allocated.
+inline std::vector<std::uint8_t> readFileBytes(const std::string& path, std::uint64_t max_bytes = kMaxFileBytes) {
+  namespace fs = std::filesystem;
+  KINEGRAD_CHECK(path.find('\0') == std::string::npos, IoError, path.c_str(),
+                 "...: cannot open file for reading: the name contains a NUL byte");
+  std::error_code ec;
+  const fs::file_status st = fs::status(path, ec);
+  KINEGRAD_CHECK(!ec && fs::exists(st), IoError, path, ": cannot open file for reading (missing?)");
+  KINEGRAD_CHECK(fs::is_regular_file(st), IoError, path, ": cannot read: not a regular file (",
+                 fs::is_directory(st) ? "a directory" : "a device, socket or pipe", ")");
+  const std::uintmax_t size = fs::file_size(path, ec);
+  KINEGRAD_CHECK(!ec, IoError, path, ": cannot determine the file size: ", ec.message());
+  KINEGRAD_CHECK(size <= max_bytes, IoError, path, ": file is ", size, " bytes, more than the ", max_bytes,
+                 " this reader accepts");
+  std::ifstream in(path, std::ios::binary);
   KINEGRAD_CHECK(in.good(), IoError, path, ": cannot open file for reading (missing?)");
-  const std::streamoff size = in.tellg();
-  KINEGRAD_CHECK(size >= 0, IoError, path, ": cannot determine the file size");
   std::vector<std::uint8_t> bytes(static_cast<size_t>(size));
-  in.seekg(0);
-  if (size > 0) in.read(reinterpret_cast<char*>(bytes.data()), size);
-  KINEGRAD_CHECK(in.good() || (size == 0), IoError, path, ": read error");
+  if (size > 0) in.read(reinterpret_cast<char*>(bytes.data()), static_cast<std::streamsize>(size));
+  KINEGRAD_CHECK(size == 0 || (in.good() && static_cast<std::uintmax_t>(in.gcount()) == size), IoError, path,
+                 ": read error (the file shrank while being read?)");
   return bytes;
 }
 
@@ -122,6 +143,70 @@ inline std::vector<std::uint8_t> encodePng16(const std::uint16_t* pixels, int w,
   return out;
 }
 
+inline std::uint32_t getBe32(const std::uint8_t* p) {
+  return (std::uint32_t(p[0]) << 24) | (std::uint32_t(p[1]) << 16) | (std::uint32_t(p[2]) << 8) | std::uint32_t(p[3]);
+}
+
+/// stb's reason for the last failure ("unknown" when it gives none).
+inline const char* stbReason() {
+  const char* r = stbi_failure_reason();
+  return r ? r : "unknown reason";
+}
+
+/// Checks a PNG's structure before stb sees it, so that no declared size is trusted: the
+/// signature, an IHDR of 13 bytes first, 0 < width, height and width x height <= kMaxImagePixels,
+/// every chunk's declared length inside the file, at least one IDAT, no empty IDAT (stb would
+/// memcpy from NULL), and a decompressed size that deflate could produce from the IDAT bytes
+/// (at most 1032:1). Throws FileError naming the file.
+inline void checkPngStructure(const std::string& path, const std::vector<std::uint8_t>& b) {
+  static const std::uint8_t sig[8] = {0x89, 'P', 'N', 'G', '\r', '\n', 0x1a, '\n'};
+  KINEGRAD_CHECK(b.size() >= 8 && std::memcmp(b.data(), sig, 8) == 0, FileError, path,
+                 ": not a readable PNG (no PNG signature)");
+  size_t pos = 8;
+  std::uint64_t idat_bytes = 0, raw_bytes = 0;
+  bool first = true, end = false;
+  while (!end) {
+    KINEGRAD_CHECK(b.size() - pos >= 12, FileError, path, ": not a readable PNG (truncated at byte ", pos, ")");
+    const std::uint32_t len = getBe32(&b[pos]);
+    const std::string type(reinterpret_cast<const char*>(&b[pos + 4]), 4);
+    KINEGRAD_CHECK(len <= b.size() - pos - 12, FileError, path, ": not a readable PNG (chunk '", type,
+                   "' declares ", len, " bytes, but only ", b.size() - pos - 12, " remain)");
+    const std::uint8_t* data = &b[pos + 8];
+    if (first) {
+      KINEGRAD_CHECK(type == "IHDR" && len == 13, FileError, path, ": not a readable PNG (no IHDR chunk first)");
+      const std::uint64_t w = getBe32(data), h = getBe32(data + 4);
+      const unsigned depth = data[8], colour = data[9];
+      KINEGRAD_CHECK(w > 0 && h > 0 && w * h <= kMaxImagePixels, FileError, path, ": PNG is ", w, "x", h,
+                     ": empty or more than ", kMaxImagePixels, " pixels");
+      const unsigned channels = colour == 0 ? 1 : colour == 2 ? 3 : colour == 3 ? 1 : colour == 4 ? 2 : 4;
+      const std::uint64_t row_bits = w * channels * (depth ? depth : 1);
+      raw_bytes = h * (1 + (row_bits + 7) / 8);
+      first = false;
+    } else if (type == "IDAT") {
+      KINEGRAD_CHECK(len > 0, FileError, path, ": not a readable PNG (empty IDAT chunk)");
+      idat_bytes += len;
+    } else if (type == "IEND") {
+      end = true;
+    }
+    pos += 12 + static_cast<size_t>(len);
+    if (pos == b.size()) end = true;
+  }
+  KINEGRAD_CHECK(idat_bytes > 0, FileError, path, ": not a readable PNG (no image data)");
+  KINEGRAD_CHECK(raw_bytes <= 1032 * idat_bytes + 1024, FileError, path, ": not a readable PNG (", idat_bytes,
+                 " compressed bytes cannot hold the ", raw_bytes, " bytes the header declares)");
+}
+
+/// An 8-bit PNG (1, 3 or 4 channels), encoded by stb.
+inline std::vector<std::uint8_t> encodePng(const kinegrad::RgbImage& image) {
+  int len = 0;
+  unsigned char* png = stbi_write_png_to_mem(image.pixels.data(), image.width * image.channels, image.width,
+                                             image.height, image.channels, &len);
+  KINEGRAD_CHECK(png != nullptr, FileError, "writePng: encoding failed");
+  std::vector<std::uint8_t> out(png, png + len);
+  STBIW_FREE(png);
+  return out;
+}
+
 inline void checkImage(const char* fn, const std::string& path, int w, int h, int c, size_t n, int want_c) {
   KINEGRAD_CHECK(w > 0 && h > 0, SizeError, fn, ": ", path, ": empty image (", w, "x", h, ")");
   KINEGRAD_CHECK(c == want_c, SizeError, fn, ": ", path, ": expected ", want_c, " channel(s), got ", c);
@@ -136,31 +221,22 @@ inline void writePng(const std::string& path, const kinegrad::RgbImage& image) {
   KINEGRAD_CHECK(image.channels == 1 || image.channels == 3 || image.channels == 4, SizeError, "writePng: ", path,
                  ": expected 1, 3 or 4 channels, got ", image.channels);
   detail::checkImage("writePng", path, image.width, image.height, image.channels, image.pixels.size(), image.channels);
-  int len = 0;
-  unsigned char* png = stbi_write_png_to_mem(image.pixels.data(), image.width * image.channels, image.width,
-                                             image.height, image.channels, &len);
-  KINEGRAD_CHECK(png != nullptr, FileError, "writePng: ", path, ": encoding failed");
-  try {
-    kinegrad::detail::writeFileAtomic(path, png, static_cast<size_t>(len));
-  } catch (...) {
-    STBIW_FREE(png);
-    throw;
-  }
-  STBIW_FREE(png);
+  const std::vector<std::uint8_t> png = detail::encodePng(image);
+  kinegrad::detail::writeFileAtomic(path, png.data(), png.size());
 }
 
-/// Reads an 8-bit PNG converted to `channels` channels (3 = RGB). FileError for a
+/// Decodes an 8-bit PNG held in memory (`path` names it in errors), converted to `channels` channels (3 = RGB). FileError for a
 /// missing, corrupt or 16-bit file.
-inline kinegrad::RgbImage readPng(const std::string& path, int channels = 3) {
+inline kinegrad::RgbImage decodePng(const std::vector<std::uint8_t>& bytes, const std::string& path, int channels = 3) {
   KINEGRAD_CHECK(channels >= 1 && channels <= 4, ValueError, "readPng: channels must be 1..4, got ", channels);
-  const std::vector<std::uint8_t> bytes = readFileBytes(path);
   KINEGRAD_CHECK(bytes.size() <= 0x7fffffff, FileError, path, ": file too large");
+  detail::checkPngStructure(path, bytes);
   const int len = static_cast<int>(bytes.size());
   KINEGRAD_CHECK(!stbi_is_16_bit_from_memory(bytes.data(), len), FileError, path,
                  ": is a 16-bit PNG, expected an 8-bit colour image");
   int w = 0, h = 0, c = 0;
   unsigned char* p = stbi_load_from_memory(bytes.data(), len, &w, &h, &c, channels);
-  KINEGRAD_CHECK(p != nullptr, FileError, path, ": not a readable PNG (", stbi_failure_reason(), ")");
+  KINEGRAD_CHECK(p != nullptr, FileError, path, ": not a readable PNG (", detail::stbReason(), ")");
   kinegrad::RgbImage img;
   img.width = w;
   img.height = h;
@@ -178,18 +254,18 @@ inline void writePng16(const std::string& path, const kinegrad::Image<std::uint1
 }
 
 /// Reads a 16-bit greyscale PNG (FileError for 8-bit or colour files: they are not depth images).
-inline kinegrad::Image<std::uint16_t> readPng16(const std::string& path) {
-  const std::vector<std::uint8_t> bytes = readFileBytes(path);
+inline kinegrad::Image<std::uint16_t> decodePng16(const std::vector<std::uint8_t>& bytes, const std::string& path) {
   KINEGRAD_CHECK(bytes.size() <= 0x7fffffff, FileError, path, ": file too large");
+  detail::checkPngStructure(path, bytes);
   const int len = static_cast<int>(bytes.size());
   int w = 0, h = 0, c = 0;
   KINEGRAD_CHECK(stbi_info_from_memory(bytes.data(), len, &w, &h, &c), FileError, path, ": not a readable PNG (",
-                 stbi_failure_reason(), ")");
+                 detail::stbReason(), ")");
   KINEGRAD_CHECK(stbi_is_16_bit_from_memory(bytes.data(), len) && c == 1, FileError, path,
                  ": expected a 16-bit greyscale PNG, got ", stbi_is_16_bit_from_memory(bytes.data(), len) ? 16 : 8,
                  "-bit with ", c, " channel(s)");
   stbi_us* p = stbi_load_16_from_memory(bytes.data(), len, &w, &h, &c, 1);
-  KINEGRAD_CHECK(p != nullptr, FileError, path, ": corrupt PNG (", stbi_failure_reason(), ")");
+  KINEGRAD_CHECK(p != nullptr, FileError, path, ": corrupt PNG (", detail::stbReason(), ")");
   kinegrad::Image<std::uint16_t> img;
   img.width = w;
   img.height = h;
@@ -207,23 +283,30 @@ inline std::uint16_t depthToMillimetres(float depth) {
 }
 inline float millimetresToDepth(std::uint16_t mm) { return static_cast<float>(mm / 1000.0); }
 
+namespace detail {
+/// Depth as the 16-bit millimetre image writeDepthPng16 stores.
+inline kinegrad::Image<std::uint16_t> depthToMillimetreImage(const kinegrad::DepthImage& depth) {
+  kinegrad::Image<std::uint16_t> mm(depth.width, depth.height, 1);
+  for (size_t i = 0; i < depth.pixels.size(); ++i) mm.pixels[i] = depthToMillimetres(depth.pixels[i]);
+  return mm;
+}
+}  // namespace detail
+
 /// Writes metric depth as a 16-bit PNG in millimetres (see the quantisation above).
 inline void writeDepthPng16(const std::string& path, const kinegrad::DepthImage& depth) {
   detail::checkImage("writeDepthPng16", path, depth.width, depth.height, depth.channels, depth.pixels.size(), 1);
-  kinegrad::Image<std::uint16_t> mm(depth.width, depth.height, 1);
-  for (size_t i = 0; i < depth.pixels.size(); ++i) mm.pixels[i] = depthToMillimetres(depth.pixels[i]);
-  writePng16(path, mm);
+  writePng16(path, detail::depthToMillimetreImage(depth));
 }
 inline kinegrad::DepthImage readDepthPng16(const std::string& path) {
-  const kinegrad::Image<std::uint16_t> mm = readPng16(path);
+  const kinegrad::Image<std::uint16_t> mm = decodePng16(readFileBytes(path), path);
   kinegrad::DepthImage d(mm.width, mm.height, 1);
   for (size_t i = 0; i < mm.pixels.size(); ++i) d.pixels[i] = millimetresToDepth(mm.pixels[i]);
   return d;
 }
 
-/// Writes a greyscale float32 PFM ("Pf", little-endian, rows bottom to top as the format says): exact metres.
-inline void writeDepthPfm(const std::string& path, const kinegrad::DepthImage& depth) {
-  detail::checkImage("writeDepthPfm", path, depth.width, depth.height, depth.channels, depth.pixels.size(), 1);
+namespace detail {
+/// A greyscale float32 PFM ("Pf", little-endian, rows bottom to top as the format says).
+inline std::string encodeDepthPfm(const kinegrad::DepthImage& depth) {
   std::string out = "Pf\n" + std::to_string(depth.width) + " " + std::to_string(depth.height) + "\n-1.0\n";
   const size_t header = out.size();
   out.resize(header + 4 * depth.pixels.size());
@@ -234,11 +317,17 @@ inline void writeDepthPfm(const std::string& path, const kinegrad::DepthImage& d
       char* dst = &out[header + 4 * (static_cast<size_t>(y) * depth.width + x)];
       for (int b = 0; b < 4; ++b) dst[b] = static_cast<char>((bits >> (8 * b)) & 0xff);
     }
-  kinegrad::detail::writeFileAtomic(path, out);
+  return out;
+}
+}  // namespace detail
+
+/// Writes a greyscale float32 PFM ("Pf", little-endian, rows bottom to top as the format says): exact metres.
+inline void writeDepthPfm(const std::string& path, const kinegrad::DepthImage& depth) {
+  detail::checkImage("writeDepthPfm", path, depth.width, depth.height, depth.channels, depth.pixels.size(), 1);
+  kinegrad::detail::writeFileAtomic(path, detail::encodeDepthPfm(depth));
 }
 
-inline kinegrad::DepthImage readDepthPfm(const std::string& path) {
-  const std::vector<std::uint8_t> bytes = readFileBytes(path);
+inline kinegrad::DepthImage decodeDepthPfm(const std::vector<std::uint8_t>& bytes, const std::string& path) {
   size_t pos = 0;
   auto token = [&](const char* what) {
     while (pos < bytes.size() && std::isspace(bytes[pos])) ++pos;
@@ -258,11 +347,12 @@ inline kinegrad::DepthImage readDepthPfm(const std::string& path) {
   } catch (const std::logic_error&) {
     KINEGRAD_THROW(FileError, path, ": malformed PFM header");
   }
-  KINEGRAD_CHECK(w > 0 && h > 0 && w <= 65536 && h <= 65536, FileError, path, ": bad PFM size ", w, "x", h);
+  KINEGRAD_CHECK(w > 0 && h > 0 && static_cast<std::uint64_t>(w) * static_cast<std::uint64_t>(h) <= kMaxImagePixels,
+                 FileError, path, ": bad PFM size ", w, "x", h, " (empty or more than ", kMaxImagePixels, " pixels)");
   KINEGRAD_CHECK(scale < 0, FileError, path, ": big-endian PFM (positive scale) is not supported");
   KINEGRAD_CHECK(pos < bytes.size() && std::isspace(bytes[pos]), FileError, path, ": malformed PFM header");
   ++pos;  // the single whitespace after the scale
-  const size_t need = 4 * static_cast<size_t>(w) * h;
+  const size_t need = 4 * static_cast<size_t>(w) * static_cast<size_t>(h);
   KINEGRAD_CHECK(bytes.size() - pos == need, FileError, path, ": PFM data has ", bytes.size() - pos,
                  " bytes, expected ", need, " for ", w, "x", h);
   kinegrad::DepthImage d(w, h, 1);
@@ -277,6 +367,16 @@ inline kinegrad::DepthImage readDepthPfm(const std::string& path) {
     }
   return d;
 }
+
+/// Reads an 8-bit PNG converted to `channels` channels (3 = RGB). FileError for a
+/// corrupt, oversized or 16-bit file; IoError when it cannot be read.
+inline kinegrad::RgbImage readPng(const std::string& path, int channels = 3) {
+  return decodePng(readFileBytes(path), path, channels);
+}
+/// Reads a 16-bit greyscale PNG.
+inline kinegrad::Image<std::uint16_t> readPng16(const std::string& path) { return decodePng16(readFileBytes(path), path); }
+/// Reads a greyscale float32 PFM.
+inline kinegrad::DepthImage readDepthPfm(const std::string& path) { return decodeDepthPfm(readFileBytes(path), path); }
 
 }  // namespace io
 }  // namespace kinegrad

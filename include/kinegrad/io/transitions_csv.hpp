@@ -54,6 +54,7 @@ inline void writeTransitionsCsv(const std::string& path, const std::vector<Trans
       }
     os << "\n";
   }
+  kinegrad::detail::removeStaleTemporaries(path);  // left by a killed earlier save
   kinegrad::detail::writeFileAtomic(path, os.str());
 }
 

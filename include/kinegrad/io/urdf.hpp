@@ -26,7 +26,12 @@
 //    a moving joint needs a non-zero axis (it is normalised);
 //  - `floating` and `planar` joints are rejected: kinegrad models only
 //    revolute, continuous, prismatic and fixed joints;
-//  - mimic joints must name an existing joint; cycles are found by ModelBuilder.
+//  - mimic joints must name an existing joint; every link must be reachable from
+//    the root (a cycle cut off from the root is refused here, before urdfdom);
+//  - hostile input: the raw text is scanned first (no NUL byte, elements nested at
+//    most kMaxNestingDepth deep, since TinyXML recurses), TinyXML gets a NUL-padded
+//    copy, every number is at most kMaxMagnitude (1e12) in magnitude, and no check
+//    recurses on the input's depth.
 // urdfdom then parses a lightly normalised copy, where it is stricter than the
 // spec: whitespace in numeric attributes collapsed to single spaces, `<axis/>`
 // without xyz given the default "1 0 0", verbatim repeats of a robot-level
@@ -45,6 +50,7 @@
 #include <cctype>
 #include <charconv>
 #include <cmath>
+#include <cstring>
 #include <filesystem>
 #include <fstream>
 #include <map>
@@ -52,6 +58,8 @@
 #include <set>
 #include <sstream>
 #include <string>
+#include <unordered_map>
+#include <unordered_set>
 #include <vector>
 
 #include "kinegrad/errors.hpp"
@@ -88,6 +96,73 @@ class CapturingOutputHandler : public console_bridge::OutputHandler {
 inline std::mutex& urdfdomMutex() {
   static std::mutex m;
   return m;
+}
+
+/// Every number a URDF carries (lengths, angles, limits, masses, inertias, colours) must be at most
+/// this in magnitude: squares and products of such numbers stay far from overflow in FK, Jacobians
+/// and axis normalisation.
+constexpr double kMaxMagnitude = 1e12;
+
+/// The deepest element nesting accepted (a URDF needs about 6: robot/link/visual/geometry/mesh).
+/// Checked on the raw bytes before TinyXML parses, because TinyXML parses, prints and frees
+/// recursively.
+constexpr int kMaxNestingDepth = 100;
+
+/// Scans the raw text for element nesting deeper than kMaxNestingDepth, NUL bytes and an
+/// unterminated document, without recursion (linear in the size). Returns an empty string when the
+/// text is acceptable, else the reason. This is a conservative pre-check, not an XML parser:
+/// comments, CDATA, processing instructions and <!DOCTYPE ...> are skipped; quoted attribute values
+/// may contain '>'.
+inline std::string prescanXml(const std::string& xml) {
+  const size_t n = xml.size();
+  if (xml.find('\0') != std::string::npos) return "the text contains a NUL byte";
+  int depth = 0;
+  size_t line = 1;
+  for (size_t i = 0; i < n; ++i) {
+    if (xml[i] == '\n') ++line;
+    if (xml[i] != '<') continue;
+    auto skipTo = [&](const char* end) {
+      const size_t k = xml.find(end, i);
+      if (k == std::string::npos) return false;
+      for (size_t m = i; m < k; ++m) line += xml[m] == '\n';
+      i = k + std::strlen(end) - 1;
+      return true;
+    };
+    if (xml.compare(i, 4, "<!--") == 0) {
+      if (!skipTo("-->")) return "unterminated comment";
+    } else if (xml.compare(i, 9, "<![CDATA[") == 0) {
+      if (!skipTo("]]>")) return "unterminated CDATA section";
+    } else if (xml.compare(i, 2, "<?") == 0) {
+      if (!skipTo("?>")) return "unterminated processing instruction";
+    } else if (xml.compare(i, 2, "<!") == 0) {
+      if (!skipTo(">")) return "unterminated declaration";
+    } else if (xml.compare(i, 2, "</") == 0) {
+      if (!skipTo(">")) return "unterminated end tag";
+      --depth;
+    } else {
+      // A start tag: find its '>' outside quotes; "/>" closes it at once.
+      char quote = 0;
+      size_t k = i + 1;
+      for (; k < n; ++k) {
+        const char ch = xml[k];
+        if (ch == '\n') ++line;
+        if (quote) {
+          if (ch == quote) quote = 0;
+        } else if (ch == '"' || ch == '\'') {
+          quote = ch;
+        } else if (ch == '>') {
+          break;
+        }
+      }
+      if (k >= n) return "unterminated start tag";
+      const bool empty_element = xml[k - 1] == '/';
+      i = k;
+      if (!empty_element && ++depth > kMaxNestingDepth)
+        return "elements nested more than " + std::to_string(kMaxNestingDepth) + " deep (line " +
+               std::to_string(line) + ")";
+    }
+  }
+  return "";
 }
 
 class Validator {
@@ -128,6 +203,9 @@ class Validator {
         failAt(e, "<", e->Value(), "> attribute ", attribute, "=\"", s, "\": '", token, "' is not a number");
       if (!std::isfinite(v))
         failAt(e, "<", e->Value(), "> attribute ", attribute, "=\"", s, "\": '", token, "' is not finite");
+      if (std::abs(v) > kMaxMagnitude)
+        failAt(e, "<", e->Value(), "> attribute ", attribute, "=\"", s, "\": '", token,
+               "' is too large (kinegrad accepts URDF numbers up to 1e12 in magnitude)");
       out.push_back(v);
       i = j;
     }
@@ -148,25 +226,33 @@ class Validator {
       checkNumbers(o, {{"xyz", 3}, {"rpy", 3}});
   }
 
-  /// No `${...}`, `$(...)` or xacro: elements anywhere.
-  void checkNoXacro(const TiXmlElement* e) const {
-    const std::string tag = e->Value();
-    if (tag.rfind("xacro:", 0) == 0)
-      failAt(e, "unexpanded xacro element <", tag, ">: run xacro on the file first");
-    for (const TiXmlAttribute* a = e->FirstAttribute(); a; a = a->Next()) {
-      const std::string v = a->Value();
-      if (v.find("${") != std::string::npos || v.find("$(") != std::string::npos)
-        failAt(e, "unexpanded xacro expression in <", tag, "> attribute ", a->Name(), "=\"", v,
-               "\": run xacro on the file first");
-    }
-    for (const TiXmlNode* c = e->FirstChild(); c; c = c->NextSibling()) {
-      if (const TiXmlElement* ce = c->ToElement()) {
-        checkNoXacro(ce);
-      } else if (const TiXmlText* t = c->ToText()) {
-        const std::string v = t->Value();
-        if (v.find("${") != std::string::npos || v.find("$(") != std::string::npos)
-          failAt(c, "unexpanded xacro expression in the text of <", tag, ">: run xacro on the file first");
+  /// No `${...}`, `$(...)` or xacro: elements anywhere. Iterative (the depth is the input's).
+  void checkNoXacro(const TiXmlElement* root) const {
+    auto hasExpression = [](const char* text) {
+      const std::string v = text ? text : "";
+      return v.find("${") != std::string::npos || v.find("$(") != std::string::npos;
+    };
+    const TiXmlNode* node = root;
+    while (node) {
+      if (const TiXmlElement* e = node->ToElement()) {
+        const std::string tag = e->Value();
+        if (tag.rfind("xacro:", 0) == 0)
+          failAt(e, "unexpanded xacro element <", tag, ">: run xacro on the file first");
+        for (const TiXmlAttribute* a = e->FirstAttribute(); a; a = a->Next())
+          if (hasExpression(a->Value()))
+            failAt(e, "unexpanded xacro expression in <", tag, "> attribute ", a->Name(), "=\"", a->Value(),
+                   "\": run xacro on the file first");
+      } else if (node->ToText() && hasExpression(node->Value())) {
+        failAt(node, "unexpanded xacro expression in the text of <", node->Parent()->Value(),
+               ">: run xacro on the file first");
       }
+      // Pre-order walk: first child, else the next sibling of the nearest ancestor that has one.
+      if (node->ToElement() && node->FirstChild()) {
+        node = node->FirstChild();
+        continue;
+      }
+      while (node && node != root && !node->NextSibling()) node = node->Parent();
+      node = (node && node != root) ? node->NextSibling() : nullptr;
     }
   }
 
@@ -212,7 +298,7 @@ class Validator {
       checkMaterial(m);
     }
 
-    std::set<std::string> links;
+    std::unordered_set<std::string> links;
     std::vector<std::string> link_order;
     for (const TiXmlElement* l = robot->FirstChildElement("link"); l; l = l->NextSiblingElement("link")) {
       const char* n = l->Attribute("name");
@@ -236,8 +322,9 @@ class Validator {
     if (links.empty()) failAt(robot, "robot '", robot->Attribute("name"), "' has no <link>");
 
     std::vector<std::string> joint_order;
-    std::set<std::string> joints;
-    std::map<std::string, std::string> parent_joint_of;  // child link -> joint
+    std::unordered_set<std::string> joints;
+    std::unordered_map<std::string, std::string> parent_joint_of;  // child link -> joint
+    std::unordered_map<std::string, std::vector<std::string>> children_of;  // parent link -> child links
     std::map<std::string, std::pair<std::string, const TiXmlElement*>> mimics;
     for (const TiXmlElement* j = robot->FirstChildElement("joint"); j; j = j->NextSiblingElement("joint")) {
       const char* n = j->Attribute("name");
@@ -266,11 +353,12 @@ class Validator {
       if (prev != parent_joint_of.end())
         failAt(j, "link '", child, "' has two parents (joints '", prev->second, "' and '", name, "')");
       parent_joint_of[child] = name;
+      children_of[parent].push_back(child);
       checkOrigin(j);
       const bool moving = type != "fixed";
       for (const TiXmlElement* a = j->FirstChildElement("axis"); a; a = a->NextSiblingElement("axis")) {
         const std::vector<double> xyz = numbers(a, "xyz", 3);
-        if (moving && !xyz.empty() && std::sqrt(xyz[0] * xyz[0] + xyz[1] * xyz[1] + xyz[2] * xyz[2]) <= 1e-12)
+        if (moving && !xyz.empty() && std::hypot(xyz[0], xyz[1], xyz[2]) <= 1e-12)
           failAt(a, "joint '", name, "' has a zero axis");
       }
       const TiXmlElement* limit = j->FirstChildElement("limit");
@@ -312,6 +400,28 @@ class Validator {
       fail("robot '", robot->Attribute("name"), "' has ", roots.size(), " root links (", names,
            "); a URDF must form one tree");
     }
+    // One root and one parent per link can still hide a cycle of links cut off from the root
+    // (a -> b -> a): every link must be reachable from the root.
+    std::unordered_set<std::string> reached{roots[0]};
+    std::vector<std::string> todo{roots[0]};
+    while (!todo.empty()) {
+      const std::string l = std::move(todo.back());
+      todo.pop_back();
+      auto it = children_of.find(l);
+      if (it == children_of.end()) continue;
+      for (const std::string& c : it->second)
+        if (reached.insert(c).second) todo.push_back(c);
+    }
+    if (reached.size() != links.size()) {
+      std::string names;
+      size_t shown = 0;
+      for (const auto& l : link_order)
+        if (!reached.count(l) && shown < 5) names += (shown++ ? ", '" : "'") + l + "'";
+      if (links.size() - reached.size() > 5) names += ", ...";
+      fail("robot '", robot->Attribute("name"), "': ", links.size() - reached.size(),
+           " link(s) are not connected to the root link '", roots[0], "' (", names,
+           "): their joints form a cycle");
+    }
     return joint_order;
   }
 
@@ -323,27 +433,32 @@ class Validator {
 /// trailing blanks; XML allows any whitespace (tabs, newlines) in attribute
 /// values. After validation, rewrite the numeric attributes urdfdom parses with
 /// single spaces and no leading/trailing blanks.
-inline void normaliseNumberWhitespace(TiXmlElement* e) {
-  static const std::set<std::string> numeric{
+inline void normaliseNumberWhitespace(TiXmlElement* root) {
+  static const std::unordered_set<std::string> numeric{
       "xyz", "rpy", "size", "scale", "rgba", "radius", "length", "value", "ixx", "ixy", "ixz", "iyy", "iyz", "izz",
       "lower", "upper", "effort", "velocity", "multiplier", "offset", "damping", "friction", "rising", "falling",
       "reference_position", "soft_lower_limit", "soft_upper_limit", "k_position", "k_velocity"};
-  for (TiXmlAttribute* a = e->FirstAttribute(); a; a = a->Next()) {
-    if (!numeric.count(a->Name())) continue;
-    std::string out;
-    bool pending_space = false;
-    for (char ch : std::string(a->Value())) {
-      if (std::isspace(static_cast<unsigned char>(ch))) {
-        pending_space = !out.empty();
-      } else {
-        if (pending_space) out += ' ';
-        pending_space = false;
-        out += ch;
+  std::vector<TiXmlElement*> todo{root};  // iterative: the depth is the input's
+  while (!todo.empty()) {
+    TiXmlElement* e = todo.back();
+    todo.pop_back();
+    for (TiXmlAttribute* a = e->FirstAttribute(); a; a = a->Next()) {
+      if (!numeric.count(a->Name())) continue;
+      std::string out;
+      bool pending_space = false;
+      for (char ch : std::string(a->Value())) {
+        if (std::isspace(static_cast<unsigned char>(ch))) {
+          pending_space = !out.empty();
+        } else {
+          if (pending_space) out += ' ';
+          pending_space = false;
+          out += ch;
+        }
       }
+      a->SetValue(out);
     }
-    a->SetValue(out);
+    for (TiXmlElement* c = e->FirstChildElement(); c; c = c->NextSiblingElement()) todo.push_back(c);
   }
-  for (TiXmlElement* c = e->FirstChildElement(); c; c = c->NextSiblingElement()) normaliseNumberWhitespace(c);
 }
 
 inline Eigen::Vector3d toEigen(const ::urdf::Vector3& v) { return Eigen::Vector3d(v.x, v.y, v.z); }
@@ -412,8 +527,15 @@ inline UrdfModel loadValidated(const std::string& xml, const std::string& contex
     for (char ch : xml) blank = blank && std::isspace(static_cast<unsigned char>(ch));
     KINEGRAD_CHECK(!blank, FileError, context, ": the URDF text is empty");
   }
+  {
+    const std::string problem = prescanXml(xml);
+    KINEGRAD_CHECK(problem.empty(), FileError, context, ": not a usable URDF document: ", problem);
+  }
+  // TinyXML may step up to 3 bytes past a truncated UTF-8 sequence at the very end before it
+  // sees a NUL: give it a padded copy (the text itself has no NUL, prescanXml checked).
+  const std::string padded = xml + std::string(8, '\0');
   TiXmlDocument doc;
-  doc.Parse(xml.c_str());
+  doc.Parse(padded.c_str());
   KINEGRAD_CHECK(!doc.Error(), FileError, context, ": not valid XML: ", doc.ErrorDesc(), " (line ", doc.ErrorRow(),
                  ", column ", doc.ErrorCol(), ")");
   const TiXmlElement* root = doc.RootElement();
@@ -497,11 +619,12 @@ inline UrdfModel loadValidated(const std::string& xml, const std::string& contex
     builder.addJoint(s);
   }
   UrdfModel out{builder.build(), GeometryModel{}, {}};
-  // Visuals in the Model's link order (the builder orders links depth-first).
-  std::vector<const std::vector<Visual>*> by_link(static_cast<size_t>(out.model.numLinks()), nullptr);
-  for (const auto& lv : link_visuals) by_link[static_cast<size_t>(out.model.linkIndex(lv.first))] = &lv.second;
+  // Visuals in the Model's link order (the builder orders links depth-first); a hash map keeps
+  // this linear in the number of links.
+  std::unordered_map<std::string, const std::vector<Visual>*> visuals_of;
+  for (const auto& lv : link_visuals) visuals_of.emplace(lv.first, &lv.second);
   for (int li = 0; li < out.model.numLinks(); ++li)
-    for (const Visual& v : *by_link[static_cast<size_t>(li)]) {
+    for (const Visual& v : *visuals_of.at(out.model.link(li).name)) {
       if (v.shape == Visual::Shape::Mesh)
         out.warnings.push_back(context + ": link '" + out.model.link(li).name + "': mesh visual '" + v.mesh_filename +
                                "' is kept by file name only (meshes are never opened, the scene renderer skips them)");

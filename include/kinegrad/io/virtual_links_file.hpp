@@ -17,11 +17,14 @@
 // trailing junk) is a FileError naming the file, the line and the problem.
 
 #include <cmath>
+#include <cstdint>
 #include <cstdio>
+#include <filesystem>
 #include <fstream>
 #include <iomanip>
 #include <sstream>
 #include <string>
+#include <unordered_set>
 
 #include "kinegrad/detail/atomic_file.hpp"
 #include "kinegrad/errors.hpp"
@@ -125,16 +128,20 @@ inline schema::VirtualLinks virtualLinksFromString(const std::string& text, cons
     if (key != "points") fail("expected 'points <K>', got '" + line + "'");
     K = count(ls, "points");
     if (K == 0) fail("the file has no points");
+    // Sizes are checked against the text before anything is allocated: a point line has at
+    // least 8 characters ("n 0 0 0\n").
+    if (static_cast<std::uint64_t>(K) * 8 > text.size())
+      fail("'points " + std::to_string(K) + "' cannot fit in a file of " + std::to_string(text.size()) + " bytes");
     noTrailing(ls);
   }
   links.phi.resize(3, K);
+  std::unordered_set<std::string> names;  // linear-time duplicate check
   for (int k = 0; k < K; ++k) {
     auto ls = next("a point line '<name> x y z'");
     std::string name;
     ls >> name;
     if (name.empty()) fail("expected a point line '<name> x y z'");
-    for (const auto& n : links.names)
-      if (n == name) fail("duplicate point name '" + name + "'");
+    if (!names.insert(name).second) fail("duplicate point name '" + name + "'");
     links.names.push_back(name);
     for (int c = 0; c < 3; ++c) links.phi(c, k) = number(ls, "point coordinate");
     noTrailing(ls);
@@ -149,6 +156,9 @@ inline schema::VirtualLinks virtualLinksFromString(const std::string& text, cons
       fail("covariance size " + std::to_string(n) + " does not match the points: expected 0 or " +
            std::to_string(3 * K));
     noTrailing(ls);
+    // n rows of n numbers need at least 2 n^2 characters.
+    if (static_cast<std::uint64_t>(n) * static_cast<std::uint64_t>(n) * 2 > text.size())
+      fail("'covariance " + std::to_string(n) + "' cannot fit in a file of " + std::to_string(text.size()) + " bytes");
     links.covariance.resize(n, n);
     for (int r = 0; r < n; ++r) {
       auto row = next("a covariance row");
@@ -174,10 +184,15 @@ inline schema::VirtualLinks virtualLinksFromString(const std::string& text, cons
 /// Writes atomically. Throws IoError if it cannot.
 inline void saveVirtualLinks(const std::string& path, const schema::VirtualLinks& links) {
   const std::string text = virtualLinksToString(links);
+  kinegrad::detail::removeStaleTemporaries(path);  // left by a killed earlier save
   kinegrad::detail::writeFileAtomic(path, text, "saveVirtualLinks(" + path + ")");
 }
 
 inline schema::VirtualLinks loadVirtualLinks(const std::string& path) {
+  namespace fs = std::filesystem;
+  std::error_code ec;
+  KINEGRAD_CHECK(fs::is_regular_file(path, ec), IoError, "loadVirtualLinks: cannot open '", path,
+                 "' (missing, or not a regular file)");
   std::ifstream in(path, std::ios::binary);
   KINEGRAD_CHECK(in.good(), IoError, "loadVirtualLinks: cannot open '", path, "'");
   std::ostringstream ss;

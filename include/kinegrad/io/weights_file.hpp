@@ -127,6 +127,7 @@ std::vector<unsigned char> encodeWeights(const nn::ParameterList<T>& params) {
 template <class T>
 void saveWeights(const std::string& path, const nn::ParameterList<T>& params) {
   const std::vector<unsigned char> bytes = encodeWeights(params);
+  kinegrad::detail::removeStaleTemporaries(path);  // left by a killed earlier save
   kinegrad::detail::writeFileAtomic(path, bytes.data(), bytes.size(), "saveWeights(" + path + ")");
 }
 

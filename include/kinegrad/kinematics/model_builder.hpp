@@ -12,6 +12,8 @@
 #include <map>
 #include <type_traits>
 #include <string>
+#include <unordered_map>
+#include <unordered_set>
 #include <vector>
 
 #include "kinegrad/errors.hpp"
@@ -57,7 +59,8 @@ class ModelBuilder {
 
   ModelBuilder& addJoint(const JointSpec<S>& spec) {
     check(!spec.name.empty(), "a joint has an empty name");
-    for (const auto& j : specs_) check(j.name != spec.name, "duplicate joint '", spec.name, "'");
+    check(spec_index_.emplace(spec.name, static_cast<int>(specs_.size())).second, "duplicate joint '", spec.name,
+          "'");
     specs_.push_back(spec);
     return *this;
   }
@@ -122,8 +125,9 @@ class ModelBuilder {
       check(!s.child.empty() && c != link_index_.end(), "joint '", s.name, "' names a missing child link '",
             s.child, "'");
       check(p->second != c->second, "joint '", s.name, "' connects link '", s.parent, "' to itself");
-      check(parent_spec[c->second] < 0, "link '", s.child, "' has two parents (joints '",
-            specs_[parent_spec[c->second]].name, "' and '", s.name, "')");
+      if (parent_spec[c->second] >= 0)
+        check(false, "link '", s.child, "' has two parents (joints '", specs_[parent_spec[c->second]].name, "' and '",
+              s.name, "')");
       parent_spec[c->second] = k;
       child_specs[p->second].push_back(k);
       checkFinite(s);
@@ -163,7 +167,7 @@ class ModelBuilder {
       link.parent_joint = -1;
       m.links_.push_back(std::move(link));
     }
-    std::map<std::string, int> joint_index;
+    std::unordered_map<std::string, int> joint_index;
     for (int k : joint_spec_order) {
       const JointSpec<S>& s = specs_[k];
       Joint<S> j;
@@ -176,8 +180,10 @@ class ModelBuilder {
       j.velocity_limit = s.velocity_limit;
       j.effort_limit = s.effort_limit;
       if (j.isMoving()) {
-        const double n = std::sqrt(value(s.axis.squaredNorm()));
-        check(n > 1e-12, "joint '", s.name, "' has a zero axis");
+        // Overflow-safe: hypot scales, so an axis of 1e200 normalises to a unit axis
+        // instead of squaring to infinity.
+        const double n = std::hypot(value(s.axis.x()), value(s.axis.y()), value(s.axis.z()));
+        check(n > 1e-12 && std::isfinite(n), "joint '", s.name, "' has a zero axis");
         j.axis = s.axis / S(n);
         j.axis_kind = axisKind(j.axis);
       } else {
@@ -207,31 +213,53 @@ class ModelBuilder {
       }
     }
     // Mimic joints: follow the chain of masters to an independent joint,
-    // composing value = m·master + o along the way; a cycle is an error.
+    // composing value = m·master + o along the way; a cycle is an error. Every
+    // joint on a walked chain is remembered, so long chains stay linear.
+    struct Resolved {
+      std::string master;
+      double multiplier, offset;
+    };
+    std::unordered_map<std::string, Resolved> resolved;
     for (int ji = 0; ji < static_cast<int>(m.joints_.size()); ++ji) {
       Joint<S>& j = m.joints_[ji];
       const JointSpec<S>& s = specs_[specIndex(j.name)];
       if (s.mimic_of.empty()) continue;
       check(j.isMoving(), "fixed joint '", j.name, "' cannot mimic another joint");
-      double mult = s.multiplier, off = s.offset;
-      std::string master = s.mimic_of;
-      std::vector<std::string> seen{j.name};
-      for (;;) {
-        auto it = joint_index.find(master);
-        check(it != joint_index.end(), "mimic joint '", j.name, "' refers to missing joint '", master, "'");
-        for (const auto& n : seen) check(n != master, "mimic joints form a cycle through '", master, "'");
-        seen.push_back(master);
-        const JointSpec<S>& ms = specs_[specIndex(master)];
-        check(ms.type != JointType::Fixed, "mimic joint '", j.name, "' follows fixed joint '", master, "'");
-        if (ms.mimic_of.empty()) break;
-        off = mult * ms.offset + off;
-        mult = mult * ms.multiplier;
-        master = ms.mimic_of;
+      if (!resolved.count(j.name)) {
+        std::vector<const JointSpec<S>*> path{&s};
+        std::unordered_set<std::string> seen{j.name};
+        Resolved base;
+        for (;;) {
+          const std::string& master = path.back()->mimic_of;
+          auto it = joint_index.find(master);
+          check(it != joint_index.end(), "mimic joint '", path.back()->name, "' refers to missing joint '", master,
+                "'");
+          auto done = resolved.find(master);
+          if (done != resolved.end()) {
+            base = done->second;
+            break;
+          }
+          check(seen.insert(master).second, "mimic joints form a cycle through '", master, "'");
+          const JointSpec<S>& ms = specs_[specIndex(master)];
+          check(ms.type != JointType::Fixed, "mimic joint '", path.back()->name, "' follows fixed joint '", master,
+                "'");
+          if (ms.mimic_of.empty()) {
+            base = Resolved{master, 1.0, 0.0};
+            break;
+          }
+          path.push_back(&ms);
+        }
+        for (auto p = path.rbegin(); p != path.rend(); ++p) {
+          base = Resolved{base.master, (*p)->multiplier * base.multiplier,
+                          (*p)->multiplier * base.offset + (*p)->offset};
+          resolved[(*p)->name] = base;
+        }
       }
-      j.mimic_of = master;
-      j.q_index = m.joints_[joint_index.at(master)].q_index;
-      j.multiplier = S(mult);
-      j.offset = S(off);
+      const Resolved& r = resolved.at(j.name);
+      j.mimic_of = r.master;
+      j.q_index = m.joints_[joint_index.at(r.master)].q_index;
+      j.multiplier = S(r.multiplier);
+      j.offset = S(r.offset);
     }
     for (const FrameSpec& f : frame_specs_) {
       auto it = link_index_.find(f.parent_link);
@@ -303,9 +331,8 @@ class ModelBuilder {
     return AxisKind::General;
   }
   int specIndex(const std::string& n) const {
-    for (size_t k = 0; k < specs_.size(); ++k)
-      if (specs_[k].name == n) return static_cast<int>(k);
-    return -1;
+    auto it = spec_index_.find(n);
+    return it == spec_index_.end() ? -1 : it->second;
   }
   void checkFinite(const JointSpec<S>& s) const {
     bool ok = std::isfinite(s.multiplier) && std::isfinite(s.offset) && !std::isnan(s.lower) && !std::isnan(s.upper);
@@ -319,8 +346,9 @@ class ModelBuilder {
   std::string name_;
   std::string context_;
   std::vector<Link> links_;
-  std::map<std::string, int> link_index_;
+  std::unordered_map<std::string, int> link_index_;
   std::vector<JointSpec<S>> specs_;
+  std::unordered_map<std::string, int> spec_index_;  // joint name -> index in specs_ (linear-time build)
   std::vector<FrameSpec> frame_specs_;
 };
 

@@ -1,0 +1,1 @@
+<robot name="r"><link name="a"></link><link name="b"/><joint name="j" type="revolute"><parent link="a"/><child link="b"/><axis xyz="1e200 0 0"/><limit lower="-1" upper="1" effort="1" velocity="1"/></joint></robot>

@@ -1,0 +1,1 @@
+<robot name="r"><link name="root"/><link name="p"/><link name="q"/><joint name="pq" type="fixed"><parent link="p"/><child link="q"/></joint><joint name="qp" type="fixed"><parent link="q"/><child link="p"/></joint></robot>

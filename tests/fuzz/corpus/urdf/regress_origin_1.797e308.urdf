@@ -1,0 +1,1 @@
+<robot name="r"><link name="a"></link><link name="b"/><joint name="j" type="revolute"><parent link="a"/><child link="b"/><origin xyz="0 0 1.797e308"/><limit lower="-1" upper="1" effort="1" velocity="1"/></joint></robot>

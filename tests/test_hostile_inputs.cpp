@@ -1,0 +1,609 @@
+// Hostile inputs and interrupted writes (issue 15): one regression test per bug class that
+// fuzzing, SIGKILL and concurrent writers found, plus a kill-during-write and a two-writers
+// test for every writer. Expected values are hand-computed (sums of chain offsets, the exact
+// versions written), never the code under test.
+
+#include <catch2/catch.hpp>
+
+#include <algorithm>
+#include <atomic>
+#include <cmath>
+#include <cstdint>
+#include <cstdlib>
+#include <cstring>
+#include <filesystem>
+#include <fstream>
+#include <functional>
+#include <sstream>
+#include <string>
+#include <random>
+#include <thread>
+#include <vector>
+
+#include "kinegrad/detail/atomic_file.hpp"
+#include "kinegrad/errors.hpp"
+#include "kinegrad/io/virtual_links_file.hpp"
+#include "kinegrad/io/weights_file.hpp"
+#include "kinegrad/kinematics/data.hpp"
+#include "kinegrad/kinematics/forward_kinematics.hpp"
+#include "kinegrad/kinematics/model_builder.hpp"
+#if defined(KINEGRAD_TEST_CLI)
+#include "support/cli.hpp"
+#endif
+
+#if defined(KINEGRAD_TEST_HAVE_URDF)
+#include "kinegrad/io/urdf.hpp"
+#endif
+#if defined(KINEGRAD_TEST_HAVE_IO)
+#include "kinegrad/io/dataset_file.hpp"
+#include "kinegrad/io/image.hpp"
+#endif
+
+#if defined(__unix__)
+#include <signal.h>
+#include <sys/wait.h>
+#include <unistd.h>
+#define KG_HOSTILE_HAVE_FORK 1
+#endif
+
+#include "support/files.hpp"
+
+using namespace kinegrad;
+namespace fs = std::filesystem;
+
+namespace {
+
+fs::path scratchFolder(const std::string& name) { return kgtest::freshScratchFolder("hostile_" + name); }
+std::string slurp(const fs::path& p) { return kgtest::readFile(p.string()); }
+void spit(const fs::path& p, const std::string& s) { kgtest::writeFile(p.string(), s); }
+
+template <class E = FileError, class F>
+void requireError(F&& f, const std::vector<std::string>& fragments) {
+  try {
+    f();
+  } catch (const E& e) {
+    const std::string what = e.what();
+    for (const auto& frag : fragments) {
+      INFO("message: " << what);
+      CHECK(what.find(frag) != std::string::npos);
+    }
+    return;
+  }
+  FAIL("expected an exception mentioning " << fragments.front());
+}
+
+/// Every file below `dir` whose name holds ".tmp." (a temporary of writeFileAtomic).
+std::vector<std::string> temporariesIn(const fs::path& dir) {
+  std::vector<std::string> out;
+  for (const auto& e : fs::recursive_directory_iterator(dir))
+    if (e.path().filename().string().find(".tmp.") != std::string::npos) out.push_back(e.path().string());
+  return out;
+}
+
+/// A chain of `n` links joined by revolute joints about z, each 1 mm above its parent.
+std::string chainUrdf(int n) {
+  std::string s = "<robot name=\"chain\">\n";
+  for (int i = 0; i < n; ++i) s += "<link name=\"l" + std::to_string(i) + "\"/>\n";
+  for (int i = 1; i < n; ++i)
+    s += "<joint name=\"j" + std::to_string(i) + "\" type=\"revolute\"><parent link=\"l" + std::to_string(i - 1) +
+         "\"/><child link=\"l" + std::to_string(i) +
+         "\"/><origin xyz=\"0 0 0.001\"/><axis xyz=\"0 0 1\"/><limit lower=\"-1\" upper=\"1\" effort=\"1\" "
+         "velocity=\"1\"/></joint>\n";
+  return s + "</robot>\n";
+}
+
+}  // namespace
+
+// ---------------------------------------------------------------------------------------------
+// Model building (core: no URDF needed)
+// ---------------------------------------------------------------------------------------------
+
+TEST_CASE("ModelBuilder normalises a huge axis without overflow", "[hostile][kinematics]") {
+  ModelBuilder<double> b("big_axis");
+  b.addLink("a").addLink("b");
+  b.addJoint("j", JointType::Revolute, "a", "b", RigidTransform<double>(), Eigen::Vector3d(1e200, 0, 0), -3, 3);
+  const Model<double> m = b.build();
+  CHECK(m.joint(0).axis == Eigen::Vector3d(1, 0, 0));
+  // Rotation by π/2 about x maps y to z (hand-computed).
+  Data<double> d(m);
+  forwardKinematics(m, d, Eigen::VectorXd::Constant(1, kPi / 2));
+  const Eigen::Vector3d y_rotated = d.world_T_link[1].R * Eigen::Vector3d::UnitY();
+  CHECK(y_rotated.isApprox(Eigen::Vector3d::UnitZ(), 1e-12));
+}
+
+TEST_CASE("ModelBuilder reports two parents without reading index -1", "[hostile][kinematics]") {
+  ModelBuilder<double> b("two_parents");
+  b.addLink("a").addLink("b").addLink("c");
+  b.addJoint("ac", JointType::Fixed, "a", "c", RigidTransform<double>());
+  b.addJoint("bc", JointType::Fixed, "b", "c", RigidTransform<double>());
+  requireError([&] { b.build(); }, {"link 'c' has two parents", "'ac'", "'bc'"});
+}
+
+TEST_CASE("a 20 000-joint mimic chain resolves in linear time", "[hostile][kinematics]") {
+  // j1 is independent; j(k) mimics j(k-1) with multiplier 1 and offset 0.001, so
+  // j(k) = q + 0.001 (k - 1) (hand-computed).
+  const int n = 20000;
+  ModelBuilder<double> b("mimic_chain");
+  for (int i = 0; i <= n; ++i) b.addLink("l" + std::to_string(i));
+  for (int k = n; k >= 1; --k) {  // reverse order: the deepest mimic is declared first
+    JointSpec<double> s;
+    s.name = "j" + std::to_string(k);
+    s.type = JointType::Continuous;
+    s.parent = "l" + std::to_string(k - 1);
+    s.child = "l" + std::to_string(k);
+    if (k > 1) {
+      s.mimic_of = "j" + std::to_string(k - 1);
+      s.offset = 0.001;
+    }
+    b.addJoint(s);
+  }
+  const Model<double> m = b.build();
+  CHECK(m.nq() == 1);
+  const auto& last = m.joint(m.jointIndex("j" + std::to_string(n)));
+  CHECK(last.mimic_of == "j1");
+  CHECK(last.multiplier == 1.0);
+  CHECK(last.offset == Approx(0.001 * (n - 1)).epsilon(1e-12));
+}
+
+// ---------------------------------------------------------------------------------------------
+// URDF
+// ---------------------------------------------------------------------------------------------
+#if defined(KINEGRAD_TEST_HAVE_URDF)
+
+namespace {
+std::string oneJoint(const std::string& joint_inner, const std::string& link_inner = "") {
+  return "<robot name=\"r\"><link name=\"a\">" + link_inner +
+         "</link><link name=\"b\"/><joint name=\"j\" type=\"revolute\"><parent link=\"a\"/><child link=\"b\"/>" +
+         joint_inner + "</joint></robot>";
+}
+const std::string kLimit = "<limit lower=\"-1\" upper=\"1\" effort=\"1\" velocity=\"1\"/>";
+}  // namespace
+
+TEST_CASE("URDF numbers are bounded in magnitude: no overflow to a silently wrong model", "[hostile][urdf]") {
+  // 1e200: its squared norm overflows; it used to be stored as the axis (0, 0, 0).
+  requireError([] { loadUrdfString(oneJoint("<axis xyz=\"1e200 0 0\"/>" + kLimit), "big_axis"); },
+               {"big_axis", "<axis>", "1e200", "too large"});
+  requireError([] { loadUrdfString(oneJoint("<origin xyz=\"0 0 1.797e308\"/>" + kLimit), "big_origin"); },
+               {"big_origin", "<origin>", "too large"});
+  requireError([] { loadUrdfString(oneJoint("<limit lower=\"-1e13\" upper=\"1\" effort=\"1\" velocity=\"1\"/>"), "l"); },
+               {"<limit>", "lower", "too large"});
+  requireError(
+      [] {
+        loadUrdfString(oneJoint(kLimit, "<inertial><mass value=\"1\"/><inertia ixx=\"1e300\" ixy=\"0\" ixz=\"0\" "
+                                        "iyy=\"1\" iyz=\"0\" izz=\"1\"/></inertial>"),
+                       "inertia");
+      },
+      {"<inertia>", "ixx", "too large"});
+  // At the bound a number is still accepted, and an unnormalised axis is normalised.
+  const Model<double> m = loadUrdfString(oneJoint("<axis xyz=\"0 3e11 4e11\"/>" + kLimit), "ok");
+  CHECK(m.joint(0).axis.isApprox(Eigen::Vector3d(0, 0.6, 0.8), 1e-15));
+}
+
+TEST_CASE("deeply nested URDF elements are refused before TinyXML recurses", "[hostile][urdf]") {
+  for (int depth : {20000, 200000}) {
+    std::string open, close;
+    for (int i = 0; i < depth; ++i) {
+      open += "<x>";
+      close += "</x>";
+    }
+    const std::string xml = "<robot name=\"r\"><link name=\"a\">" + open + close + "</link></robot>";
+    requireError([&] { loadUrdfString(xml, "deep"); }, {"deep", "nested more than 100 deep"});
+  }
+  // Self-closing elements and comments do not count as nesting.
+  std::string flat = "<robot name=\"r\"><link name=\"a\"/>";
+  for (int i = 0; i < 500; ++i) flat += "<!-- <x> --><gazebo/>";
+  CHECK(loadUrdfString(flat + "</robot>", "flat").numLinks() == 1);
+}
+
+TEST_CASE("a URDF ending inside a truncated UTF-8 sequence is a FileError", "[hostile][urdf]") {
+  // 53 bytes as in the report: the attribute value ends with the first byte of a 4-byte sequence.
+  const std::string xml = "<robot name=\"r\"><link name=\"a\"/><link name=\"b\xF0";
+  requireError([&] { loadUrdfString(xml, "utf8"); }, {"utf8"});
+  requireError([&] { loadUrdfString(std::string("<robot name=\"r\0\"/>", 19), "nul"); }, {"nul", "NUL"});
+}
+
+TEST_CASE("a cycle of links cut off from the root is refused before urdfdom", "[hostile][urdf]") {
+  const std::string xml =
+      "<robot name=\"r\"><link name=\"root\"/><link name=\"p\"/><link name=\"q\"/>"
+      "<joint name=\"pq\" type=\"fixed\"><parent link=\"p\"/><child link=\"q\"/></joint>"
+      "<joint name=\"qp\" type=\"fixed\"><parent link=\"q\"/><child link=\"p\"/></joint></robot>";
+  requireError([&] { loadUrdfString(xml, "cycle"); }, {"cycle", "2 link(s) are not connected", "'root'", "'p'"});
+}
+
+TEST_CASE("a 5 000-link URDF chain loads with the hand-computed FK", "[hostile][urdf]") {
+  // (100 000 links: scripts/urdf_chain.py and docs/fuzzing.md; TinyXML's parse dominates.)
+  const int n = 5000;
+  const Model<double> m = loadUrdfString(chainUrdf(n), "chain");
+  REQUIRE(m.numLinks() == n);
+  REQUIRE(m.nq() == n - 1);
+  Data<double> d(m);
+  forwardKinematics(m, d, Eigen::VectorXd::Zero(m.nq()));
+  // Every joint lifts the next link by 1 mm: the tip is at 0.001 (n - 1).
+  const int tip = m.linkIndex("l" + std::to_string(n - 1));
+  CHECK(d.world_T_link[tip].t.z() == Approx(0.001 * (n - 1)).epsilon(1e-12));
+}
+
+#if defined(KINEGRAD_TEST_CLI)
+TEST_CASE("kinegrad info draws siblings with ├─ └─ │ and survives a 30 000-link chain", "[hostile][cli]") {
+  const fs::path dir = scratchFolder("info");
+  const std::string tree =
+      "<robot name=\"t\"><link name=\"base\"/><link name=\"a\"/><link name=\"a1\"/><link name=\"a2\"/>"
+      "<link name=\"b\"/>"
+      "<joint name=\"ja\" type=\"fixed\"><parent link=\"base\"/><child link=\"a\"/></joint>"
+      "<joint name=\"ja1\" type=\"fixed\"><parent link=\"a\"/><child link=\"a1\"/></joint>"
+      "<joint name=\"ja2\" type=\"fixed\"><parent link=\"a\"/><child link=\"a2\"/></joint>"
+      "<joint name=\"jb\" type=\"fixed\"><parent link=\"base\"/><child link=\"b\"/></joint></robot>";
+  spit(dir / "tree.urdf", tree);
+  const kgtest::CliResult r = kgtest::runCli("info '" + (dir / "tree.urdf").string() + "'");
+  REQUIRE(r.code == 0);
+  const std::string expected =
+      "tree:\nbase\n"
+      "├─ a  (ja, fixed)\n"
+      "│  ├─ a1  (ja1, fixed)\n"
+      "│  └─ a2  (ja2, fixed)\n"
+      "└─ b  (jb, fixed)\n";
+  CHECK(r.out.find(expected) != std::string::npos);
+
+  spit(dir / "chain.urdf", chainUrdf(30000));
+  const kgtest::CliResult big = kgtest::runCli("info '" + (dir / "chain.urdf").string() + "'");
+  REQUIRE(big.code == 0);
+  CHECK(big.out.find("l29999  (j29999, revolute)") != std::string::npos);
+  CHECK(big.out.find("[depth 29999] ") != std::string::npos);
+  CHECK(big.out.size() < 30000u * 300u);  // linear: the indentation stops growing (it was ~1.4 GB)
+}
+#endif
+
+#endif  // KINEGRAD_TEST_HAVE_URDF
+
+// ---------------------------------------------------------------------------------------------
+// Virtual links and weights (core)
+// ---------------------------------------------------------------------------------------------
+
+TEST_CASE("virtual-link sizes are checked against the text before allocating", "[hostile][schema]") {
+  // 33 333 points (~400 KB) make "covariance 99999" consistent with the point count: it used to
+  // ask for 99999^2 doubles (80 GB).
+  std::string head = "kinegrad_virtual_links 1\nparent_link ee\npoints 33333\n";
+  for (int k = 0; k < 33333; ++k) head += "p" + std::to_string(k) + " 0 0 0\n";
+  requireError([&] { io::virtualLinksFromString(head + "covariance 99999\n", "cov"); },
+               {"cov", "line 33337", "covariance 99999", "cannot fit"});
+  requireError([&] { io::virtualLinksFromString("kinegrad_virtual_links 1\nparent_link ee\npoints 100000\n", "pts"); },
+               {"pts", "points 100000", "cannot fit"});
+  // 50 000 distinct points load (the duplicate check is a hash set), a repeated name is found.
+  std::string text = "kinegrad_virtual_links 1\nparent_link ee\npoints 50000\n";
+  for (int k = 0; k < 50000; ++k) text += "p" + std::to_string(k) + " " + std::to_string(k) + " 0 0\n";
+  const schema::VirtualLinks vl = io::virtualLinksFromString(text + "covariance 0\nend\n", "many");
+  REQUIRE(vl.size() == 50000);
+  CHECK(vl.phi(0, 49999) == 49999.0);
+  const std::string dup = text.substr(0, text.rfind("p49999")) + "p7 1 2 3\ncovariance 0\nend\n";
+  requireError([&] { io::virtualLinksFromString(dup, "dup"); }, {"dup", "line 50003", "duplicate point name 'p7'"});
+}
+
+// ---------------------------------------------------------------------------------------------
+// Data sets and images
+// ---------------------------------------------------------------------------------------------
+#if defined(KINEGRAD_TEST_HAVE_IO)
+
+namespace {
+
+/// A 2-sample data set whose every number and pixel encodes `version` (1 or 2).
+Dataset versionedDataset(int version) {
+  Dataset ds;
+  ds.robot_name = "r";
+  ds.ee_link = "ee";
+  ds.joint_names = {"a", "b"};
+  ds.intrinsics = Intrinsics::fromFieldOfView(1.0, 8, 6);
+  for (int i = 0; i < 2; ++i) {
+    Sample s;
+    s.sequence = 0;
+    s.frame = i;
+    s.time = 0.1 * i;
+    s.q = Eigen::Vector2d(version, 10 * version + i);
+    s.rgb = RgbImage(8, 6, 3);
+    std::fill(s.rgb.pixels.begin(), s.rgb.pixels.end(), static_cast<std::uint8_t>(40 * version + i));
+    s.depth = DepthImage(8, 6, 1);
+    std::fill(s.depth.pixels.begin(), s.depth.pixels.end(), 0.5f * version);
+    ds.samples.push_back(s);
+  }
+  return ds;
+}
+
+/// The version (1 or 2) every part of `ds` agrees on, or 0 for a mix.
+int versionOf(const Dataset& ds) {
+  if (ds.samples.size() != 2) return 0;
+  const int v = static_cast<int>(ds.samples[0].q[0]);
+  for (size_t i = 0; i < 2; ++i) {
+    const Sample& s = ds.samples[i];
+    if (s.q[0] != v || s.q[1] != 10 * v + static_cast<int>(i)) return 0;
+    for (std::uint8_t p : s.rgb.pixels)
+      if (p != 40 * v + static_cast<int>(i)) return 0;
+    for (float d : s.depth.pixels)
+      if (d != 0.5f * v) return 0;
+  }
+  return v;
+}
+
+std::string indexWith(const fs::path& dir, const std::string& from, const std::string& to) {
+  std::string s = slurp(dir / "index.json");
+  const size_t at = s.find(from);
+  REQUIRE(at != std::string::npos);
+  return s.replace(at, from.size(), to);
+}
+
+/// A minimal 16-bit greyscale PNG of w x h (zeros), from the library's own encoder.
+std::vector<std::uint8_t> png16(int w, int h) {
+  std::vector<std::uint16_t> px(static_cast<size_t>(w) * h, 0);
+  return io::detail::encodePng16(px.data(), w, h);
+}
+void putBe32(std::vector<std::uint8_t>& b, size_t at, std::uint32_t v) {
+  for (int i = 0; i < 4; ++i) b[at + i] = static_cast<std::uint8_t>(v >> (24 - 8 * i));
+}
+
+}  // namespace
+
+TEST_CASE("data-set integers are range-checked and JSON errors are FileErrors", "[hostile][dataset]") {
+  const fs::path dir = scratchFolder("json");
+  io::writeDataset(dir.string(), versionedDataset(1));
+  const std::string good = slurp(dir / "index.json");
+  auto read = [&] { io::readDataset(dir.string()); };
+
+  spit(dir / "index.json", indexWith(dir, "\"version\": 1", "\"version\": 4294967297"));
+  requireError(read, {"index.json", "index.version", "4294967297", "out of range"});
+  spit(dir / "index.json", good);
+  spit(dir / "index.json", indexWith(dir, "\"width\": 8", "\"width\": 4294967304"));
+  requireError(read, {"index.json", "camera.width", "out of range"});
+  spit(dir / "index.json", good);
+  spit(dir / "index.json", indexWith(dir, "\"rate_hz\": ", "\"rate_hz\": 1e400, \"x\": "));
+  requireError(read, {"index.json", "corrupt JSON"});
+  spit(dir / "index.json", good);
+  CHECK(versionOf(io::readDataset(dir.string())) == 1);
+}
+
+TEST_CASE("image names that are folders or hold a NUL are refused before any allocation", "[hostile][dataset]") {
+  const fs::path dir = scratchFolder("names");
+  io::writeDataset(dir.string(), versionedDataset(1));
+  const std::string idx = slurp(dir / "index.json");
+  const size_t at = idx.find("\"rgb\": \"") + 8;
+  const std::string rel = idx.substr(at, idx.find('"', at) - at);
+  auto withRgb = [&](const std::string& name) {
+    std::string s = idx;
+    spit(dir / "index.json", s.replace(at, rel.size(), name));
+  };
+  withRgb("rgb\\u0000.png");
+  requireError([&] { io::readDataset(dir.string()); }, {"frames[0].rgb", "bad relative file name"});
+  fs::create_directories(dir / "rgb" / "dir.png");
+  withRgb("rgb/dir.png");
+  requireError([&] { io::readDataset(dir.string()); }, {"frames[0].rgb", "not a regular file"});
+  requireError<IoError>([&] { io::readFileBytes((dir / "rgb").string()); }, {"rgb", "not a regular file", "directory"});
+  requireError<IoError>([&] { io::readFileBytes((dir / "index.json").string(), 10); }, {"index.json", "more than the 10"});
+}
+
+TEST_CASE("PNG headers and chunk lengths are checked before stb allocates", "[hostile][image]") {
+  const fs::path dir = scratchFolder("png");
+  const std::vector<std::uint8_t> good = png16(4, 3);
+  CHECK(io::decodePng16(good, "good").width == 4);
+  // IHDR at 8: length, "IHDR", width (16), height (20). IDAT length at 33.
+  {
+    std::vector<std::uint8_t> b = good;
+    putBe32(b, 16, 65535);
+    putBe32(b, 20, 65535);
+    requireError([&] { io::decodePng16(b, "huge.png"); }, {"huge.png", "65535x65535", "more than"});
+  }
+  {
+    std::vector<std::uint8_t> b = good;
+    putBe32(b, 16, 4000);
+    putBe32(b, 20, 4000);  // 16 M pixels from a ~20-byte IDAT: impossible for deflate
+    requireError([&] { io::decodePng16(b, "ratio.png"); }, {"ratio.png", "cannot hold"});
+  }
+  {
+    std::vector<std::uint8_t> b = good;
+    putBe32(b, 33, 0x7fffffff);
+    requireError([&] { io::decodePng16(b, "chunk.png"); }, {"chunk.png", "'IDAT' declares 2147483647 bytes"});
+  }
+  {
+    // A zero-length IDAT before the real one.
+    std::vector<std::uint8_t> b(good.begin(), good.begin() + 33);
+    const std::uint8_t empty_idat[12] = {0, 0, 0, 0, 'I', 'D', 'A', 'T', 0x35, 0xaf, 0x06, 0x1e};
+    b.insert(b.end(), empty_idat, empty_idat + 12);
+    b.insert(b.end(), good.begin() + 33, good.end());
+    requireError([&] { io::decodePng16(b, "empty.png"); }, {"empty.png", "empty IDAT"});
+  }
+  {
+    // Valid structure, garbage compressed data: stb's reason (or "unknown reason") is in the message.
+    std::vector<std::uint8_t> b = good;
+    for (size_t i = 41; i < 45; ++i) b[i] = 0xff;
+    try {
+      io::decodePng16(b, "garbage.png");
+      FAIL("garbage IDAT decoded");
+    } catch (const FileError& e) {
+      const std::string what = e.what();
+      INFO(what);
+      CHECK(what.find("garbage.png") != std::string::npos);
+      CHECK(what.find("()") == std::string::npos);
+      CHECK(what.back() == ')');
+    }
+  }
+  requireError([&] { io::decodeDepthPfm({'P', 'f', '\n', '9', '9', '9', '9', '9', ' ', '9', '9', '9', '9', '9', '\n',
+                                         '-', '1', '\n'}, "big.pfm"); },
+               {"big.pfm", "bad PFM size"});
+}
+
+#endif  // KINEGRAD_TEST_HAVE_IO
+
+// ---------------------------------------------------------------------------------------------
+// Interrupted and concurrent writes
+// ---------------------------------------------------------------------------------------------
+#if defined(KG_HOSTILE_HAVE_FORK)
+
+namespace {
+
+/// Forks a child that calls `write(i)` for i = 0, 1, 2, ... until killed; SIGKILLs it after a
+/// seeded random delay of up to `max_us` microseconds; `check()` then inspects what is on disk.
+/// Repeats `kills` times. Returns how many kills landed while the child had written at least once.
+/// The number of kills: `fallback`, or KINEGRAD_TEST_KILLS from the environment (for long runs).
+int killCount(int fallback) {
+  const char* e = std::getenv("KINEGRAD_TEST_KILLS");
+  return e && std::atoi(e) > 0 ? std::atoi(e) : fallback;
+}
+
+void killDuringWrites(int kills, int max_us, std::uint64_t seed, const std::function<void(int)>& write,
+                      const std::function<void()>& check) {
+  std::mt19937 rng(static_cast<std::uint32_t>(seed));
+  std::uniform_int_distribution<int> delay(0, max_us);
+  for (int k = 0; k < kills; ++k) {
+    const pid_t pid = ::fork();
+    REQUIRE(pid >= 0);
+    if (pid == 0) {
+      try {
+        for (int i = 0;; ++i) write(i);
+      } catch (...) {
+        ::_exit(3);
+      }
+    }
+    ::usleep(static_cast<useconds_t>(delay(rng)));
+    ::kill(pid, SIGKILL);
+    int status = 0;
+    ::waitpid(pid, &status, 0);
+    REQUIRE(WIFSIGNALED(status));  // the child never failed on its own
+    check();
+  }
+}
+
+/// Runs `a(i)` and `b(i)` for i < n in two processes at once; both must finish without error.
+void twoWriters(int n, const std::function<void(int)>& a, const std::function<void(int)>& b,
+                const std::function<void()>& read_while_writing) {
+  std::vector<pid_t> pids;
+  for (const auto* w : {&a, &b}) {
+    const pid_t pid = ::fork();
+    REQUIRE(pid >= 0);
+    if (pid == 0) {
+      try {
+        for (int i = 0; i < n; ++i) (*w)(i);
+      } catch (...) {
+        ::_exit(3);
+      }
+      ::_exit(0);
+    }
+    pids.push_back(pid);
+  }
+  int alive = 2;
+  while (alive > 0) {
+    read_while_writing();
+    alive = 0;
+    for (pid_t& p : pids) {
+      if (p < 0) continue;
+      int status = 0;
+      if (::waitpid(p, &status, WNOHANG) == p) {
+        CHECK(WIFEXITED(status));
+        CHECK(WEXITSTATUS(status) == 0);
+        p = -1;
+      } else {
+        ++alive;
+      }
+    }
+  }
+}
+
+}  // namespace
+
+TEST_CASE("weights and virtual-link saves are all-or-nothing under SIGKILL and two writers", "[hostile][write]") {
+  const fs::path dir = scratchFolder("single_files");
+  // Weights: version v holds a tensor of 20 000 values all equal to v (80 KB, so kills land mid-write).
+  const std::string wpath = (dir / "w.kgw").string();
+  auto saveW = [&](int v) {
+    nn::Parameter<float> p("t", {20000}, false);
+    p.value.setConstant(static_cast<float>(v));
+    io::saveWeights(wpath, nn::ParameterList<float>{&p});
+  };
+  auto weightsVersion = [&]() -> int {  // 0: absent
+    if (!fs::exists(wpath)) return 0;
+    nn::Parameter<float> p("t", {20000}, false);
+    io::loadWeights(wpath, nn::ParameterList<float>{&p});  // throws on a torn file
+    const float v = p.value[0];
+    return (p.value.array() == v).all() ? static_cast<int>(v) : -1;
+  };
+  int seen_w = 0;
+  killDuringWrites(killCount(30), 20000, 1501, [&](int i) { saveW(1 + i % 2); }, [&] {
+    const int v = weightsVersion();
+    CHECK((v == 0 || v == 1 || v == 2));
+    seen_w += v > 0;
+  });
+  CHECK(seen_w > 0);
+  saveW(7);  // the next save removes what killed saves left
+  CHECK(weightsVersion() == 7);
+  CHECK(temporariesIn(dir).empty());
+
+  // Virtual links: version v has 2000 points at x = v.
+  const std::string vpath = (dir / "v.kgvl").string();
+  auto saveV = [&](int v) {
+    schema::VirtualLinks vl;
+    vl.parent_link = "ee";
+    vl.phi = Eigen::Matrix3Xd::Constant(3, 2000, v);
+    io::saveVirtualLinks(vpath, vl);
+  };
+  auto linksVersion = [&]() -> int {
+    if (!fs::exists(vpath)) return 0;
+    const schema::VirtualLinks vl = io::loadVirtualLinks(vpath);
+    const double v = vl.phi(0, 0);
+    return (vl.phi.array() == v).all() && vl.size() == 2000 ? static_cast<int>(v) : -1;
+  };
+  killDuringWrites(killCount(30), 20000, 1502, [&](int i) { saveV(1 + i % 2); }, [&] {
+    const int v = linksVersion();
+    CHECK((v == 0 || v == 1 || v == 2));
+  });
+  saveV(5);
+  CHECK(linksVersion() == 5);
+  CHECK(temporariesIn(dir).empty());
+
+  // Two processes saving one path at once: no failure ("cannot rename"), never a torn file.
+  int reads = 0;
+  twoWriters(15, [&](int) { saveW(1); }, [&](int) { saveW(2); }, [&] {
+    const int v = weightsVersion();
+    CHECK((v == 1 || v == 2 || v == 7));
+    ++reads;
+  });
+  twoWriters(15, [&](int) { saveV(1); }, [&](int) { saveV(2); }, [&] {
+    const int v = linksVersion();
+    CHECK((v == 1 || v == 2 || v == 5));
+  });
+  CHECK(reads > 0);
+  CHECK(temporariesIn(dir).empty());
+}
+
+#if defined(KINEGRAD_TEST_HAVE_IO)
+TEST_CASE("data-set writes are all-or-nothing under SIGKILL and two writers", "[hostile][write][dataset]") {
+  const fs::path dir = scratchFolder("dataset_kill");
+  const std::string folder = (dir / "ds").string();
+  const Dataset v1 = versionedDataset(1), v2 = versionedDataset(2);
+  auto versionOnDisk = [&]() -> int {  // 0: no index yet
+    if (!fs::exists(fs::path(folder) / "index.json")) return 0;
+    return versionOf(io::readDataset(folder));  // a mix reads as 0 below
+  };
+  int landed = 0;
+  killDuringWrites(killCount(40), 40000, 1503, [&](int i) { io::writeDataset(folder, i % 2 ? v2 : v1); }, [&] {
+    const bool indexed = fs::exists(fs::path(folder) / "index.json");
+    const int v = versionOnDisk();
+    CHECK((indexed ? (v == 1 || v == 2) : v == 0));
+    landed += indexed;
+  });
+  CHECK(landed > 0);
+  // The next write removes images and temporaries of killed writes.
+  io::writeDataset(folder, v1);
+  CHECK(versionOnDisk() == 1);
+  CHECK(temporariesIn(dir).empty());
+  size_t files = 0;
+  for (const char* sub : {"rgb", "depth"})
+    for (const auto& e : fs::directory_iterator(fs::path(folder) / sub)) files += e.is_regular_file();
+  CHECK(files == 4);  // exactly the two samples' RGB and depth images
+
+  int reads = 0;
+  twoWriters(6, [&](int) { io::writeDataset(folder, v1); }, [&](int) { io::writeDataset(folder, v2); }, [&] {
+    const int v = versionOnDisk();
+    CHECK((v == 1 || v == 2));
+    ++reads;
+  });
+  CHECK(reads > 0);
+  CHECK(temporariesIn(dir).empty());
+}
+#endif
+
+#endif  // KG_HOSTILE_HAVE_FORK
