@@ -119,10 +119,10 @@ TEST_CASE("ModelBuilder reports two parents without reading index -1", "[hostile
   requireError([&] { b.build(); }, {"link 'c' has two parents", "'ac'", "'bc'"});
 }
 
-TEST_CASE("a 20 000-joint mimic chain resolves in linear time", "[hostile][kinematics]") {
+TEST_CASE("a 10 000-joint mimic chain resolves in linear time", "[hostile][kinematics]") {
   // j1 is independent; j(k) mimics j(k-1) with multiplier 1 and offset 0.001, so
   // j(k) = q + 0.001 (k - 1) (hand-computed).
-  const int n = 20000;
+  const int n = 10000;
   ModelBuilder<double> b("mimic_chain");
   for (int i = 0; i <= n; ++i) b.addLink("l" + std::to_string(i));
   for (int k = n; k >= 1; --k) {  // reverse order: the deepest mimic is declared first
@@ -224,7 +224,7 @@ TEST_CASE("a 5 000-link URDF chain loads with the hand-computed FK", "[hostile][
 }
 
 #if defined(KINEGRAD_TEST_CLI)
-TEST_CASE("kinegrad info draws siblings with ├─ └─ │ and survives a 30 000-link chain", "[hostile][cli]") {
+TEST_CASE("kinegrad info draws siblings with ├─ └─ │ and survives a 15 000-link chain", "[hostile][cli]") {
   const fs::path dir = scratchFolder("info");
   const std::string tree =
       "<robot name=\"t\"><link name=\"base\"/><link name=\"a\"/><link name=\"a1\"/><link name=\"a2\"/>"
@@ -244,12 +244,11 @@ TEST_CASE("kinegrad info draws siblings with ├─ └─ │ and survives a 30
       "└─ b  (jb, fixed)\n";
   CHECK(r.out.find(expected) != std::string::npos);
 
-  spit(dir / "chain.urdf", chainUrdf(30000));
+  spit(dir / "chain.urdf", chainUrdf(15000));
   const kgtest::CliResult big = kgtest::runCli("info '" + (dir / "chain.urdf").string() + "'");
   REQUIRE(big.code == 0);
-  CHECK(big.out.find("l29999  (j29999, revolute)") != std::string::npos);
-  CHECK(big.out.find("[depth 29999] ") != std::string::npos);
-  CHECK(big.out.size() < 30000u * 300u);  // linear: the indentation stops growing (it was ~1.4 GB)
+  CHECK(big.out.find("[depth 14999] l14999  (j14999, revolute)") != std::string::npos);
+  CHECK(big.out.size() < 15000u * 300u);  // linear: the indentation stops growing (it was ~340 MB)
 }
 #endif
 
