@@ -77,6 +77,18 @@ if(KINEGRAD_SANITIZE)
   target_link_options(kinegrad_project_flags INTERFACE -fsanitize=address,undefined)
 endif()
 
+# Links `target` (one of our executables) to the core, our flags and the optional
+# kinegrad::urdf / kinegrad::io targets when their dependencies were found.
+function(kinegrad_link_available target)
+  target_link_libraries(${target} PRIVATE kinegrad::kinegrad kinegrad_project_flags)
+  if(KINEGRAD_HAVE_URDF)
+    target_link_libraries(${target} PRIVATE kinegrad::urdf)
+  endif()
+  if(KINEGRAD_HAVE_IO)
+    target_link_libraries(${target} PRIVATE kinegrad::io)
+  endif()
+endfunction()
+
 if(KINEGRAD_BUILD_TOOLS AND KINEGRAD_HAVE_URDF AND EXISTS ${PROJECT_SOURCE_DIR}/tools/CMakeLists.txt)
   add_subdirectory(tools)
 endif()

@@ -8,15 +8,10 @@ option(KINEGRAD_BENCH_PORTABLE "Also build -O2 (no -march=native) copies of the 
 
 function(kinegrad_add_benchmark target src)
   add_executable(${target} ${src})
-  target_link_libraries(${target} PRIVATE kinegrad::kinegrad kinegrad_project_flags benchmark::benchmark)
+  kinegrad_link_available(${target})
+  target_link_libraries(${target} PRIVATE benchmark::benchmark)
   target_compile_options(${target} PRIVATE ${ARGN})
   target_compile_definitions(${target} PRIVATE KINEGRAD_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
-  if(KINEGRAD_HAVE_URDF)
-    target_link_libraries(${target} PRIVATE kinegrad::urdf)
-  endif()
-  if(KINEGRAD_HAVE_IO)
-    target_link_libraries(${target} PRIVATE kinegrad::io)
-  endif()
 endfunction()
 
 foreach(src ${KINEGRAD_BENCH_SOURCES})
