@@ -37,6 +37,7 @@
 #if defined(KINEGRAD_TEST_HAVE_IO)
 #include "kinegrad/io/dataset_file.hpp"
 #include "kinegrad/io/image.hpp"
+#include "kinegrad/io/transitions_csv.hpp"
 #endif
 
 #if defined(__unix__)
@@ -435,33 +436,47 @@ TEST_CASE("PNG headers and chunk lengths are checked before stb allocates", "[ho
 
 namespace {
 
-/// Forks a child that calls `write(i)` for i = 0, 1, 2, ... until killed; SIGKILLs it after a
-/// seeded random delay of up to `max_us` microseconds; `check()` then inspects what is on disk.
-/// Repeats `kills` times. Returns how many kills landed while the child had written at least once.
 /// The number of kills: `fallback`, or KINEGRAD_TEST_KILLS from the environment (for long runs).
 int killCount(int fallback) {
   const char* e = std::getenv("KINEGRAD_TEST_KILLS");
   return e && std::atoi(e) > 0 ? std::atoi(e) : fallback;
 }
 
+/// Forks a child that calls `write(i)` for i = 0, 1, 2, ... until killed; once the child has
+/// finished write(0) (it says so through a pipe), SIGKILLs it after a seeded random delay of up
+/// to `max_us` microseconds; `check()` then inspects what is on disk. Repeats `kills` times.
 void killDuringWrites(int kills, int max_us, std::uint64_t seed, const std::function<void(int)>& write,
                       const std::function<void()>& check) {
   std::mt19937 rng(static_cast<std::uint32_t>(seed));
   std::uniform_int_distribution<int> delay(0, max_us);
   for (int k = 0; k < kills; ++k) {
+    int ready[2];
+    REQUIRE(::pipe(ready) == 0);
     const pid_t pid = ::fork();
     REQUIRE(pid >= 0);
     if (pid == 0) {
+      ::close(ready[0]);
       try {
-        for (int i = 0;; ++i) write(i);
+        for (int i = 0;; ++i) {
+          write(i);
+          if (i == 0) {
+            const char one = 1;
+            if (::write(ready[1], &one, 1) != 1) ::_exit(4);
+          }
+        }
       } catch (...) {
         ::_exit(3);
       }
     }
+    ::close(ready[1]);
+    char byte = 0;
+    const bool started = ::read(ready[0], &byte, 1) == 1;
+    ::close(ready[0]);
     ::usleep(static_cast<useconds_t>(delay(rng)));
     ::kill(pid, SIGKILL);
     int status = 0;
     ::waitpid(pid, &status, 0);
+    REQUIRE(started);
     REQUIRE(WIFSIGNALED(status));  // the child never failed on its own
     check();
   }
@@ -520,13 +535,10 @@ TEST_CASE("weights and virtual-link saves are all-or-nothing under SIGKILL and t
     const float v = p.value[0];
     return (p.value.array() == v).all() ? static_cast<int>(v) : -1;
   };
-  int seen_w = 0;
   killDuringWrites(killCount(30), 20000, 1501, [&](int i) { saveW(1 + i % 2); }, [&] {
     const int v = weightsVersion();
-    CHECK((v == 0 || v == 1 || v == 2));
-    seen_w += v > 0;
+    CHECK((v == 1 || v == 2));
   });
-  CHECK(seen_w > 0);
   saveW(7);  // the next save removes what killed saves left
   CHECK(weightsVersion() == 7);
   CHECK(temporariesIn(dir).empty());
@@ -547,7 +559,7 @@ TEST_CASE("weights and virtual-link saves are all-or-nothing under SIGKILL and t
   };
   killDuringWrites(killCount(30), 20000, 1502, [&](int i) { saveV(1 + i % 2); }, [&] {
     const int v = linksVersion();
-    CHECK((v == 0 || v == 1 || v == 2));
+    CHECK((v == 1 || v == 2));
   });
   saveV(5);
   CHECK(linksVersion() == 5);
@@ -569,6 +581,59 @@ TEST_CASE("weights and virtual-link saves are all-or-nothing under SIGKILL and t
 }
 
 #if defined(KINEGRAD_TEST_HAVE_IO)
+TEST_CASE("PNG and transition-CSV writes are all-or-nothing under SIGKILL and two writers", "[hostile][write]") {
+  const fs::path dir = scratchFolder("png_csv");
+  // PNG: version v is a 200x150 RGB image filled with 40 v.
+  const std::string png = (dir / "i.png").string();
+  auto savePng = [&](int v) {
+    RgbImage img(200, 150, 3);
+    std::fill(img.pixels.begin(), img.pixels.end(), static_cast<std::uint8_t>(40 * v));
+    io::writePng(png, img);
+  };
+  auto pngVersion = [&]() -> int {
+    if (!fs::exists(png)) return 0;
+    const RgbImage img = io::readPng(png);
+    const std::uint8_t p = img.pixels[0];
+    return std::all_of(img.pixels.begin(), img.pixels.end(), [&](std::uint8_t x) { return x == p; }) ? p / 40 : -1;
+  };
+  killDuringWrites(killCount(30), 20000, 1504, [&](int i) { savePng(1 + i % 2); }, [&] {
+    const int v = pngVersion();
+    CHECK((v == 1 || v == 2));
+  });
+  savePng(3);
+  CHECK(pngVersion() == 3);
+  CHECK(temporariesIn(dir).empty());
+  twoWriters(15, [&](int) { savePng(1); }, [&](int) { savePng(2); }, [&] {
+    const int v = pngVersion();
+    CHECK((v == 1 || v == 2 || v == 3));
+  });
+  CHECK(temporariesIn(dir).empty());
+
+  // Transitions CSV: version v has 500 rows whose every value is v.
+  const std::string csv = (dir / "t.csv").string();
+  auto saveCsv = [&](int v) {
+    std::vector<Transition> ts(500, Transition{Eigen::Vector2d::Constant(v), Eigen::Vector2d::Constant(v),
+                                               Eigen::Vector2d::Constant(v)});
+    io::writeTransitionsCsv(csv, ts, {"a", "b"});
+  };
+  auto csvVersion = [&]() -> int {
+    if (!fs::exists(csv)) return 0;
+    const std::vector<Transition> ts = io::readTransitionsCsv(csv);
+    if (ts.size() != 500) return -1;
+    const double v = ts[0].theta[0];
+    for (const Transition& t : ts)
+      if (!(t.theta.array() == v).all() || !(t.u.array() == v).all() || !(t.theta_next.array() == v).all()) return -1;
+    return static_cast<int>(v);
+  };
+  killDuringWrites(killCount(30), 20000, 1505, [&](int i) { saveCsv(1 + i % 2); }, [&] {
+    const int v = csvVersion();
+    CHECK((v == 1 || v == 2));
+  });
+  saveCsv(4);
+  CHECK(csvVersion() == 4);
+  CHECK(temporariesIn(dir).empty());
+}
+
 TEST_CASE("data-set writes are all-or-nothing under SIGKILL and two writers", "[hostile][write][dataset]") {
   const fs::path dir = scratchFolder("dataset_kill");
   const std::string folder = (dir / "ds").string();
@@ -577,14 +642,10 @@ TEST_CASE("data-set writes are all-or-nothing under SIGKILL and two writers", "[
     if (!fs::exists(fs::path(folder) / "index.json")) return 0;
     return versionOf(io::readDataset(folder));  // a mix reads as 0 below
   };
-  int landed = 0;
   killDuringWrites(killCount(40), 40000, 1503, [&](int i) { io::writeDataset(folder, i % 2 ? v2 : v1); }, [&] {
-    const bool indexed = fs::exists(fs::path(folder) / "index.json");
-    const int v = versionOnDisk();
-    CHECK((indexed ? (v == 1 || v == 2) : v == 0));
-    landed += indexed;
+    const int v = versionOnDisk();  // after write(0) finished: the index exists
+    CHECK((v == 1 || v == 2));
   });
-  CHECK(landed > 0);
   // The next write removes images and temporaries of killed writes.
   io::writeDataset(folder, v1);
   CHECK(versionOnDisk() == 1);

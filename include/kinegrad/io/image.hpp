@@ -222,6 +222,7 @@ inline void writePng(const std::string& path, const kinegrad::RgbImage& image) {
                  ": expected 1, 3 or 4 channels, got ", image.channels);
   detail::checkImage("writePng", path, image.width, image.height, image.channels, image.pixels.size(), image.channels);
   const std::vector<std::uint8_t> png = detail::encodePng(image);
+  kinegrad::detail::removeStaleTemporaries(path);  // left by a killed earlier write
   kinegrad::detail::writeFileAtomic(path, png.data(), png.size());
 }
 
@@ -250,6 +251,7 @@ inline kinegrad::RgbImage decodePng(const std::vector<std::uint8_t>& bytes, cons
 inline void writePng16(const std::string& path, const kinegrad::Image<std::uint16_t>& image) {
   detail::checkImage("writePng16", path, image.width, image.height, image.channels, image.pixels.size(), 1);
   const std::vector<std::uint8_t> png = detail::encodePng16(image.pixels.data(), image.width, image.height);
+  kinegrad::detail::removeStaleTemporaries(path);  // left by a killed earlier write
   kinegrad::detail::writeFileAtomic(path, png.data(), png.size());
 }
 
@@ -324,6 +326,7 @@ inline std::string encodeDepthPfm(const kinegrad::DepthImage& depth) {
 /// Writes a greyscale float32 PFM ("Pf", little-endian, rows bottom to top as the format says): exact metres.
 inline void writeDepthPfm(const std::string& path, const kinegrad::DepthImage& depth) {
   detail::checkImage("writeDepthPfm", path, depth.width, depth.height, depth.channels, depth.pixels.size(), 1);
+  kinegrad::detail::removeStaleTemporaries(path);  // left by a killed earlier write
   kinegrad::detail::writeFileAtomic(path, detail::encodeDepthPfm(depth));
 }
 
