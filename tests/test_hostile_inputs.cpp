@@ -517,6 +517,29 @@ void twoWriters(int n, const std::function<void(int)>& a, const std::function<vo
   }
 }
 
+/// The whole check for one writer: `save(v)` writes version v, `version()` reads what is on
+/// disk (1, 2, 3; -1 for a torn file). `kills` SIGKILLs mid-save leave version 1 or 2; the next
+/// save (version 3) leaves no temporary; two processes saving `writes` times each never fail,
+/// and a reader meanwhile sees 1, 2 or 3.
+void checkAllOrNothing(const fs::path& dir, int kills, int max_us, std::uint64_t seed, int writes,
+                       const std::function<void(int)>& save, const std::function<int()>& version) {
+  killDuringWrites(kills, max_us, seed, [&](int i) { save(1 + i % 2); }, [&] {
+    const int v = version();
+    CHECK((v == 1 || v == 2));
+  });
+  save(3);  // the next save removes what killed saves left
+  CHECK(version() == 3);
+  CHECK(temporariesIn(dir).empty());
+  int reads = 0;
+  twoWriters(writes, [&](int) { save(1); }, [&](int) { save(2); }, [&] {
+    const int v = version();
+    CHECK((v == 1 || v == 2 || v == 3));
+    ++reads;
+  });
+  CHECK(reads > 0);
+  CHECK(temporariesIn(dir).empty());
+}
+
 }  // namespace
 
 TEST_CASE("weights and virtual-link saves are all-or-nothing under SIGKILL and two writers", "[hostile][write]") {
@@ -535,13 +558,7 @@ TEST_CASE("weights and virtual-link saves are all-or-nothing under SIGKILL and t
     const float v = p.value[0];
     return (p.value.array() == v).all() ? static_cast<int>(v) : -1;
   };
-  killDuringWrites(killCount(30), 20000, 1501, [&](int i) { saveW(1 + i % 2); }, [&] {
-    const int v = weightsVersion();
-    CHECK((v == 1 || v == 2));
-  });
-  saveW(7);  // the next save removes what killed saves left
-  CHECK(weightsVersion() == 7);
-  CHECK(temporariesIn(dir).empty());
+  checkAllOrNothing(dir, killCount(30), 20000, 1501, 15, saveW, weightsVersion);
 
   // Virtual links: version v has 2000 points at x = v.
   const std::string vpath = (dir / "v.kgvl").string();
@@ -557,27 +574,7 @@ TEST_CASE("weights and virtual-link saves are all-or-nothing under SIGKILL and t
     const double v = vl.phi(0, 0);
     return (vl.phi.array() == v).all() && vl.size() == 2000 ? static_cast<int>(v) : -1;
   };
-  killDuringWrites(killCount(30), 20000, 1502, [&](int i) { saveV(1 + i % 2); }, [&] {
-    const int v = linksVersion();
-    CHECK((v == 1 || v == 2));
-  });
-  saveV(5);
-  CHECK(linksVersion() == 5);
-  CHECK(temporariesIn(dir).empty());
-
-  // Two processes saving one path at once: no failure ("cannot rename"), never a torn file.
-  int reads = 0;
-  twoWriters(15, [&](int) { saveW(1); }, [&](int) { saveW(2); }, [&] {
-    const int v = weightsVersion();
-    CHECK((v == 1 || v == 2 || v == 7));
-    ++reads;
-  });
-  twoWriters(15, [&](int) { saveV(1); }, [&](int) { saveV(2); }, [&] {
-    const int v = linksVersion();
-    CHECK((v == 1 || v == 2 || v == 5));
-  });
-  CHECK(reads > 0);
-  CHECK(temporariesIn(dir).empty());
+  checkAllOrNothing(dir, killCount(30), 20000, 1502, 15, saveV, linksVersion);
 }
 
 #if defined(KINEGRAD_TEST_HAVE_IO)
@@ -596,18 +593,7 @@ TEST_CASE("PNG and transition-CSV writes are all-or-nothing under SIGKILL and tw
     const std::uint8_t p = img.pixels[0];
     return std::all_of(img.pixels.begin(), img.pixels.end(), [&](std::uint8_t x) { return x == p; }) ? p / 40 : -1;
   };
-  killDuringWrites(killCount(30), 20000, 1504, [&](int i) { savePng(1 + i % 2); }, [&] {
-    const int v = pngVersion();
-    CHECK((v == 1 || v == 2));
-  });
-  savePng(3);
-  CHECK(pngVersion() == 3);
-  CHECK(temporariesIn(dir).empty());
-  twoWriters(15, [&](int) { savePng(1); }, [&](int) { savePng(2); }, [&] {
-    const int v = pngVersion();
-    CHECK((v == 1 || v == 2 || v == 3));
-  });
-  CHECK(temporariesIn(dir).empty());
+  checkAllOrNothing(dir, killCount(30), 20000, 1504, 15, savePng, pngVersion);
 
   // Transitions CSV: version v has 500 rows whose every value is v.
   const std::string csv = (dir / "t.csv").string();
@@ -625,13 +611,7 @@ TEST_CASE("PNG and transition-CSV writes are all-or-nothing under SIGKILL and tw
       if (!(t.theta.array() == v).all() || !(t.u.array() == v).all() || !(t.theta_next.array() == v).all()) return -1;
     return static_cast<int>(v);
   };
-  killDuringWrites(killCount(30), 20000, 1505, [&](int i) { saveCsv(1 + i % 2); }, [&] {
-    const int v = csvVersion();
-    CHECK((v == 1 || v == 2));
-  });
-  saveCsv(4);
-  CHECK(csvVersion() == 4);
-  CHECK(temporariesIn(dir).empty());
+  checkAllOrNothing(dir, killCount(30), 20000, 1505, 15, saveCsv, csvVersion);
 }
 
 TEST_CASE("data-set writes are all-or-nothing under SIGKILL and two writers", "[hostile][write][dataset]") {
@@ -642,27 +622,14 @@ TEST_CASE("data-set writes are all-or-nothing under SIGKILL and two writers", "[
     if (!fs::exists(fs::path(folder) / "index.json")) return 0;
     return versionOf(io::readDataset(folder));  // a mix reads as 0 below
   };
-  killDuringWrites(killCount(40), 40000, 1503, [&](int i) { io::writeDataset(folder, i % 2 ? v2 : v1); }, [&] {
-    const int v = versionOnDisk();  // after write(0) finished: the index exists
-    CHECK((v == 1 || v == 2));
-  });
-  // The next write removes images and temporaries of killed writes.
-  io::writeDataset(folder, v1);
-  CHECK(versionOnDisk() == 1);
-  CHECK(temporariesIn(dir).empty());
+  const Dataset v3 = versionedDataset(3);
+  checkAllOrNothing(dir, killCount(40), 40000, 1503, 6,
+                    [&](int v) { io::writeDataset(folder, v == 1 ? v1 : v == 2 ? v2 : v3); }, versionOnDisk);
+  // Exactly the two samples' RGB and depth images remain: no image of an older or killed write.
   size_t files = 0;
   for (const char* sub : {"rgb", "depth"})
     for (const auto& e : fs::directory_iterator(fs::path(folder) / sub)) files += e.is_regular_file();
-  CHECK(files == 4);  // exactly the two samples' RGB and depth images
-
-  int reads = 0;
-  twoWriters(6, [&](int) { io::writeDataset(folder, v1); }, [&](int) { io::writeDataset(folder, v2); }, [&] {
-    const int v = versionOnDisk();
-    CHECK((v == 1 || v == 2));
-    ++reads;
-  });
-  CHECK(reads > 0);
-  CHECK(temporariesIn(dir).empty());
+  CHECK(files == 4);
 }
 #endif
 
