@@ -138,24 +138,29 @@ TEST_CASE("the dynamic-lane path (nq != 7) matches the naive dual and finite dif
   CHECK((g_dual - finiteDifferenceGradient(km, ws, theta0, U, cost)).cwiseAbs().maxCoeff() <= 1e-5 * scale);
 }
 
-TEST_CASE("placing: a reachable goal on the iiwa is reached to < 0.5 px within the joint limits", "[control]") {
+TEST_CASE("placing, first-order planners: a reachable goal on the iiwa is reached to < 0.5 px within the joint limits",
+          "[control]") {
   const KeypointModel km(robots::iiwa14(), kgtest::iiwaCamera(), kgtest::iiwaVirtualLinks());
   const Eigen::VectorXd theta0 = kgtest::iiwaTypicalConfiguration();
   const Eigen::VectorXd lo = km.model().lowerLimits(), hi = km.model().upperLimits();
   // From u = 0 a first-order method can also stall in a local minimum (seeds 2 and 5 do,
-  // for GD resp. Adam; docs/schema_and_control.md): that is reported as MaxIterations.
+  // for GD resp. Adam; docs/control.md). Without restarts, as in the paper.
   for (unsigned seed : {1u, 3u, 4u, 6u}) {
     KGTEST_SEEDED_RNG_FROM(rng, seed);
     const Eigen::VectorXd theta_goal = kgtest::randomNear(theta0, 0.3, rng);
     const Eigen::Matrix3Xd goal = goalKeypointsAt(km, theta_goal);
     for (auto optimizer : {optim::FirstOrderMethod::GradientDescent, optim::FirstOrderMethod::Adam}) {
       PlacingOptions o;
+      o.planner = PlacingPlanner::FirstOrder;
+      o.restarts.max_restarts = 0;
+      o.tolerance_px = 0.5;
       o.optimization.method = optimizer;
       const ActionResult plan = placeObject(km, theta0, goal, o);
       INFO((optimizer == optim::FirstOrderMethod::Adam ? "Adam: " : "GD: ") << plan.message << " after "
                                                                     << plan.iterations << ", error "
                                                                     << plan.max_pixel_error << " px");
       CHECK(plan.max_pixel_error < 0.5);
+      CHECK(plan.converged());  // RMSE <= max error < tolerance_px
       CHECK(plan.final_pixel_error.size() == 3);
       CHECK(plan.actions.cols() == 10);
       for (int t = 0; t <= 10; ++t) {
@@ -170,21 +175,140 @@ TEST_CASE("placing with a goal beyond the joint limits never violates them", "[c
   const KeypointModel km(robots::iiwa14(), kgtest::iiwaCamera(), kgtest::iiwaVirtualLinks());
   const Eigen::VectorXd theta0 = kgtest::iiwaTypicalConfiguration();
   Eigen::VectorXd theta_goal = theta0;
-  theta_goal[3] = km.model().lowerLimits()[3] - 0.3;  // elbow past its limit
+  theta_goal[3] = km.model().lowerLimits()[3] - 0.3;  // elbow past its limit: the wrist is out of reach
   theta_goal[1] = km.model().upperLimits()[1] - 0.05;
   const Eigen::Matrix3Xd goal = goalKeypointsAt(km, theta_goal);
-  PlacingOptions o;
-  o.optimization.limit_margin = 0.01;
-  o.optimization.gradient_descent.max_iterations = 300;
-  const ActionResult plan = placeObject(km, theta0, goal, o);
-  const Eigen::VectorXd lo = km.model().lowerLimits().array() + 0.01, hi = km.model().upperLimits().array() - 0.01;
-  for (int t = 0; t <= plan.predicted.horizon(); ++t) {
-    CHECK((plan.predicted.theta.col(t).array() >= lo.array() - 1e-12).all());
-    CHECK((plan.predicted.theta.col(t).array() <= hi.array() + 1e-12).all());
+  for (auto planner : {PlacingPlanner::LevenbergMarquardt, PlacingPlanner::GaussNewton, PlacingPlanner::FirstOrder}) {
+    INFO(toString(planner));
+    PlacingOptions o;
+    o.planner = planner;
+    o.optimization.limit_margin = 0.01;
+    o.optimization.gradient_descent.max_iterations = 300;
+    if (planner == PlacingPlanner::FirstOrder) o.restarts.max_restarts = 1;
+    const ActionResult plan = placeObject(km, theta0, goal, o);
+    INFO(plan.message);
+    const Eigen::VectorXd lo = km.model().lowerLimits().array() + 0.01, hi = km.model().upperLimits().array() - 0.01;
+    for (int t = 0; t <= plan.predicted.horizon(); ++t) {
+      CHECK((plan.predicted.theta.col(t).array() >= lo.array() - 1e-12).all());
+      CHECK((plan.predicted.theta.col(t).array() <= hi.array() + 1e-12).all());
+    }
+    CHECK(plan.max_pixel_error < goalKeypointsAt(km, theta0).cwiseAbs().maxCoeff());  // made progress
+    CHECK(std::isfinite(plan.final_cost));
+    CHECK(plan.final_cost < plan.initial_cost);
+    // Out of reach: the plan is usable but not converged, and says so.
+    CHECK(plan.max_pixel_error > 1.0);
+    CHECK_FALSE(plan.converged());
+    CHECK(plan.status == optim::Status::ToleranceNotMet);
   }
-  CHECK(plan.max_pixel_error < goalKeypointsAt(km, theta0).cwiseAbs().maxCoeff());  // made progress
-  CHECK(std::isfinite(plan.final_cost));
-  CHECK(plan.final_cost < plan.initial_cost);
+}
+
+TEST_CASE("least-squares placing: residuals are the horizon cost, their Jacobian matches finite differences",
+          "[control]") {
+  const KeypointModel km(robots::iiwa14(), kgtest::iiwaCamera(), kgtest::iiwaVirtualLinks());
+  auto ws = km.makeWorkspace();
+  const Eigen::VectorXd theta0 = kgtest::iiwaTypicalConfiguration();
+  KGTEST_SEEDED_RNG_FROM(rng, 41);
+  HorizonCost cost;
+  cost.goal = goalKeypointsAt(km, kgtest::randomNear(theta0, 0.4, rng));
+  cost.weights = Eigen::Vector3d(1, 1, 1e4);  // every row kind: u, v, depth ...
+  cost.action_weight = 30;                    // ... and the action rows
+  const int T = 5;
+  FinalStepResiduals residuals(km, ws, theta0, cost, T);
+  REQUIRE(residuals.numResiduals() == 3 * 3 + 7);
+  for (int trial = 0; trial < 3; ++trial) {
+    const Eigen::VectorXd theta_T = kgtest::randomNear(theta0, 0.3, rng);
+    Eigen::VectorXd r;
+    Eigen::MatrixXd J;
+    REQUIRE(residuals(theta_T, r, &J));
+    // ½|r|² is rolloutCost of T equal steps to θ_T (an independent evaluation of the cost).
+    const Eigen::MatrixXd U = ((theta_T - theta0) / T).replicate(1, T);
+    const double c = rolloutCost(km, ws, theta0, U, cost);
+    CHECK(std::abs(0.5 * r.squaredNorm() - c) <= 1e-9 * c);
+    auto f = [&](const Eigen::VectorXd& q) {
+      Eigen::VectorXd rq;
+      residuals(q, rq, nullptr);
+      return rq;
+    };
+    kgtest::GradientCheckOptions fd;
+    fd.abs_tol = 1e-5;  // entries up to ~1e3 (depth rows: 100 px/m · m/rad); five-point error ~1e-8
+    fd.rel_tol = 1e-7;
+    KGTEST_CHECK_GRADIENT(kgtest::checkJacobian(f, theta_T, J, fd));
+  }
+}
+
+TEST_CASE("placing, default planner: seeded reachable goals are all reached, and the status says so", "[control]") {
+  const KeypointModel km(robots::iiwa14(), kgtest::iiwaCamera(), kgtest::iiwaVirtualLinks());
+  const Eigen::VectorXd theta0 = kgtest::iiwaTypicalConfiguration();
+  const Eigen::VectorXd lo = km.model().lowerLimits(), hi = km.model().upperLimits();
+  REQUIRE(PlacingOptions().planner == PlacingPlanner::LevenbergMarquardt);
+  auto ws = km.makeWorkspace();
+  int goals = 0;
+  // Seeds 2 and 5 are the goals where a first-order planner from u = 0 stalls.
+  for (unsigned seed = 1; seed <= 8; ++seed) {
+    KGTEST_SEEDED_RNG_FROM(rng, seed);
+    const Eigen::VectorXd theta_goal = kgtest::randomNear(theta0, 0.6, rng).cwiseMax(lo).cwiseMin(hi);
+    const Eigen::Matrix3Xd goal = goalKeypointsAt(km, theta_goal);
+    const ActionResult plan = placeObject(km, theta0, goal);
+    INFO("seed " << seed << ": " << plan.message);
+    ++goals;
+    CHECK(plan.converged());
+    CHECK(plan.status == optim::Status::CostBelowThreshold);
+    REQUIRE(plan.actions.rows() == 7);
+    REQUIRE(plan.actions.cols() == 10);
+    // Independently: where the actions end, by forward kinematics and projection.
+    const Eigen::VectorXd theta_T = theta0 + plan.actions.rowwise().sum();
+    const Eigen::Matrix3Xd z = km.keypoints(ws, theta_T);
+    double sq = 0;
+    for (int k = 0; k < 3; ++k) sq += (z.col(k).head<2>() - goal.col(k).head<2>()).squaredNorm();
+    CHECK(std::sqrt(sq / 3) <= 0.1);
+    CHECK(std::sqrt(sq / 3) <= 1e-3);  // LM converges far below the tolerance
+    Eigen::VectorXd theta = theta0;
+    for (int t = 0; t < 10; ++t) {
+      theta += plan.actions.col(t);
+      CHECK((theta.array() >= lo.array() - 1e-12).all());
+      CHECK((theta.array() <= hi.array() + 1e-12).all());
+    }
+  }
+  CHECK(goals == 8);
+}
+
+TEST_CASE("placing: converged exactly when the keypoint RMSE is within tolerance_px", "[control]") {
+  const KeypointModel km(robots::iiwa14(), kgtest::iiwaCamera(), kgtest::iiwaVirtualLinks());
+  const Eigen::VectorXd theta0 = kgtest::iiwaTypicalConfiguration();
+  // Outside the workspace: the goal keypoints 3000 px right of where the object can be seen.
+  Eigen::Matrix3Xd far = goalKeypointsAt(km, theta0);
+  far.row(0).array() += 3000;
+  PlacingOptions o;
+  o.restarts.max_restarts = 2;
+  const ActionResult plan = placeObject(km, theta0, far, o);
+  INFO(plan.message);
+  CHECK_FALSE(plan.converged());
+  CHECK(plan.status == optim::Status::ToleranceNotMet);
+  const double rmse = std::sqrt(plan.final_pixel_error.squaredNorm() / 3);
+  CHECK(rmse > 100);
+  // The same plan judged against a tolerance just above / below its RMSE.
+  o.tolerance_px = rmse * 1.001;
+  const ActionResult loose = placeObject(km, theta0, far, o);
+  CHECK(loose.converged());
+  CHECK(loose.status == optim::Status::CostBelowThreshold);
+  CHECK(std::abs(std::sqrt(loose.final_pixel_error.squaredNorm() / 3) - rmse) <= 1e-6 * rmse);
+  o.tolerance_px = rmse * 0.999;
+  CHECK_FALSE(placeObject(km, theta0, far, o).converged());
+  // A goal at the start is converged at once, with zero actions.
+  const ActionResult here = placeObject(km, theta0, goalKeypointsAt(km, theta0));
+  CHECK(here.converged());
+  CHECK(here.actions.cwiseAbs().maxCoeff() <= 1e-12);
+  // The least-squares planners solve the final-step cost only.
+  PlacingOptions all;
+  all.all_steps = true;
+  CHECK_THROWS_AS(placeObject(km, theta0, far, all), ValueError);
+  all.planner = PlacingPlanner::FirstOrder;
+  all.restarts.max_restarts = 0;
+  all.optimization.gradient_descent.max_iterations = 5;
+  CHECK_NOTHROW(placeObject(km, theta0, far, all));
+  PlacingOptions bad_tol;
+  bad_tol.tolerance_px = -1;
+  CHECK_THROWS_AS(placeObject(km, theta0, far, bad_tol), ValueError);
 }
 
 TEST_CASE("MPC replans from the measured state and converges under execution noise", "[control]") {

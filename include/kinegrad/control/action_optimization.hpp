@@ -12,12 +12,15 @@
 #include <algorithm>
 #include <cmath>
 #include <functional>
+#include <limits>
 #include <string>
 #include <vector>
 
 #include "kinegrad/control/keypoint_model.hpp"
+#include "kinegrad/control/placing.hpp"
 #include "kinegrad/control/rollout.hpp"
 #include "kinegrad/optim/first_order_method.hpp"
+#include "kinegrad/optim/least_squares.hpp"
 
 namespace kinegrad {
 namespace control {
@@ -207,27 +210,213 @@ inline Eigen::Matrix3Xd goalKeypointsAt(const KeypointModel& km, const Eigen::Ve
   return z;
 }
 
+/// The planners of placeObject.
+///  - LevenbergMarquardt (the default) / GaussNewton: the final-step keypoint cost depends on the
+///    actions only through θ_T = θ_0 + Σ u_t, so it is solved as the least-squares problem
+///    min over θ_T of Σ_k Σ_c w_c (z_kc(θ_T) − g_kc)² (+ the action term, see placeObject) by the one
+///    trust-region loop (optim::minimizeTrustRegion, DenseNormalEquations, nq unknowns, the
+///    analytic keypoint Jacobian), with θ_T in the box [lower + margin, upper − margin] (projected
+///    LM: every trial θ_T is clamped into the box). The plan moves in T equal steps
+///    u_t = (θ_T − θ_0)/T, so the whole trajectory stays in the (convex) box.
+///  - FirstOrder: the paper's planner, optimizeActions over all nq·T actions with
+///    options.optimization (gradient descent from u = 0 by default, or Adam).
+enum class PlacingPlanner { LevenbergMarquardt, GaussNewton, FirstOrder };
+
+inline const char* toString(PlacingPlanner p) {
+  switch (p) {
+    case PlacingPlanner::LevenbergMarquardt: return "levenberg-marquardt";
+    case PlacingPlanner::GaussNewton: return "gauss-newton";
+    case PlacingPlanner::FirstOrder: return "first-order";
+  }
+  return "unknown";
+}
+
 struct PlacingOptions {
   int horizon = 10;                       ///< T
   bool use_depth = false;                 ///< also match the goal depth
   double depth_weight = 1e4;              ///< px² per m² when use_depth (1 cm ~ 1 px)
-  bool all_steps = false;                 ///< cost at every step (default: the final step, as in the paper)
+  bool all_steps = false;                 ///< cost at every step (FirstOrder only; default: the final step, as in the paper)
   double action_weight = 0;
-  ActionOptimizationOptions optimization;
+  PlacingPlanner planner = PlacingPlanner::LevenbergMarquardt;
+  /// The plan is converged exactly when the RMSE over the keypoints of the final predicted
+  /// pixel error, sqrt(mean_k |(u, v)_T,k − goal_k|²), is <= tolerance_px (status
+  /// CostBelowThreshold); otherwise its status is ToleranceNotMet (or the solver's failure).
+  double tolerance_px = 0.1;
+  /// Restarts (planWithRestarts) from seeded random actions while the best plan's max
+  /// pixel error is above tolerance_px; restarts.replan_px is replaced by tolerance_px.
+  PlanRestartOptions restarts = defaultRestarts();
+  ActionOptimizationOptions optimization;              ///< FirstOrder; also its limit_margin for every planner
+  optim::LeastSquaresOptions least_squares = defaultLeastSquares();  ///< LevenbergMarquardt / GaussNewton
+
+  static PlanRestartOptions defaultRestarts() {
+    PlanRestartOptions r;
+    r.max_restarts = 8;
+    r.max_total_angle = 1.0;
+    return r;
+  }
+  static optim::LeastSquaresOptions defaultLeastSquares() {
+    optim::LeastSquaresOptions o;
+    o.max_iterations = 100;
+    o.gradient_tolerance = 1e-10;   // px² per rad
+    o.parameter_tolerance = 1e-12;
+    o.function_tolerance = 1e-12;
+    o.cost_threshold = 1e-12;       // px² (½ Σ r²): far below any pixel tolerance
+    return o;
+  }
 };
 
+namespace detail {
+
+/// RMSE over the keypoints of per-keypoint pixel errors.
+inline double pixelRmse(const Eigen::VectorXd& e) {
+  return e.size() ? std::sqrt(e.squaredNorm() / static_cast<double>(e.size())) : 0.0;
+}
+
+}  // namespace detail
+
+/// Residuals r(θ_T) of the final-step placing cost, ½|r|² = Σ_k Σ_c w_c (z_kc − g_kc)² + λ_u Σ_t |u_t|²
+/// with u_t = (θ_T − θ_0)/T (so λ_u Σ_t |u_t|² = (λ_u/T) |θ_T − θ_0|²), and their Jacobian.
+/// Rows: 3 per keypoint (c = u, v, depth; weight-0 coordinates give 0 rows), then nq action rows
+/// when λ_u > 0. A keypoint behind the camera: false when the Jacobian is asked for (the solver
+/// reports NonFiniteCost), otherwise residuals of 1e8 px, so such a trial step is rejected.
+class FinalStepResiduals {
+ public:
+  FinalStepResiduals(const KeypointModel& km, KeypointModel::Workspace& ws, const Eigen::VectorXd& theta0,
+                     const HorizonCost& cost, int horizon)
+      : km_(km), ws_(ws), theta0_(theta0), cost_(cost), horizon_(horizon) {}
+
+  int numResiduals() const {
+    int coords = 0;
+    for (int c = 0; c < 3; ++c) coords += cost_.weights[c] != 0;
+    return coords * km_.numKeypoints() + (cost_.action_weight > 0 ? km_.nq() : 0);
+  }
+
+  bool operator()(const Eigen::VectorXd& theta_T, Eigen::VectorXd& r, Eigen::MatrixXd* J) {
+    bool in_front = true;
+    const Eigen::Matrix3Xd z = km_.keypoints(ws_, theta_T, J ? &J_z_ : nullptr, &in_front);
+    const int m = numResiduals(), nq = km_.nq();
+    r.resize(m);
+    if (J) J->resize(m, nq);
+    if (!in_front) {
+      if (J) return false;
+      r.setConstant(1e8);
+      return true;
+    }
+    int row = 0;
+    for (int k = 0; k < km_.numKeypoints(); ++k)
+      for (int c = 0; c < 3; ++c) {
+        if (cost_.weights[c] == 0) continue;
+        const double s = std::sqrt(2 * cost_.weights[c]);
+        r[row] = s * (z(c, k) - cost_.goal(c, k));
+        if (J) J->row(row) = s * J_z_.row(3 * k + c);
+        ++row;
+      }
+    if (cost_.action_weight > 0) {
+      const double s = std::sqrt(2 * cost_.action_weight / horizon_);
+      r.tail(nq) = s * (theta_T - theta0_);
+      if (J) J->bottomRows(nq) = s * Eigen::MatrixXd::Identity(nq, nq);
+    }
+    return true;
+  }
+
+ private:
+  const KeypointModel& km_;
+  KeypointModel::Workspace& ws_;
+  const Eigen::VectorXd& theta0_;
+  const HorizonCost& cost_;
+  int horizon_;
+  Eigen::MatrixXd J_z_;
+};
+
+/// The LevenbergMarquardt / GaussNewton placing plan from θ_0 (see PlacingPlanner), starting
+/// from θ_T = θ_0 + Σ initial_actions (clamped into the limits; nullptr: θ_T = θ_0). The
+/// status is the least-squares solver's; placeObject then applies the pixel tolerance.
+inline ActionResult placeFinalStateLeastSquares(const KeypointModel& km, KeypointModel::Workspace& ws,
+                                                const Eigen::VectorXd& theta0, const HorizonCost& cost, int horizon,
+                                                const PlacingOptions& options,
+                                                const Eigen::MatrixXd* initial_actions = nullptr) {
+  const char* fn = "placeObject";
+  KINEGRAD_CHECK(horizon >= 1, ValueError, fn, ": horizon must be >= 1, got ", horizon);
+  KINEGRAD_CHECK(theta0.size() == km.nq(), SizeError, fn, ": theta0: expected ", km.nq(), ", got ", theta0.size());
+  KINEGRAD_CHECK(theta0.allFinite(), ValueError, fn, ": theta0 is not finite");
+  KINEGRAD_CHECK(!cost.all_steps && cost.limit_weight == 0, ValueError, fn,
+                 ": the least-squares planners solve the final-step cost only; use planner = FirstOrder for "
+                 "all_steps or a soft limit penalty");
+  cost.validate(km.numKeypoints(), fn);
+  optim::LeastSquaresOptions lso = options.least_squares;
+  lso.method = options.planner == PlacingPlanner::GaussNewton ? optim::LeastSquaresMethod::GaussNewton
+                                                             : optim::LeastSquaresMethod::LevenbergMarquardt;
+  detail::limitsWithMargin(km, options.optimization.limit_margin, lso.lower, lso.upper);
+  for (int i = 0; i < km.nq(); ++i)
+    KINEGRAD_CHECK(theta0[i] >= lso.lower[i] - 1e-12 && theta0[i] <= lso.upper[i] + 1e-12, ValueError, fn,
+                   ": theta0[", i, "] (joint '", km.model().coordinateName(i), "') = ", theta0[i],
+                   " is outside the limits [", lso.lower[i], ", ", lso.upper[i], "]");
+  Eigen::VectorXd theta_T = theta0;
+  if (initial_actions) {
+    KINEGRAD_CHECK(initial_actions->rows() == km.nq() && initial_actions->cols() == horizon, SizeError, fn,
+                   ": initial_actions: expected ", km.nq(), "x", horizon, ", got ", initial_actions->rows(), "x",
+                   initial_actions->cols());
+    theta_T += initial_actions->rowwise().sum();
+  }
+  FinalStepResiduals residuals(km, ws, theta0, cost, horizon);
+  ActionResult plan;
+  optim::detail::DenseNormalEquations<FinalStepResiduals> system(residuals, km.nq(), lso);
+  optim::minimizeTrustRegion(system, theta_T, lso, plan);
+  // ½|r|² is the HorizonCost (see FinalStepResiduals): final_cost and initial_cost are on its scale,
+  // except that initial_cost is at the solver's start (θ_T = θ_0 + Σ initial_actions).
+  plan.actions = ((theta_T - theta0) / horizon).replicate(1, horizon);
+  plan.predicted = rollout(km, ws, theta0, plan.actions);
+  plan.final_pixel_error = detail::pixelErrors(plan.predicted.keypoints.back(), cost.goal);
+  plan.max_pixel_error = plan.predicted.all_in_front ? plan.final_pixel_error.maxCoeff()
+                                                     : std::numeric_limits<double>::infinity();
+  return plan;
+}
+
 /// The placing task: move the held object so that its keypoints reach `goal`
-/// (3×K; from a goal image's detected keypoints, or goalKeypointsAt). Returns the
-/// optimised actions, the predicted trajectory and the final predicted pixel error.
+/// (3×K; from a goal image's detected keypoints, or goalKeypointsAt). Plans with
+/// options.planner (Levenberg-Marquardt on the final state by default; FirstOrder: the
+/// paper's gradient descent), restarted from seeded random actions while the error stays
+/// above tolerance_px, keeping the lowest-cost plan. Returns the actions, the predicted
+/// trajectory and the final predicted pixel error; status CostBelowThreshold (converged)
+/// exactly when the keypoint RMSE is <= options.tolerance_px, else ToleranceNotMet (or the
+/// solver's failure status, e.g. NonFiniteCost), with the message saying which.
 inline ActionResult placeObject(const KeypointModel& km, const Eigen::VectorXd& theta0, const Eigen::Matrix3Xd& goal,
-                              const PlacingOptions& options = {}) {
+                                const PlacingOptions& options = {}) {
+  KINEGRAD_CHECK(options.tolerance_px >= 0 && std::isfinite(options.tolerance_px), ValueError,
+                 "placeObject: tolerance_px must be finite and >= 0, got ", options.tolerance_px);
   HorizonCost cost;
   cost.goal = goal;
   cost.weights = Eigen::Vector3d(1, 1, options.use_depth ? options.depth_weight : 0);
   cost.all_steps = options.all_steps;
   cost.action_weight = options.action_weight;
   auto ws = km.makeWorkspace();
-  return optimizeActions(km, ws, theta0, cost, options.horizon, options.optimization);
+  PlanRestartOptions ro = options.restarts;
+  ro.replan_px = options.tolerance_px;
+  int restarts = 0;
+  ActionResult plan = planWithRestarts(
+      [&](const Eigen::MatrixXd* init) {
+        return options.planner == PlacingPlanner::FirstOrder
+                   ? optimizeActions(km, ws, theta0, cost, options.horizon, options.optimization, init)
+                   : placeFinalStateLeastSquares(km, ws, theta0, cost, options.horizon, options, init);
+      },
+      km.nq(), options.horizon, ro, &restarts);
+  const double rmse = plan.predicted.all_in_front ? detail::pixelRmse(plan.final_pixel_error)
+                                                  : std::numeric_limits<double>::infinity();
+  const std::string solver = std::string(toString(options.planner)) + " (" + optim::toString(plan.status) + ": " +
+                             plan.message + ")";
+  const std::string tries = ", " + std::to_string(restarts) + " restart" + (restarts == 1 ? "" : "s");
+  if (rmse <= options.tolerance_px) {
+    plan.status = optim::Status::CostBelowThreshold;
+    plan.message = "keypoint RMSE " + std::to_string(rmse) + " px <= tolerance_px " +
+                   std::to_string(options.tolerance_px) + tries + "; " + solver;
+  } else {
+    const bool failed = plan.status == optim::Status::NonFiniteCost || plan.status == optim::Status::NonFiniteGradient ||
+                        plan.status == optim::Status::LinearSolverFailed;
+    if (!failed) plan.status = optim::Status::ToleranceNotMet;
+    plan.message = "keypoint RMSE " + std::to_string(rmse) + " px > tolerance_px " +
+                   std::to_string(options.tolerance_px) + tries + "; " + solver;
+  }
+  return plan;
 }
 
 /// Executes the actions on the "world" without feedback (the paper's

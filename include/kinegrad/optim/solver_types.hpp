@@ -27,6 +27,7 @@ enum class Status {
   LinearSolverFailed,   ///< stopped: the (damped) normal equations could not be solved
   LineSearchFailed,     ///< stopped: no step along -gradient decreased the cost
   StoppedByCallback,    ///< stopped: the user callback returned false
+  ToleranceNotMet,      ///< not converged: the solver stopped (local minimum, unreachable goal) short of the task's tolerance
 };
 
 inline const char* toString(Status s) {
@@ -41,6 +42,7 @@ inline const char* toString(Status s) {
     case Status::LinearSolverFailed: return "LinearSolverFailed";
     case Status::LineSearchFailed: return "LineSearchFailed";
     case Status::StoppedByCallback: return "StoppedByCallback";
+    case Status::ToleranceNotMet: return "ToleranceNotMet";
   }
   return "Unknown";
 }

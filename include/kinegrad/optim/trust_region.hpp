@@ -21,6 +21,12 @@
 // λ follows Nielsen's rule (ρ = actual/predicted decrease: accept when the cost
 // decreases, λ ← λ·max(1/3, 1 − (2ρ − 1)³); reject: λ ← λ·ν, ν ← 2ν).
 // Gauss-Newton: λ = 0, and the step is halved (up to 20 times) until the cost decreases.
+//
+// Box bounds (options.lower / options.upper, either may be empty = unbounded):
+// projected LM. x0 and every trial point are clamped into the box, the model
+// decrease ρ is judged on the clamped step, and StepTooSmall tests the clamped
+// step (so a minimum on the boundary, where the gradient points out of the box,
+// stops there).
 
 #include <Eigen/Cholesky>
 #include <Eigen/Core>
@@ -49,6 +55,7 @@ struct LeastSquaresOptions {
   RobustLoss loss;                     ///< applied per residual block
   int residual_block_size = 1;         ///< residuals per robust-loss block (e.g. 3 for a (u, v, d) keypoint)
   IterationCallback callback;          ///< after every accepted step; false stops
+  Eigen::VectorXd lower, upper;        ///< optional box bounds on x (empty = unbounded; see the file comment)
 };
 
 namespace detail {
@@ -137,6 +144,11 @@ template <class System>
 bool minimizeTrustRegion(System& system, Eigen::VectorXd& x, const LeastSquaresOptions& options, SolverResult& s) {
   detail::validateTrustRegionOptions(options);
   const bool lm = options.method == LeastSquaresMethod::LevenbergMarquardt;
+  const bool bounded = options.lower.size() > 0 || options.upper.size() > 0;
+  if (bounded) {
+    detail::checkBounds(options.lower, options.upper, x.size(), "minimizeTrustRegion");
+    detail::projectToBox(x, options.lower, options.upper);
+  }
   Eigen::VectorXd dx(x.size()), x_new(x.size()), x_old(x.size());
   double cost = 0;
   if (!detail::evaluationOk(system.linearize(x, cost, s), s)) return false;
@@ -156,13 +168,21 @@ bool minimizeTrustRegion(System& system, Eigen::VectorXd& x, const LeastSquaresO
       return finish(Status::MaxIterations, "reached max_iterations = " + std::to_string(options.max_iterations));
     if (const char* failure = system.solve(lambda, lm, dx)) return finish(Status::LinearSolverFailed, failure);
     if (!dx.allFinite()) return finish(Status::LinearSolverFailed, "the normal equations gave a non-finite step");
-    if (dx.norm() <= options.parameter_tolerance * (x.norm() + options.parameter_tolerance))
-      return finish(Status::StepTooSmall, "|dx| <= parameter_tolerance");
+    double step_norm = dx.norm();
+    if (bounded) {
+      x_new = x + dx;
+      detail::projectToBox(x_new, options.lower, options.upper);
+      step_norm = (x_new - x).norm();
+    }
+    if (step_norm <= options.parameter_tolerance * (x.norm() + options.parameter_tolerance))
+      return finish(Status::StepTooSmall, bounded ? "|dx| (clamped to the bounds) <= parameter_tolerance"
+                                                  : "|dx| <= parameter_tolerance");
     // Trial step: LM tries dx once; Gauss-Newton halves it until the cost decreases.
     double step = 1, new_cost = 0;
     bool accepted = false;
     for (int halving = 0; halving < (lm ? 1 : 20) && !accepted; ++halving, step *= 0.5) {
       x_new = x + step * dx;
+      if (bounded) detail::projectToBox(x_new, options.lower, options.upper);
       if (!system.trial(x_new, new_cost, s)) {
         s.iterations = it;
         return finish(Status::NonFiniteCost, "a residual is not finite at a trial step; x is the last finite iterate");
@@ -178,7 +198,7 @@ bool minimizeTrustRegion(System& system, Eigen::VectorXd& x, const LeastSquaresO
       continue;
     }
     if (lm) {
-      const double predicted = system.predictedDecrease(dx);
+      const double predicted = system.predictedDecrease(bounded ? Eigen::VectorXd(x_new - x) : dx);
       const double rho = predicted > 0 ? (cost - new_cost) / predicted : 1;
       const double t = 2 * rho - 1;
       lambda *= std::max(1.0 / 3.0, 1 - t * t * t);
