@@ -101,8 +101,11 @@ int main(int argc, char** argv) {
   add("LM + restarts (default)", control::PlacingPlanner::LevenbergMarquardt, gd,
       control::PlacingOptions::defaultRestarts().max_restarts);
   add("LM, no restarts", control::PlacingPlanner::LevenbergMarquardt, gd, 0);
-  add("Gauss-Newton + restarts", control::PlacingPlanner::GaussNewton, gd,
+  // Gauss-Newton needs a full-rank Jacobian: the keypoints fix only the 6-DoF hand pose of the
+  // 7-DoF arm, so a small action penalty (1e-4 px² per rad²) regularises the null space.
+  add("Gauss-Newton (action weight 1e-4) + restarts", control::PlacingPlanner::GaussNewton, gd,
       control::PlacingOptions::defaultRestarts().max_restarts);
+  planners.back().options.action_weight = 1e-4;
   add("GD from u = 0 (paper)", control::PlacingPlanner::FirstOrder, gd, 0);
   add("GD + restarts", control::PlacingPlanner::FirstOrder, gd, control::PlacingOptions::defaultRestarts().max_restarts);
   add("Adam from u = 0", control::PlacingPlanner::FirstOrder, adam, 0);

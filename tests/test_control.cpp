@@ -175,10 +175,10 @@ TEST_CASE("placing with a goal beyond the joint limits never violates them", "[c
   const KeypointModel km(robots::iiwa14(), kgtest::iiwaCamera(), kgtest::iiwaVirtualLinks());
   const Eigen::VectorXd theta0 = kgtest::iiwaTypicalConfiguration();
   Eigen::VectorXd theta_goal = theta0;
-  theta_goal[3] = km.model().lowerLimits()[3] - 0.3;  // elbow past its limit: the wrist is out of reach
+  theta_goal[3] = km.model().lowerLimits()[3] - 0.3;  // elbow past its limit
   theta_goal[1] = km.model().upperLimits()[1] - 0.05;
   const Eigen::Matrix3Xd goal = goalKeypointsAt(km, theta_goal);
-  for (auto planner : {PlacingPlanner::LevenbergMarquardt, PlacingPlanner::GaussNewton, PlacingPlanner::FirstOrder}) {
+  for (auto planner : {PlacingPlanner::LevenbergMarquardt, PlacingPlanner::FirstOrder}) {
     INFO(toString(planner));
     PlacingOptions o;
     o.planner = planner;
@@ -195,10 +195,16 @@ TEST_CASE("placing with a goal beyond the joint limits never violates them", "[c
     CHECK(plan.max_pixel_error < goalKeypointsAt(km, theta0).cwiseAbs().maxCoeff());  // made progress
     CHECK(std::isfinite(plan.final_cost));
     CHECK(plan.final_cost < plan.initial_cost);
-    // Out of reach: the plan is usable but not converged, and says so.
-    CHECK(plan.max_pixel_error > 1.0);
-    CHECK_FALSE(plan.converged());
-    CHECK(plan.status == optim::Status::ToleranceNotMet);
+    // The status is the truth: converged exactly when the final keypoints are within tolerance.
+    auto ws = km.makeWorkspace();
+    const Eigen::Matrix3Xd z = km.keypoints(ws, theta0 + plan.actions.rowwise().sum());
+    const double rmse = std::sqrt((z.topRows<2>() - goal.topRows<2>()).colwise().squaredNorm().sum() / 3);
+    CHECK(plan.converged() == (rmse <= 0.1));
+    CHECK(plan.status == (rmse <= 0.1 ? optim::Status::CostBelowThreshold : optim::Status::ToleranceNotMet));
+    // The goal is nevertheless reachable within the limits by another arm configuration: LM with
+    // restarts finds one, 300 GD steps from u = 0 (and one restart) do not.
+    if (planner == PlacingPlanner::LevenbergMarquardt) CHECK(rmse <= 1e-3);
+    if (planner == PlacingPlanner::FirstOrder) CHECK(rmse > 1.0);
   }
 }
 
@@ -306,6 +312,18 @@ TEST_CASE("placing: converged exactly when the keypoint RMSE is within tolerance
   all.restarts.max_restarts = 0;
   all.optimization.gradient_descent.max_iterations = 5;
   CHECK_NOTHROW(placeObject(km, theta0, far, all));
+  // Gauss-Newton needs at least nq residuals: 3 keypoints give 6 (u, v) < 7 joints. And on the
+  // redundant iiwa the keypoints fix only the 6-DoF hand pose: the Jacobian has rank <= 6 < 7,
+  // so it needs the action rows (action_weight > 0) to be solvable.
+  PlacingOptions gn;
+  gn.planner = PlacingPlanner::GaussNewton;
+  CHECK_THROWS_AS(placeObject(km, theta0, far, gn), ValueError);
+  gn.action_weight = 1e-4;
+  const Eigen::Matrix3Xd near_goal = goalKeypointsAt(km, theta0 + Eigen::VectorXd::Constant(7, 0.05));
+  const ActionResult gn_plan = placeObject(km, theta0, near_goal, gn);
+  INFO(gn_plan.message);
+  CHECK(gn_plan.converged());
+  CHECK(gn_plan.max_pixel_error <= 1e-3);
   PlacingOptions bad_tol;
   bad_tol.tolerance_px = -1;
   CHECK_THROWS_AS(placeObject(km, theta0, far, bad_tol), ValueError);

@@ -22,9 +22,11 @@
 
 #if defined(__GNUC__) || defined(__clang__)
 #define KINEGRAD_AD_INLINE inline __attribute__((always_inline))
+#define KINEGRAD_AD_NOINLINE __attribute__((noinline))
 #define KINEGRAD_AD_LIKELY(x) __builtin_expect(!!(x), 1)
 #else
 #define KINEGRAD_AD_INLINE inline
+#define KINEGRAD_AD_NOINLINE
 #define KINEGRAD_AD_LIKELY(x) (x)
 #endif
 
@@ -318,11 +320,15 @@ class DualLanes<T, N, true> {
   VectorType& matrix() { return lane_; }
   const VectorType& matrix() const { return lane_; }
 
-  static void scale(DualLanes& r, const DualLanes& x, const T& c) {
+  // The lane operations are out of line (noinline): they allocate anyway, and inlined into
+  // every Dual<T, Dynamic> operation (each with its size check) they made e.g. forward
+  // kinematics over Dynamic duals ~200 KB of code and ~28 s of CPU to compile at -O2
+  // (docs/benchmarks.md, "Compile time").
+  KINEGRAD_AD_NOINLINE static void scale(DualLanes& r, const DualLanes& x, const T& c) {
     r.lane_.resize(x.lane_.size());
     for (Eigen::Index i = 0; i < x.lane_.size(); ++i) r.lane_[i] = c * x.lane_[i];
   }
-  static void combine(DualLanes& r, const DualLanes& x, const T& cx, const DualLanes& y,
+  KINEGRAD_AD_NOINLINE static void combine(DualLanes& r, const DualLanes& x, const T& cx, const DualLanes& y,
                       const T& cy) {
     if (y.lane_.size() == 0) return scale(r, x, cx);
     if (x.lane_.size() == 0) return scale(r, y, cy);
@@ -331,7 +337,7 @@ class DualLanes<T, N, true> {
     for (Eigen::Index i = 0; i < out.size(); ++i) out[i] = cx * x.lane_[i] + cy * y.lane_[i];
     r.lane_.swap(out);
   }
-  static void add(DualLanes& r, const DualLanes& x, const DualLanes& y) {
+  KINEGRAD_AD_NOINLINE static void add(DualLanes& r, const DualLanes& x, const DualLanes& y) {
     if (y.lane_.size() == 0) return copy(r, x);
     if (x.lane_.size() == 0) return copy(r, y);
     checkSizes(x, y);
@@ -339,7 +345,7 @@ class DualLanes<T, N, true> {
     for (Eigen::Index i = 0; i < out.size(); ++i) out[i] = x.lane_[i] + y.lane_[i];
     r.lane_.swap(out);
   }
-  static void sub(DualLanes& r, const DualLanes& x, const DualLanes& y) {
+  KINEGRAD_AD_NOINLINE static void sub(DualLanes& r, const DualLanes& x, const DualLanes& y) {
     if (y.lane_.size() == 0) return copy(r, x);
     if (x.lane_.size() == 0) return negate(r, y);
     checkSizes(x, y);
@@ -347,20 +353,20 @@ class DualLanes<T, N, true> {
     for (Eigen::Index i = 0; i < out.size(); ++i) out[i] = x.lane_[i] - y.lane_[i];
     r.lane_.swap(out);
   }
-  static void negate(DualLanes& r, const DualLanes& x) {
+  KINEGRAD_AD_NOINLINE static void negate(DualLanes& r, const DualLanes& x) {
     r.lane_.resize(x.lane_.size());
     for (Eigen::Index i = 0; i < x.lane_.size(); ++i) r.lane_[i] = -x.lane_[i];
   }
-  static void copy(DualLanes& r, const DualLanes& x) {
+  KINEGRAD_AD_NOINLINE static void copy(DualLanes& r, const DualLanes& x) {
     if (&r != &x) r.lane_ = x.lane_;
   }
-  static void zero(DualLanes& r, const DualLanes& x) { r.lane_.setZero(x.lane_.size()); }
-  static void zero(DualLanes& r, const DualLanes& x, const DualLanes& y) {
+  KINEGRAD_AD_NOINLINE static void zero(DualLanes& r, const DualLanes& x) { r.lane_.setZero(x.lane_.size()); }
+  KINEGRAD_AD_NOINLINE static void zero(DualLanes& r, const DualLanes& x, const DualLanes& y) {
     r.lane_.setZero(std::max(x.lane_.size(), y.lane_.size()));
   }
 
  private:
-  static void checkSizes(const DualLanes& x, const DualLanes& y) {
+  KINEGRAD_AD_NOINLINE static void checkSizes(const DualLanes& x, const DualLanes& y) {
     KINEGRAD_CHECK(x.lane_.size() == y.lane_.size(), SizeError,
                    "kinegrad::Dual<T, Dynamic>: operands have different lane counts: expected ",
                    x.lane_.size(), ", got ", y.lane_.size());

@@ -359,6 +359,10 @@ inline ActionResult placeFinalStateLeastSquares(const KeypointModel& km, Keypoin
     theta_T += initial_actions->rowwise().sum();
   }
   FinalStepResiduals residuals(km, ws, theta0, cost, horizon);
+  KINEGRAD_CHECK(options.planner != PlacingPlanner::GaussNewton || residuals.numResiduals() >= km.nq(), ValueError,
+                 fn, ": Gauss-Newton needs at least nq = ", km.nq(), " residuals, the goal gives ",
+                 residuals.numResiduals(), " (", km.numKeypoints(),
+                 " keypoints); use LevenbergMarquardt, or use_depth / more keypoints");
   ActionResult plan;
   optim::detail::DenseNormalEquations<FinalStepResiduals> system(residuals, km.nq(), lso);
   optim::minimizeTrustRegion(system, theta_T, lso, plan);
