@@ -100,8 +100,8 @@ int main(int argc, char** argv) {
   control::PlacingOptions place_options;
   place_options.horizon = 10;
   const control::ActionResult plan = control::placeObject(km, q_home, goal, place_options);
-  std::printf("\nplacing (T = %d, gradient descent from u = 0): %s after %d iterations, cost %.3g -> %.3g px^2\n",
-              place_options.horizon, optim::toString(plan.status), plan.iterations,
+  std::printf("\nplacing (T = %d, %s): %s after %d iterations, cost %.3g -> %.3g px^2\n", place_options.horizon,
+              control::toString(place_options.planner), optim::toString(plan.status), plan.iterations,
               plan.initial_cost, plan.final_cost);
   const Eigen::Matrix3Xd& z_final = plan.predicted.keypoints.back();
   for (int k = 0; k < K; ++k)

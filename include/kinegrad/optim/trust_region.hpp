@@ -26,7 +26,9 @@
 // projected LM. x0 and every trial point are clamped into the box, the model
 // decrease ρ is judged on the clamped step, and StepTooSmall tests the clamped
 // step (so a minimum on the boundary, where the gradient points out of the box,
-// stops there).
+// stops there). The step is solved for all coordinates and then clamped (not restricted to
+// the free ones), so at an active bound convergence is only linear (test_optim_bounds): fine
+// for placing, where it stops within the pixel tolerance, slow for a high-accuracy solve.
 
 #include <Eigen/Cholesky>
 #include <Eigen/Core>
