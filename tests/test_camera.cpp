@@ -40,6 +40,47 @@ PinholeCamera testCamera() {
 
 }  // namespace
 
+TEST_CASE("project, its Jacobian and unproject against hand-computed values with fx != fy", "[camera]") {
+  // fx = 500, fy = 300, cx = 100, cy = 60 on a 200 x 120 image. The camera sits at t = (1, 2, 3),
+  // turned 90 degrees about z, so camera (x, y, z) is world t + (-y, x, z). Camera point
+  // (0.2, -0.1, 2) = world (1.1, 2.2, 5): u = 500·0.2/2 + 100 = 150, v = 300·(-0.1)/2 + 60 = 45.
+  // d(u, v, d)/dp_cam = [fx/z, 0, -fx·x/z²; 0, fy/z, -fy·y/z²; 0, 0, 1] = [250, 0, -25; 0, 150, 7.5; 0, 0, 1],
+  // times camera_R_world = [0, 1, 0; -1, 0, 0; 0, 0, 1]: [0, 250, -25; -150, 0, 7.5; 0, 0, 1].
+  Intrinsics k;
+  k.fx = 500;
+  k.fy = 300;
+  k.cx = 100;
+  k.cy = 60;
+  k.width = 200;
+  k.height = 120;
+  Eigen::Matrix3d R;
+  R << 0, -1, 0, 1, 0, 0, 0, 0, 1;
+  const PinholeCamera cam(k, kinegrad::RigidTransform<double>(R, Eigen::Vector3d(1, 2, 3)));
+  Eigen::Matrix3d J;
+  const auto pr = cam.project(Eigen::Vector3d(1.1, 2.2, 5.0), &J);
+  REQUIRE(pr.in_front);
+  CHECK_THAT(pr.uvd, kgtest::isApprox(Eigen::Vector3d(150, 45, 2), 1e-12));
+  Eigen::Matrix3d J_expected;
+  J_expected << 0, 250, -25, -150, 0, 7.5, 0, 0, 1;
+  CHECK_THAT(J, kgtest::isApprox(J_expected, 1e-12));
+  CHECK_THAT(cam.unproject(150, 45, 2), kgtest::isApprox(Eigen::Vector3d(1.1, 2.2, 5.0), 1e-12));
+  // Pixel (0, 119), depth 4: camera ((0 - 100)/500·4, (119 - 60)/300·4, 4) = (-0.8, 0.78667, 4),
+  // world (1 - 0.78667, 2 - 0.8, 7).
+  CHECK_THAT(cam.unproject(0, 119, 4), kgtest::isApprox(Eigen::Vector3d(1 - 59.0 * 4 / 300, 2 - 0.8, 7), 1e-12));
+  // The image is 200 wide and 120 high: u in [-0.5, 199.5), v in [-0.5, 119.5).
+  CHECK(cam.inImage(199.4, 119.4));
+  CHECK_FALSE(cam.inImage(150, 119.5));
+  CHECK_FALSE(cam.inImage(199.5, 50));
+  CHECK(cam.inImage(-0.5, -0.5));
+  CHECK_FALSE(cam.inImage(-0.51, 10));
+  // fromFieldOfView: fx = fy = (W/2)/tan(fov/2), principal point at the centre of the pixel grid.
+  const Intrinsics f = Intrinsics::fromFieldOfView(kinegrad::kPi / 2, 100, 60);
+  CHECK_THAT(f.fx, Catch::Matchers::WithinAbs(50.0, 1e-12));
+  CHECK_THAT(f.fy, Catch::Matchers::WithinAbs(50.0, 1e-12));
+  CHECK(f.cx == 49.5);
+  CHECK(f.cy == 29.5);
+}
+
 TEST_CASE("projection Jacobian matches finite differences", "[camera]") {
   KGTEST_SEEDED_RNG(rng);
   const PinholeCamera cam = testCamera();

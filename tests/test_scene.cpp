@@ -3,11 +3,13 @@
 
 #include <catch2/catch.hpp>
 
+#include <algorithm>
 #include <cmath>
 #include <set>
 
 #include "kinegrad/kinematics/model_builder.hpp"
 #include "kinegrad/scene/data_collection.hpp"
+#include "kinegrad/scene/draw.hpp"
 #include "kinegrad/scene/raycast.hpp"
 #include "kinegrad/scene/renderer.hpp"
 #if defined(KINEGRAD_TEST_HAVE_URDF)
@@ -122,26 +124,51 @@ TEST_CASE("table depth equals the analytic plane depth", "[scene]") {
         REQUIRE_THAT(r.depth(x, y), WithinAbs(1.4, 1e-6));
       }
   }
-  SECTION("oblique camera: every table pixel unprojects onto the plane, the rest is far") {
+  SECTION("oblique camera: every pixel's label and depth are the analytic ray-plane intersection") {
+    // Oracle, for every pixel: the ray d = R (xn, yn, 1) with xn = (x - cx)/fx, yn = (y - cy)/fy meets
+    // z = h at camera depth t = (h - c_z)/d_z (d has unit camera z); it is a table pixel iff t > 0,
+    // t < far_plane and the hit lies inside the rectangle. Pixels within 1e-3 of an edge of that
+    // condition are left out (the renderer's arithmetic may fall either way there).
     s.table.height = -0.05;
-    const scene::RenderResult r = scene::render(s, Eigen::VectorXd(0));
-    int table = 0;
-    for (int y = 0; y < 48; ++y)
-      for (int x = 0; x < 48; ++x) {
-        const Eigen::Vector3d ray = worldRay(s.camera, x, y);
-        const bool hits = ray.z() < 0;
-        if (r.labels(x, y) == scene::kLabelTable) {
-          ++table;
-          REQUIRE(hits);
-          REQUIRE_THAT(s.camera.unproject(x, y, r.depth(x, y)).z(), WithinAbs(-0.05, 1e-5));
-        } else {
-          REQUIRE(r.labels(x, y) == scene::kLabelBackground);
-          REQUIRE(r.depth(x, y) == static_cast<float>(s.far_plane));
-          // A background pixel either misses the plane or meets it beyond the far plane.
-          if (hits) REQUIRE((-0.05 - s.camera.world_T_camera().t.z()) / ray.z() * 1.0 > 0.0);
+    auto check = [&](const Eigen::Vector2d& centre, const Eigen::Vector2d& half) {
+      s.table.centre = centre;
+      s.table.half_extents = half;
+      const scene::RenderResult r = scene::render(s, Eigen::VectorXd(0));
+      const Intrinsics& k = s.camera.intrinsics();
+      const Eigen::Matrix3d& R = s.camera.world_T_camera().R;
+      const Eigen::Vector3d& c = s.camera.world_T_camera().t;
+      int table = 0, far_table = 0, checked = 0;
+      for (int y = 0; y < 48; ++y)
+        for (int x = 0; x < 48; ++x) {
+          const Eigen::Vector3d d = R * Eigen::Vector3d((x - k.cx) / k.fx, (y - k.cy) / k.fy, 1.0);
+          const double t = d.z() < 0 ? (s.table.height - c.z()) / d.z() : -1.0;
+          const Eigen::Vector2d hit = c.head<2>() + t * d.head<2>();
+          const double margin = std::min({t - 0.0, s.far_plane - t, half.x() - std::abs(hit.x() - centre.x()),
+                                          half.y() - std::abs(hit.y() - centre.y())});
+          if (std::abs(margin) < 1e-3) continue;
+          ++checked;
+          INFO("pixel (" << x << ", " << y << "), analytic depth " << t);
+          if (margin > 0) {
+            ++table;
+            far_table += t > 2.15;
+            REQUIRE(r.labels(x, y) == scene::kLabelTable);
+            REQUIRE_THAT(r.depth(x, y), WithinAbs(t, 2e-6 * t));
+          } else {
+            REQUIRE(r.labels(x, y) == scene::kLabelBackground);
+            REQUIRE(r.depth(x, y) == static_cast<float>(s.far_plane));
+          }
         }
-      }
-    CHECK(table > 48 * 48 / 4);
+      CHECK(checked > 48 * 48 - 100);
+      return std::make_pair(table, far_table);
+    };
+    // A table reaching the far plane: a quarter of the image and more is table, much of it beyond 2.15 m.
+    const auto big = check({0.3, 0.0}, {50, 50});
+    CHECK(big.first > 48 * 48 / 4);
+    CHECK(big.second > 100);
+    // A small table: its edges cut the image.
+    const auto small = check({0.1, -0.1}, {0.4, 0.3});
+    CHECK(small.first > 30);
+    CHECK(small.first < big.first - 100);
   }
 }
 
@@ -502,3 +529,193 @@ TEST_CASE("default iiwa scene: the object is in view at the default configuratio
   CHECK(links.size() >= 6);
 }
 #endif
+
+TEST_CASE("RGB is the hand-computed Lambert value: one-sided, in R, G, B order", "[scene]") {
+  // Lighting defaults: l = (0.45, 0.25, 1)/|.|, ambient 0.35, diffuse 0.65. For the table's upward
+  // normal n·l = 1/sqrt(1.265) = 0.889108, shade = 0.35 + 0.65·0.889108 = 0.927920; seen from below
+  // (n = −z) n·l < 0 and the shade is the ambient 0.35 alone. 8-bit value = round(255 · rgb · shade).
+  scene::Scene s = makeScene(staticRobot({}), "base", testCamera(16));
+  s.has_object = false;
+  s.table.height = 0.3;
+  s.table.checker_size = 0;
+  s.table.half_extents = {50, 50};
+  s.table.rgb = {0.8, 0.5, 0.2};
+  const Intrinsics k = Intrinsics::fromFieldOfView(1.0, 12, 10);
+  auto expectEverywhere = [](const scene::RenderResult& r, int red, int green, int blue) {
+    for (int y = 0; y < r.rgb.height; ++y)
+      for (int x = 0; x < r.rgb.width; ++x) {
+        INFO("pixel (" << x << ", " << y << ")");
+        REQUIRE(r.labels(x, y) == scene::kLabelTable);
+        REQUIRE(int(r.rgb(x, y, 0)) == red);
+        REQUIRE(int(r.rgb(x, y, 1)) == green);
+        REQUIRE(int(r.rgb(x, y, 2)) == blue);
+      }
+  };
+  SECTION("from above: 255 · (0.8, 0.5, 0.2) · 0.927920 = (189.30, 118.31, 47.32)") {
+    Eigen::Matrix3d R;
+    R << 1, 0, 0, 0, -1, 0, 0, 0, -1;  // looking down
+    s.camera = PinholeCamera(k, RigidTransform<double>(R, Eigen::Vector3d(0.2, -0.1, 1.7)));
+    expectEverywhere(scene::render(s, Eigen::VectorXd(0)), 189, 118, 47);
+  }
+  SECTION("from below: 255 · (0.8, 0.5, 0.2) · 0.35 = (71.4, 44.625, 17.85)") {
+    Eigen::Matrix3d R;
+    R << 1, 0, 0, 0, 1, 0, 0, 0, 1;  // looking up
+    s.camera = PinholeCamera(k, RigidTransform<double>(R, Eigen::Vector3d(0.2, -0.1, -0.5)));
+    expectEverywhere(scene::render(s, Eigen::VectorXd(0)), 71, 45, 18);
+  }
+  SECTION("no table: the background gradient runs from top (row 0) to bottom (last row)") {
+    s.table.enabled = false;
+    s.background.top = {0.2, 0.4, 0.6};
+    s.background.bottom = {1.0, 0.0, 0.32};
+    s.camera = PinholeCamera(k, RigidTransform<double>(Eigen::Matrix3d::Identity(), Eigen::Vector3d(0, 0, 5)));
+    const scene::RenderResult r = scene::render(s, Eigen::VectorXd(0));
+    // Row y of 10 mixes s = y/9: 255·(0.2, 0.4, 0.6) = (51, 102, 153) at the top, (255, 0, 81.6) at the bottom,
+    // and at y = 3: 255·((2/3)·top + (1/3)·bottom) = (119.0, 68.0, 129.2).
+    for (int x = 0; x < 12; ++x) {
+      CHECK(r.labels(x, 0) == scene::kLabelBackground);
+      CHECK(std::vector<int>{r.rgb(x, 0, 0), r.rgb(x, 0, 1), r.rgb(x, 0, 2)} == std::vector<int>{51, 102, 153});
+      CHECK(std::vector<int>{r.rgb(x, 9, 0), r.rgb(x, 9, 1), r.rgb(x, 9, 2)} == std::vector<int>{255, 0, 82});
+      CHECK(std::vector<int>{r.rgb(x, 3, 0), r.rgb(x, 3, 1), r.rgb(x, 3, 2)} == std::vector<int>{119, 68, 129});
+    }
+  }
+}
+
+TEST_CASE("a sphere's RGB is Lambert with the analytic normal; its far side gets the ambient alone", "[scene]") {
+  // Light from the side (about perpendicular to the view) so that half of the visible sphere faces away from it.
+  const Eigen::Vector3d c(0.1, -0.05, 0.6), rgb(0.9, 0.4, 0.1);
+  const double radius = 0.2;
+  scene::Scene s = makeScene(
+      staticRobot({makeVisual(Visual::Shape::Sphere, {radius, 0, 0}, c, {0.4, -0.2, 1.1}, {rgb.x(), rgb.y(), rgb.z(), 1})}),
+      "base", testCamera(64));
+  s.has_object = false;
+  s.table.enabled = false;
+  s.light.direction_to_light = Eigen::Vector3d(0.3, -1.0, 0.2).normalized();
+  s.light.ambient = 0.3;
+  s.light.diffuse = 0.7;
+  const scene::RenderResult r = scene::render(s, Eigen::VectorXd(0));
+  const Eigen::Vector3d eye = s.camera.world_T_camera().t;
+  const double footprint = (c - eye).norm() / s.camera.intrinsics().fx;
+  int lit = 0, dark = 0;
+  for (int y = 0; y < 64; ++y)
+    for (int x = 0; x < 64; ++x) {
+      const Eigen::Vector3d ray = worldRay(s.camera, x, y);
+      const Eigen::Vector3d oc = c - eye;
+      const double along = oc.dot(ray), dist = (oc - along * ray).norm();
+      if (dist > radius - 2 * footprint) continue;  // silhouette edge
+      const Eigen::Vector3d p = eye + (along - std::sqrt(radius * radius - dist * dist)) * ray;
+      const double n_dot_l = ((p - c) / radius).dot(s.light.direction_to_light);
+      const double shade = 0.3 + 0.7 * std::max(0.0, n_dot_l);
+      (n_dot_l > 0.05 ? lit : n_dot_l < -0.05 ? dark : lit) += 1;
+      INFO("pixel (" << x << ", " << y << "), n.l = " << n_dot_l);
+      REQUIRE(r.labels(x, y) == scene::robotLinkLabel(0));
+      for (int ch = 0; ch < 3; ++ch) REQUIRE_THAT(double(r.rgb(x, y, ch)), WithinAbs(255.0 * rgb[ch] * shade, 1.0));
+    }
+  CHECK(lit > 25);  // 34 and 33 at this size
+  CHECK(dark > 25);
+}
+
+TEST_CASE("drawing helpers: pixels written by hand", "[scene][draw]") {
+  using scene::Rgb;
+  const Rgb red{255, 0, 0}, white{255, 255, 255}, black{0, 0, 0};
+  auto img = [&](int w, int h) { return RgbImage(w, h, 3, 255); };
+  auto at = [](const RgbImage& im, int x, int y) { return Rgb{im(x, y, 0), im(x, y, 1), im(x, y, 2)}; };
+  auto countOf = [&](const RgbImage& im, const Rgb& col) {
+    int n = 0;
+    for (int y = 0; y < im.height; ++y)
+      for (int x = 0; x < im.width; ++x) n += at(im, x, y) == col;
+    return n;
+  };
+  SECTION("upscale repeats each pixel in a factor x factor block") {
+    RgbImage in(2, 1, 3);
+    in(0, 0, 0) = 10, in(0, 0, 1) = 20, in(0, 0, 2) = 30, in(1, 0, 0) = 40, in(1, 0, 1) = 50, in(1, 0, 2) = 60;
+    const RgbImage out = scene::upscale(in, 3);
+    REQUIRE(out.width == 6);
+    REQUIRE(out.height == 3);
+    for (int y = 0; y < 3; ++y)
+      for (int x = 0; x < 6; ++x) CHECK(at(out, x, y) == (x < 3 ? Rgb{10, 20, 30} : Rgb{40, 50, 60}));
+    CHECK_THROWS_AS(scene::upscale(in, 0), ValueError);
+  }
+  SECTION("putPixel ignores pixels outside the image") {
+    RgbImage im = img(3, 2);
+    scene::putPixel(im, -1, 0, red);
+    scene::putPixel(im, 3, 1, red);
+    scene::putPixel(im, 0, 2, red);
+    CHECK(countOf(im, white) == 6);
+    scene::putPixel(im, 2, 1, red);
+    CHECK(at(im, 2, 1) == red);
+    CHECK(countOf(im, white) == 5);
+  }
+  SECTION("lines: horizontal, diagonal, clipped, non-finite") {
+    RgbImage im = img(8, 6);
+    scene::drawLine(im, 1, 1, 5, 1, red);
+    for (int x = 0; x < 8; ++x) CHECK(at(im, x, 1) == (x >= 1 && x <= 5 ? red : white));
+    CHECK(countOf(im, red) == 5);
+    RgbImage d = img(8, 6);
+    scene::drawLine(d, 0, 0, 3, 3, red);
+    CHECK(countOf(d, red) == 4);
+    for (int i = 0; i < 4; ++i) CHECK(at(d, i, i) == red);
+    RgbImage c = img(8, 6);
+    scene::drawLine(c, -5, 2, 20, 2, red);  // runs off both sides: the row inside is drawn, nothing else
+    CHECK(countOf(c, red) == 8);
+    RgbImage n = img(8, 6);
+    scene::drawLine(n, 0, 0, std::nan(""), 3, red);
+    CHECK(countOf(n, white) == 48);
+  }
+  SECTION("marker: a + of half-size r in the colour inside a one-pixel dark outline") {
+    RgbImage im = img(9, 9);
+    scene::drawMarker(im, 4.2, 3.8, 2, red);  // rounds to (4, 4)
+    // Colour: x = 2..6 on row 4 and y = 2..6 on column 4: 5 + 5 − 1 = 9 pixels.
+    CHECK(countOf(im, red) == 9);
+    for (int d = -2; d <= 2; ++d) {
+      CHECK(at(im, 4 + d, 4) == red);
+      CHECK(at(im, 4, 4 + d) == red);
+    }
+    // Outline: the bands x = 1..7, y = 3..5 and x = 3..5, y = 1..7 (21 + 21 − 9 = 33) less the colour.
+    CHECK(countOf(im, black) == 33 - 9);
+    CHECK(at(im, 1, 3) == black);
+    CHECK(at(im, 5, 7) == black);
+    CHECK(at(im, 2, 2) == white);
+    CHECK(at(im, 0, 4) == white);
+    CHECK(at(im, 4, 8) == white);
+  }
+  SECTION("box: the outline of a (2r+1)-square, 8r pixels") {
+    RgbImage im = img(9, 9);
+    scene::drawBox(im, 4, 4, 2, red);
+    CHECK(countOf(im, red) == 16);
+    for (int d = -2; d <= 2; ++d) {
+      CHECK(at(im, 4 + d, 2) == red);
+      CHECK(at(im, 4 + d, 6) == red);
+      CHECK(at(im, 2, 4 + d) == red);
+      CHECK(at(im, 6, 4 + d) == red);
+    }
+    CHECK(at(im, 4, 4) == white);
+  }
+  SECTION("contact sheet: tiles on a grid, gap pixels of the fill") {
+    std::vector<RgbImage> tiles;
+    for (std::uint8_t i = 0; i < 3; ++i) tiles.emplace_back(2, 2, 3, static_cast<std::uint8_t>(10 * (i + 1)));
+    const RgbImage sheet = scene::contactSheet(tiles, 2, 1, {1, 2, 3});
+    REQUIRE(sheet.width == 2 * 2 + 3 * 1);  // two columns of 2 px, three 1 px gaps
+    REQUIRE(sheet.height == 2 * 2 + 3 * 1);
+    CHECK(at(sheet, 0, 0) == Rgb{1, 2, 3});
+    CHECK(at(sheet, 1, 1) == Rgb{10, 10, 10});  // tile 0 at (1, 1)
+    CHECK(at(sheet, 2, 2) == Rgb{10, 10, 10});
+    CHECK(at(sheet, 3, 1) == Rgb{1, 2, 3});
+    CHECK(at(sheet, 4, 1) == Rgb{20, 20, 20});  // tile 1 at (4, 1)
+    CHECK(at(sheet, 1, 4) == Rgb{30, 30, 30});  // tile 2 at (1, 4)
+    CHECK(at(sheet, 5, 5) == Rgb{1, 2, 3});     // no fourth tile
+    CHECK_THROWS_AS(scene::contactSheet({}, 2), ValueError);
+    tiles.emplace_back(3, 2, 3);
+    CHECK_THROWS_AS(scene::contactSheet(tiles, 2), SizeError);
+  }
+  SECTION("depth to grey: near white, far and beyond black, linear between") {
+    DepthImage d(5, 1, 1);
+    d(0, 0) = 0.5f, d(1, 0) = 1.0f, d(2, 0) = 2.0f, d(3, 0) = 3.0f, d(4, 0) = 7.0f;
+    const RgbImage g = scene::depthToRgb(d, 1.0, 3.0);
+    CHECK(at(g, 0, 0) == Rgb{255, 255, 255});
+    CHECK(at(g, 1, 0) == Rgb{255, 255, 255});
+    CHECK(at(g, 2, 0) == Rgb{128, 128, 128});  // lround(255 · 0.5) = lround(127.5) = 128
+    CHECK(at(g, 3, 0) == Rgb{0, 0, 0});
+    CHECK(at(g, 4, 0) == Rgb{0, 0, 0});
+    CHECK_THROWS_AS(scene::depthToRgb(d, 3.0, 3.0), ValueError);
+  }
+}

@@ -177,7 +177,7 @@ TEST_CASE("with 1 px noise the error is consistent with the reported covariance 
   const Model<double> m = robots::iiwa14();
   const PinholeCamera cam = kgtest::iiwaCamera();
   const Eigen::Matrix3Xd phi = kgtest::iiwaVirtualPoints();
-  const int trials = 30;
+  const int trials = 200;
   double sum_nees = 0, sum_rcs = 0;
   for (int trial = 0; trial < trials; ++trial) {
     KGTEST_SEEDED_RNG_FROM(rng, 1000 + trial);
@@ -194,9 +194,15 @@ TEST_CASE("with 1 px noise the error is consistent with the reported covariance 
   }
   const double mean_nees = sum_nees / trials, mean_rcs = sum_rcs / trials;
   INFO("mean normalised squared error " << mean_nees << " (chi-square mean 9), mean reduced chi-square " << mean_rcs);
-  // Mean of 30 chi-square(9) draws: 9 ± 0.77 (1 sd); loose bounds.
-  CHECK(mean_nees > 6.0);
-  CHECK(mean_nees < 12.5);
+  // If the covariance is right, each trial's normalised squared error is (to first order) chi-square with
+  // 9 dof, and their sum over N independent seeds is chi-square(9N): the mean has expectation 9 and
+  // standard deviation sqrt(2·9/N) = 0.30 for N = 200. The bounds are 9 ± 4 sd = [7.8, 10.2]
+  // (a correct covariance fails them with probability < 1e-4 per seed set; the linearisation's bias
+  // is small: mean 9.19 measured at the default seeds). A covariance 1.35× too large gives a mean of about 9/1.35 = 6.7,
+  // 1.35× too small 12.2: both fail.
+  const double sd = std::sqrt(2.0 * 9.0 / trials);
+  CHECK(mean_nees > 9.0 - 4 * sd);
+  CHECK(mean_nees < 9.0 + 4 * sd);
   CHECK(mean_rcs == Approx(1.0).margin(0.15));
 }
 
