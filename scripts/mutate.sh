@@ -18,7 +18,8 @@
 # Mutant list format: one mutant per line, four TAB-separated fields
 #   <file relative to the source root> TAB <exact search string> TAB <replacement> TAB <short name>
 # The search string must occur exactly once in the file (the script stops with an error otherwise).
-# In the search and replacement fields, \t and \n stand for a tab and a newline.
+# In the search and replacement fields, \t and \n stand for a tab and a newline. Consecutive lines
+# with the same name are one mutant with several edits (applied together, e.g. in a writer and its reader).
 # Lines starting with # are comments, except these optional headers:
 #   # build: <targets>      targets to build (default kg_test_<area>)
 #   # run: <binaries> [-- <catch args>]   test binaries in build/tests to run (default kg_test_<area>),
@@ -52,12 +53,14 @@ fi
 # arbitrary code. `mutant_tool check|apply LIST ROOT [NAME]`.
 mutant_tool() {
   python3 - "$@" <<'PY'
-import sys
+import sys, collections
 mode, listfile, root = sys.argv[1], sys.argv[2], sys.argv[3]
 want = sys.argv[4] if len(sys.argv) > 4 else None
 def unescape(s):
     return s.replace("\\t", "\t").replace("\\n", "\n")
-errors, names = [], set()
+errors = []
+mutants = collections.OrderedDict()  # name -> [(lineno, path, search, repl)]; consecutive lines may share a name
+last = None
 for lineno, line in enumerate(open(listfile, encoding="utf-8"), 1):
     line = line.rstrip("\n")
     if not line.strip() or line.startswith("#"):
@@ -67,27 +70,33 @@ for lineno, line in enumerate(open(listfile, encoding="utf-8"), 1):
         errors.append(f"{listfile}:{lineno}: expected 4 TAB-separated fields, got {len(fields)}")
         continue
     path, search, repl, name = fields[0], unescape(fields[1]), unescape(fields[2]), fields[3]
-    if mode == "apply" and name != want:
-        continue
-    if name in names:
-        errors.append(f"{listfile}:{lineno}: duplicate mutant name {name}")
-    names.add(name)
+    if name in mutants and name != last:
+        errors.append(f"{listfile}:{lineno}: mutant name {name} used again (one mutant's edits must be consecutive lines)")
     if search == repl:
         errors.append(f"{listfile}:{lineno}: mutant {name} replaces a string by itself")
-    try:
-        text = open(f"{root}/{path}", encoding="utf-8").read()
-    except OSError as e:
-        errors.append(f"{listfile}:{lineno}: mutant {name}: cannot read {path}: {e}")
+    mutants.setdefault(name, []).append((lineno, path, search, repl))
+    last = name
+for name, edits in mutants.items():
+    if mode == "apply" and name != want:
         continue
-    n = text.count(search)
-    if n != 1:
-        errors.append(f"{listfile}:{lineno}: mutant {name}: search string occurs {n} times in {path} (must be exactly once)")
-        continue
+    texts = {}
+    for lineno, path, search, repl in edits:
+        if path not in texts:
+            try:
+                texts[path] = open(f"{root}/{path}", encoding="utf-8").read()
+            except OSError as e:
+                errors.append(f"{listfile}:{lineno}: mutant {name}: cannot read {path}: {e}")
+                continue
+        n = texts[path].count(search)
+        if n != 1:
+            errors.append(f"{listfile}:{lineno}: mutant {name}: search string occurs {n} times in {path} (must be exactly once)")
+            continue
+        texts[path] = texts[path].replace(search, repl, 1)
     if mode == "list":
-        print(f"{name}\t{path}")
-    elif mode == "apply" and name == want:
-        open(f"{root}/{path}", "w", encoding="utf-8").write(text.replace(search, repl, 1))
-        print(path)
+        print(name + "\t" + " ".join(dict.fromkeys(e[1] for e in edits)))
+    elif mode == "apply" and not errors:
+        for path, text in texts.items():
+            open(f"{root}/{path}", "w", encoding="utf-8").write(text)
 if errors:
     print("\n".join(errors), file=sys.stderr)
     sys.exit(1)
@@ -111,11 +120,17 @@ echo "mutate.sh: ${#AREAS[@]} area(s), $total mutant(s) valid"
 [[ $CHECK_ONLY -eq 1 ]] && exit 0
 
 # 2. Scratch copy of the tree (tracked and untracked, not ignored, files) and its own build dir.
-mkdir -p "$WORK"
-rm -rf "$WORK/src"
+# Only files whose content differs from the copy are (re)copied, with a fresh mtime: an earlier
+# run's objects are reused where they are still valid, never where they are stale.
 mkdir -p "$WORK/src"
-(cd "$SRC" && git ls-files --cached --others --exclude-standard -z | tar --null -T - -cf - 2>/dev/null) |
-  tar -xmf - -C "$WORK/src"  # -m: fresh mtimes, so nothing built from an earlier copy is reused
+(cd "$SRC" && git ls-files --cached --others --exclude-standard -z) |
+  while IFS= read -r -d '' f; do
+    [[ -f "$SRC/$f" ]] || continue
+    if ! cmp -s "$SRC/$f" "$WORK/src/$f"; then
+      mkdir -p "$(dirname "$WORK/src/$f")"
+      cp "$SRC/$f" "$WORK/src/$f"
+    fi
+  done
 if [[ ! -f "$WORK/build/CMakeCache.txt" ]]; then
   nice -n 10 cmake -S "$WORK/src" -B "$WORK/build" -DCMAKE_BUILD_TYPE=Release \
     -DCMAKE_CXX_FLAGS_RELEASE="-O1 -DNDEBUG" -DKINEGRAD_BUILD_TESTS=ON -DKINEGRAD_BUILD_TOOLS=ON \
@@ -171,7 +186,7 @@ for area in "${AREAS[@]}"; do
     printf '%s\t%s\t%s\n' "$area" "(baseline)" "baseline-failed" >>"$RESULTS"
     continue
   fi
-  while IFS=$'\t' read -r name path; do
+  while IFS=$'\t' read -r name paths; do
     selected "$name" || continue
     log="$LOGS/$area.$name.log"
     : >"$log"
@@ -189,7 +204,7 @@ for area in "${AREAS[@]}"; do
         *) outcome=caught ;;
       esac
     fi
-    cp "$SRC/$path" "$WORK/src/$path"  # restore
+    for path in $paths; do cp "$SRC/$path" "$WORK/src/$path"; done  # restore
     printf '%s\t%s\t%s\t%ss\n' "$area" "$name" "$outcome" "$(( $(date +%s) - start ))" | tee -a "$RESULTS"
   done < <(mutant_tool list "$list" "$SRC")
 done

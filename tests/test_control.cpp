@@ -108,7 +108,7 @@ TEST_CASE("rollout gradients: structured dual = naive dual = analytic = finite d
     CHECK((g_dual - g_naive).cwiseAbs().maxCoeff() <= 1e-10 * scale);
     CHECK((g_dual - g_analytic).cwiseAbs().maxCoeff() <= 1e-10 * scale);
     const Eigen::MatrixXd g_fd = finiteDifferenceGradient(km, ws, theta0, U, cost);
-    CHECK((g_dual - g_fd).cwiseAbs().maxCoeff() <= 1e-5 * scale);
+    CHECK((g_dual - g_fd).cwiseAbs().maxCoeff() <= 1e-8 * scale);
     if (!cost.all_steps && cost.action_weight == 0 && cost.limit_weight == 0)
       for (int t = 1; t < T; ++t) CHECK((g_dual.col(t) - g_dual.col(0)).norm() < 1e-12 * scale);
   }
@@ -135,27 +135,40 @@ TEST_CASE("the dynamic-lane path (nq != 7) matches the naive dual and finite dif
   rolloutCost(km, ws, theta0, U, cost, &g_naive, RolloutGradient::NaiveDual);
   const double scale = g_dual.cwiseAbs().maxCoeff();
   CHECK((g_dual - g_naive).cwiseAbs().maxCoeff() <= 1e-10 * scale);
-  CHECK((g_dual - finiteDifferenceGradient(km, ws, theta0, U, cost)).cwiseAbs().maxCoeff() <= 1e-5 * scale);
+  CHECK((g_dual - finiteDifferenceGradient(km, ws, theta0, U, cost)).cwiseAbs().maxCoeff() <= 1e-8 * scale);
 }
 
 TEST_CASE("placing: a reachable goal on the iiwa is reached to < 0.5 px within the joint limits", "[control]") {
   const KeypointModel km(robots::iiwa14(), kgtest::iiwaCamera(), kgtest::iiwaVirtualLinks());
   const Eigen::VectorXd theta0 = kgtest::iiwaTypicalConfiguration();
   const Eigen::VectorXd lo = km.model().lowerLimits(), hi = km.model().upperLimits();
-  // From u = 0 a first-order method can also stall in a local minimum (seeds 2 and 5 do,
-  // for GD resp. Adam; docs/schema_and_control.md): that is reported as MaxIterations.
-  for (unsigned seed : {1u, 3u, 4u, 6u}) {
+  // Every seed is run and reported. From u = 0 a first-order method can stall in a local minimum
+  // (docs/schema_and_control.md); measured at these seeds: GD reaches 5 of 6 goals to < 1e-4 px
+  // with status CostBelowThreshold (seed 2 stalls at 1.8 px, MaxIterations); Adam reaches 5 of 6
+  // to < 0.002 px, mostly with MaxIterations (it circles the minimum below the cost threshold;
+  // seed 5 stalls at 4.9 px). Asserted: a converged status means the goal is reached, a missed goal
+  // is reported as MaxIterations, each optimiser reaches at least 5 of the 6, and every goal is
+  // reached by one of the two.
+  int reached_gd = 0, reached_adam = 0, reached_any = 0;
+  for (unsigned seed : {1u, 2u, 3u, 4u, 5u, 6u}) {
     KGTEST_SEEDED_RNG_FROM(rng, seed);
     const Eigen::VectorXd theta_goal = kgtest::randomNear(theta0, 0.3, rng);
     const Eigen::Matrix3Xd goal = goalKeypointsAt(km, theta_goal);
+    bool reached = false;
     for (auto optimizer : {optim::FirstOrderMethod::GradientDescent, optim::FirstOrderMethod::Adam}) {
       PlacingOptions o;
       o.optimization.method = optimizer;
       const ActionResult plan = placeObject(km, theta0, goal, o);
-      INFO((optimizer == optim::FirstOrderMethod::Adam ? "Adam: " : "GD: ") << plan.message << " after "
-                                                                    << plan.iterations << ", error "
-                                                                    << plan.max_pixel_error << " px");
-      CHECK(plan.max_pixel_error < 0.5);
+      const bool adam = optimizer == optim::FirstOrderMethod::Adam;
+      INFO("seed " << seed << ", " << (adam ? "Adam: " : "GD: ") << plan.message << " after " << plan.iterations
+                   << ", error " << plan.max_pixel_error << " px");
+      if (plan.converged()) CHECK(plan.max_pixel_error < 0.5);
+      if (plan.max_pixel_error >= 0.5) CHECK(plan.status == optim::Status::MaxIterations);
+      if (plan.max_pixel_error < 0.5) {
+        reached = true;
+        ++(adam ? reached_adam : reached_gd);
+        if (!adam) CHECK(plan.status == optim::Status::CostBelowThreshold);
+      }
       CHECK(plan.final_pixel_error.size() == 3);
       CHECK(plan.actions.cols() == 10);
       for (int t = 0; t <= 10; ++t) {
@@ -163,7 +176,11 @@ TEST_CASE("placing: a reachable goal on the iiwa is reached to < 0.5 px within t
         CHECK((plan.predicted.theta.col(t).array() <= hi.array()).all());
       }
     }
+    reached_any += reached;
   }
+  CHECK(reached_gd >= 5);
+  CHECK(reached_adam >= 5);
+  CHECK(reached_any == 6);
 }
 
 TEST_CASE("placing with a goal beyond the joint limits never violates them", "[control]") {
@@ -182,7 +199,13 @@ TEST_CASE("placing with a goal beyond the joint limits never violates them", "[c
     CHECK((plan.predicted.theta.col(t).array() >= lo.array() - 1e-12).all());
     CHECK((plan.predicted.theta.col(t).array() <= hi.array() + 1e-12).all());
   }
-  CHECK(plan.max_pixel_error < goalKeypointsAt(km, theta0).cwiseAbs().maxCoeff());  // made progress
+  // Progress against the starting error (keypoints at theta0 vs the goal, 139 px): 10.4 px measured,
+  // bound 15 % of the start (2x margin). The goal cannot be reached: the status says so.
+  const double initial_error = (goalKeypointsAt(km, theta0) - goal).topRows<2>().colwise().norm().maxCoeff();
+  INFO("initial error " << initial_error << " px, final " << plan.max_pixel_error << " px: " << plan.message);
+  CHECK(initial_error > 100.0);
+  CHECK(plan.max_pixel_error < 0.15 * initial_error);
+  CHECK(plan.status == optim::Status::MaxIterations);
   CHECK(std::isfinite(plan.final_cost));
   CHECK(plan.final_cost < plan.initial_cost);
 }

@@ -200,6 +200,15 @@ TEST_CASE("conv2d: deterministic, and thread counts agree", "[nn]") {
     conv.backward(x, y, dy, &dx, ws);
     g_w = conv.weight.grad;
   };
+  // The backward pass splits the batch over chunkThreads(threads, n, 3·n·P·kd·cout) threads, one per
+  // kMinWorkPerThread multiply-adds: this layer is big enough that the second thread really runs (and
+  // its weight gradient must be added in).
+  const double backward_work = 3.0 * 6 * 12 * 12 * (3 * 3 * 8) * 16;
+#ifdef _OPENMP
+  REQUIRE(chunkThreads(2, 6, backward_work) == 2);
+#else
+  (void)backward_work;
+#endif
   Eigen::VectorXf g1, g1b, g2;
   Tensor<float> d1, d1b, d2;
   run(1, g1, d1);
@@ -511,18 +520,42 @@ TEST_CASE("adam: first step, convergence and clipping", "[nn]") {
   }
   CHECK(x.value.norm() < 1e-2);
 
+  auto stepOptions = [](double lr, double beta1, double beta2, double clip) {
+    AdamStepOptions a;
+    a.learning_rate = lr;
+    a.beta1 = beta1;
+    a.beta2 = beta2;
+    a.epsilon = 1e-12;
+    a.clip_norm = clip;
+    return a;
+  };
   Parameter<double> y("y", {2}, true);
-  AdamStepOptions c;
-  c.learning_rate = 1;
-  c.beta1 = 0;
-  c.beta2 = 0;
-  c.epsilon = 1e-12;
-  c.clip_norm = 0.5;
-  Adam<double> clipped({&y}, c);
+  Adam<double> clipped({&y}, stepOptions(1, 0, 0, 0.5));
   y.grad << 3, 4;  // norm 5, scaled to 0.5: (0.3, 0.4); beta = 0 step = sign
   clipped.step();
   CHECK(y.value[0] == Approx(-1.0));
   CHECK(y.grad[0] == 3);  // gradients are left as they are
+  SECTION("clipping with beta1, beta2 > 0: two steps computed by hand") {
+    // lr 0.1, beta1 = beta2 = 0.5, clip 1. Step 1: g = (3, 4), norm 5, clipped to (0.6, 0.8):
+    // m = 0.5·(0.6, 0.8) = (0.3, 0.4), v = 0.5·(0.36, 0.64) = (0.18, 0.32); bias corrections 0.5, 0.5:
+    // step = 0.1/0.5 · m / sqrt(v/0.5) = (0.1, 0.1). Step 2: g = (0, 0.1), norm 0.1, not clipped:
+    // m = (0.15, 0.2 + 0.05) = (0.15, 0.25), v = (0.09, 0.16 + 0.005) = (0.09, 0.165); corrections 0.75:
+    // step = 0.1/0.75 · m / sqrt(v/0.75) = (0.0577350, 0.0710669). Unclipped, the second coordinate's
+    // step 2 would be 0.1/0.75 · 1.05 / sqrt(4.005/0.75) = 0.0605840.
+    Parameter<double> z("z", {2}, true);
+    z.value << 1, 1;
+    Adam<double> adam2({&z}, stepOptions(0.1, 0.5, 0.5, 1.0));
+    z.grad << 3, 4;
+    adam2.step();
+    CHECK_THAT(z.value[0], Catch::Matchers::WithinAbs(1 - 0.1, 1e-10));
+    CHECK_THAT(z.value[1], Catch::Matchers::WithinAbs(1 - 0.1, 1e-10));
+    z.grad << 0, 0.1;
+    adam2.step();
+    CHECK_THAT(z.value[0], Catch::Matchers::WithinAbs(0.9 - 0.1 / 0.75 * 0.15 / std::sqrt(0.09 / 0.75), 1e-10));
+    CHECK_THAT(z.value[1], Catch::Matchers::WithinAbs(0.9 - 0.1 / 0.75 * 0.25 / std::sqrt(0.165 / 0.75), 1e-10));
+    CHECK_THAT(0.1 / 0.75 * 0.15 / std::sqrt(0.09 / 0.75), Catch::Matchers::WithinAbs(0.0577350, 1e-7));
+    CHECK_THAT(0.1 / 0.75 * 0.25 / std::sqrt(0.165 / 0.75), Catch::Matchers::WithinAbs(0.0710669, 1e-7));
+  }
   AdamStepOptions bad;
   bad.beta1 = 1.0;
   CHECK_THROWS_AS(Adam<double>({&y}, bad), ValueError);
@@ -612,9 +645,13 @@ TEST_CASE("keypoint autoencoder: architecture at 64x64", "[nn]") {
   KeypointAutoencoderOptions cfg;
   cfg.input_channels = 4;
   KeypointAutoencoder<float> model(cfg);
-  // Two encoders of ~0.48 M and a decoder of ~0.45 M parameters.
-  CHECK(model.parameterCount() > 1000000);
-  CHECK(model.parameterCount() < 1600000);
+  // Exact count for C = 4, K = 3, F = 32, L = 2 levels, 2 layers per scale (3x3 kernels: 9·cin·cout + cout):
+  //   image encoder (input C + 2 coordinate channels = 6):
+  //     6→32: 1760; 2 × 32→32: 18496; 32→64: 18496; 2 × 64→64: 73856; 64→128: 73856; 2 × 128→128: 295168
+  //     = 481632 (the appearance encoder), + the 1x1 heat-map layer 128→3 (387) = 482019 (keypoint encoder);
+  //   decoder (input 2K + 128 + 2 = 136): 1x1 136→128: 17536; 2 × 128→128: 295168; 128→64: 73792;
+  //     64→64: 36928; 64→32: 18464; 32→32: 9248; 1x1 32→4: 132 = 451268.
+  CHECK(model.parameterCount() == 482019 + 481632 + 451268);
   const double gflop = 2 * model.macsPerTrainingImage() / 1e9;
   CHECK(gflop > 1.8);
   CHECK(gflop < 2.6);
