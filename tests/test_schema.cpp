@@ -160,17 +160,18 @@ TEST_CASE("gradient descent as in the paper converges, MSE to the true phi per s
   const RegressionResult gd = fitVirtualLinks(m, cam, ds, o);
   INFO("GD: " << gd.message << ", " << gd.iterations << " steps, final MSE "
               << gd.mse_to_truth.back());
+  // Measured at this seed: 24 steps (bound 2x), final MSE 2.8e-26 and MSE[20]/MSE[0] = 3e-20 (round-off
+  // floor: bounds 1000x above it). The paper reports ~50 steps; the MSE falls monotonically.
   CHECK(gd.converged());
-  CHECK(gd.iterations < 400);
-  CHECK(gd.mse_to_truth.back() < 1e-10);
-  // The paper reports ~50 steps; the MSE falls monotonically by orders of magnitude.
+  CHECK(gd.iterations < 50);
+  CHECK(gd.mse_to_truth.back() < 1e-22);
   REQUIRE(gd.mse_to_truth.size() > 20);
-  CHECK(gd.mse_to_truth[20] < 1e-4 * gd.mse_to_truth[0]);
+  CHECK(gd.mse_to_truth[20] < 1e-16 * gd.mse_to_truth[0]);
   for (size_t i = 1; i < gd.mse_to_truth.size(); ++i) CHECK(gd.mse_to_truth[i] <= gd.mse_to_truth[i - 1] * (1 + 1e-9));
   o.method = RegressionMethod::Adam;
   const RegressionResult ad = fitVirtualLinks(m, cam, ds, o);
   INFO("Adam: " << ad.message << ", " << ad.iterations << " steps");
-  CHECK((ad.links.phi - phi).norm() < 1e-4);
+  CHECK((ad.links.phi - phi).norm() < 1e-12);  // 1.1e-15 measured (round-off floor), after 620 steps
 }
 
 TEST_CASE("with 1 px noise the error is consistent with the reported covariance (chi-square, 3K dof)", "[schema]") {
