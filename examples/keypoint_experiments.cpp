@@ -74,6 +74,8 @@ struct Settings {
   double sparsity = perception::TrainDetectorOptions{}.sparsity_weight;
   double separation = perception::TrainDetectorOptions{}.separation_weight;
   double kinematic = perception::TrainDetectorOptions{}.kinematic_weight;
+  double kinematic_radius = perception::TrainDetectorOptions{}.kinematic_radius;
+  double kinematic_anneal = perception::TrainDetectorOptions{}.kinematic_anneal;
   int threads = 0;
   int train_sequences = 40;
   int test_sequences = 10;  // 10 × 25 = 250 held-out frames
@@ -155,6 +157,8 @@ perception::TrainDetectorOptions trainOptions(const Job& j, const Settings& st) 
   o.sparsity_weight = st.sparsity;
   o.separation_weight = st.separation;
   o.kinematic_weight = st.kinematic;
+  o.kinematic_radius = st.kinematic_radius;
+  o.kinematic_anneal = st.kinematic_anneal;
   o.network.fusion = j.fusion;
   o.multimodal = j.multimodal;
   o.proprio_share = j.proprio_share;
@@ -194,7 +198,9 @@ Json runJob(const Job& j, const Settings& st, const std::string& save_detector, 
            {"layers_per_scale", o.network.layers_per_scale},
            {"learning_rate", o.learning_rate},
            {"loss_weights", {{"sparsity", o.sparsity_weight}, {"separation", o.separation_weight},
-                             {"kinematic", o.kinematic_weight}}},
+                             {"kinematic", o.kinematic_weight},
+                             {"kinematic_radius", o.kinematic_radius},
+                             {"kinematic_anneal", o.kinematic_anneal}}},
            {"batch_size", o.batch_size},
            {"train_frames", train.samples.size()},
            {"test_frames", test.samples.size()},
@@ -234,6 +240,8 @@ Settings settings(const std::vector<std::string>& a) {
   st.sparsity = std::stod(arg(a, "--sparsity", std::to_string(st.sparsity)));
   st.separation = std::stod(arg(a, "--separation", std::to_string(st.separation)));
   st.kinematic = std::stod(arg(a, "--kin-weight", std::to_string(st.kinematic)));
+  st.kinematic_radius = std::stod(arg(a, "--kin-radius", std::to_string(st.kinematic_radius)));
+  st.kinematic_anneal = std::stod(arg(a, "--kin-anneal", std::to_string(st.kinematic_anneal)));
   st.train_sequences = std::stoi(arg(a, "--train-sequences", std::to_string(st.train_sequences)));
   return st;
 }

@@ -140,6 +140,57 @@ TEST_CASE("perception: L_kin gradient matches finite differences (position and d
   CHECK_THROWS_AS(kinematicConsistencyLoss(kp, std::vector<KinematicTarget>(1), depth, 1.0, 1.0), SizeError);
 }
 
+TEST_CASE("perception: the hinged L_kin is zero inside its radius, (r - radius)^2 outside, and its gradient matches "
+          "finite differences",
+          "[perception][grad]") {
+  const int S = 8;
+  nn::Tensor<double> depth(1, S, S, 1);
+  depth.setConstant(2.0);  // flat: the depth residual is constant, 2.0 - 2.3 = -0.3 (scaled by 1 / 0.5)
+  std::vector<KinematicTarget> targets{KinematicTarget{0.1, -0.2, 2.3, true}};
+  nn::Tensor<double> kp(1, 1, 2, 3);
+  kp.setZero();
+  // Keypoint 0 at (0.1 + 0.3, -0.2 + 0.4): r = sqrt(0.09 + 0.16 + 0.36) = sqrt(0.61).
+  kp(0, 0, 0, 0) = 0.4;
+  kp(0, 0, 0, 1) = 0.2;
+  // Keypoint 1 at (0.1, -0.2): r = 0.6 (the depth residual alone).
+  kp(0, 0, 1, 0) = 0.1;
+  kp(0, 0, 1, 1) = -0.2;
+  const double weight = 0.7, depth_scale = 0.5, radius = 0.65;
+  const double r0 = std::sqrt(0.61);
+  // Hand values: keypoint 1 (r = 0.6) is inside the radius and costs nothing.
+  CHECK(kinematicConsistencyLoss(kp, targets, depth, weight, depth_scale, nullptr, radius) ==
+        Approx(weight * (r0 - radius) * (r0 - radius)).epsilon(1e-12));
+  CHECK(kinematicConsistencyLoss(kp, targets, depth, weight, depth_scale, nullptr, 0.0) ==
+        Approx(weight * (0.61 + 0.36)).epsilon(1e-12));
+  CHECK(kinematicConsistencyLoss(kp, targets, depth, weight, depth_scale, nullptr, 2.0) == 0.0);
+  nn::Tensor<double> grad(kp.shape());
+  grad.setZero();
+  kinematicConsistencyLoss(kp, targets, depth, weight, depth_scale, &grad, radius);
+  CHECK(grad(0, 0, 1, 0) == 0.0);
+  CHECK(grad(0, 0, 1, 1) == 0.0);
+  // d/dx of w (r - ρ)² = 2 w (r - ρ) rx / r (the flat depth adds nothing).
+  CHECK(grad(0, 0, 0, 0) == Approx(2 * weight * (r0 - radius) * 0.3 / r0).epsilon(1e-12));
+  CHECK(grad(0, 0, 0, 1) == Approx(2 * weight * (r0 - radius) * 0.4 / r0).epsilon(1e-12));
+  auto f = [&](const Eigen::VectorXd& x) {
+    nn::Tensor<double> k = kp;
+    for (std::ptrdiff_t j = 0; j < k.size(); ++j) k[j] = x[j];
+    return kinematicConsistencyLoss(k, targets, depth, weight, depth_scale, nullptr, radius);
+  };
+  Eigen::VectorXd x(kp.size());
+  Eigen::MatrixXd J(1, kp.size());
+  for (std::ptrdiff_t j = 0; j < kp.size(); ++j) {
+    x[j] = kp[j];
+    J(0, j) = grad[j];
+  }
+  kgtest::GradientCheckOptions opt;
+  opt.step = 1e-6;
+  opt.order = 2;
+  opt.abs_tol = 1e-8;
+  opt.rel_tol = 1e-6;
+  KGTEST_REQUIRE_GRADIENT(kgtest::checkJacobian(f, x, J, opt));
+  CHECK_THROWS_AS(kinematicConsistencyLoss(kp, targets, depth, weight, depth_scale, nullptr, -1.0), ValueError);
+}
+
 TEST_CASE("perception: fused encoder parameter gradients match finite differences (both fusions)",
           "[perception][grad]") {
   for (bool feature_add : {true, false}) {

@@ -176,6 +176,8 @@ struct TrainDetectorOptions {
   double separation_sigma = 0.1;      ///< its length scale (grid units)
   double kinematic_weight = 0.5;      ///< λ_kin
   double kinematic_depth_scale = 0.5; ///< L_kin depth residual divided by this (metres per grid unit)
+  double kinematic_radius = 0.0;      ///< L_kin hinge radius (grid units); 0: the paper's squared distance
+  double kinematic_anneal = 1.0;      ///< λ_kin held for this fraction of the steps, then decayed linearly to 0 (1: constant)
   double weight_decay = 1e-5;
   int max_pair_offset = 0;            ///< |target − reference| frame offset ≤ this; 0: any two frames of a sequence
   std::uint64_t seed = 1;             ///< initialisation, pairs, proprioception flags
@@ -480,6 +482,10 @@ inline void checkTrainOptions(const TrainDetectorOptions& o) {
                  "trainDetector: learning_rate must be positive, got ", o.learning_rate);
   for (double w : {o.sparsity_weight, o.separation_weight, o.kinematic_weight, o.weight_decay, o.clip_norm})
     KINEGRAD_CHECK(std::isfinite(w) && w >= 0, ValueError, "trainDetector: loss weights must be finite and >= 0");
+  KINEGRAD_CHECK(std::isfinite(o.kinematic_radius) && o.kinematic_radius >= 0 && std::isfinite(o.kinematic_anneal) &&
+                     o.kinematic_anneal >= 0 && o.kinematic_anneal <= 1,
+                 ValueError, "trainDetector: kinematic_radius must be >= 0 and kinematic_anneal in [0, 1], got ",
+                 o.kinematic_radius, ", ", o.kinematic_anneal);
   KINEGRAD_CHECK(o.separation_sigma > 0 && o.kinematic_depth_scale > 0 && o.progress_every >= 1 &&
                      o.max_pair_offset >= 0 && o.threads >= 0 && o.plateau_tolerance >= 0,
                  ValueError, "trainDetector: separation_sigma, kinematic_depth_scale and progress_every must be positive");
@@ -599,9 +605,13 @@ inline TrainDetectorResult trainDetector(const Dataset& dataset, const TrainDete
     const double l_wd = nn::weightDecayLoss(params, float(options.weight_decay), options.weight_decay > 0);
     d_kin.resize(kp.shape());
     d_kin.setZero();
-    const double l_kin = m > 0 ? kinematicConsistencyLoss(kp, targets, depth_pair, options.kinematic_weight,
-                                                          options.kinematic_depth_scale, &d_kin)
-                               : 0.0;
+    double kin_weight = options.kinematic_weight;
+    if (options.kinematic_anneal < 1.0)
+      kin_weight *= std::clamp((1.0 - progress) / (1.0 - options.kinematic_anneal), 0.0, 1.0);
+    const double l_kin = m > 0 && kin_weight > 0
+                             ? kinematicConsistencyLoss(kp, targets, depth_pair, kin_weight,
+                                                        options.kinematic_depth_scale, &d_kin, options.kinematic_radius)
+                             : 0.0;
     const double total = l_rec + l_spa + l_sep + l_wd + l_kin;
     if (!std::isfinite(total)) {
       result.status = optim::Status::NonFiniteCost;

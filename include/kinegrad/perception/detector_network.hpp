@@ -92,10 +92,14 @@ T bilinear(const nn::Tensor<T>& img, int i, double u, double v, double* d_du, do
 }  // namespace detail
 
 /// L_kin (see the header comment) on keypoints [n, 1, K, 3]; adds dL/dkeypoints to *grad when given.
+/// `radius` > 0 (grid units) makes it a hinge: a keypoint within `radius` of s_ee (in the
+/// scaled (x, y, depth) space) costs nothing, one further out costs (r − radius)². The paper's
+/// loss is radius = 0; a positive radius lets the keypoints spread over an object of about that
+/// size around the end-effector instead of collapsing onto it.
 template <class T>
 T kinematicConsistencyLoss(const nn::Tensor<T>& keypoints, const std::vector<KinematicTarget>& targets,
                            const nn::Tensor<T>& depth_metres, double weight, double depth_scale,
-                           nn::Tensor<T>* grad = nullptr) {
+                           nn::Tensor<T>* grad = nullptr, double radius = 0.0) {
   const int n = keypoints.n(), K = keypoints.w();
   KINEGRAD_CHECK(int(targets.size()) == n, SizeError, "kinematicConsistencyLoss: expected ", n,
                  " kinematic targets, got ", targets.size());
@@ -103,6 +107,8 @@ T kinematicConsistencyLoss(const nn::Tensor<T>& keypoints, const std::vector<Kin
                  nn::Shape{n, depth_metres.h(), depth_metres.w(), 1});
   KINEGRAD_CHECK(depth_scale > 0, ValueError, "kinematicConsistencyLoss: depth scale must be positive, got ",
                  depth_scale);
+  KINEGRAD_CHECK(std::isfinite(radius) && radius >= 0, ValueError,
+                 "kinematicConsistencyLoss: radius must be finite and >= 0, got ", radius);
   if (grad) nn::checkShape("kinematicConsistencyLoss", "gradient", grad->shape(), keypoints.shape());
   const double su = 0.5 * (depth_metres.w() - 1), sv = 0.5 * (depth_metres.h() - 1);
   const double scale = weight / std::max(1, n);
@@ -114,7 +120,16 @@ T kinematicConsistencyLoss(const nn::Tensor<T>& keypoints, const std::vector<Kin
       const double x = double(keypoints(i, 0, k, 0)), y = double(keypoints(i, 0, k, 1));
       double dD_du = 0, dD_dv = 0;
       const double D = double(detail::bilinear(depth_metres, i, (x + 1) * su, (1 - y) * sv, &dD_du, &dD_dv));
-      const double rx = x - t.x, ry = y - t.y, rd = (D - t.depth) / depth_scale;
+      double rx = x - t.x, ry = y - t.y, rd = (D - t.depth) / depth_scale;
+      if (radius > 0) {
+        // (r − ρ)² for r > ρ: its gradient is the plain one scaled by (r − ρ) / r.
+        const double r = std::sqrt(rx * rx + ry * ry + rd * rd);
+        if (r <= radius) continue;
+        const double f = (r - radius) / r;
+        rx *= f;
+        ry *= f;
+        rd *= f;
+      }
       loss += scale * (rx * rx + ry * ry + rd * rd);
       if (grad) {
         (*grad)(i, 0, k, 0) += T(scale * 2 * (rx + rd * dD_du * su / depth_scale));
