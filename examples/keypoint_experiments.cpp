@@ -76,6 +76,7 @@ struct Settings {
   double kinematic = perception::TrainDetectorOptions{}.kinematic_weight;
   double kinematic_radius = perception::TrainDetectorOptions{}.kinematic_radius;
   double kinematic_anneal = perception::TrainDetectorOptions{}.kinematic_anneal;
+  bool arm_maps = perception::TrainDetectorOptions{}.arm_maps;
   int threads = 0;
   int train_sequences = 40;
   int test_sequences = 10;  // 10 × 25 = 250 held-out frames
@@ -159,6 +160,7 @@ perception::TrainDetectorOptions trainOptions(const Job& j, const Settings& st) 
   o.kinematic_weight = st.kinematic;
   o.kinematic_radius = st.kinematic_radius;
   o.kinematic_anneal = st.kinematic_anneal;
+  o.arm_maps = st.arm_maps && j.multimodal;
   o.network.fusion = j.fusion;
   o.multimodal = j.multimodal;
   o.proprio_share = j.proprio_share;
@@ -201,6 +203,7 @@ Json runJob(const Job& j, const Settings& st, const std::string& save_detector, 
                              {"kinematic", o.kinematic_weight},
                              {"kinematic_radius", o.kinematic_radius},
                              {"kinematic_anneal", o.kinematic_anneal}}},
+           {"arm_maps", o.arm_maps},
            {"batch_size", o.batch_size},
            {"train_frames", train.samples.size()},
            {"test_frames", test.samples.size()},
@@ -242,6 +245,7 @@ Settings settings(const std::vector<std::string>& a) {
   st.kinematic = std::stod(arg(a, "--kin-weight", std::to_string(st.kinematic)));
   st.kinematic_radius = std::stod(arg(a, "--kin-radius", std::to_string(st.kinematic_radius)));
   st.kinematic_anneal = std::stod(arg(a, "--kin-anneal", std::to_string(st.kinematic_anneal)));
+  if (flag(a, "--arm-maps")) st.arm_maps = true;
   st.train_sequences = std::stoi(arg(a, "--train-sequences", std::to_string(st.train_sequences)));
   return st;
 }

@@ -534,6 +534,7 @@ TrainDetectorOptions tinyTraining(int size, bool multimodal) {
   o.sparsity_weight = 0.01;
   o.kinematic_weight = 10.0;
   o.kinematic_depth_scale = 1.0;
+  o.kinematic_radius = 0.0;  // the paper's L_kin (the hinge has its own test above)
   o.seed = kSeed;
   o.progress_every = 25;
   return o;
@@ -584,6 +585,17 @@ TEST_CASE("perception: the kinematic map and loss move keypoints onto the object
   const auto& s0 = test.samples[0];
   const auto ka = a.detector.detect(s0.rgb, s0.depth), kb = b.detector.detect(s0.rgb, s0.depth);
   for (size_t k = 0; k < ka.size(); ++k) CHECK(ka[k].u == kb[k].u);
+  // Arm maps (training-only decoder input, one channel per link and frame): the same seeded
+  // run, a different training signal, hence a different detector of the same shape.
+  again.arm_maps = true;
+  TrainDetectorResult c = trainDetector(train, again, &robot);
+  REQUIRE(c.status != optim::Status::NonFiniteCost);
+  CHECK(c.history.back().reconstruction != a.history.back().reconstruction);
+  const auto kc = c.detector.detect(s0.rgb, s0.depth);
+  REQUIRE(kc.size() == ka.size());
+  bool differs = false;
+  for (size_t k = 0; k < ka.size(); ++k) differs = differs || kc[k].u != ka[k].u;
+  CHECK(differs);
 }
 
 TEST_CASE("perception: bad training inputs throw naming the problem", "[perception][train]") {
@@ -620,6 +632,12 @@ TEST_CASE("perception: bad training inputs throw naming the problem", "[percepti
   TrainDetectorOptions bad = o;
   bad.proprio_share = 1.5;
   CHECK_THAT(message(ds, bad, &robot), Catch::Contains("proprio_share must be in [0, 1]"));
+  bad = o;
+  bad.kinematic_radius = -0.1;
+  CHECK_THAT(message(ds, bad, &robot), Catch::Contains("kinematic_radius must be >= 0"));
+  bad = o;
+  bad.kinematic_anneal = 1.5;
+  CHECK_THAT(message(ds, bad, &robot), Catch::Contains("kinematic_anneal in [0, 1]"));
   bad = o;
   bad.network.image_size = 32;
   bad.network.feature_map_size = 8;

@@ -176,8 +176,16 @@ struct TrainDetectorOptions {
   double separation_sigma = 0.1;      ///< its length scale (grid units)
   double kinematic_weight = 0.5;      ///< λ_kin
   double kinematic_depth_scale = 0.5; ///< L_kin depth residual divided by this (metres per grid unit)
-  double kinematic_radius = 0.0;      ///< L_kin hinge radius (grid units); 0: the paper's squared distance
+  /// L_kin hinge radius (grid units, [-1, 1] across the image; 0.08 ≈ 2.5 px at 64×64): keypoints
+  /// within it of s_ee are not pulled further. 0: the paper's squared distance, which pulls every
+  /// keypoint onto the end-effector (docs/experiments.md, "L_kin with a hinge").
+  double kinematic_radius = 0.08;
   double kinematic_anneal = 1.0;      ///< λ_kin held for this fraction of the steps, then decayed linearly to 0 (1: constant)
+  /// Multimodal only: also give the training decoder a Gaussian map of every link origin
+  /// (FK + camera, one channel per link, for the target and the reference frame), so the
+  /// arm's own motion is explained by proprioception and the keypoints are left to the
+  /// object. Training only: the detector (the encoder) and its file are unchanged.
+  bool arm_maps = false;
   double weight_decay = 1e-5;
   int max_pair_offset = 0;            ///< |target − reference| frame offset ≤ this; 0: any two frames of a sequence
   std::uint64_t seed = 1;             ///< initialisation, pairs, proprioception flags
@@ -425,7 +433,20 @@ struct TrainingSet {
   std::vector<EndEffectorPixel> ee;                // per frame (multimodal)
   std::vector<char> proprio;                       // frame carries joint angles
   std::vector<std::vector<int>> sequences;         // frame indices per sequence (≥ 2 frames)
+  int arm_points = 0;                              // links per frame in `arm` (arm_maps)
+  std::vector<EndEffectorPixel> arm;               // [frame * arm_points + link]; depth <= 0: behind the camera
 };
+
+/// Channel `ch` of image i: a Gaussian blob at input pixel (u, v), drawn at `map_size` (align corners).
+template <class T>
+void addArmBlob(const EndEffectorPixel& p, const DetectorOptions& o, int map_size, int ch, nn::Tensor<T>& out, int i) {
+  if (!(p.depth > 0)) return;
+  const double s = double(map_size - 1) / double(o.image_size - 1);
+  const double u = p.u * s, v = p.v * s, k = -0.5 / (o.kinematic_sigma * o.kinematic_sigma);
+  for (int r = 0; r < map_size; ++r)
+    for (int c = 0; c < map_size; ++c)
+      out(i, r, c, ch) = T(std::exp(k * ((c - u) * (c - u) + (r - v) * (r - v))));
+}
 
 inline TrainingSet prepareTrainingSet(const Dataset& ds, const TrainDetectorOptions& opt,
                                       const DetectorOptions& net, const Model<double>* robot) {
@@ -464,6 +485,19 @@ inline TrainingSet prepareTrainingSet(const Dataset& ds, const TrainDetectorOpti
       KINEGRAD_CHECK(s.q.allFinite(), ValueError, what, ": joint angles are not finite");
       t.ee[size_t(i)] = endEffectorPixel(*robot, ee_link, camera, s.q);
       t.proprio[size_t(i)] = 1;
+      if (opt.arm_maps) {
+        if (t.arm_points == 0) {
+          t.arm_points = robot->numLinks();
+          t.arm.assign(size_t(t.n) * size_t(t.arm_points), EndEffectorPixel{0, 0, -1});
+        }
+        Data<double> fk(*robot);
+        forwardKinematics(*robot, fk, s.q);
+        for (int l = 0; l < t.arm_points; ++l) {
+          const Projection<double> p = camera.project(Eigen::Vector3d(fk.world_T_link[size_t(l)].t));
+          if (p.in_front)
+            t.arm[size_t(i) * size_t(t.arm_points) + size_t(l)] = EndEffectorPixel{p.uvd.x(), p.uvd.y(), p.uvd.z()};
+        }
+      }
     }
   }
   for (auto& s : seqs)
@@ -511,7 +545,10 @@ inline TrainDetectorResult trainDetector(const Dataset& dataset, const TrainDete
   net.ws.num_threads = options.threads;
   const nn::KeypointAutoencoderOptions& cfg = enc.autoencoderOptions();
   nn::AppearanceEncoder<float> appearance(cfg);
-  nn::KeypointDecoder<float> decoder(cfg, appearance.outChannels());
+  const int arm_links = data.arm_points;
+  nn::KeypointAutoencoderOptions decoder_cfg = cfg;
+  decoder_cfg.decoder_extra_channels = 2 * arm_links;
+  nn::KeypointDecoder<float> decoder(decoder_cfg, appearance.outChannels());
   {
     Rng rng(options.seed * 7919 + 17);
     appearance.initialize(rng);
@@ -529,6 +566,8 @@ inline TrainDetectorResult trainDetector(const Dataset& dataset, const TrainDete
   const int m = enc.kinematicMapSize();
   nn::Tensor<float> pair(2 * B, S, S, C), reference(B, S, S, C), target(B, S, S, C), depth_pair(2 * B, S, S, 1);
   nn::Tensor<float> kin(m > 0 ? 2 * B : 0, m, m, 1);
+  const int fm = cfg.feature_map_size;
+  nn::Tensor<float> arm_extra(arm_links > 0 ? B : 0, fm, fm, 2 * arm_links);
   nn::Tensor<float> kp_target, kp_reference, d_recon, d_heat, traj, d_traj, d_kin, d_kp;
   std::vector<KinematicTarget> targets(size_t(2 * B));
   Rng rng(options.seed + 0x5EED);
@@ -559,6 +598,16 @@ inline TrainDetectorResult trainDetector(const Dataset& dataset, const TrainDete
         nn::Tensor<float>& half = h == 0 ? target : reference;
         std::copy(data.inputs.image(f), data.inputs.image(f) + image_floats, half.image(b));
         targets[size_t(row)] = KinematicTarget{};
+        if (arm_links > 0) {
+          // Channels [0, L): the target frame's links; [L, 2L): the reference frame's.
+          for (int r = 0; r < fm; ++r)
+            for (int cc = 0; cc < fm; ++cc)
+              for (int l = 0; l < arm_links; ++l) arm_extra(b, r, cc, h * arm_links + l) = 0.0f;
+          if (data.proprio[size_t(f)])
+            for (int l = 0; l < arm_links; ++l)
+              detail::addArmBlob(data.arm[size_t(f) * size_t(arm_links) + size_t(l)], netopt, fm, h * arm_links + l,
+                                 arm_extra, b);
+        }
         if (m > 0) {
           if (data.proprio[size_t(f)]) {
             detail::fillKinematicMap(data.ee[size_t(f)], netopt, m, kin, row);
@@ -581,7 +630,8 @@ inline TrainDetectorResult trainDetector(const Dataset& dataset, const TrainDete
     std::copy(kp.data() + kp_target.size(), kp.data() + kp.size(), kp_reference.data());
     const nn::Tensor<float>& features = appearance.forward(reference, net.ws);
     decoder.setKeypoints(&kp_target, &kp_reference);
-    const nn::Tensor<float>& recon = decoder.forward(kp_target, kp_reference, features, reference, nullptr, net.ws);
+    const nn::Tensor<float>& recon =
+        decoder.forward(kp_target, kp_reference, features, reference, arm_links > 0 ? &arm_extra : nullptr, net.ws);
 
     d_recon.resize(recon.shape());
     d_recon.setZero();
