@@ -22,6 +22,9 @@ foreach(parser ${KINEGRAD_FUZZ_PARSERS})
   add_executable(kg_fuzz_replay_${parser} ${KINEGRAD_FUZZ_DIR}/fuzz_${parser}.cpp ${KINEGRAD_FUZZ_DIR}/replay_main.cpp)
   kinegrad_link_available(kg_fuzz_replay_${parser})
   add_test(NAME fuzz_replay_${parser} COMMAND kg_fuzz_replay_${parser} ${KINEGRAD_FUZZ_DIR}/corpus/${parser})
+  # Built with the suite: CI's sanitizer stage builds only kinegrad_tests, and replaying the
+  # corpus under ASan + UBSan is the point of keeping it.
+  add_dependencies(kinegrad_tests kg_fuzz_replay_${parser})
   if(KINEGRAD_FUZZ)
     if(NOT CMAKE_CXX_COMPILER_ID MATCHES "Clang")
       message(FATAL_ERROR "KINEGRAD_FUZZ=ON needs clang (libFuzzer); configure with CXX=clang++")
