@@ -156,13 +156,14 @@ TEST_CASE("perception: the hinged L_kin is zero inside its radius, (r - radius)^
   kp(0, 0, 1, 0) = 0.1;
   kp(0, 0, 1, 1) = -0.2;
   const double weight = 0.7, depth_scale = 0.5, radius = 0.65;
+  nn::Tensor<double>* none = nullptr;  // no gradient wanted
   const double r0 = std::sqrt(0.61);
   // Hand values: keypoint 1 (r = 0.6) is inside the radius and costs nothing.
-  CHECK(kinematicConsistencyLoss(kp, targets, depth, weight, depth_scale, nullptr, radius) ==
+  CHECK(kinematicConsistencyLoss(kp, targets, depth, weight, depth_scale, none, radius) ==
         Approx(weight * (r0 - radius) * (r0 - radius)).epsilon(1e-12));
-  CHECK(kinematicConsistencyLoss(kp, targets, depth, weight, depth_scale, nullptr, 0.0) ==
+  CHECK(kinematicConsistencyLoss(kp, targets, depth, weight, depth_scale, none, 0.0) ==
         Approx(weight * (0.61 + 0.36)).epsilon(1e-12));
-  CHECK(kinematicConsistencyLoss(kp, targets, depth, weight, depth_scale, nullptr, 2.0) == 0.0);
+  CHECK(kinematicConsistencyLoss(kp, targets, depth, weight, depth_scale, none, 2.0) == 0.0);
   nn::Tensor<double> grad(kp.shape());
   grad.setZero();
   kinematicConsistencyLoss(kp, targets, depth, weight, depth_scale, &grad, radius);
@@ -174,7 +175,7 @@ TEST_CASE("perception: the hinged L_kin is zero inside its radius, (r - radius)^
   auto f = [&](const Eigen::VectorXd& x) {
     nn::Tensor<double> k = kp;
     for (std::ptrdiff_t j = 0; j < k.size(); ++j) k[j] = x[j];
-    return kinematicConsistencyLoss(k, targets, depth, weight, depth_scale, nullptr, radius);
+    return kinematicConsistencyLoss(k, targets, depth, weight, depth_scale, none, radius);
   };
   Eigen::VectorXd x(kp.size());
   Eigen::MatrixXd J(1, kp.size());
@@ -188,7 +189,7 @@ TEST_CASE("perception: the hinged L_kin is zero inside its radius, (r - radius)^
   opt.abs_tol = 1e-8;
   opt.rel_tol = 1e-6;
   KGTEST_REQUIRE_GRADIENT(kgtest::checkJacobian(f, x, J, opt));
-  CHECK_THROWS_AS(kinematicConsistencyLoss(kp, targets, depth, weight, depth_scale, nullptr, -1.0), ValueError);
+  CHECK_THROWS_AS(kinematicConsistencyLoss(kp, targets, depth, weight, depth_scale, none, -1.0), ValueError);
 }
 
 TEST_CASE("perception: fused encoder parameter gradients match finite differences (both fusions)",
