@@ -7,6 +7,7 @@
 #include <catch2/catch.hpp>
 
 #include <algorithm>
+#include <filesystem>
 #include <cmath>
 #include <cstdio>
 #include <fstream>
@@ -726,8 +727,13 @@ TEST_CASE("perception CLI: train-keypoints and keypoints, and their errors", "[p
   {
     const std::string broken = tempPath("dataset_broken");
     io::writeDataset(broken, ds);
-    io::writePng(broken + "/rgb/s0001_f0003.png", big);
-    bad("train-keypoints " + broken + " --out " + never + " --steps 2", 1, "s0001_f0003.png", "20x20");
+    // Images are named by content (s0001_f0003.<hash>.png, docs/dataset_format.md): overwrite that file.
+    std::string frame_png;
+    for (const auto& entry : std::filesystem::directory_iterator(broken + "/rgb"))
+      if (entry.path().filename().string().rfind("s0001_f0003.", 0) == 0) frame_png = entry.path().string();
+    REQUIRE_FALSE(frame_png.empty());
+    io::writePng(frame_png, big);
+    bad("train-keypoints " + broken + " --out " + never + " --steps 2", 1, "s0001_f0003.", "20x20");
   }
   CHECK_FALSE(exists(never));
   CHECK_FALSE(exists(never + ".tmp"));
