@@ -719,3 +719,40 @@ TEST_CASE("drawing helpers: pixels written by hand", "[scene][draw]") {
     CHECK_THROWS_AS(scene::depthToRgb(d, 3.0, 3.0), ValueError);
   }
 }
+
+TEST_CASE("the nearer surface wins whatever the drawing order (depth test)", "[scene]") {
+  // A small red sphere in front of a large blue one, on the camera's line of sight to the large one's
+  // centre. Wherever the small one covers the large one, depth, colour and shading are the small one's,
+  // whether it is drawn first or last.
+  const PinholeCamera cam = testCamera(48);
+  const Eigen::Vector3d eye = cam.world_T_camera().t;
+  const Eigen::Vector3d far_c(0.0, 0.0, 0.5), toward = (eye - far_c).normalized();
+  const Eigen::Vector3d near_c = far_c + 0.6 * toward;
+  const double far_r = 0.3, near_r = 0.08;
+  const Visual big = makeVisual(Visual::Shape::Sphere, {far_r, 0, 0}, far_c, {0, 0, 0}, {0.1, 0.2, 0.9, 1});
+  const Visual small = makeVisual(Visual::Shape::Sphere, {near_r, 0, 0}, near_c, {0, 0, 0}, {0.9, 0.2, 0.1, 1});
+  const Eigen::Vector3d axis = cam.world_T_camera().R.col(2);
+  for (const bool small_first : {true, false}) {
+    INFO("small sphere drawn " << (small_first ? "first" : "last"));
+    scene::Scene s = makeScene(staticRobot(small_first ? std::vector<Visual>{small, big} : std::vector<Visual>{big, small}),
+                               "base", cam);
+    s.has_object = false;
+    s.table.enabled = false;
+    const scene::RenderResult r = scene::render(s, Eigen::VectorXd(0));
+    const double footprint = (near_c - eye).norm() / cam.intrinsics().fx;
+    int covered = 0;
+    for (int y = 0; y < 48; ++y)
+      for (int x = 0; x < 48; ++x) {
+        const Eigen::Vector3d ray = worldRay(cam, x, y);
+        const Eigen::Vector3d oc = near_c - eye;
+        const double along = oc.dot(ray), dist = (oc - along * ray).norm();
+        if (dist > near_r - 2 * footprint) continue;
+        ++covered;
+        const double depth = (along - std::sqrt(near_r * near_r - dist * dist)) * ray.dot(axis);
+        INFO("pixel (" << x << ", " << y << ")");
+        REQUIRE_THAT(r.depth(x, y), WithinAbs(depth, 1e-5));
+        REQUIRE(int(r.rgb(x, y, 0)) > 2 * int(r.rgb(x, y, 2)));  // red (0.9) over blue (0.1), not the blue sphere's
+      }
+    CHECK(covered > 10);
+  }
+}
