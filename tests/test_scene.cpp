@@ -727,8 +727,8 @@ TEST_CASE("the nearer surface wins whatever the drawing order (depth test)", "[s
   const PinholeCamera cam = testCamera(48);
   const Eigen::Vector3d eye = cam.world_T_camera().t;
   const Eigen::Vector3d far_c(0.0, 0.0, 0.5), toward = (eye - far_c).normalized();
-  const Eigen::Vector3d near_c = far_c + 0.6 * toward;
-  const double far_r = 0.3, near_r = 0.08;
+  const Eigen::Vector3d near_c = far_c + 1.0 * toward;
+  const double far_r = 0.3, near_r = 0.15;
   const Visual big = makeVisual(Visual::Shape::Sphere, {far_r, 0, 0}, far_c, {0, 0, 0}, {0.1, 0.2, 0.9, 1});
   const Visual small = makeVisual(Visual::Shape::Sphere, {near_r, 0, 0}, near_c, {0, 0, 0}, {0.9, 0.2, 0.1, 1});
   const Eigen::Vector3d axis = cam.world_T_camera().R.col(2);
@@ -753,6 +753,6 @@ TEST_CASE("the nearer surface wins whatever the drawing order (depth test)", "[s
         REQUIRE_THAT(r.depth(x, y), WithinAbs(depth, 1e-5));
         REQUIRE(int(r.rgb(x, y, 0)) > 2 * int(r.rgb(x, y, 2)));  // red (0.9) over blue (0.1), not the blue sphere's
       }
-    CHECK(covered > 10);
+    CHECK(covered > 60);  // about 90 at this size
   }
 }
