@@ -38,11 +38,12 @@ function(kinegrad_configure_test target)
   endif()
 endfunction()
 
-# Under the sanitizers test_ad.cpp (hundreds of Dual instantiations, little run time) is
+# Under the sanitizers test_ad*.cpp (hundreds of Dual instantiations, little run time) is
 # compiled at -O0: measured 511 -> 228 s of compiler CPU, which is the longest file of CI's
 # sanitizer build; its cases run in well under a second either way.
 if(KINEGRAD_SANITIZE)
-  set_source_files_properties(${CMAKE_CURRENT_SOURCE_DIR}/test_ad.cpp PROPERTIES COMPILE_OPTIONS -O0)
+  file(GLOB _kg_ad_sources ${CMAKE_CURRENT_SOURCE_DIR}/test_ad*.cpp)
+  set_source_files_properties(${_kg_ad_sources} PROPERTIES COMPILE_OPTIONS -O0)
 endif()
 add_executable(kinegrad_tests ${KINEGRAD_TEST_SOURCES})
 kinegrad_configure_test(kinegrad_tests)

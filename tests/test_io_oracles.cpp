@@ -110,3 +110,64 @@ TEST_CASE("image files against hand-built bytes", "[io]") {
   KGTEST_SKIP("nlohmann-json or stb not found at configure time (kinegrad::io is not built)");
 }
 #endif
+
+// Weight files (core, no third-party library): the byte layout of docs/nn_weights.md written out by
+// hand, with the FNV-1a 64 checksum computed here and checked against the published test vectors.
+#include <cstring>
+
+#include "kinegrad/io/weights_file.hpp"
+#include "support/files.hpp"
+
+namespace {
+
+std::uint64_t referenceFnv1a64(const std::vector<std::uint8_t>& b) {
+  std::uint64_t h = 14695981039346656037ULL;  // offset basis
+  for (const std::uint8_t c : b) h = (h ^ c) * 1099511628211ULL;  // FNV prime 2^40 + 2^8 + 0xb3
+  return h;
+}
+
+}  // namespace
+
+TEST_CASE("weight files against hand-built bytes and the FNV-1a 64 test vectors", "[io][weights]") {
+  using B = std::vector<std::uint8_t>;
+  // Published FNV-1a 64 vectors (Fowler, Noll, Vo): "" , "a", "foobar".
+  const auto fnv = [](const std::string& s) {
+    return kinegrad::io::fnv1a64(reinterpret_cast<const unsigned char*>(s.data()), s.size());
+  };
+  CHECK(fnv("") == 0xcbf29ce484222325ULL);
+  CHECK(fnv("a") == 0xaf63dc4c8601ec8cULL);
+  CHECK(fnv("foobar") == 0x85944171f73967e8ULL);
+  CHECK(referenceFnv1a64(B{'f', 'o', 'o', 'b', 'a', 'r'}) == 0x85944171f73967e8ULL);
+
+  // One tensor "w" of shape [2] holding (1.0f, -2.0f).
+  B file = {'K', 'G', 'W', 'E', 'I', 'G', 'H', 'T',  // magic
+            1, 0, 0, 0,                              // version 1
+            1, 0, 0, 0,                              // 1 tensor
+            1, 0, 0, 0, 'w',                         // name length 1, "w"
+            1, 0, 0, 0,                              // rank 1
+            2, 0, 0, 0,                              // dimension 2
+            0x00, 0x00, 0x80, 0x3F,                  // 1.0f  = 0x3F800000
+            0x00, 0x00, 0x00, 0xC0};                 // -2.0f = 0xC0000000
+  const std::uint64_t h = referenceFnv1a64(file);
+  for (int i = 0; i < 8; ++i) file.push_back(static_cast<std::uint8_t>(h >> (8 * i)));  // little-endian
+
+  const std::string dir = kgtest::freshScratchFolder("weights_oracle").string();
+  kinegrad::nn::Parameter<float> p("w", {2}, true);
+  p.value << 1.0f, -2.0f;
+  const std::string written = dir + "/written.kgw";
+  kinegrad::io::saveWeights(written, kinegrad::nn::ParameterList<float>{&p});
+  std::ifstream in(written, std::ios::binary);
+  const B bytes((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+  CHECK(bytes == file);
+
+  const std::string hand = dir + "/hand.kgw";
+  {
+    std::ofstream out(hand, std::ios::binary);
+    out.write(reinterpret_cast<const char*>(file.data()), static_cast<std::streamsize>(file.size()));
+    REQUIRE(out.good());
+  }
+  kinegrad::nn::Parameter<float> q("w", {2}, true);
+  kinegrad::io::loadWeights(hand, kinegrad::nn::ParameterList<float>{&q});
+  CHECK(q.value[0] == 1.0f);
+  CHECK(q.value[1] == -2.0f);
+}

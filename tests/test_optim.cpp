@@ -327,3 +327,38 @@ TEST_CASE("optimisers reject malformed options and bounds", "[optim]") {
   CHECK(gradientDescent(rosenbrock, x, stop).status == Status::StoppedByCallback);
   CHECK(calls == 3);
 }
+
+TEST_CASE("Adam's iterates are Kingma & Ba's bias-corrected update, by hand", "[optim]") {
+  // f(x) = x², x0 = 1, α = 0.1, β1 = 0.9, β2 = 0.999, ε = 1e-8. Step 1: g = 2, m = 0.2, v = 0.004,
+  // m̂ = 2, v̂ = 4: x1 = 1 − 0.1·2/(2 + 1e-8) = 0.9000000005. Step 2: g = 1.8, m = 0.36, v = 0.007236,
+  // m̂ = 0.36/0.19, v̂ = 0.007236/0.001999: x2 = 0.8004122286917928; step 3: x3 = 0.7015862729460303.
+  // Without the bias corrections or with m ← β1·m + g the first step alone is off by a factor of 10 or more.
+  auto square = [](const Eigen::VectorXd& p, Eigen::VectorXd* g) {
+    if (g) *g = 2 * p;
+    return p.squaredNorm();
+  };
+  const double expected[] = {0.9000000005, 0.8004122286917928, 0.7015862729460303};
+  for (int iterations = 1; iterations <= 3; ++iterations) {
+    INFO(iterations << " iteration(s)");
+    Eigen::VectorXd x = Eigen::VectorXd::Constant(1, 1.0);
+    AdamOptions o;
+    o.learning_rate = 0.1;
+    o.max_iterations = iterations;
+    const SolverResult s = adam(square, x, o);
+    CHECK(s.status == Status::MaxIterations);
+    CHECK(s.iterations == iterations);
+    CHECK_THAT(x[0], Catch::Matchers::WithinAbs(expected[iterations - 1], 1e-15));
+  }
+  // A constant gradient a: m̂ = a and v̂ = a² at every step, so each coordinate moves by α·a/(|a| + ε).
+  auto linear = [](const Eigen::VectorXd& p, Eigen::VectorXd* g) {
+    if (g) *g = Eigen::Vector2d(3.0, -0.5);
+    return 3.0 * p[0] - 0.5 * p[1];
+  };
+  Eigen::VectorXd x = Eigen::Vector2d(0.0, 0.0);
+  AdamOptions o;
+  o.learning_rate = 0.01;
+  o.max_iterations = 4;
+  adam(linear, x, o);
+  CHECK_THAT(x[0], Catch::Matchers::WithinAbs(-4 * 0.01 * 3.0 / (3.0 + 1e-8), 1e-15));
+  CHECK_THAT(x[1], Catch::Matchers::WithinAbs(4 * 0.01 * 0.5 / (0.5 + 1e-8), 1e-15));
+}
