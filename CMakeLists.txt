@@ -28,7 +28,9 @@ target_include_directories(kinegrad INTERFACE
   $<BUILD_INTERFACE:${PROJECT_SOURCE_DIR}/include>
   $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
 target_compile_features(kinegrad INTERFACE cxx_std_17)
-target_link_libraries(kinegrad INTERFACE Eigen3::Eigen)
+# nn/parallel.hpp runs its threads on std::thread when OpenMP is off.
+find_package(Threads REQUIRED)
+target_link_libraries(kinegrad INTERFACE Eigen3::Eigen Threads::Threads)
 
 # --- kinegrad::urdf: the URDF loader, adds urdfdom ---------------------------
 find_package(urdfdom QUIET)

@@ -131,6 +131,9 @@ mkdir -p "$WORK/src"
       cp "$SRC/$f" "$WORK/src/$f"
     fi
   done
+# From here on the lists are read from the copy, so that editing the tree while a run goes on
+# cannot mix an old copy with new lists.
+LISTS="$WORK/src/tests/mutants"
 if [[ ! -f "$WORK/build/CMakeCache.txt" ]]; then
   nice -n 10 cmake -S "$WORK/src" -B "$WORK/build" -DCMAKE_BUILD_TYPE=Release \
     -DCMAKE_CXX_FLAGS_RELEASE="-O1 -DNDEBUG" -DKINEGRAD_BUILD_TESTS=ON -DKINEGRAD_BUILD_TOOLS=ON \

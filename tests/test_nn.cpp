@@ -204,11 +204,7 @@ TEST_CASE("conv2d: deterministic, and thread counts agree", "[nn]") {
   // kMinWorkPerThread multiply-adds: this layer is big enough that the second thread really runs (and
   // its weight gradient must be added in).
   const double backward_work = 3.0 * 6 * 12 * 12 * (3 * 3 * 8) * 16;
-#ifdef _OPENMP
-  REQUIRE(chunkThreads(2, 6, backward_work) == 2);
-#else
-  (void)backward_work;
-#endif
+  REQUIRE(chunkThreads(2, 6, backward_work) == 2);  // OpenMP's threads or, without OpenMP, std::threads
   Eigen::VectorXf g1, g1b, g2;
   Tensor<float> d1, d1b, d2;
   run(1, g1, d1);

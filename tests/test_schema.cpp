@@ -215,6 +215,7 @@ TEST_CASE("outliers are flagged and a robust loss resists them; masked keypoints
   KeypointDataset ds = makeDataset(m, cam, phi, 20, rng, 0.5, 0.002);
   ds[3].z(0, 1) += 60;   // bad detections
   ds[11].z(1, 2) -= 45;
+  ds[7].z(0, 0) += 3.0;  // a moderate one: 6 sigma, between the threshold (4 sigma) and 3x it
   ds[5].visible = {true, false, true};  // a missed detection
   ds[5].z(0, 1) = std::numeric_limits<double>::quiet_NaN();
   RegressionOptions o;
@@ -229,7 +230,7 @@ TEST_CASE("outliers are flagged and a robust loss resists them; masked keypoints
   INFO("error plain " << (plain.links.phi - phi).norm() << ", cauchy " << (robust.links.phi - phi).norm());
   CHECK((robust.links.phi - phi).norm() < 0.3 * (plain.links.phi - phi).norm());
   CHECK((robust.links.phi - phi).norm() < 2e-3);
-  CHECK(robust.outlier_samples == std::vector<int>{3, 11});
+  CHECK(robust.outlier_samples == std::vector<int>{3, 7, 11});
   // (u, v) only also works with enough orientations.
   o.use_depth = false;
   o.loss = optim::RobustLoss::huber(2.0);

@@ -4,12 +4,13 @@
 // virtual-point frames of an extended model. Immutable; the mutable state
 // lives in a per-thread KeypointModel::Workspace.
 //
-// The model is also held cast to the dual types the rollout gradients use:
-// Dual<double, 7> (one lane per joint of a 7-DoF arm, the fast path) and
-// Dual<double, Dynamic> (any nq).
+// The model is also held cast to Dual<double, 7>, the dual type the rollout
+// gradients use: one lane per joint of a 7-DoF arm, and for other arms nq lanes
+// of 7 (nq < 7) or passes of 7 lanes each (nq > 7). No TU that includes control/
+// instantiates kinematics over Dual<double, Dynamic> (it heap-allocates every
+// temporary and cost a placing program about 11 s of compile time).
 
 #include <Eigen/Core>
-#include <optional>
 #include <string>
 #include <vector>
 
@@ -27,9 +28,8 @@ namespace control {
 
 class KeypointModel {
  public:
-  static constexpr int kFastLanes = 7;
-  using DualFast = Dual<double, kFastLanes>;
-  using DualDyn = Dual<double, Eigen::Dynamic>;
+  static constexpr int kDualLanes = 7;
+  using DualScalar = Dual<double, kDualLanes>;
 
   /// From a robot model and learned virtual links (extends the model with their frames).
   KeypointModel(const Model<double>& model, const PinholeCamera& camera, const schema::VirtualLinks& links)
@@ -41,32 +41,23 @@ class KeypointModel {
     KINEGRAD_CHECK(!frame_names.empty(), SizeError, "KeypointModel: expected at least 1 keypoint frame, got 0");
     KINEGRAD_CHECK(model_.nq() > 0, SizeError, "KeypointModel: the model has no joints (nq = 0)");
     for (const auto& n : frame_names) frames_.push_back(model_.frameIndex(n));
-    model_dyn_ = model_.cast<DualDyn>();
-    if (model_.nq() == kFastLanes) model_fast_ = model_.cast<DualFast>();
+    model_dual_ = model_.cast<DualScalar>();
   }
 
   int nq() const { return model_.nq(); }
   int numKeypoints() const { return static_cast<int>(frames_.size()); }
   const Model<double>& model() const { return model_; }
-  const Model<DualDyn>& modelDyn() const { return model_dyn_; }
-  /// Only when nq() == 7.
-  const Model<DualFast>& modelFast() const {
-    KINEGRAD_CHECK(model_fast_.has_value(), Error, "KeypointModel::modelFast: nq is ", nq(), ", not 7");
-    return *model_fast_;
-  }
-  bool hasFastPath() const { return model_fast_.has_value(); }
+  /// The model cast to Dual<double, 7> (any nq: the gradients seed up to 7 joints per pass).
+  const Model<DualScalar>& dualModel() const { return model_dual_; }
   const PinholeCamera& camera() const { return camera_; }
   const std::vector<int>& frames() const { return frames_; }
 
   /// Per-thread workspace.
   struct Workspace {
     explicit Workspace(const KeypointModel& km)
-        : data(km.model_), data_dyn(km.model_dyn_) {
-      if (km.model_fast_) data_fast.emplace(*km.model_fast_);
-    }
+        : data(km.model_), data_dual(km.model_dual_) {}
     Data<double> data;
-    Data<DualDyn> data_dyn;
-    std::optional<Data<DualFast>> data_fast;
+    Data<DualScalar> data_dual;
     Matrix3X<double> points;   // scratch for the analytic Jacobian
     MatrixX<double> J_points_q;
   };
@@ -92,8 +83,7 @@ class KeypointModel {
   Model<double> model_;
   PinholeCamera camera_;
   std::vector<int> frames_;
-  Model<DualDyn> model_dyn_;
-  std::optional<Model<DualFast>> model_fast_;
+  Model<DualScalar> model_dual_;
 };
 
 }  // namespace control

@@ -12,16 +12,18 @@
 // finite differences):
 //  - StructuredDual (the product): θ_t is a prefix sum of u, so
 //    ∂C/∂u_s = 2λ_u u_s + Σ_{t>s} ∂c_t/∂θ_t. Each step's ∂c_t/∂θ_t is one
-//    forward pass with nq dual lanes (Dual<double, 7> for a 7-DoF arm), and
-//    the sum is accumulated backwards over time. Steps without a cost term are
-//    never differentiated.
+//    forward pass with Dual<double, 7> (one lane per joint; ⌈nq/7⌉ passes when
+//    nq > 7), and the sum is accumulated backwards over time. Steps without a
+//    cost term are never differentiated.
 //  - StructuredAnalytic: the same accumulation, ∂c_t/∂θ_t from the analytic
 //    point Jacobians (kinematics/jacobian.hpp) and the camera Jacobian.
-//  - NaiveDual: the cross-check: nq·T dynamic lanes, one per action
-//    coordinate, pushed through the whole rollout (rolloutCostNaive<D> takes
-//    any dual type, e.g. Dual<double, 70>).
+//  - NaiveDual: the cross-check: one dual lane per action coordinate, pushed
+//    through the whole rollout: ⌈nq·T/7⌉ passes of Dual<double, 7>
+//    (rolloutCostNaive<D> takes any dual type: Dual<double, 70> or
+//    Dual<double, Dynamic> in one pass, any fixed lane count in passes).
 
 #include <Eigen/Core>
+#include <algorithm>
 #include <cmath>
 #include <limits>
 #include <vector>
@@ -122,21 +124,34 @@ S limitTerm(const Model<double>& model, const HorizonCost& cost, const Q& theta)
   return c;
 }
 
-/// c_t(θ) and ∂c_t/∂θ with nq dual lanes of type D (fixed nq or Dynamic).
+/// c_t(θ) and ∂c_t/∂θ by dual numbers of type D: Dynamic lanes in one pass of nq lanes;
+/// a fixed lane count L in ⌈nq/L⌉ passes, each seeding joints [first, first + L).
 template <class D>
 double stepCostGradientDual(const KeypointModel& km, const Model<D>& md, Data<D>& dd, const HorizonCost& cost,
                             const Eigen::VectorXd& theta, bool keypoints, Eigen::Ref<Eigen::VectorXd> grad) {
   const int nq = km.nq();
+  const int width = D::kLanes == Eigen::Dynamic ? nq : D::kLanes;
   VectorX<D> q(nq);
-  for (int i = 0; i < nq; ++i) q[i] = D(theta[i], i, nq);
-  D c(0.0);
-  if (keypoints) {
-    forwardKinematics(md, dd, q);
-    c = keypointTerm(km, dd, cost);
+  double value = 0;
+  for (int first = 0; first < nq; first += width) {
+    const int n = std::min(width, nq - first);
+    for (int i = 0; i < nq; ++i) {
+      if constexpr (D::kLanes == Eigen::Dynamic) {
+        q[i] = D(theta[i], i, nq);
+      } else {
+        q[i] = i >= first && i < first + n ? D(theta[i], i - first) : D(theta[i]);
+      }
+    }
+    D c(0.0);
+    if (keypoints) {
+      forwardKinematics(md, dd, q);
+      c = keypointTerm(km, dd, cost);
+    }
+    c += limitTerm<D>(km.model(), cost, q);
+    for (int i = 0; i < n; ++i) grad[first + i] = c.v.lane(i);
+    value = c.a;
   }
-  c += limitTerm<D>(km.model(), cost, q);
-  for (int i = 0; i < nq; ++i) grad[i] = c.v.lane(i);
-  return c.a;
+  return value;
 }
 
 /// The same with the analytic Jacobians.
@@ -203,48 +218,61 @@ inline double rolloutCost(const KeypointModel& km, KeypointModel::Workspace& ws,
                           const Eigen::MatrixXd& actions, const HorizonCost& cost, Eigen::MatrixXd* grad = nullptr,
                           RolloutGradient method = RolloutGradient::StructuredDual);
 
-/// The naive cross-check: one dual lane per action coordinate (D = Dual<double, Dynamic>
-/// or Dual<double, nq·T>) through the whole rollout. md/dd: the model cast to D and its Data.
+/// The naive cross-check: one dual lane per action coordinate (coordinate (i, t) is lane
+/// t·nq + i) through the whole rollout. md/dd: the model cast to D and its Data. D with Dynamic
+/// lanes runs one pass of nq·T lanes; a fixed lane count L runs ⌈nq·T/L⌉ passes of L lanes.
 template <class D>
 double rolloutCostNaive(const KeypointModel& km, const Model<D>& md, Data<D>& dd, const Eigen::VectorXd& theta0,
                         const Eigen::MatrixXd& actions, const HorizonCost& cost, Eigen::MatrixXd* grad) {
   detail::checkRolloutInput(km, theta0, actions, "rolloutCostNaive");
   cost.validate(km.numKeypoints(), "rolloutCostNaive");
   const int nq = km.nq(), T = static_cast<int>(actions.cols()), lanes = nq * T;
-  KINEGRAD_CHECK(D::kLanes == Eigen::Dynamic || D::kLanes == lanes, SizeError,
-                 "rolloutCostNaive: the dual type has ", D::kLanes, " lanes: expected nq*T = ", lanes);
+  KINEGRAD_CHECK(md.nq() == nq, SizeError, "rolloutCostNaive: the dual model has nq = ", md.nq(), ", expected ", nq);
+  const int width = D::kLanes == Eigen::Dynamic ? lanes : D::kLanes;
+  if (grad) grad->resize(nq, T);
+  double value = 0;
   VectorX<D> theta(nq);
-  for (int i = 0; i < nq; ++i) {
-    theta[i] = D(theta0[i]);
-    if constexpr (D::kLanes == Eigen::Dynamic) theta[i].v.resize(lanes);
-  }
-  D c(0.0);
-  if constexpr (D::kLanes == Eigen::Dynamic) c.v.resize(lanes);
-  for (int t = 0; t < T; ++t) {
+  for (int first = 0; first < lanes; first += width) {
+    const int n = std::min(width, lanes - first);
+    // Action coordinate `lane` as a dual: seeded in this pass's lane (lane − first) if it is one of its n.
+    auto action = [&](int i, int t) {
+      const int lane = t * nq + i;
+      if constexpr (D::kLanes == Eigen::Dynamic) {
+        return D(actions(i, t), lane, lanes);
+      } else {
+        return lane >= first && lane < first + n ? D(actions(i, t), lane - first) : D(actions(i, t));
+      }
+    };
     for (int i = 0; i < nq; ++i) {
-      const D u(actions(i, t), t * nq + i, lanes);
-      theta[i] += u;
-      if (cost.action_weight != 0) c += cost.action_weight * u * u;
+      theta[i] = D(theta0[i]);
+      if constexpr (D::kLanes == Eigen::Dynamic) theta[i].v.resize(lanes);
     }
-    if (cost.all_steps || t == T - 1) {
-      forwardKinematics(md, dd, theta);
-      c += detail::keypointTerm(km, dd, cost);
+    D c(0.0);
+    if constexpr (D::kLanes == Eigen::Dynamic) c.v.resize(lanes);
+    for (int t = 0; t < T; ++t) {
+      for (int i = 0; i < nq; ++i) {
+        const D u = action(i, t);
+        theta[i] += u;
+        if (cost.action_weight != 0) c += cost.action_weight * u * u;
+      }
+      if (cost.all_steps || t == T - 1) {
+        forwardKinematics(md, dd, theta);
+        c += detail::keypointTerm(km, dd, cost);
+      }
+      c += detail::limitTerm<D>(km.model(), cost, theta);
     }
-    c += detail::limitTerm<D>(km.model(), cost, theta);
+    if (grad)
+      for (int k = 0; k < n; ++k) (*grad)((first + k) % nq, (first + k) / nq) = c.v.lane(k);
+    value = c.a;
   }
-  if (grad) {
-    grad->resize(nq, T);
-    for (int t = 0; t < T; ++t)
-      for (int i = 0; i < nq; ++i) (*grad)(i, t) = c.v.lane(t * nq + i);
-  }
-  return c.a;
+  return value;
 }
 
 inline double rolloutCost(const KeypointModel& km, KeypointModel::Workspace& ws, const Eigen::VectorXd& theta0,
                           const Eigen::MatrixXd& actions, const HorizonCost& cost, Eigen::MatrixXd* grad,
                           RolloutGradient method) {
   if (grad && method == RolloutGradient::NaiveDual)
-    return rolloutCostNaive(km, km.modelDyn(), ws.data_dyn, theta0, actions, cost, grad);
+    return rolloutCostNaive(km, km.dualModel(), ws.data_dual, theta0, actions, cost, grad);
   detail::checkRolloutInput(km, theta0, actions, "rolloutCost");
   cost.validate(km.numKeypoints(), "rolloutCost");
   const int nq = km.nq(), T = static_cast<int>(actions.cols());
@@ -274,10 +302,8 @@ inline double rolloutCost(const KeypointModel& km, KeypointModel::Workspace& ws,
     auto g = step_grad.col(t);
     if (method == RolloutGradient::StructuredAnalytic) {
       c += detail::stepCostGradientAnalytic(km, ws, cost, theta, keypoints, g);
-    } else if (km.hasFastPath()) {
-      c += detail::stepCostGradientDual(km, km.modelFast(), *ws.data_fast, cost, theta, keypoints, g);
     } else {
-      c += detail::stepCostGradientDual(km, km.modelDyn(), ws.data_dyn, cost, theta, keypoints, g);
+      c += detail::stepCostGradientDual(km, km.dualModel(), ws.data_dual, cost, theta, keypoints, g);
     }
   }
   Eigen::VectorXd acc = Eigen::VectorXd::Zero(nq);

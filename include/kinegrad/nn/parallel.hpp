@@ -4,12 +4,17 @@
 // schedule, each thread accumulating into its own buffers that are summed in
 // thread order afterwards: results are bit-identical for a fixed seed and a
 // fixed thread count (no racy reductions), and differ only by float rounding
-// between thread counts.
+// between thread counts. With OpenMP (-fopenmp) the threads are OpenMP's; without it
+// they are std::threads started per parallel op (the same static split, so the same
+// results), so that a thread count means the same in every build.
 
 #include <Eigen/Core>
 
 #include <algorithm>
 #include <cstddef>
+#include <exception>
+#include <thread>
+#include <vector>
 
 #ifdef _OPENMP
 #include <omp.h>
@@ -19,15 +24,15 @@ namespace kinegrad {
 namespace nn {
 
 /// The threads an nn op runs on for a requested count: `requested` > 0 as given,
-/// 0 = OpenMP's maximum (always 1 without OpenMP). The count is explicit: it comes
+/// 0 = OpenMP's maximum (without OpenMP: the hardware's thread count). The count is explicit: it comes
 /// from ConvWorkspace::num_threads (KeypointAutoencoderOptions::num_threads for the
 /// autoencoder), never from global state.
 inline int resolveThreads(int requested) {
 #ifdef _OPENMP
   return requested > 0 ? requested : omp_get_max_threads();
 #else
-  (void)requested;
-  return 1;
+  if (requested > 0) return requested;
+  return static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
 #endif
 }
 
@@ -81,7 +86,25 @@ void parallelChunks(int threads, int count, double work, Body&& body) {
     body(t, begin, end);
   }
 #else
-  body(0, 0, count);
+  // Threads 1..nt-1 on std::threads, thread 0 on the caller; an exception in any of them is
+  // rethrown here after all have joined (the first by thread index).
+  std::vector<std::exception_ptr> errors(static_cast<size_t>(nt));
+  auto run = [&](int t) {
+    const int begin = int(std::ptrdiff_t(count) * t / nt);
+    const int end = int(std::ptrdiff_t(count) * (t + 1) / nt);
+    try {
+      body(t, begin, end);
+    } catch (...) {
+      errors[static_cast<size_t>(t)] = std::current_exception();
+    }
+  };
+  std::vector<std::thread> pool;
+  pool.reserve(static_cast<size_t>(nt - 1));
+  for (int t = 1; t < nt; ++t) pool.emplace_back(run, t);
+  run(0);
+  for (std::thread& th : pool) th.join();
+  for (const std::exception_ptr& e : errors)
+    if (e) std::rethrow_exception(e);
 #endif
 }
 

@@ -1,0 +1,233 @@
+// Control: action optimisation with joint limits, the placing task (first-order and
+// least-squares planners, statuses, tolerance) and the MPC loop under execution noise.
+
+#include <catch2/catch.hpp>
+
+#include <random>
+
+#include "kinegrad/control/action_optimization.hpp"
+#include "kinegrad/control/keypoint_model.hpp"
+#include "kinegrad/control/rollout.hpp"
+#include "kinegrad/kinematics/model_builder.hpp"
+#include "kinegrad/robots/iiwa14.hpp"
+#include "support/gradient_check.hpp"
+#include "support/iiwa_fixtures.hpp"
+#include "support/random.hpp"
+
+using namespace kinegrad;
+using namespace kinegrad::control;
+
+TEST_CASE("placing, first-order planners: a reachable goal on the iiwa is reached to < 0.5 px within the joint limits",
+          "[control]") {
+  const KeypointModel km(robots::iiwa14(), kgtest::iiwaCamera(), kgtest::iiwaVirtualLinks());
+  const Eigen::VectorXd theta0 = kgtest::iiwaTypicalConfiguration();
+  const Eigen::VectorXd lo = km.model().lowerLimits(), hi = km.model().upperLimits();
+  // Every seed is run and reported. From u = 0 and without restarts (the paper's method) a
+  // first-order planner can stall in a local minimum (docs/schema_and_control.md); measured at
+  // these seeds: GD reaches 5 of 6 goals to < 1e-4 px (seed 2 stalls at 1.8 px), Adam 5 of 6 to
+  // < 0.002 px (seed 5 stalls at 4.9 px). Asserted: the status says converged exactly when the
+  // RMSE is within tolerance_px, each optimiser reaches at least 5 of the 6, and every goal is
+  // reached by one of the two.
+  int reached_gd = 0, reached_adam = 0, reached_any = 0;
+  for (unsigned seed : {1u, 2u, 3u, 4u, 5u, 6u}) {
+    KGTEST_SEEDED_RNG_FROM(rng, seed);
+    const Eigen::VectorXd theta_goal = kgtest::randomNear(theta0, 0.3, rng);
+    const Eigen::Matrix3Xd goal = goalKeypointsAt(km, theta_goal);
+    bool reached = false;
+    for (auto optimizer : {optim::FirstOrderMethod::GradientDescent, optim::FirstOrderMethod::Adam}) {
+      PlacingOptions o;
+      o.planner = PlacingPlanner::FirstOrder;
+      o.restarts.max_restarts = 0;
+      o.tolerance_px = 0.5;
+      o.optimization.method = optimizer;
+      const ActionResult plan = placeObject(km, theta0, goal, o);
+      const bool adam = optimizer == optim::FirstOrderMethod::Adam;
+      const double rmse = std::sqrt(plan.final_pixel_error.squaredNorm() / 3);
+      INFO("seed " << seed << ", " << (adam ? "Adam: " : "GD: ") << plan.message << " after " << plan.iterations
+                   << ", error " << plan.max_pixel_error << " px, RMSE " << rmse << " px");
+      // The status is the truth: converged exactly when the keypoint RMSE is within tolerance_px.
+      CHECK(plan.converged() == (rmse <= 0.5));
+      if (plan.converged()) CHECK(plan.status == optim::Status::CostBelowThreshold);
+      if (plan.max_pixel_error < 0.5) {
+        reached = true;
+        ++(adam ? reached_adam : reached_gd);
+      }
+      CHECK(plan.final_pixel_error.size() == 3);
+      CHECK(plan.actions.cols() == 10);
+      for (int t = 0; t <= 10; ++t) {
+        CHECK((plan.predicted.theta.col(t).array() >= lo.array()).all());
+        CHECK((plan.predicted.theta.col(t).array() <= hi.array()).all());
+      }
+    }
+    reached_any += reached;
+  }
+  CHECK(reached_gd >= 5);
+  CHECK(reached_adam >= 5);
+  CHECK(reached_any == 6);
+}
+
+TEST_CASE("placing with a goal beyond the joint limits never violates them", "[control]") {
+  const KeypointModel km(robots::iiwa14(), kgtest::iiwaCamera(), kgtest::iiwaVirtualLinks());
+  const Eigen::VectorXd theta0 = kgtest::iiwaTypicalConfiguration();
+  Eigen::VectorXd theta_goal = theta0;
+  theta_goal[3] = km.model().lowerLimits()[3] - 0.3;  // elbow past its limit
+  theta_goal[1] = km.model().upperLimits()[1] - 0.05;
+  const Eigen::Matrix3Xd goal = goalKeypointsAt(km, theta_goal);
+  for (auto planner : {PlacingPlanner::LevenbergMarquardt, PlacingPlanner::FirstOrder}) {
+    INFO(toString(planner));
+    PlacingOptions o;
+    o.planner = planner;
+    o.optimization.limit_margin = 0.01;
+    o.optimization.gradient_descent.max_iterations = 300;
+    if (planner == PlacingPlanner::FirstOrder) o.restarts.max_restarts = 1;
+    const ActionResult plan = placeObject(km, theta0, goal, o);
+    INFO(plan.message);
+    const Eigen::VectorXd lo = km.model().lowerLimits().array() + 0.01, hi = km.model().upperLimits().array() - 0.01;
+    for (int t = 0; t <= plan.predicted.horizon(); ++t) {
+      CHECK((plan.predicted.theta.col(t).array() >= lo.array() - 1e-12).all());
+      CHECK((plan.predicted.theta.col(t).array() <= hi.array() + 1e-12).all());
+    }
+    // Progress against the starting error (keypoints at theta0 against the goal, ~139 px).
+    const double initial_error = (goalKeypointsAt(km, theta0) - goal).topRows<2>().colwise().norm().maxCoeff();
+    INFO("initial error " << initial_error << " px, final " << plan.max_pixel_error << " px");
+    CHECK(initial_error > 100.0);
+    CHECK(plan.max_pixel_error < 0.15 * initial_error);
+    CHECK(std::isfinite(plan.final_cost));
+    CHECK(plan.final_cost < plan.initial_cost);
+    // The status is the truth: converged exactly when the final keypoints are within tolerance.
+    auto ws = km.makeWorkspace();
+    const Eigen::Matrix3Xd z = km.keypoints(ws, theta0 + plan.actions.rowwise().sum());
+    const double rmse = std::sqrt((z.topRows<2>() - goal.topRows<2>()).colwise().squaredNorm().sum() / 3);
+    CHECK(plan.converged() == (rmse <= 0.1));
+    CHECK(plan.status == (rmse <= 0.1 ? optim::Status::CostBelowThreshold : optim::Status::ToleranceNotMet));
+    // The goal is nevertheless reachable within the limits by another arm configuration: LM with
+    // restarts finds one, 300 GD steps from u = 0 (and one restart) do not.
+    if (planner == PlacingPlanner::LevenbergMarquardt) CHECK(rmse <= 1e-3);
+    if (planner == PlacingPlanner::FirstOrder) CHECK(rmse > 1.0);
+  }
+}
+
+TEST_CASE("placing, default planner: seeded reachable goals are all reached, and the status says so", "[control]") {
+  const KeypointModel km(robots::iiwa14(), kgtest::iiwaCamera(), kgtest::iiwaVirtualLinks());
+  const Eigen::VectorXd theta0 = kgtest::iiwaTypicalConfiguration();
+  const Eigen::VectorXd lo = km.model().lowerLimits(), hi = km.model().upperLimits();
+  REQUIRE(PlacingOptions().planner == PlacingPlanner::LevenbergMarquardt);
+  auto ws = km.makeWorkspace();
+  int goals = 0;
+  // Seeds 2 and 5 are the goals where a first-order planner from u = 0 stalls.
+  for (unsigned seed = 1; seed <= 8; ++seed) {
+    KGTEST_SEEDED_RNG_FROM(rng, seed);
+    const Eigen::VectorXd theta_goal = kgtest::randomNear(theta0, 0.6, rng).cwiseMax(lo).cwiseMin(hi);
+    const Eigen::Matrix3Xd goal = goalKeypointsAt(km, theta_goal);
+    const ActionResult plan = placeObject(km, theta0, goal);
+    INFO("seed " << seed << ": " << plan.message);
+    ++goals;
+    CHECK(plan.converged());
+    CHECK(plan.status == optim::Status::CostBelowThreshold);
+    REQUIRE(plan.actions.rows() == 7);
+    REQUIRE(plan.actions.cols() == 10);
+    // Independently: where the actions end, by forward kinematics and projection.
+    const Eigen::VectorXd theta_T = theta0 + plan.actions.rowwise().sum();
+    const Eigen::Matrix3Xd z = km.keypoints(ws, theta_T);
+    double sq = 0;
+    for (int k = 0; k < 3; ++k) sq += (z.col(k).head<2>() - goal.col(k).head<2>()).squaredNorm();
+    CHECK(std::sqrt(sq / 3) <= 0.1);
+    CHECK(std::sqrt(sq / 3) <= 1e-3);  // LM converges far below the tolerance
+    Eigen::VectorXd theta = theta0;
+    for (int t = 0; t < 10; ++t) {
+      theta += plan.actions.col(t);
+      CHECK((theta.array() >= lo.array() - 1e-12).all());
+      CHECK((theta.array() <= hi.array() + 1e-12).all());
+    }
+  }
+  CHECK(goals == 8);
+}
+
+TEST_CASE("placing: converged exactly when the keypoint RMSE is within tolerance_px", "[control]") {
+  const KeypointModel km(robots::iiwa14(), kgtest::iiwaCamera(), kgtest::iiwaVirtualLinks());
+  const Eigen::VectorXd theta0 = kgtest::iiwaTypicalConfiguration();
+  // Outside the workspace: the goal keypoints 3000 px right of where the object can be seen.
+  Eigen::Matrix3Xd far = goalKeypointsAt(km, theta0);
+  far.row(0).array() += 3000;
+  PlacingOptions o;
+  o.restarts.max_restarts = 2;
+  const ActionResult plan = placeObject(km, theta0, far, o);
+  INFO(plan.message);
+  CHECK_FALSE(plan.converged());
+  CHECK(plan.status == optim::Status::ToleranceNotMet);
+  const double rmse = std::sqrt(plan.final_pixel_error.squaredNorm() / 3);
+  CHECK(rmse > 100);
+  // The same plan judged against a tolerance just above / below its RMSE.
+  o.tolerance_px = rmse * 1.001;
+  const ActionResult loose = placeObject(km, theta0, far, o);
+  CHECK(loose.converged());
+  CHECK(loose.status == optim::Status::CostBelowThreshold);
+  CHECK(std::abs(std::sqrt(loose.final_pixel_error.squaredNorm() / 3) - rmse) <= 1e-6 * rmse);
+  o.tolerance_px = rmse * 0.999;
+  CHECK_FALSE(placeObject(km, theta0, far, o).converged());
+  // A goal at the start is converged at once, with zero actions.
+  const ActionResult here = placeObject(km, theta0, goalKeypointsAt(km, theta0));
+  CHECK(here.converged());
+  CHECK(here.actions.cwiseAbs().maxCoeff() <= 1e-12);
+  // The least-squares planners solve the final-step cost only.
+  PlacingOptions all;
+  all.all_steps = true;
+  CHECK_THROWS_AS(placeObject(km, theta0, far, all), ValueError);
+  all.planner = PlacingPlanner::FirstOrder;
+  all.restarts.max_restarts = 0;
+  all.optimization.gradient_descent.max_iterations = 5;
+  CHECK_NOTHROW(placeObject(km, theta0, far, all));
+  // Gauss-Newton needs at least nq residuals: 3 keypoints give 6 (u, v) < 7 joints. And on the
+  // redundant iiwa the keypoints fix only the 6-DoF hand pose: the Jacobian has rank <= 6 < 7,
+  // so it needs the action rows (action_weight > 0) to be solvable.
+  PlacingOptions gn;
+  gn.planner = PlacingPlanner::GaussNewton;
+  CHECK_THROWS_AS(placeObject(km, theta0, far, gn), ValueError);
+  gn.action_weight = 1e-4;
+  const Eigen::Matrix3Xd near_goal = goalKeypointsAt(km, theta0 + Eigen::VectorXd::Constant(7, 0.05));
+  const ActionResult gn_plan = placeObject(km, theta0, near_goal, gn);
+  INFO(gn_plan.message);
+  CHECK(gn_plan.converged());
+  CHECK(gn_plan.max_pixel_error <= 1e-3);
+  PlacingOptions bad_tol;
+  bad_tol.tolerance_px = -1;
+  CHECK_THROWS_AS(placeObject(km, theta0, far, bad_tol), ValueError);
+}
+
+TEST_CASE("MPC replans from the measured state and converges under execution noise", "[control]") {
+  const KeypointModel km(robots::iiwa14(), kgtest::iiwaCamera(), kgtest::iiwaVirtualLinks());
+  const Eigen::VectorXd theta0 = kgtest::iiwaTypicalConfiguration();
+  KGTEST_SEEDED_RNG_FROM(rng, 314);
+  const Eigen::Matrix3Xd goal = goalKeypointsAt(km, kgtest::randomNear(theta0, 0.3, rng));
+  HorizonCost cost;
+  cost.goal = goal;
+  // Execution: each joint moves 70–130 % of the command, plus 1e-4 rad jitter.
+  KGTEST_SEEDED_RNG_FROM(noise_rng, 315);
+  auto noisyStep = [&](const Eigen::VectorXd& theta, const Eigen::VectorXd& u) {
+    std::uniform_real_distribution<double> gain(0.7, 1.3);
+    std::normal_distribution<double> jitter(0.0, 1e-4);
+    Eigen::VectorXd next = theta;
+    for (int i = 0; i < theta.size(); ++i) next[i] += gain(noise_rng) * u[i] + jitter(noise_rng);
+    return next;
+  };
+  // Feedforward: the plan reaches the goal in prediction, execution misses it.
+  PlacingOptions po;
+  const ActionResult plan = placeObject(km, theta0, goal, po);
+  REQUIRE(plan.max_pixel_error < 0.5);
+  const auto executed = executeFeedforward(theta0, plan.actions, noisyStep);
+  REQUIRE(executed.size() == 11u);
+  auto ws = km.makeWorkspace();
+  const Eigen::Matrix3Xd z_ff = km.keypoints(ws, executed.back());
+  double ff_error = 0;
+  for (int k = 0; k < 3; ++k) ff_error = std::max(ff_error, (z_ff.col(k).head<2>() - goal.col(k).head<2>()).norm());
+  MpcOptions mo;
+  mo.horizon = 10;
+  mo.max_steps = 30;
+  const MpcResult mpc = runMpc(km, theta0, cost, noisyStep, mo);
+  INFO("feedforward error " << ff_error << " px; MPC: " << mpc.message);
+  CHECK(mpc.converged());
+  CHECK(mpc.max_pixel_error < 0.5);
+  CHECK(ff_error > 1.0);
+  CHECK(mpc.states.size() == static_cast<size_t>(mpc.steps + 1));
+  CHECK(mpc.actions.size() == static_cast<size_t>(mpc.steps));
+}
