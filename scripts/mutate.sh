@@ -190,6 +190,7 @@ for area in "${AREAS[@]}"; do
     continue
   fi
   while IFS=$'\t' read -r name paths; do
+    [[ -n "$name" ]] || continue
     selected "$name" || continue
     log="$LOGS/$area.$name.log"
     : >"$log"

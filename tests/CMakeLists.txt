@@ -38,11 +38,12 @@ function(kinegrad_configure_test target)
   endif()
 endfunction()
 
-# Under the sanitizers test_ad*.cpp (hundreds of Dual instantiations, little run time) is
-# compiled at -O0: measured 511 -> 228 s of compiler CPU, which is the longest file of CI's
-# sanitizer build; its cases run in well under a second either way.
+# Under the sanitizers the Dual-heavy files with little run time, test_ad*.cpp and
+# test_control*.cpp, are compiled at -O0: less compiler CPU and memory (test_ad.cpp, before it
+# was split in six: 511 -> 228 s; a placing program: 1.85 -> 1.32 GB), and their cases still run
+# in seconds.
 if(KINEGRAD_SANITIZE)
-  file(GLOB _kg_ad_sources ${CMAKE_CURRENT_SOURCE_DIR}/test_ad*.cpp)
+  file(GLOB _kg_ad_sources ${CMAKE_CURRENT_SOURCE_DIR}/test_ad*.cpp ${CMAKE_CURRENT_SOURCE_DIR}/test_control*.cpp)
   set_source_files_properties(${_kg_ad_sources} PROPERTIES COMPILE_OPTIONS -O0)
 endif()
 add_executable(kinegrad_tests ${KINEGRAD_TEST_SOURCES})

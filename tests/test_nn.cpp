@@ -870,3 +870,43 @@ TEST_CASE("keypoint autoencoder: smoke training on a moving blob", "[nn][train]"
   CHECK(cx > 0.9);
   CHECK(cy > 0.9);
 }
+
+TEST_CASE("keypoint autoencoder: training on 2 threads is deterministic and agrees with 1 thread", "[nn][train]") {
+  // 32x32 RGB, 8 images: the first layers are big enough for chunkThreads to start a second thread,
+  // whose weight gradients must be summed in (and, under TSan, must not race with the first's).
+  auto options = [](int threads) {
+    KeypointAutoencoderOptions cfg = tinyAutoencoder(8, 1, kSeed);
+    cfg.image_size = 32;
+    cfg.feature_map_size = 16;
+    cfg.input_channels = 3;
+    cfg.num_keypoints = 2;
+    cfg.num_threads = threads;
+    return cfg;
+  };
+  REQUIRE(chunkThreads(2, 8, 3.0 * 8 * 32 * 32 * 27 * 8) == 2);
+  Rng rng(kSeed + 7);
+  const Tensor<float> target = randomTensor<float>({8, 32, 32, 3}, rng);
+  const Tensor<float> reference = randomTensor<float>({8, 32, 32, 3}, rng);
+  auto train = [&](int threads, std::vector<double>& losses) {
+    KeypointAutoencoder<float> model(options(threads));
+    Adam<float> adam(model.parameters(), AdamStepOptions{});
+    for (int s = 0; s < 3; ++s) {
+      const LossTerms<float> l = model.trainStep(target, reference, adam);
+      REQUIRE(l.finite);
+      losses.push_back(l.reconstruction);
+    }
+    Eigen::VectorXf all;
+    for (const auto* p : model.parameters()) {
+      const Eigen::Index n = all.size();
+      all.conservativeResize(n + p->value.size());
+      all.tail(p->value.size()) = p->value;
+    }
+    return all;
+  };
+  std::vector<double> l1, l2, l2b;
+  const Eigen::VectorXf w1 = train(1, l1), w2 = train(2, l2), w2b = train(2, l2b);
+  CHECK(l2 == l2b);  // a fixed thread count is bit-reproducible
+  CHECK((w2.array() == w2b.array()).all());
+  for (size_t s = 0; s < l1.size(); ++s) CHECK(l2[s] == Approx(l1[s]).epsilon(1e-4));  // float rounding only
+  CHECK((w2 - w1).norm() <= 1e-4 * w1.norm());
+}
