@@ -38,12 +38,13 @@ function(kinegrad_configure_test target)
   endif()
 endfunction()
 
-# Under the sanitizers the Dual-heavy files with little run time, test_ad*.cpp and
-# test_control*.cpp, are compiled at -O0: less compiler CPU and memory (test_ad.cpp, before it
+# Under the sanitizers the template-heavy files with little run time, test_ad*.cpp,
+# test_control*.cpp and test_dynamics.cpp, are compiled at -O0: less compiler CPU and memory (test_ad.cpp, before it
 # was split in six: 511 -> 228 s; a placing program: 1.85 -> 1.32 GB), and their cases still run
 # in seconds.
 if(KINEGRAD_SANITIZE)
-  file(GLOB _kg_ad_sources ${CMAKE_CURRENT_SOURCE_DIR}/test_ad*.cpp ${CMAKE_CURRENT_SOURCE_DIR}/test_control*.cpp)
+  file(GLOB _kg_ad_sources ${CMAKE_CURRENT_SOURCE_DIR}/test_ad*.cpp ${CMAKE_CURRENT_SOURCE_DIR}/test_control*.cpp
+       ${CMAKE_CURRENT_SOURCE_DIR}/test_dynamics.cpp)
   set_source_files_properties(${_kg_ad_sources} PROPERTIES COMPILE_OPTIONS -O0)
 endif()
 add_executable(kinegrad_tests ${KINEGRAD_TEST_SOURCES})
