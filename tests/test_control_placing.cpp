@@ -231,3 +231,30 @@ TEST_CASE("MPC replans from the measured state and converges under execution noi
   CHECK(mpc.states.size() == static_cast<size_t>(mpc.steps + 1));
   CHECK(mpc.actions.size() == static_cast<size_t>(mpc.steps));
 }
+
+TEST_CASE("MPC with a shrinking horizon reaches the goal at step T under exact execution", "[control]") {
+  // A final-step cost without action penalty: a plan over T steps moves 1/T of the way per step (its
+  // gradient is the same for every step, so the optimiser spreads the motion evenly). With the
+  // horizon shrinking to T − i the goal is due at step T, so T = 4 executed steps reach it; with a
+  // fixed horizon each step moves only a quarter of what is left and 4 steps fall short.
+  const KeypointModel km(robots::iiwa14(), kgtest::iiwaCamera(), kgtest::iiwaVirtualLinks());
+  const Eigen::VectorXd theta0 = kgtest::iiwaTypicalConfiguration();
+  KGTEST_SEEDED_RNG_FROM(rng, 2718);
+  HorizonCost cost;
+  cost.goal = goalKeypointsAt(km, kgtest::randomNear(theta0, 0.3, rng));
+  auto exact = [](const Eigen::VectorXd& theta, const Eigen::VectorXd& u) -> Eigen::VectorXd { return theta + u; };
+  MpcOptions mo;
+  mo.horizon = 4;
+  mo.max_steps = 4;
+  mo.warm_start = false;  // a warm start (the last plan, shifted) would already finish on time by itself
+  const MpcResult shrinking = runMpc(km, theta0, cost, exact, mo);
+  INFO("shrinking horizon: " << shrinking.message);
+  CHECK(shrinking.converged());
+  CHECK(shrinking.steps <= 4);
+  mo.shrink_horizon = false;
+  const MpcResult fixed = runMpc(km, theta0, cost, exact, mo);
+  INFO("fixed horizon: " << fixed.message);
+  CHECK_FALSE(fixed.converged());
+  CHECK(fixed.steps == 4);
+  CHECK(fixed.max_pixel_error > 4 * mo.tolerance_px);
+}
