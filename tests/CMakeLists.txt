@@ -62,10 +62,13 @@ endforeach()
 # file (Catch's `-#` tags every case with [#<file>]) so that the cases of one file
 # share a RESOURCE_LOCK: `ctest -j N` runs files side by side, never two cases of
 # one file at once (they may share scratch files), and no lock spans two files.
-# Hidden cases ([.], e.g. the full-size pipeline check) stay out of CTest.
+# Hidden cases ([.], e.g. the full-size pipeline check) stay out of CTest. Each CTest entry runs
+# its case by name with `-w NoTests`, so a name that no longer matches a case fails instead of
+# passing with nothing run; and a case name must not contain ';' (CMake splits the discovered list
+# there: such a case was registered as two names that matched nothing, and never ran in CTest).
 foreach(src ${KINEGRAD_TEST_SOURCES})
   get_filename_component(_kg_file ${src} NAME_WE)
-  catch_discover_tests(kinegrad_tests TEST_SPEC "-#" "[#${_kg_file}]~[.]"
+  catch_discover_tests(kinegrad_tests TEST_SPEC "-#" "[#${_kg_file}]~[.]" EXTRA_ARGS -w NoTests
     PROPERTIES SKIP_REGULAR_EXPRESSION "KINEGRAD_TEST_SKIPPED:" RESOURCE_LOCK "kinegrad_${_kg_file}")
 endforeach()
 

@@ -119,7 +119,7 @@ TEST_CASE("rollout gradients: structured dual = naive dual = analytic = finite d
   }
 }
 
-TEST_CASE("arms with nq != 7: 3 joints in one pass of 7 lanes, 10 joints in two; the dynamic-lane naive dual agrees",
+TEST_CASE("arms with nq != 7: 3 joints in one pass of 7 lanes, 10 joints in two, the dynamic-lane naive dual agrees",
           "[control]") {
   schema::VirtualLinks l;
   l.parent_link = "tool";

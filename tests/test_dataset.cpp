@@ -294,7 +294,7 @@ TEST_CASE("bad data-set files are clear FileErrors", "[dataset]") {
   CHECK_THROWS_AS(io::writeDataset((dir / "nan").string(), nan_ds), ValueError);
 }
 
-TEST_CASE("sine-motion transitions round-trip through CSV; bad lines are named", "[dataset]") {
+TEST_CASE("sine-motion transitions round-trip through CSV, bad lines are named", "[dataset]") {
   scene::SineMotionOptions opt;
   opt.num_transitions = 150;
   opt.steps_per_episode = 60;

@@ -92,7 +92,7 @@ TEST_CASE("PFM: a hand-written file reads as the image it describes", "[io][pfm]
   std::remove(path.c_str());
 }
 
-TEST_CASE("16-bit depth: round(d · 1000) millimetres, clamped; non-positive and NaN are 0", "[io]") {
+TEST_CASE("16-bit depth: round(d · 1000) millimetres, clamped, non-positive and NaN are 0", "[io]") {
   using kinegrad::io::depthToMillimetres;
   CHECK(depthToMillimetres(1.2345f) == 1235);  // the float is 1.2345000505: 1234.50005 mm rounds up
   CHECK(depthToMillimetres(0.0004f) == 0);

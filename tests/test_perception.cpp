@@ -372,7 +372,7 @@ TEST_CASE("perception: bad detector inputs throw naming the problem", "[percepti
   CHECK_THAT(message([&] { KeypointDetector(tinyOptions(S), testCamera(32)); }), Catch::Contains("camera is 32x32"));
 }
 
-TEST_CASE("perception: detector save/load round trip is bit-identical; corrupt files are FileErrors",
+TEST_CASE("perception: detector save/load round trip is bit-identical, corrupt files are FileErrors",
           "[perception][file]") {
   const int S = 16;
   for (bool multimodal : {false, true}) {

@@ -310,7 +310,7 @@ TEST_CASE("projected keypoints land on pixels labelled object", "[scene]") {
   CHECK(visible >= 4 * (visible + occluded) / 5);
 }
 
-TEST_CASE("rendering is deterministic; noise is seeded", "[scene]") {
+TEST_CASE("rendering is deterministic, noise is seeded", "[scene]") {
   const scene::Scene s = testArmScene(48);
   Eigen::VectorXd q(4);
   q << -0.3, 0.6, 0.7, 1.0;
@@ -580,7 +580,7 @@ TEST_CASE("RGB is the hand-computed Lambert value: one-sided, in R, G, B order",
   }
 }
 
-TEST_CASE("a sphere's RGB is Lambert with the analytic normal; its far side gets the ambient alone", "[scene]") {
+TEST_CASE("a sphere's RGB is Lambert with the analytic normal, its far side gets the ambient alone", "[scene]") {
   // Light from the side (about perpendicular to the view) so that half of the visible sphere faces away from it.
   const Eigen::Vector3d c(0.1, -0.05, 0.6), rgb(0.9, 0.4, 0.1);
   const double radius = 0.2;

@@ -207,7 +207,7 @@ TEST_CASE("with 1 px noise the error is consistent with the reported covariance 
   CHECK(mean_rcs == Approx(1.0).margin(0.15));
 }
 
-TEST_CASE("outliers are flagged and a robust loss resists them; masked keypoints are ignored", "[schema]") {
+TEST_CASE("outliers are flagged and a robust loss resists them, masked keypoints are ignored", "[schema]") {
   const Model<double> m = robots::iiwa14();
   const PinholeCamera cam = kgtest::iiwaCamera();
   KGTEST_SEEDED_RNG_FROM(rng, 99);
@@ -368,7 +368,7 @@ TEST_CASE("bad regression input gives clear errors", "[schema]") {
   CHECK_THROWS_AS(fitVirtualLinks(m, cam, good, bad_init), SizeError);
 }
 
-TEST_CASE("the extended model carries the learned frames; files round-trip and reject corruption", "[schema]") {
+TEST_CASE("the extended model carries the learned frames, files round-trip and reject corruption", "[schema]") {
   const Model<double> m = robots::iiwa14();
   const PinholeCamera cam = kgtest::iiwaCamera();
   KGTEST_SEEDED_RNG_FROM(rng, 11);

@@ -140,7 +140,7 @@ TEMPLATE_TEST_CASE("rotationFromRpy is Rz(yaw) Ry(pitch) Rx(roll), written out b
   CHECK_THAT(values(T.t), kgtest::isApprox(Eigen::Vector3d(1, 2, 3), 0.0));
 }
 
-TEMPLATE_TEST_CASE("rpyFromRotation inverts rotationFromRpy; gimbal lock has the closed form", "[spatial]", double,
+TEMPLATE_TEST_CASE("rpyFromRotation inverts rotationFromRpy, gimbal lock has the closed form", "[spatial]", double,
                    float, D3) {
   using S = TestType;
   const double tol = std::is_same<S, float>::value ? 5e-5 : 1e-12;

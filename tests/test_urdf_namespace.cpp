@@ -15,7 +15,7 @@
 
 using namespace kinegrad;
 
-TEST_CASE("using namespace kinegrad; then the URDF loader and urdfdom's own ::urdf both resolve", "[urdf]") {
+TEST_CASE("using namespace kinegrad, then the URDF loader and urdfdom's own ::urdf both resolve", "[urdf]") {
   const Model<double> m = loadUrdfString(robots::iiwa14Urdf(), "iiwa14.urdf");
   CHECK(m.nq() == 7);
   const UrdfModel u = loadUrdfStringWithGeometry(robots::iiwa14Urdf());

@@ -103,7 +103,7 @@ TEST_CASE("name overloads give the index results", "[usability]") {
   CHECK_THROWS_WITH(m.frameIndices({"tool", "tol"}), Catch::Contains("no frame named 'tol'; did you mean 'tool'"));
 }
 
-TEST_CASE("pointPosition takes Eigen expressions and a MatrixXd Jacobian; central differences", "[usability]") {
+TEST_CASE("pointPosition takes Eigen expressions and a MatrixXd Jacobian, central differences", "[usability]") {
   const Model<double> m = robots::iiwa14();
   Data<double> d(m);
   const Eigen::VectorXd q = kgtest::iiwaTypicalConfiguration();
@@ -240,7 +240,7 @@ TEST_CASE("clampToLimits, withinLimits and limitViolations: hand-computed values
   CHECK_THROWS_AS(withinLimits(m, Eigen::Vector3d::Zero()), SizeError);
 }
 
-TEST_CASE("fitVirtualLinks needs the parent link on a branched robot; keeps the default on a chain", "[usability]") {
+TEST_CASE("fitVirtualLinks needs the parent link on a branched robot, keeps the default on a chain", "[usability]") {
   const Model<double> m = branchedRobot();
   const PinholeCamera cam = PinholeCamera::lookAt(Intrinsics::fromFieldOfView(1.0, 200, 200),
                                                   Eigen::Vector3d(0.4, -2.0, 0.5), Eigen::Vector3d(0.4, 0, 0));
