@@ -41,7 +41,9 @@
 #endif
 
 #if defined(__unix__)
+#include <fcntl.h>
 #include <signal.h>
+#include <sys/file.h>
 #include <sys/wait.h>
 #include <unistd.h>
 #define KG_HOSTILE_HAVE_FORK 1
@@ -630,6 +632,58 @@ TEST_CASE("data-set writes are all-or-nothing under SIGKILL and two writers", "[
   for (const char* sub : {"rgb", "depth"})
     for (const auto& e : fs::directory_iterator(fs::path(folder) / sub)) files += e.is_regular_file();
   CHECK(files == 4);
+}
+
+TEST_CASE("a data-set read holds a shared lock that writers wait for, readers do not", "[hostile][write][dataset]") {
+  const fs::path dir = scratchFolder("dataset_lock");
+  const std::string folder = (dir / "ds").string();
+  const fs::path lock_file = fs::path(folder) / ".kinegrad-write.lock";
+  using kinegrad::detail::FileLock;
+  {  // No lock file yet (a folder never written by writeDataset): nothing is held or created.
+    fs::create_directories(folder);
+    const FileLock none(lock_file.string(), FileLock::Mode::SharedIfPresent);
+    CHECK_FALSE(none.held());
+    CHECK_FALSE(fs::exists(lock_file));
+  }
+  io::writeDataset(folder, versionedDataset(1));
+  REQUIRE(fs::exists(lock_file));
+  const int probe = ::open(lock_file.c_str(), O_RDONLY);
+  REQUIRE(probe >= 0);
+  {
+    const FileLock reader(lock_file.string(), FileLock::Mode::SharedIfPresent);
+    CHECK(reader.held());
+    CHECK(::flock(probe, LOCK_EX | LOCK_NB) != 0);  // a writer would wait
+    CHECK(errno == EWOULDBLOCK);
+    CHECK(::flock(probe, LOCK_SH | LOCK_NB) == 0);  // another reader would not
+    ::flock(probe, LOCK_UN);
+  }
+  CHECK(::flock(probe, LOCK_EX | LOCK_NB) == 0);  // released with the reader
+  // While a writer holds the lock, a reader in another process waits for it.
+  const pid_t child = ::fork();
+  REQUIRE(child >= 0);
+  if (child == 0) {
+    int code = 3;
+    try {
+      code = versionOf(io::readDataset(folder)) == 2 ? 0 : 4;
+    } catch (...) {
+    }
+    ::_exit(code);
+  }
+  io::writeDataset(dir.string() + "/scratch_other", versionedDataset(2));  // give the child time to block
+  int status = 0;
+  CHECK(::waitpid(child, &status, WNOHANG) == 0);  // still waiting
+  // Commit version 2 by hand under the held lock: the waiting reader must see it whole.
+  const fs::path other = dir / "scratch_other";
+  for (const char* sub : {"rgb", "depth"})
+    for (const auto& e : fs::directory_iterator(other / sub))
+      fs::copy_file(e.path(), fs::path(folder) / sub / e.path().filename(), fs::copy_options::overwrite_existing);
+  fs::copy_file(other / "index.json", fs::path(folder) / "index.json.new");
+  fs::rename(fs::path(folder) / "index.json.new", fs::path(folder) / "index.json");
+  ::flock(probe, LOCK_UN);
+  ::close(probe);
+  REQUIRE(::waitpid(child, &status, 0) == child);
+  CHECK(WIFEXITED(status));
+  CHECK(WEXITSTATUS(status) == 0);
 }
 #endif
 

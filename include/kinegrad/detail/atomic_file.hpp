@@ -103,23 +103,33 @@ inline void removeStaleTemporaries(const std::string& path) {
   for (const fs::path& s : stale) fs::remove(s, ec);
 }
 
-/// An exclusive advisory lock on `lock_path` (created if needed), held for the object's
-/// lifetime; the OS releases it when the process dies, so a killed writer never leaves it held.
-/// Serialises writers of one data-set folder (POSIX flock; elsewhere a no-op).
+/// An advisory lock on `lock_path`, held for the object's lifetime; the OS releases it when the
+/// process dies, so a killed writer or reader never leaves it held (POSIX flock; elsewhere a
+/// no-op).
+/// - `Exclusive` creates the file if needed: it serialises the writers of one data-set folder.
+/// - `SharedIfPresent` opens an existing file read-only (so read-only folders still read) and
+///   takes a shared lock: readers of a folder exclude its writers, not each other. When the file
+///   does not exist (no writer has run there) no lock is taken, and held() is false.
 class FileLock {
  public:
-  explicit FileLock(const std::string& lock_path) {
+  enum class Mode { Exclusive, SharedIfPresent };
+  explicit FileLock(const std::string& lock_path, Mode mode = Mode::Exclusive) {
 #if KINEGRAD_DETAIL_HAVE_POSIX_FILES
-    fd_ = ::open(lock_path.c_str(), O_RDWR | O_CREAT, 0644);
+    const bool shared = mode == Mode::SharedIfPresent;
+    fd_ = shared ? ::open(lock_path.c_str(), O_RDONLY) : ::open(lock_path.c_str(), O_RDWR | O_CREAT, 0644);
+    if (fd_ < 0 && shared) return;  // absent or unreadable: the reader falls back to retrying
     KINEGRAD_CHECK(fd_ >= 0, IoError, lock_path, ": cannot open the lock file: ", errnoMessageOf(errno));
-    while (::flock(fd_, LOCK_EX) != 0) {
+    while (::flock(fd_, shared ? LOCK_SH : LOCK_EX) != 0) {
       if (errno == EINTR) continue;
       const int err = errno;
       ::close(fd_);
+      fd_ = -1;
+      if (shared) return;
       KINEGRAD_THROW(IoError, lock_path, ": cannot lock: ", errnoMessageOf(err));
     }
 #else
     (void)lock_path;
+    (void)mode;
 #endif
   }
   ~FileLock() {
@@ -129,6 +139,7 @@ class FileLock {
   }
   FileLock(const FileLock&) = delete;
   FileLock& operator=(const FileLock&) = delete;
+  bool held() const { return fd_ >= 0; }
 
  private:
   static std::string errnoMessageOf(int err) { return std::error_code(err, std::generic_category()).message(); }

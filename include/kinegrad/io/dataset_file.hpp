@@ -284,8 +284,8 @@ inline void writeDataset(const std::string& folder, const kinegrad::Dataset& ds,
   index["frames"] = std::move(frames);
   kinegrad::detail::writeFileAtomic((fs::path(folder) / "index.json").string(), index.dump(1) + "\n");
   // Under the lock, remove what no index names any more: images of the previous version and
-  // temporaries and images of writers that were killed. Readers that still hold the old index
-  // retry (readDataset).
+  // temporaries and images of writers that were killed. Readers hold a shared lock on the
+  // same file (readDataset), so none is reading the old index now.
   std::sort(referenced.begin(), referenced.end());
   for (const char* sub : {"rgb", "depth", "labels"}) {
     std::vector<fs::path> unused;
@@ -453,18 +453,27 @@ inline kinegrad::Dataset readDatasetIndex(const std::string& folder, const std::
 }  // namespace detail
 
 /// Reads a data-set folder written by writeDataset (or by hand, following docs/dataset_format.md).
-/// A concurrent writeDataset may replace the index while this reads: when an error appears and
-/// index.json has changed meanwhile, the read starts again with the new index (a few times).
+/// Where a writer has run (the folder has writeDataset's lock file) the read holds a shared lock
+/// on it, so a concurrent writeDataset waits and the index and its images are read as one
+/// version. Without the lock file (a folder written by hand or by an older kinegrad) a
+/// concurrent writer may replace the index mid-read: when an error appears, the read starts
+/// again, and the error is reported only once it repeats with the same index (a few times at
+/// most), because two writers of the same content give the same index bytes.
 inline kinegrad::Dataset readDataset(const std::string& folder, const DatasetReadOptions& opt = {}) {
   namespace fs = std::filesystem;
   const std::string index_path = (fs::path(folder) / "index.json").string();
+  const kinegrad::detail::FileLock lock((fs::path(folder) / ".kinegrad-write.lock").string(),
+                                        kinegrad::detail::FileLock::Mode::SharedIfPresent);
+  std::vector<std::uint8_t> failed;  // the index of the last failed attempt
   for (int attempt = 0;; ++attempt) {
     const std::vector<std::uint8_t> bytes = readFileBytes(index_path);
     try {
       return detail::readDatasetIndex(folder, index_path, bytes, opt);
     } catch (const Error&) {
-      if (attempt >= 8) throw;
-      if (readFileBytes(index_path) == bytes) throw;  // the same index: the error is real
+      if (lock.held() || attempt >= 8) throw;  // under the lock nothing changed meanwhile
+      const bool unchanged = readFileBytes(index_path) == bytes;
+      if (unchanged && failed == bytes) throw;  // twice the same error with the same index: real
+      failed = unchanged ? bytes : std::vector<std::uint8_t>{};
     }
   }
 }
