@@ -6,8 +6,8 @@
 # builds the test files that run code on more than one thread and runs them with
 # TSAN_OPTIONS=halt_on_error=1: any data race fails the run.
 #
-#   test_nn.cpp          2-thread convolutions (forward/backward, weight-gradient sums) and a
-#                        2-thread training run of the keypoint autoencoder
+#   test_nn.cpp          2-thread convolutions (forward/backward, weight-gradient sums)
+#   test_nn_autoencoder.cpp  a 2-thread training run of the keypoint autoencoder
 #   test_kinematics.cpp  two threads, each with its own Data, on one shared Model
 #   test_dataset.cpp     eight threads writing one file at once (atomic writes)
 #   test_perception.cpp  detector training and inference (threads as configured)
@@ -25,7 +25,7 @@ while [[ $# -gt 0 ]]; do
     *) echo "tsan.sh: unknown argument $1" >&2; exit 2 ;;
   esac
 done
-AREAS=(nn kinematics dataset perception)
+AREAS=(nn nn_autoencoder kinematics dataset perception)
 cmake -S "$SRC" -B "$BUILD" -DCMAKE_BUILD_TYPE=RelWithDebInfo -DCMAKE_CXX_FLAGS_RELWITHDEBINFO="-O1 -g1" \
   -DCMAKE_CXX_FLAGS="-fsanitize=thread" -DCMAKE_EXE_LINKER_FLAGS="-fsanitize=thread" \
   -DKINEGRAD_BUILD_TESTS=ON -DKINEGRAD_BUILD_EXAMPLES=OFF -DKINEGRAD_BUILD_TOOLS=OFF -DKINEGRAD_OPENMP=OFF >/dev/null

@@ -38,13 +38,15 @@ function(kinegrad_configure_test target)
   endif()
 endfunction()
 
-# Under the sanitizers the template-heavy files with little run time, test_ad*.cpp,
-# test_control*.cpp and test_dynamics.cpp, are compiled at -O0: less compiler CPU and memory (test_ad.cpp, before it
-# was split in six: 511 -> 228 s; a placing program: 1.85 -> 1.32 GB), and their cases still run
-# in seconds.
+# Under the sanitizers the template-heavy files with little run time are compiled at -O0: less
+# compiler CPU and memory, and their cases still run in seconds. At -O1 with ASan, test_kinematics.cpp
+# needed 3.0 GB, test_pipeline.cpp (one hidden case, not in CTest) 3.0 GB, test_grasp_change.cpp
+# 1.9 GB, test_usability.cpp 2.6 GB; test_ad.cpp, before it was split in six, 511 -> 228 s of compiler CPU.
 if(KINEGRAD_SANITIZE)
   file(GLOB _kg_ad_sources ${CMAKE_CURRENT_SOURCE_DIR}/test_ad*.cpp ${CMAKE_CURRENT_SOURCE_DIR}/test_control*.cpp
-       ${CMAKE_CURRENT_SOURCE_DIR}/test_dynamics.cpp)
+       ${CMAKE_CURRENT_SOURCE_DIR}/test_dynamics.cpp ${CMAKE_CURRENT_SOURCE_DIR}/test_grasp_change.cpp
+       ${CMAKE_CURRENT_SOURCE_DIR}/test_kinematics.cpp ${CMAKE_CURRENT_SOURCE_DIR}/test_pipeline.cpp
+       ${CMAKE_CURRENT_SOURCE_DIR}/test_usability.cpp)
   set_source_files_properties(${_kg_ad_sources} PROPERTIES COMPILE_OPTIONS -O0)
 endif()
 add_executable(kinegrad_tests ${KINEGRAD_TEST_SOURCES})

@@ -1,5 +1,6 @@
-// Tests of include/kinegrad/perception/: the keypoint detector (network, L_kin,
-// depth lookup, file, training), its scores and the detector CLI commands.
+// Tests of include/kinegrad/perception/: the keypoint detector (depth lookup, detection, file,
+// training), its scores and the detector CLI commands. L_kin and the fused encoder's gradients
+// are test_perception_gradients.cpp.
 //
 // The trainings here are tiny (32×32 images, 4 filters, a few hundred steps) so
 // the file stays fast in Release and under the sanitizers.
@@ -46,11 +47,6 @@ namespace {
 
 constexpr std::uint64_t kSeed = 20201106;
 
-nn::Tensor<double> randomTensor(nn::Shape s, Rng& rng, double lo, double hi) {
-  nn::Tensor<double> t(s);
-  for (std::ptrdiff_t i = 0; i < t.size(); ++i) t[i] = rng.uniform(lo, hi);
-  return t;
-}
 
 std::string tempPath(const std::string& name) { return std::string(KINEGRAD_BINARY_DIR) + "/test_perception_" + name; }
 
@@ -91,188 +87,6 @@ void syntheticFrame(int size, int x0, int y0, RgbImage& rgb, DepthImage& depth) 
 }
 
 }  // namespace
-
-// ---------------------------------------------------------------------------
-// Differentiable pieces
-
-TEST_CASE("perception: L_kin gradient matches finite differences (position and depth terms)", "[perception][grad]") {
-  Rng rng(kSeed);
-  const int n = 2, K = 3, S = 12;
-  // A smooth depth image (the bilinear sample is piecewise linear; keep the points off pixel edges).
-  nn::Tensor<double> depth(n, S, S, 1);
-  for (int i = 0; i < n; ++i)
-    for (int r = 0; r < S; ++r)
-      for (int c = 0; c < S; ++c) depth(i, r, c, 0) = 1.5 + 0.05 * c + 0.03 * r * (i + 1) + 0.01 * c * r;
-  std::vector<KinematicTarget> targets(2);
-  targets[0] = KinematicTarget{0.1, -0.2, 1.9, true};
-  targets[1] = KinematicTarget{-0.3, 0.4, 2.2, true};
-  nn::Tensor<double> kp = randomTensor({n, 1, K, 3}, rng, -0.8, 0.8);
-  // Nudge coordinates to the middle of a pixel cell so ±h stays in one bilinear cell.
-  for (std::ptrdiff_t j = 0; j < kp.size(); ++j) {
-    const double u = (kp[j] + 1) * 0.5 * (S - 1);
-    kp[j] = 2.0 * (std::floor(u) + 0.37) / (S - 1) - 1.0;
-  }
-  for (bool second_absent : {false, true}) {
-    targets[1].present = !second_absent;
-    auto f = [&](const Eigen::VectorXd& x) {
-      nn::Tensor<double> k = kp;
-      for (std::ptrdiff_t j = 0; j < k.size(); ++j) k[j] = x[j];
-      return kinematicConsistencyLoss(k, targets, depth, 0.7, 0.4);
-    };
-    nn::Tensor<double> grad(kp.shape());
-    grad.setZero();
-    kinematicConsistencyLoss(kp, targets, depth, 0.7, 0.4, &grad);
-    Eigen::VectorXd x(kp.size());
-    Eigen::MatrixXd J(1, kp.size());
-    for (std::ptrdiff_t j = 0; j < kp.size(); ++j) {
-      x[j] = kp[j];
-      J(0, j) = grad[j];
-    }
-    kgtest::GradientCheckOptions opt;
-    opt.step = 1e-5;
-    opt.order = 2;
-    opt.abs_tol = 1e-7;
-    opt.rel_tol = 1e-5;
-    KGTEST_REQUIRE_GRADIENT(kgtest::checkJacobian(f, x, J, opt));
-    if (second_absent) {
-      for (int k = 0; k < K; ++k) CHECK(grad(1, 0, k, 0) == 0.0);  // frames without joint angles: no L_kin
-    }
-  }
-  CHECK_THROWS_AS(kinematicConsistencyLoss(kp, std::vector<KinematicTarget>(1), depth, 1.0, 1.0), SizeError);
-}
-
-TEST_CASE("perception: the hinged L_kin is zero inside its radius, (r - radius)^2 outside, and its gradient matches "
-          "finite differences",
-          "[perception][grad]") {
-  const int S = 8;
-  nn::Tensor<double> depth(1, S, S, 1);
-  depth.setConstant(2.0);  // flat: the depth residual is constant, 2.0 - 2.3 = -0.3 (scaled by 1 / 0.5)
-  std::vector<KinematicTarget> targets{KinematicTarget{0.1, -0.2, 2.3, true}};
-  nn::Tensor<double> kp(1, 1, 2, 3);
-  kp.setZero();
-  // Keypoint 0 at (0.1 + 0.3, -0.2 + 0.4): r = sqrt(0.09 + 0.16 + 0.36) = sqrt(0.61).
-  kp(0, 0, 0, 0) = 0.4;
-  kp(0, 0, 0, 1) = 0.2;
-  // Keypoint 1 at (0.1, -0.2): r = 0.6 (the depth residual alone).
-  kp(0, 0, 1, 0) = 0.1;
-  kp(0, 0, 1, 1) = -0.2;
-  const double weight = 0.7, depth_scale = 0.5, radius = 0.65;
-  nn::Tensor<double>* none = nullptr;  // no gradient wanted
-  const double r0 = std::sqrt(0.61);
-  // Hand values: keypoint 1 (r = 0.6) is inside the radius and costs nothing.
-  CHECK(kinematicConsistencyLoss(kp, targets, depth, weight, depth_scale, none, radius) ==
-        Approx(weight * (r0 - radius) * (r0 - radius)).epsilon(1e-12));
-  CHECK(kinematicConsistencyLoss(kp, targets, depth, weight, depth_scale, none, 0.0) ==
-        Approx(weight * (0.61 + 0.36)).epsilon(1e-12));
-  CHECK(kinematicConsistencyLoss(kp, targets, depth, weight, depth_scale, none, 2.0) == 0.0);
-  nn::Tensor<double> grad(kp.shape());
-  grad.setZero();
-  kinematicConsistencyLoss(kp, targets, depth, weight, depth_scale, &grad, radius);
-  CHECK(grad(0, 0, 1, 0) == 0.0);
-  CHECK(grad(0, 0, 1, 1) == 0.0);
-  // d/dx of w (r - ρ)² = 2 w (r - ρ) rx / r (the flat depth adds nothing).
-  CHECK(grad(0, 0, 0, 0) == Approx(2 * weight * (r0 - radius) * 0.3 / r0).epsilon(1e-12));
-  CHECK(grad(0, 0, 0, 1) == Approx(2 * weight * (r0 - radius) * 0.4 / r0).epsilon(1e-12));
-  auto f = [&](const Eigen::VectorXd& x) {
-    nn::Tensor<double> k = kp;
-    for (std::ptrdiff_t j = 0; j < k.size(); ++j) k[j] = x[j];
-    return kinematicConsistencyLoss(k, targets, depth, weight, depth_scale, none, radius);
-  };
-  Eigen::VectorXd x(kp.size());
-  Eigen::MatrixXd J(1, kp.size());
-  for (std::ptrdiff_t j = 0; j < kp.size(); ++j) {
-    x[j] = kp[j];
-    J(0, j) = grad[j];
-  }
-  kgtest::GradientCheckOptions opt;
-  opt.step = 1e-6;
-  opt.order = 2;
-  opt.abs_tol = 1e-8;
-  opt.rel_tol = 1e-6;
-  KGTEST_REQUIRE_GRADIENT(kgtest::checkJacobian(f, x, J, opt));
-  CHECK_THROWS_AS(kinematicConsistencyLoss(kp, targets, depth, weight, depth_scale, none, -1.0), ValueError);
-}
-
-TEST_CASE("perception: fused encoder parameter gradients match finite differences (both fusions)",
-          "[perception][grad]") {
-  for (bool feature_add : {true, false}) {
-    INFO("fusion " << (feature_add ? "feature-add" : "input-concat"));
-    EncoderShape s;
-    s.image_size = 8;
-    s.channels = 2;
-    s.num_keypoints = 2;
-    s.initial_filters = 2;
-    s.feature_map_size = 4;
-    s.layers_per_scale = 0;
-    s.kinematic_branch = true;
-    s.feature_add = feature_add;
-    FusedKeypointEncoder<double> enc(s);
-    Rng rng(kSeed + 3);
-    enc.initialize(rng);
-    nn::ParameterList<double> params;
-    enc.parameters(params);
-    const nn::Tensor<double> x = randomTensor({2, 8, 8, 2}, rng, -0.5, 0.5);
-    const int m = enc.kinematicMapSize();
-    REQUIRE(m == (feature_add ? 4 : 8));
-    const nn::Tensor<double> kin = randomTensor({2, m, m, 1}, rng, 0, 1);
-    const nn::Tensor<double> w = randomTensor({2, 1, 2, 3}, rng, -1, 1);
-    nn::ConvWorkspace<double> ws;
-    // L = Σ w · keypoints + 0.3 Σ heat maps (exercises the extra heat-map gradient too).
-    auto loss = [&]() {
-      const nn::Tensor<double>& kp = enc.forward(x, &kin, ws);
-      return (kp.array() * w.array()).sum() + 0.3 * enc.heatmaps().array().sum();
-    };
-    nn::zeroGradients(params);
-    loss();
-    nn::Tensor<double> dheat(enc.heatmaps().shape());
-    dheat.setConstant(0.3);
-    enc.backward(w, &dheat, ws);
-    // The projection (feature-add) or the first kernel (input-concat: its o_kin input row), and the fusion conv.
-    for (auto* p : params) {
-      const bool wanted = p->name == "keypoint_encoder/kinematic_projection/kernel" ||
-                          p->name == "keypoint_encoder/fusion/kernel" || p->name == "keypoint_encoder/conv0/kernel";
-      if (!wanted) continue;
-      INFO("parameter " << p->name);
-      const Eigen::VectorXd g = p->grad;
-      const Eigen::VectorXd v0 = p->value;
-      auto f = [&](const Eigen::VectorXd& v) {
-        p->value = v;
-        const double l = loss();
-        p->value = v0;
-        return l;
-      };
-      // Small central steps: the leaky ReLU kinks must not fall inside ±h.
-      kgtest::GradientCheckOptions opt;
-      opt.step = 1e-7;
-      opt.order = 2;
-      opt.abs_tol = 1e-6;
-      opt.rel_tol = 1e-4;
-      KGTEST_REQUIRE_GRADIENT(kgtest::checkJacobian(f, v0, g.transpose(), opt));
-    }
-  }
-}
-
-TEST_CASE("perception: o_kin = 0 and no kinematic map give the same keypoints", "[perception]") {
-  EncoderShape s;
-  s.image_size = 8;
-  s.channels = 4;
-  s.initial_filters = 2;
-  s.feature_map_size = 4;
-  s.layers_per_scale = 0;
-  s.kinematic_branch = true;
-  FusedKeypointEncoder<double> enc(s);
-  Rng rng(kSeed + 5);
-  enc.initialize(rng);
-  const nn::Tensor<double> x = randomTensor({1, 8, 8, 4}, rng, -0.5, 0.5);
-  nn::Tensor<double> zero(1, 4, 4, 1);
-  zero.setZero();
-  nn::ConvWorkspace<double> ws;
-  const nn::Tensor<double> a = enc.forward(x, nullptr, ws);
-  const nn::Tensor<double> b = enc.forward(x, &zero, ws);
-  for (std::ptrdiff_t i = 0; i < a.size(); ++i) CHECK(a[i] == b[i]);
-  nn::Tensor<double> wrong(1, 8, 8, 1);
-  CHECK_THROWS_AS(enc.forward(x, &wrong, ws), SizeError);
-}
 
 // ---------------------------------------------------------------------------
 // Depth lookup

@@ -4,6 +4,8 @@
 // pixel cost, restarts from random actions when the predicted error stays above
 // 0.1 px) and prints the plan. Dispatched by tools/kinegrad.cpp (its own translation unit).
 //
+// The planning itself is tools/place_plan.cpp (its own translation unit).
+//
 // The camera is the detector's, at the goal image's size: a goal image larger than
 // the detector's input (an integer multiple) is box-filtered down for detection and
 // the keypoints are mapped back to its pixels; their depth is read from the full-size
@@ -19,9 +21,6 @@
 
 #include <nlohmann/json.hpp>
 
-#include "kinegrad/control/action_optimization.hpp"
-#include "kinegrad/control/keypoint_model.hpp"
-#include "kinegrad/control/placing.hpp"
 #include "kinegrad/io/detector_file.hpp"
 #include "kinegrad/io/image.hpp"
 #include "kinegrad/io/urdf.hpp"
@@ -30,6 +29,7 @@
 #include "kinegrad/robots/iiwa14.hpp"
 #include "kinegrad/scene/scene.hpp"
 #include "cli_args.hpp"
+#include "place_plan.hpp"
 
 namespace {
 
@@ -220,23 +220,13 @@ int run(int argc, char** argv) {
     goal.col(static_cast<Eigen::Index>(k)) << u, v, d;
   }
   const PinholeCamera camera = scene::withImageSize(detector.camera(), rgb.width, rgb.height);
-  const control::KeypointModel km(model, camera, links);
-  control::PlacingOptions po;
-  po.horizon = horizon;
-  control::HorizonCost cost;
-  cost.goal = goal;
-  auto ws = km.makeWorkspace();
-  int restarts = 0;
-  const control::ActionResult plan = control::planWithRestarts(
-      [&](const Eigen::MatrixXd* init) {
-        return control::optimizeActions(km, ws, q0, cost, horizon, po.optimization, init);
-      },
-      model.nq(), horizon, {}, &restarts);
-  const Eigen::VectorXd final_q = plan.predicted.theta.col(plan.predicted.theta.cols() - 1);
-  const Eigen::Matrix3Xd& predicted = plan.predicted.keypoints.back();
+  const kinegrad_cli::PlacePlan plan = kinegrad_cli::planPlace(model, camera, links, q0, goal, horizon);
+  const Eigen::VectorXd& final_q = plan.final_q;
+  const Eigen::Matrix3Xd& predicted = plan.predicted;
+  const int restarts = plan.restarts;
   if (json) {
     nlohmann::ordered_json j;
-    j["status"] = optim::toString(plan.status);
+    j["status"] = plan.status;
     nlohmann::ordered_json actions = nlohmann::ordered_json::array();
     for (Eigen::Index t = 0; t < plan.actions.cols(); ++t) actions.push_back(row(plan.actions.col(t)));
     j["actions"] = actions;
@@ -247,7 +237,7 @@ int run(int argc, char** argv) {
     j["restarts"] = restarts;
     std::cout << j.dump(2) << "\n";
   } else {
-    std::cout << "planner: " << optim::toString(plan.status) << " after " << plan.iterations
+    std::cout << "planner: " << plan.status << " after " << plan.iterations
               << " iterations (" << restarts << " restarts), predicted max error " << plan.max_pixel_error
               << " px at " << rgb.width << "x" << rgb.height << "\n";
     for (Eigen::Index k = 0; k < goal.cols(); ++k)

@@ -1,0 +1,149 @@
+// `kinegrad train-keypoints`: trains the phase-1 keypoint detector on a data-set folder and
+// writes one detector file. Dispatched by tools/kinegrad.cpp; output format: docs/cli.md.
+// Its own translation unit (training instantiates the network's backward passes; detection,
+// in cmd_keypoints.cpp, only the forward ones), so that no TU of the CLI needs much compiler memory.
+
+#include <unistd.h>
+
+#include <cstdio>
+#include <iostream>
+#include <string>
+#include <vector>
+
+#include <nlohmann/json.hpp>
+
+#include "cli_args.hpp"
+#include "kinegrad/io/dataset_file.hpp"
+#include "kinegrad/io/detector_file.hpp"
+#include "kinegrad/io/urdf.hpp"
+#include "kinegrad/perception/detector.hpp"
+#include "kinegrad/robots/iiwa14.hpp"
+
+namespace {
+
+using kinegrad_cli::numbers;
+using kinegrad_cli::positiveInt;
+using kinegrad_cli::splitArgs;
+using kinegrad_cli::Usage;
+
+const char* trainHelp() {
+  return "usage: kinegrad train-keypoints DATASET_DIR --out DETECTOR.kgw [options]\n"
+         "Trains the keypoint detector on a data-set folder (docs/dataset_format.md) and writes one\n"
+         "detector file. Progress (step, loss terms, images/s, ETA) goes to stderr.\n"
+         "options:\n"
+         "  --multimodal          kinematic feature map + kinematic-consistency loss (needs the robot)\n"
+         "  --proprio-share P     fraction of training frames with joint angles, 0..1 (default 1)\n"
+         "  --keypoints K         number of keypoints (default 3)\n"
+         "  --steps N             Adam steps (default 1500)\n"
+         "  --threads N           threads for the network (default: all)\n"
+         "  --seed S              initialisation and sampling seed (default 1)\n"
+         "  --fusion F            feature-add (default) or input-concat\n"
+         "  --filters F           encoder filters at full resolution (default 8)\n"
+         "  --robot ROBOT.urdf    the robot for --multimodal (default: the built-in iiwa14 when the\n"
+         "                        data set's robot is iiwa14)\n";
+}
+
+int train(int argc, char** argv) {
+  using namespace kinegrad;
+  std::string dataset_dir, out, robot_arg;
+  perception::TrainDetectorOptions opt;
+  const std::vector<std::string> args = splitArgs(argc, argv);
+  for (size_t i = 0; i < args.size(); ++i) {
+    const std::string& arg = args[i];
+    auto next = [&]() -> std::string {
+      if (i + 1 >= args.size()) throw Usage(arg + " needs a value");
+      return args[++i];
+    };
+    if (arg == "--help" || arg == "-h") {
+      std::cout << trainHelp();
+      return 0;
+    } else if (arg == "--out") {
+      out = next();
+    } else if (arg == "--multimodal") {
+      opt.multimodal = true;
+    } else if (arg == "--proprio-share") {
+      opt.proprio_share = numbers(next(), arg, 1)[0];
+      if (opt.proprio_share < 0 || opt.proprio_share > 1) throw Usage("--proprio-share: expected a value in [0, 1]");
+    } else if (arg == "--keypoints") {
+      opt.network.num_keypoints = positiveInt(next(), arg, 1, 64);
+    } else if (arg == "--steps") {
+      opt.steps = positiveInt(next(), arg, 1, 100000000);
+    } else if (arg == "--threads") {
+      opt.threads = positiveInt(next(), arg, 1, 1024);
+    } else if (arg == "--seed") {
+      opt.seed = static_cast<std::uint64_t>(positiveInt(next(), arg, 0, 2147483647));
+    } else if (arg == "--filters") {
+      opt.network.initial_filters = positiveInt(next(), arg, 1, 256);
+    } else if (arg == "--fusion") {
+      const std::string f = next();
+      if (f == "feature-add")
+        opt.network.fusion = perception::FusionVariant::FeatureAdd;
+      else if (f == "input-concat")
+        opt.network.fusion = perception::FusionVariant::InputConcat;
+      else
+        throw Usage("--fusion: expected feature-add or input-concat, got '" + f + "'");
+    } else if (arg == "--robot") {
+      robot_arg = next();
+    } else if (!arg.empty() && arg[0] == '-') {
+      throw Usage("unknown option '" + arg + "' (see kinegrad train-keypoints --help)");
+    } else if (dataset_dir.empty()) {
+      dataset_dir = arg;
+    } else {
+      throw Usage("unexpected argument '" + arg + "'");
+    }
+  }
+  if (dataset_dir.empty()) throw Usage("missing DATASET_DIR; see kinegrad train-keypoints --help");
+  if (out.empty()) throw Usage("missing --out DETECTOR.kgw");
+  if (opt.proprio_share != 1.0 && !opt.multimodal) throw Usage("--proprio-share needs --multimodal");
+
+  const Dataset ds = io::readDataset(dataset_dir);
+  KINEGRAD_CHECK(!ds.samples.empty(), FileError, dataset_dir, ": the data set has no frames");
+  // The detector's input size is the data set's camera (square images only).
+  KINEGRAD_CHECK(ds.intrinsics.width == ds.intrinsics.height, FileError, dataset_dir, ": images are ",
+                 ds.intrinsics.width, "x", ds.intrinsics.height, ", the detector needs square images");
+  opt.network.image_size = ds.intrinsics.width;
+  opt.network.feature_map_size = std::max(2, ds.intrinsics.width / 4);
+  Model<double> robot;
+  const Model<double>* robot_ptr = nullptr;
+  if (opt.multimodal) {
+    if (robot_arg.empty()) {
+      if (ds.robot_name != "iiwa14")
+        throw Usage("--multimodal: the data set's robot is '" + ds.robot_name + "'; give it with --robot ROBOT.urdf");
+      robot_arg = "iiwa14";
+    }
+    robot = robot_arg == "iiwa14" ? robots::iiwa14() : kinegrad::loadUrdf(robot_arg);
+    if (robot.findLink(ds.ee_link) < 0)
+      throw Usage("--robot: robot '" + robot.name() + "' has no link '" + ds.ee_link + "' (the data set's ee_link)");
+    robot_ptr = &robot;
+  }
+  const bool tty = isatty(fileno(stderr)) != 0;
+  opt.progress = [tty](const perception::TrainProgress& p) {
+    std::fprintf(stderr, "%strain-keypoints: step %d/%d  loss %.4f (rec %.4f spa %.4f sep %.4f kin %.4f)  %.1f img/s  ETA %.0f s%s",
+                 tty ? "\r" : "", p.step, p.steps, p.total, p.reconstruction, p.sparsity, p.separation, p.kinematic,
+                 p.images_per_second, p.eta_seconds, tty && p.step < p.steps ? "   " : "\n");
+    std::fflush(stderr);
+  };
+  perception::TrainDetectorResult r = perception::trainDetector(ds, opt, robot_ptr);
+  if (r.status == optim::Status::NonFiniteCost) throw std::runtime_error("training failed: " + r.message);
+  kinegrad::io::saveDetector(out, r.detector);
+  nlohmann::ordered_json j{{"detector", out},
+                           {"keypoints", opt.network.num_keypoints},
+                           {"multimodal", opt.multimodal},
+                           {"fusion", perception::toString(r.detector.options().fusion)},
+                           {"proprio_share", opt.multimodal ? opt.proprio_share : 0.0},
+                           {"steps", opt.steps},
+                           {"seconds", r.seconds},
+                           {"status", optim::toString(r.status)},
+                           {"converged", r.converged()},
+                           {"message", r.message},
+                           {"final_loss", r.history.empty() ? 0.0 : r.history.back().total}};
+  std::cout << j.dump(2) << "\n";
+  return 0;
+}
+
+}  // namespace
+
+/// Entry point for `kinegrad train-keypoints ...` (argv[0] is the command).
+int kinegrad_cmd_train_keypoints(int argc, char** argv) {
+  return kinegrad_cli::runSubcommand("train-keypoints", train, argc, argv);
+}
