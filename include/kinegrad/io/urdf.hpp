@@ -285,8 +285,13 @@ class Validator {
       checkNumbers(c, {{"rgba", 4}});
   }
 
-  /// Validates the whole document; returns the joint names in file order.
-  std::vector<std::string> validate(const TiXmlElement* robot) const {
+  /// The link and joint names of a validated document, in file order.
+  struct Names {
+    std::vector<std::string> links, joints;
+  };
+
+  /// Validates the whole document; returns the link and joint names in file order.
+  Names validate(const TiXmlElement* robot) const {
     if (std::string(robot->Value()) != "robot")
       failAt(robot, "the root element is <", robot->Value(), ">, expected <robot>");
     checkNoXacro(robot);
@@ -422,7 +427,7 @@ class Validator {
            " link(s) are not connected to the root link '", roots[0], "' (", names,
            "): their joints form a cycle");
     }
-    return joint_order;
+    return Names{std::move(link_order), std::move(joint_order)};
   }
 
  private:
@@ -541,7 +546,7 @@ inline UrdfModel loadValidated(const std::string& xml, const std::string& contex
   const TiXmlElement* root = doc.RootElement();
   KINEGRAD_CHECK(root != nullptr, FileError, context, ": not valid XML: no root element");
   Validator validator(context);
-  const std::vector<std::string> joint_order = validator.validate(root);
+  const Validator::Names names = validator.validate(root);
   normaliseNumberWhitespace(doc.RootElement());
   // An <axis/> without xyz means the default axis (1 0 0); urdfdom would leave it zero.
   for (TiXmlElement* j = doc.RootElement()->FirstChildElement("joint"); j; j = j->NextSiblingElement("joint"))
@@ -561,9 +566,15 @@ inline UrdfModel loadValidated(const std::string& xml, const std::string& contex
       m = next;
     }
   }
-  TiXmlPrinter printer;
-  doc.Accept(&printer);
-  const std::string normalised_xml = printer.CStr();
+  std::string normalised_xml;
+  {
+    TiXmlPrinter printer;
+    doc.Accept(&printer);
+    normalised_xml = printer.CStr();
+  }
+  // Free this DOM before urdfdom builds its own: on a large file the two together double the
+  // peak memory, and the allocator reuses these pages instead of faulting in new ones.
+  doc.Clear();
 
   ::urdf::ModelInterfaceSharedPtr model;
   std::string urdfdom_messages;
@@ -585,14 +596,13 @@ inline UrdfModel loadValidated(const std::string& xml, const std::string& contex
 
   ModelBuilder<double> builder(model->getName(), context);
   std::vector<std::pair<std::string, std::vector<Visual>>> link_visuals;
-  for (const TiXmlElement* l = root->FirstChildElement("link"); l; l = l->NextSiblingElement("link")) {
-    const std::string name = l->Attribute("name");
+  for (const std::string& name : names.links) {
     ::urdf::LinkConstSharedPtr link = model->getLink(name);
     KINEGRAD_CHECK(link != nullptr, FileError, context, ": urdfdom lost link '", name, "'");
     builder.addLink(name);
     link_visuals.emplace_back(name, convertVisuals(*link, *model));
   }
-  for (const std::string& name : joint_order) {
+  for (const std::string& name : names.joints) {
     ::urdf::JointConstSharedPtr j = model->getJoint(name);
     KINEGRAD_CHECK(j != nullptr, FileError, context, ": urdfdom lost joint '", name, "'");
     JointSpec<double> s;
