@@ -19,6 +19,7 @@
 // which is what a camera projection chains onto.
 
 #include <Eigen/Core>
+#include <Eigen/Geometry>  // cross()
 #include <string>
 #include <type_traits>
 #include <vector>
