@@ -46,6 +46,7 @@ if(KINEGRAD_SANITIZE)
   file(GLOB _kg_ad_sources ${CMAKE_CURRENT_SOURCE_DIR}/test_ad*.cpp ${CMAKE_CURRENT_SOURCE_DIR}/test_control*.cpp
        ${CMAKE_CURRENT_SOURCE_DIR}/test_dynamics.cpp ${CMAKE_CURRENT_SOURCE_DIR}/test_grasp_change.cpp
        ${CMAKE_CURRENT_SOURCE_DIR}/test_kinematics.cpp ${CMAKE_CURRENT_SOURCE_DIR}/test_kinematics_dual.cpp
+       ${CMAKE_CURRENT_SOURCE_DIR}/test_nn.cpp ${CMAKE_CURRENT_SOURCE_DIR}/test_nn_autoencoder.cpp
        ${CMAKE_CURRENT_SOURCE_DIR}/test_pipeline.cpp
        ${CMAKE_CURRENT_SOURCE_DIR}/test_schema*.cpp ${CMAKE_CURRENT_SOURCE_DIR}/test_usability.cpp)
   set_source_files_properties(${_kg_ad_sources} PROPERTIES COMPILE_OPTIONS -O0)
