@@ -39,9 +39,11 @@ function(kinegrad_configure_test target)
 endfunction()
 
 # Under the sanitizers the template-heavy files with little run time are compiled at -O0: less
-# compiler CPU and memory, and their cases still run in seconds. At -O1 with ASan, test_kinematics.cpp
-# needed 3.0 GB, test_pipeline.cpp (one hidden case, not in CTest) 3.0 GB, test_grasp_change.cpp
-# 1.9 GB, test_usability.cpp 2.6 GB; test_ad.cpp, before it was split in six, 511 -> 228 s of compiler CPU.
+# compiler CPU and memory, and their cases still run in seconds (the longest, the autoencoder's
+# smoke training, in 30 s). At -O1 with ASan, test_kinematics.cpp needed 3.0 GB, test_pipeline.cpp
+# (one hidden case, not in CTest) 3.0 GB, test_grasp_change.cpp 1.9 GB, test_usability.cpp 2.6 GB,
+# test_schema.cpp 2.9 GB, test_nn*.cpp 1.65 GB; test_ad.cpp, before it was split in six, 511 -> 228 s
+# of compiler CPU. docs/benchmarks.md has the figures per file.
 if(KINEGRAD_SANITIZE)
   file(GLOB _kg_ad_sources ${CMAKE_CURRENT_SOURCE_DIR}/test_ad*.cpp ${CMAKE_CURRENT_SOURCE_DIR}/test_control*.cpp
        ${CMAKE_CURRENT_SOURCE_DIR}/test_dynamics.cpp ${CMAKE_CURRENT_SOURCE_DIR}/test_grasp_change.cpp
