@@ -50,7 +50,7 @@ if(KINEGRAD_SANITIZE)
        ${CMAKE_CURRENT_SOURCE_DIR}/test_kinematics.cpp ${CMAKE_CURRENT_SOURCE_DIR}/test_kinematics_dual.cpp
        ${CMAKE_CURRENT_SOURCE_DIR}/test_nn.cpp ${CMAKE_CURRENT_SOURCE_DIR}/test_nn_autoencoder.cpp
        ${CMAKE_CURRENT_SOURCE_DIR}/test_pipeline.cpp
-       ${CMAKE_CURRENT_SOURCE_DIR}/test_schema*.cpp ${CMAKE_CURRENT_SOURCE_DIR}/test_usability.cpp)
+       ${CMAKE_CURRENT_SOURCE_DIR}/test_schema*.cpp ${CMAKE_CURRENT_SOURCE_DIR}/test_usability*.cpp)
   set_source_files_properties(${_kg_ad_sources} PROPERTIES COMPILE_OPTIONS -O0)
 endif()
 add_executable(kinegrad_tests ${KINEGRAD_TEST_SOURCES})

@@ -1,7 +1,7 @@
 // The newcomer's conveniences (issue 14): names instead of indices, "did you mean"
 // on an unknown name, Eigen expressions as points, Jacobians by dual numbers with the
-// model cast once, configurations and joint limits, and the parent link of the
-// virtual-link regression on a branched robot.
+// model cast once, configurations and joint limits. The parent link of the virtual-link
+// regression on a branched robot is in test_usability_schema.cpp.
 
 #include <catch2/catch.hpp>
 
@@ -16,7 +16,7 @@
 #include "kinegrad/kinematics/jacobian.hpp"
 #include "kinegrad/kinematics/model_builder.hpp"
 #include "kinegrad/robots/iiwa14.hpp"
-#include "kinegrad/schema/regression.hpp"
+#include "support/branched_robot.hpp"
 #include "support/eigen_matchers.hpp"
 #include "support/iiwa_fixtures.hpp"
 #include "support/random.hpp"
@@ -34,24 +34,6 @@ std::string lookupMessage(const Model<double>& m, const std::string& link) {
   return "";
 }
 
-// base → arm (revolute z) → palm, and two fingers on the palm: three leaves
-// (left, right, and a fixed camera mount on the base).
-Model<double> branchedRobot() {
-  ModelBuilder<double> b("branched");
-  b.addLink("base").addLink("arm").addLink("palm").addLink("left").addLink("right").addLink("mount");
-  b.addJoint("shoulder", JointType::Revolute, "base", "arm", RigidTransform<double>::Identity(),
-             Eigen::Vector3d::UnitZ(), -2.0, 2.0);
-  b.addJoint("wrist", JointType::Revolute, "arm", "palm",
-             RigidTransform<double>::fromTranslation(Eigen::Vector3d(0.4, 0, 0)), Eigen::Vector3d::UnitY(), -2.0, 2.0);
-  b.addJoint("left_slide", JointType::Prismatic, "palm", "left",
-             RigidTransform<double>::fromTranslation(Eigen::Vector3d(0.1, 0.05, 0)), Eigen::Vector3d::UnitY(), 0.0,
-             0.04);
-  b.addJoint("right_spin", JointType::Continuous, "palm", "right",
-             RigidTransform<double>::fromTranslation(Eigen::Vector3d(0.1, -0.05, 0)), Eigen::Vector3d::UnitX());
-  b.addJoint("mount_fixed", JointType::Fixed, "base", "mount",
-             RigidTransform<double>::fromTranslation(Eigen::Vector3d(0, 0, 1)));
-  return b.build();
-}
 
 }  // namespace
 
@@ -71,7 +53,7 @@ TEST_CASE("LookupError suggests the closest names", "[usability]") {
   CHECK_THAT(msg, Catch::Contains("has no link named 'iiwa_link_ef'; did you mean 'iiwa_link_ee'"));
   // iiwa_link_0 … iiwa_link_7 are as close to "iiwa_link_e" as iiwa_link_ee; the prefix ranks first.
   CHECK_THAT(lookupMessage(m, "iiwa_link_e"), Catch::Contains("did you mean 'iiwa_link_ee' or 'iiwa_link_0' or"));
-  const Model<double> b = branchedRobot();
+  const Model<double> b = kgtest::branchedRobot();
   CHECK_THAT(lookupMessage(b, "qqqqqqqqqqqq"), Catch::EndsWith("the model has: base, arm, palm, left, right, mount"));
   CHECK_THROWS_WITH(b.jointIndex("wirst"), Catch::Contains("did you mean 'wrist'"));
   CHECK_THROWS_AS(b.frameIndex("tool"), LookupError);
@@ -192,7 +174,7 @@ TEST_CASE("DualKinematics: Jacobians by dual numbers equal the analytic ones", "
 }
 
 TEST_CASE("randomConfiguration: revolute, prismatic and continuous coordinates", "[usability]") {
-  const Model<double> m = branchedRobot();
+  const Model<double> m = kgtest::branchedRobot();
   REQUIRE(m.nq() == 4);  // shoulder [-2, 2], wrist [-2, 2], left_slide [0, 0.04], right_spin continuous
   REQUIRE(std::isinf(m.lowerLimits()[3]));
   Rng rng(kgtest::testSeed());
@@ -223,7 +205,7 @@ TEST_CASE("randomConfiguration: revolute, prismatic and continuous coordinates",
 }
 
 TEST_CASE("clampToLimits, withinLimits and limitViolations: hand-computed values", "[usability]") {
-  const Model<double> m = branchedRobot();
+  const Model<double> m = kgtest::branchedRobot();
   const Eigen::Vector4d q(2.5, -0.5, -0.1, 100.0);
   const Eigen::VectorXd c = clampToLimits(m, q);
   CHECK_THAT(c, kgtest::isApprox(Eigen::Vector4d(2.0, -0.5, 0.0, 100.0), 0.0));
@@ -238,32 +220,4 @@ TEST_CASE("clampToLimits, withinLimits and limitViolations: hand-computed values
                                         !Catch::Contains("right_spin"));
   CHECK_THROWS_AS(clampToLimits(m, Eigen::Vector3d::Zero()), SizeError);
   CHECK_THROWS_AS(withinLimits(m, Eigen::Vector3d::Zero()), SizeError);
-}
-
-TEST_CASE("fitVirtualLinks needs the parent link on a branched robot, keeps the default on a chain", "[usability]") {
-  const Model<double> m = branchedRobot();
-  const PinholeCamera cam = PinholeCamera::lookAt(Intrinsics::fromFieldOfView(1.0, 200, 200),
-                                                  Eigen::Vector3d(0.4, -2.0, 0.5), Eigen::Vector3d(0.4, 0, 0));
-  const Eigen::Vector3d phi(0.15, 0.0, 0.03);
-  schema::KeypointDataset ds;
-  Data<double> d(m);
-  Rng rng(kgtest::testSeed());
-  for (int t = 0; t < 12; ++t) {
-    schema::KeypointSample s;
-    s.q = randomConfiguration(m, rng) * 0.5;
-    forwardKinematics(m, d, s.q);
-    s.z = cam.projectOrThrow(d.world_T_link[m.linkIndex("palm")] * phi);
-    ds.push_back(s);
-  }
-  CHECK_THROWS_WITH(schema::fitVirtualLinks(m, cam, ds),
-                    Catch::Contains("3 leaf links ('left', 'right', 'mount')") && Catch::Contains("parent_link"));
-  schema::RegressionOptions options;
-  options.parent_link = "palm";
-  const schema::RegressionResult fit = schema::fitVirtualLinks(m, cam, ds, options);
-  CHECK(fit.converged());
-  CHECK_THAT(Eigen::Vector3d(fit.links.phi.col(0)), kgtest::isApprox(phi, 1e-7));
-  // A chain (the iiwa) has one leaf, its end-effector: the default.
-  const Model<double> iiwa = robots::iiwa14();
-  REQUIRE(iiwa.leafLinks().size() == 1);
-  CHECK(iiwa.link(schema::defaultParentLink(iiwa, "test")).name == "iiwa_link_ee");
 }
