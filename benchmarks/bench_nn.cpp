@@ -31,16 +31,26 @@ constexpr double kTorchImagesPerSecond1 = 21.5;
 constexpr double kTorchImagesPerSecond2 = 41.0;
 constexpr double kTorchInferenceMs = 4.3;
 
-// 12 independent chains of 16-float FMAs (GCC vector extension; compiles to
-// vfmadd on AVX-512, to narrower FMAs or mul+add elsewhere).
-typedef float v16f __attribute__((vector_size(64)));
+// 12 independent chains of FMAs on the target's native vector width (GCC vector extension:
+// vfmadd on AVX-512 and AVX2+FMA, mul+add on SSE2). One register per vector, so the empty asm
+// that keeps the loop from being folded can name it; a wider type than the target has would be
+// split over several registers, which the "+x" constraint cannot hold (it did not compile at
+// plain -O2 on x86-64).
+#if defined(__AVX512F__)
+constexpr int kPeakLanes = 16;
+#elif defined(__AVX__)
+constexpr int kPeakLanes = 8;
+#else
+constexpr int kPeakLanes = 4;
+#endif
+typedef float vpeak __attribute__((vector_size(4 * kPeakLanes)));
 
 double measurePeakGflops() {
-  v16f a[12];
+  vpeak a[12];
   for (int i = 0; i < 12; ++i)
-    for (int j = 0; j < 16; ++j) a[i][j] = 1.0f + 1e-3f * float(i + j);
-  v16f b, c;
-  for (int j = 0; j < 16; ++j) {
+    for (int j = 0; j < kPeakLanes; ++j) a[i][j] = 1.0f + 1e-3f * float(i + j);
+  vpeak b, c;
+  for (int j = 0; j < kPeakLanes; ++j) {
     b[j] = 0.99999f;
     c[j] = 1e-6f;
   }
@@ -48,14 +58,14 @@ double measurePeakGflops() {
   const double t0 = threadCpuSeconds();
   for (long k = 0; k < iters; ++k) {
     for (int i = 0; i < 12; ++i) a[i] = a[i] * b + c;
-    asm volatile("" : "+v"(b));  // keep the loop from being folded
+    asm volatile("" : "+x"(b));  // keep the loop from being folded
   }
   const double s = threadCpuSeconds() - t0;  // CPU time: robust to other jobs on the core
   float sum = 0;
   for (int i = 0; i < 12; ++i)
-    for (int j = 0; j < 16; ++j) sum += a[i][j];
+    for (int j = 0; j < kPeakLanes; ++j) sum += a[i][j];
   benchmark::DoNotOptimize(sum);
-  return double(iters) * 12 * 16 * 2 / s / 1e9;
+  return double(iters) * 12 * kPeakLanes * 2 / s / 1e9;
 }
 
 double peakGflops() {
