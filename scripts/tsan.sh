@@ -10,7 +10,8 @@
 #   test_nn_autoencoder.cpp  a 2-thread training run of the keypoint autoencoder
 #   test_kinematics.cpp  two threads, each with its own Data, on one shared Model
 #   test_dataset.cpp     eight threads writing one file at once (atomic writes)
-#   test_perception.cpp  detector training and inference (threads as configured)
+#   test_perception.cpp  detector inference (threads as configured)
+#   test_perception_training.cpp  detector training on the scene (threads as configured)
 #
 # Usage: scripts/tsan.sh [--build DIR] [--jobs N]
 set -euo pipefail
@@ -21,11 +22,11 @@ while [[ $# -gt 0 ]]; do
   case "$1" in
     --build) BUILD=$2; shift 2 ;;
     --jobs) JOBS=$2; shift 2 ;;
-    -h|--help) sed -n '2,16p' "${BASH_SOURCE[0]}"; exit 0 ;;
+    -h|--help) sed -n '2,17p' "${BASH_SOURCE[0]}"; exit 0 ;;
     *) echo "tsan.sh: unknown argument $1" >&2; exit 2 ;;
   esac
 done
-AREAS=(nn nn_autoencoder kinematics dataset perception)
+AREAS=(nn nn_autoencoder kinematics dataset perception perception_training)
 cmake -S "$SRC" -B "$BUILD" -DCMAKE_BUILD_TYPE=RelWithDebInfo -DCMAKE_CXX_FLAGS_RELWITHDEBINFO="-O1 -g1" \
   -DCMAKE_CXX_FLAGS="-fsanitize=thread" -DCMAKE_EXE_LINKER_FLAGS="-fsanitize=thread" \
   -DKINEGRAD_BUILD_TESTS=ON -DKINEGRAD_BUILD_EXAMPLES=OFF -DKINEGRAD_BUILD_TOOLS=OFF -DKINEGRAD_OPENMP=OFF >/dev/null

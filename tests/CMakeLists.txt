@@ -42,24 +42,35 @@ endfunction()
 # compiler CPU and memory, and their cases still run in seconds (the longest, the autoencoder's
 # smoke training, in 30 s). At -O1 with ASan, test_kinematics.cpp needed 3.0 GB, test_pipeline.cpp
 # (one hidden case, not in CTest) 3.0 GB, test_grasp_change.cpp 1.9 GB, test_usability.cpp 2.6 GB,
-# test_schema.cpp 2.9 GB, test_nn*.cpp 1.65 GB; test_ad.cpp, before it was split in six, 511 -> 228 s
-# of compiler CPU. docs/benchmarks.md has the figures per file.
+# test_schema.cpp 2.9 GB, test_nn*.cpp 1.65 GB, test_perception_training.cpp 1.7 GB (its training
+# case then takes about a minute instead of 20 s), test_perception_cli.cpp 1.7 GB; test_ad.cpp,
+# before it was split in six, 511 -> 228 s of compiler CPU. docs/benchmarks.md has the figures per file.
 if(KINEGRAD_SANITIZE)
   file(GLOB _kg_ad_sources ${CMAKE_CURRENT_SOURCE_DIR}/test_ad*.cpp ${CMAKE_CURRENT_SOURCE_DIR}/test_control*.cpp
        ${CMAKE_CURRENT_SOURCE_DIR}/test_dynamics.cpp ${CMAKE_CURRENT_SOURCE_DIR}/test_grasp_change.cpp
        ${CMAKE_CURRENT_SOURCE_DIR}/test_kinematics.cpp ${CMAKE_CURRENT_SOURCE_DIR}/test_kinematics_dual.cpp
        ${CMAKE_CURRENT_SOURCE_DIR}/test_nn.cpp ${CMAKE_CURRENT_SOURCE_DIR}/test_nn_autoencoder.cpp
+       ${CMAKE_CURRENT_SOURCE_DIR}/test_perception_cli.cpp ${CMAKE_CURRENT_SOURCE_DIR}/test_perception_training.cpp
        ${CMAKE_CURRENT_SOURCE_DIR}/test_pipeline.cpp
        ${CMAKE_CURRENT_SOURCE_DIR}/test_schema*.cpp ${CMAKE_CURRENT_SOURCE_DIR}/test_usability*.cpp)
   set_source_files_properties(${_kg_ad_sources} PROPERTIES COMPILE_OPTIONS -O0)
 endif()
-add_executable(kinegrad_tests ${KINEGRAD_TEST_SOURCES})
+# Helper translation units of one test file: tests/support/<name>.cpp, listed here by the
+# area whose test file uses it (the area's kg_test_<area> links it too). A helper holds code
+# a test calls but that would make its file too heavy to compile in one piece.
+set(KINEGRAD_TEST_HELPERS_pipeline ${CMAKE_CURRENT_SOURCE_DIR}/support/small_detector.cpp
+    ${CMAKE_CURRENT_SOURCE_DIR}/support/pipeline_fit.cpp)
+set(_kg_all_helpers ${KINEGRAD_TEST_HELPERS_pipeline})
+if(KINEGRAD_SANITIZE)
+  set_source_files_properties(${KINEGRAD_TEST_HELPERS_pipeline} PROPERTIES COMPILE_OPTIONS -O0)
+endif()
+add_executable(kinegrad_tests ${KINEGRAD_TEST_SOURCES} ${_kg_all_helpers})
 kinegrad_configure_test(kinegrad_tests)
 
 foreach(src ${KINEGRAD_TEST_SOURCES})
   get_filename_component(area ${src} NAME_WE)
   string(REPLACE "test_" "" area ${area})
-  add_executable(kg_test_${area} EXCLUDE_FROM_ALL ${src})
+  add_executable(kg_test_${area} EXCLUDE_FROM_ALL ${src} ${KINEGRAD_TEST_HELPERS_${area}})
   kinegrad_configure_test(kg_test_${area})
 endforeach()
 

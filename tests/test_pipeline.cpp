@@ -14,34 +14,18 @@
 #include "kinegrad/control/keypoint_model.hpp"
 #include "kinegrad/control/placing.hpp"
 #include "kinegrad/robots/iiwa14.hpp"
-#include "kinegrad/perception/detector.hpp"
 #include "kinegrad/scene/data_collection.hpp"
 #include "kinegrad/scene/default_scene.hpp"
 #include "kinegrad/scene/renderer.hpp"
-#include "kinegrad/schema/regression.hpp"
+#include "kinegrad/schema/virtual_links.hpp"
+#include "support/pipeline_fit.hpp"
+#include "support/small_detector.hpp"
 
 using namespace kinegrad;
 
 namespace {
 
 constexpr std::uint64_t kSeed = 5;
-
-schema::KeypointDataset detected(perception::KeypointDetector& det, const std::vector<Sample>& samples) {
-  schema::KeypointDataset out;
-  for (const Sample& s : samples) {
-    const auto kp = det.detect(s.rgb, s.depth);
-    schema::KeypointSample k;
-    k.q = s.q;
-    k.z.resize(3, static_cast<Eigen::Index>(kp.size()));
-    k.visible.assign(kp.size(), true);
-    for (size_t i = 0; i < kp.size(); ++i) {
-      k.z.col(static_cast<Eigen::Index>(i)) << kp[i].u, kp[i].v, kp[i].depth;
-      k.visible[i] = kp[i].valid;
-    }
-    out.push_back(std::move(k));
-  }
-  return out;
-}
 
 }  // namespace
 
@@ -63,36 +47,21 @@ TEST_CASE("pipeline (small): the schema learned from detected keypoints predicts
   co.seed = kSeed + 1;
   const Dataset test = scene::collectDataset(sc, co);
 
-  perception::TrainDetectorOptions o;
-  o.network.image_size = S;
-  o.network.feature_map_size = S / 4;
-  o.network.initial_filters = 4;
-  o.network.layers_per_scale = 0;
-  o.network.num_keypoints = 3;
-  o.multimodal = true;
-  o.steps = 300;
-  o.batch_size = 4;
-  o.learning_rate = 3e-3;
-  o.sparsity_weight = 0.002;
-  o.kinematic_weight = 2.0;
-  o.seed = kSeed;
+  // The multimodal detector, 300 steps (tests/support/small_detector.cpp).
   const Model<double> robot = robots::iiwa14();
-  perception::TrainDetectorResult tr = perception::trainDetector(train, o, &robot);
+  kgtest::SmallDetector detector(train, robot, S, kSeed);
 
-  const schema::KeypointDataset fit_set = detected(tr.detector, train.samples), held_out = detected(tr.detector, test.samples);
-  schema::RegressionOptions fo;
-  fo.parent_link = sc.eeLinkName();
-  fo.sigma = Eigen::Vector3d(0.5, 0.5, 0.02);
-  fo.loss = optim::RobustLoss::cauchy(3.0);
-  const schema::RegressionResult fit = schema::fitVirtualLinks(sc.robot, sc.camera, fit_set, fo);
-  REQUIRE(fit.converged());
+  const schema::KeypointDataset fit_set = detector.detect(train.samples), held_out = detector.detect(test.samples);
+  // LM + Cauchy loss (tests/support/pipeline_fit.cpp).
+  const kgtest::PipelineFit fit = kgtest::fitDetectedKeypoints(sc.robot, sc.camera, fit_set, sc.eeLinkName());
+  REQUIRE(fit.converged);
 
   // Held-out prediction errors |(u, v)_detected − h_φ(θ)|, px at 32×32.
   Data<double> data(sc.robot);
   Matrix3X<double> h;
   std::vector<double> err;
   for (const auto& f : held_out) {
-    schema::projectVirtualPoints(sc.robot, data, sc.camera, sc.robot.linkIndex(fo.parent_link), fit.links.phi, f.q, h);
+    schema::projectVirtualPoints(sc.robot, data, sc.camera, sc.robot.linkIndex(sc.eeLinkName()), fit.links.phi, f.q, h);
     for (int k = 0; k < 3; ++k)
       if (f.isVisible(k)) err.push_back((f.z.col(k).head<2>() - h.col(k).head<2>()).norm());
   }
@@ -130,7 +99,7 @@ TEST_CASE("pipeline (small): the schema learned from detected keypoints predicts
   goal_frame.q = q_goal;
   goal_frame.rgb = goal_img.rgb;
   goal_frame.depth = goal_img.depth;
-  const schema::KeypointDataset goal = detected(tr.detector, {goal_frame});
+  const schema::KeypointDataset goal = detector.detect({goal_frame});
   control::HorizonCost cost;
   cost.goal = goal[0].z;
   for (int k = 0; k < 3; ++k)
@@ -141,9 +110,13 @@ TEST_CASE("pipeline (small): the schema learned from detected keypoints predicts
       [&](const Eigen::MatrixXd* init) { return control::optimizeActions(km, ws, home, cost, 10, {}, init); }, 7, 10);
   const Eigen::VectorXd q_final = plan.predicted.theta.col(10);
   const scene::RenderResult final_img = scene::render(sc, q_final);
-  const auto kp = tr.detector.detect(final_img.rgb, final_img.depth);
+  Sample final_frame;
+  final_frame.q = q_final;
+  final_frame.rgb = final_img.rgb;
+  final_frame.depth = final_img.depth;
+  const Eigen::Matrix3Xd kp = detector.detect({final_frame})[0].z;
   double se = 0;
-  for (int k = 0; k < 3; ++k) se += (Eigen::Vector2d(kp[k].u, kp[k].v) - cost.goal.col(k).head<2>()).squaredNorm();
+  for (int k = 0; k < 3; ++k) se += (kp.col(k).head<2>() - cost.goal.col(k).head<2>()).squaredNorm();
   INFO("placing: predicted " << plan.max_pixel_error << " px, paper's metric " << std::sqrt(se / 3) << " px");
   CHECK(std::sqrt(se / 3) < 1.5);
 }

@@ -4,7 +4,7 @@ if(NOT TARGET kinegrad::io)
   return()
 endif()
 add_executable(kinegrad_cli kinegrad.cpp cmd_render.cpp cmd_keypoints.cpp cmd_train_keypoints.cpp cmd_place.cpp
-  place_plan.cpp)
+  place_plan.cpp train_detector.cpp)
 set_target_properties(kinegrad_cli PROPERTIES OUTPUT_NAME kinegrad)
 target_link_libraries(kinegrad_cli PRIVATE kinegrad::urdf kinegrad::io kinegrad_project_flags)
 target_include_directories(kinegrad_cli PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
@@ -12,5 +12,6 @@ target_include_directories(kinegrad_cli PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
 # training; detection with the scene; the planner) are compiled at -O0: at -O1 with ASan + UBSan
 # they need 1.86, 1.65 and 1.53 GB of compiler memory. The CLI tests run them for a few steps only.
 if(KINEGRAD_SANITIZE)
-  set_source_files_properties(cmd_train_keypoints.cpp cmd_place.cpp place_plan.cpp PROPERTIES COMPILE_OPTIONS -O0)
+  set_source_files_properties(cmd_train_keypoints.cpp train_detector.cpp cmd_place.cpp place_plan.cpp
+    PROPERTIES COMPILE_OPTIONS -O0)
 endif()

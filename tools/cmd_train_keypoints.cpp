@@ -1,7 +1,8 @@
 // `kinegrad train-keypoints`: trains the phase-1 keypoint detector on a data-set folder and
 // writes one detector file. Dispatched by tools/kinegrad.cpp; output format: docs/cli.md.
-// Its own translation unit (training instantiates the network's backward passes; detection,
-// in cmd_keypoints.cpp, only the forward ones), so that no TU of the CLI needs much compiler memory.
+// The training itself and the detector file are tools/train_detector.cpp (training instantiates
+// the network's backward passes; detection, in cmd_keypoints.cpp, only the forward ones), so
+// that no TU of the CLI needs much compiler memory.
 
 #include <unistd.h>
 
@@ -14,10 +15,10 @@
 
 #include "cli_args.hpp"
 #include "kinegrad/io/dataset_file.hpp"
-#include "kinegrad/io/detector_file.hpp"
 #include "kinegrad/io/urdf.hpp"
 #include "kinegrad/perception/detector.hpp"
 #include "kinegrad/robots/iiwa14.hpp"
+#include "train_detector.hpp"
 
 namespace {
 
@@ -123,20 +124,18 @@ int train(int argc, char** argv) {
                  p.images_per_second, p.eta_seconds, tty && p.step < p.steps ? "   " : "\n");
     std::fflush(stderr);
   };
-  perception::TrainDetectorResult r = perception::trainDetector(ds, opt, robot_ptr);
-  if (r.status == optim::Status::NonFiniteCost) throw std::runtime_error("training failed: " + r.message);
-  kinegrad::io::saveDetector(out, r.detector);
+  const kinegrad_cli::TrainedDetectorSummary r = kinegrad_cli::trainAndSaveDetector(ds, opt, robot_ptr, out);
   nlohmann::ordered_json j{{"detector", out},
                            {"keypoints", opt.network.num_keypoints},
                            {"multimodal", opt.multimodal},
-                           {"fusion", perception::toString(r.detector.options().fusion)},
+                           {"fusion", r.fusion},
                            {"proprio_share", opt.multimodal ? opt.proprio_share : 0.0},
                            {"steps", opt.steps},
                            {"seconds", r.seconds},
-                           {"status", optim::toString(r.status)},
-                           {"converged", r.converged()},
+                           {"status", r.status},
+                           {"converged", r.converged},
                            {"message", r.message},
-                           {"final_loss", r.history.empty() ? 0.0 : r.history.back().total}};
+                           {"final_loss", r.final_loss}};
   std::cout << j.dump(2) << "\n";
   return 0;
 }

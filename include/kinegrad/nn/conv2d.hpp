@@ -1,6 +1,6 @@
 #pragma once
 // 2-D convolution (any kernel size and stride; TensorFlow 'same' or 'valid'
-// padding) with a fused activation, as im2col + Eigen GEMM.
+// padding) with a fused activation, as im2col + Eigen GEMM (nn/gemm.hpp).
 //
 // For one image with input X (Cin x H*W, NHWC) the output is
 //   Z = W * P + b,  Y = f(Z)
@@ -29,6 +29,7 @@
 
 #include "kinegrad/errors.hpp"
 #include "kinegrad/nn/activations.hpp"
+#include "kinegrad/nn/gemm.hpp"
 #include "kinegrad/nn/parallel.hpp"
 #include "kinegrad/nn/parameter.hpp"
 #include "kinegrad/nn/tensor.hpp"
@@ -214,13 +215,15 @@ class Conv2d {
       auto& s = ws.thread(t);
       for (int item = begin; item < end; ++item) {
         const int i = item / blocks, p0 = (item % blocks) * pb, p1 = std::min(P, p0 + pb);
-        auto Y = y.imageMat(i).middleCols(p0, p1 - p0);
+        const int cout = opt_.out_channels, np = p1 - p0;
+        auto Y = y.imageMat(i).middleCols(p0, np);
         if (pointwise()) {
-          Y.noalias() = W * x.imageMat(i).middleCols(p0, p1 - p0);
+          gemm(Op::N, Op::N, cout, np, kd(), W.data(), cout, x.image(i) + std::ptrdiff_t(p0) * kd(), kd(), Y.data(),
+               cout);
         } else {
-          MatrixMap<T> cols = s.patches.matrix(kd(), p1 - p0);
+          MatrixMap<T> cols = s.patches.matrix(kd(), np);
           detail::im2col(x.image(i), opt_.in_channels, g, opt_.kernel, opt_.stride, p0, p1, cols.data());
-          Y.noalias() = W * cols;
+          gemm(Op::N, Op::N, cout, np, kd(), W.data(), cout, cols.data(), kd(), Y.data(), cout);
         }
         Y.colwise() += bias.value;
         activationForward(opt_.activation, opt_.slope, Y.array());
@@ -259,19 +262,20 @@ class Conv2d {
         activationBackward(opt_.activation, opt_.slope, y.imageMat(i).array(), G.array());
         g_b.noalias() += G.rowwise().sum();
         if (pointwise()) {
-          g_w.noalias() += G * x.imageMat(i).transpose();
-          if (dx) dx->imageMat(i).noalias() = W.transpose() * G;
+          gemmAccumulate(Op::N, Op::T, cout, kd(), P, G.data(), cout, x.image(i), kd(), g_w.data(), cout);
+          if (dx) gemm(Op::T, Op::N, kd(), P, cout, W.data(), cout, G.data(), cout, dx->image(i), kd());
           continue;
         }
         for (int p0 = 0; p0 < P; p0 += pb) {
           const int p1 = std::min(P, p0 + pb);
           MatrixMap<T> cols = s.patches.matrix(kd(), p1 - p0);
           detail::im2col(x.image(i), opt_.in_channels, g, opt_.kernel, opt_.stride, p0, p1, cols.data());
-          const auto Gb = G.middleCols(p0, p1 - p0);
-          g_w.noalias() += Gb * cols.transpose();
+          const int np = p1 - p0;
+          const T* Gb = G.data() + std::ptrdiff_t(p0) * cout;
+          gemmAccumulate(Op::N, Op::T, cout, kd(), np, Gb, cout, cols.data(), kd(), g_w.data(), cout);
           if (dx) {
-            MatrixMap<T> dcols = s.dpatches.matrix(kd(), p1 - p0);
-            dcols.noalias() = W.transpose() * Gb;
+            MatrixMap<T> dcols = s.dpatches.matrix(kd(), np);
+            gemm(Op::T, Op::N, kd(), np, cout, W.data(), cout, Gb, cout, dcols.data(), kd());
             detail::col2im(dcols.data(), opt_.in_channels, g, opt_.kernel, opt_.stride, p0, p1, dx->image(i));
           }
         }

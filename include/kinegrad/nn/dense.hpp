@@ -8,6 +8,7 @@
 
 #include "kinegrad/errors.hpp"
 #include "kinegrad/nn/activations.hpp"
+#include "kinegrad/nn/gemm.hpp"
 #include "kinegrad/nn/parameter.hpp"
 #include "kinegrad/nn/tensor.hpp"
 
@@ -44,7 +45,7 @@ class Dense {
     y.resize(x.n(), 1, 1, out_);
     const ConstMatrixMap<T> W(weight.value.data(), out_, in_);
     MatrixMap<T> Y = y.mat();
-    Y.noalias() = W * x.mat();
+    gemm(Op::N, Op::N, out_, x.n(), in_, W.data(), out_, x.data(), in_, Y.data(), out_);
     Y.colwise() += bias.value;
     activationForward(act_, slope_, Y.array());
   }
@@ -57,13 +58,11 @@ class Dense {
     checkShape(name_.c_str(), "output", y.shape(), Shape{x.n(), 1, 1, out_});
     MatrixMap<T> G = dy.mat();
     activationBackward(act_, slope_, y.mat().array(), G.array());
-    MatrixMap<T> d_w(weight.grad.data(), out_, in_);
-    d_w.noalias() += G * x.mat().transpose();
+    gemmAccumulate(Op::N, Op::T, out_, in_, x.n(), G.data(), out_, x.data(), in_, weight.grad.data(), out_);
     bias.grad.noalias() += G.rowwise().sum();
     if (dx) {
       dx->resize(x.shape());
-      const ConstMatrixMap<T> W(weight.value.data(), out_, in_);
-      dx->mat().noalias() = W.transpose() * G;
+      gemm(Op::T, Op::N, in_, x.n(), out_, weight.value.data(), out_, G.data(), out_, dx->data(), in_);
     }
   }
 

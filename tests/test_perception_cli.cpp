@@ -1,0 +1,121 @@
+// The detector's CLI commands, `kinegrad train-keypoints` and `kinegrad keypoints`, through the
+// built binary (tests/support/cli.hpp): their output, and one-line errors with nothing
+// half-written for bad data sets, images and detector files. Split from test_perception.cpp,
+// whose detection, file and scoring cases need neither the data-set files nor the scene: the
+// two in one file needed 2.1 GB of compiler memory under ASan + UBSan (docs/benchmarks.md).
+
+#include <catch2/catch.hpp>
+
+#if defined(KINEGRAD_TEST_HAVE_IO) && defined(KINEGRAD_TEST_HAVE_URDF) && defined(KINEGRAD_TEST_CLI)
+
+#include <algorithm>
+#include <cstdio>
+#include <string>
+#include <vector>
+
+#include <nlohmann/json.hpp>
+
+#include "kinegrad/io/dataset_file.hpp"
+#include "kinegrad/io/detector_file.hpp"
+#include "kinegrad/io/image.hpp"
+#include "kinegrad/perception/detector.hpp"
+#include "support/cli.hpp"
+#include "support/files.hpp"
+#include "support/scene_dataset.hpp"
+
+using namespace kinegrad;
+using namespace kinegrad::perception;
+
+namespace {
+
+std::string tempPath(const std::string& name) { return std::string(KINEGRAD_BINARY_DIR) + "/test_perception_cli_" + name; }
+
+bool exists(const std::string& p) { return kgtest::fileExists(p); }
+
+int lines(const std::string& s) { return int(std::count(s.begin(), s.end(), '\n')); }
+
+}  // namespace
+
+TEST_CASE("perception CLI: train-keypoints and keypoints, and their errors", "[perception][cli]") {
+  const int S = 16;
+  const std::string dir = tempPath("dataset");
+  const Dataset ds = kgtest::smallSceneDataset(S, 2, 7);
+  io::writeDataset(dir, ds);
+  const std::string det = tempPath("cli.kgw");
+  std::remove(det.c_str());
+  kgtest::CliResult r = kgtest::runCli("train-keypoints " + dir + " --out " + det + " --steps 4 --keypoints 2 --multimodal --seed 3");
+  INFO(r.err);
+  REQUIRE(r.code == 0);
+  CHECK_THAT(r.err, Catch::Contains("step 4/4") && Catch::Contains("img/s") && Catch::Contains("ETA"));
+  const auto summary = nlohmann::json::parse(r.out);
+  CHECK(summary["keypoints"] == 2);
+  CHECK(summary["multimodal"] == true);
+  REQUIRE(exists(det));
+
+  const std::string rgb = tempPath("rgb.png"), depth = tempPath("depth.png"), depth_pfm = tempPath("depth.pfm");
+  io::writePng(rgb, ds.samples[0].rgb);
+  io::writeDepthPng16(depth, ds.samples[0].depth);
+  io::writeDepthPfm(depth_pfm, ds.samples[0].depth);
+  r = kgtest::runCli("keypoints " + det + " " + rgb + " " + depth + " --json");
+  REQUIRE(r.code == 0);
+  const auto j = nlohmann::json::parse(r.out);
+  REQUIRE(j["keypoints"].size() == 2);
+  // The same numbers as the library on the same (millimetre-quantised) depth.
+  KeypointDetector loaded = io::loadDetector(det);
+  const auto kps = loaded.detect(ds.samples[0].rgb, io::readDepthPng16(depth));
+  for (size_t k = 0; k < 2; ++k) {
+    const auto& e = j["keypoints"][k];
+    CHECK(e["u"].get<double>() == Approx(kps[k].u).epsilon(1e-12));
+    CHECK(e["v"].get<double>() == Approx(kps[k].v).epsilon(1e-12));
+    CHECK(e["intensity"].get<double>() == Approx(kps[k].intensity).epsilon(1e-12));
+    CHECK(e["valid"].get<bool>() == kps[k].valid);
+    if (kps[k].valid)
+      CHECK(e["depth"].get<double>() == Approx(kps[k].depth).epsilon(1e-12));
+    else
+      CHECK(e["depth"].is_null());
+  }
+  CHECK(kgtest::runCli("keypoints " + det + " " + rgb + " " + depth_pfm).code == 0);
+
+  // Bad inputs: one line on stderr naming the file and the problem, non-zero exit, nothing on stdout.
+  auto bad = [&](const std::string& args, int code, const std::string& a, const std::string& b) {
+    const kgtest::CliResult e = kgtest::runCli(args);
+    INFO(args << "\n" << e.err);
+    CHECK(e.code == code);
+    CHECK(lines(e.err) == 1);
+    CHECK(e.out.empty());
+    CHECK_THAT(e.err, Catch::Contains(a) && Catch::Contains(b));
+  };
+  bad("keypoints " + det + " " + rgb + " " + rgb, 1, rgb, "expected a 16-bit greyscale PNG, got 8-bit");
+  bad("keypoints " + det + " " + depth + " " + depth, 1, depth, "expected an RGB image (3 channels), got 1");
+  RgbImage big(S + 4, S + 4, 3, 7);
+  io::writePng(tempPath("big.png"), big);
+  bad("keypoints " + det + " " + tempPath("big.png") + " " + depth, 1, "big.png", "image is 20x20, the detector expects 16x16");
+  io::writePng(tempPath("rgba.png"), RgbImage(S, S, 4, 9));
+  bad("keypoints " + det + " " + tempPath("rgba.png") + " " + depth, 1, "rgba.png", "expected an RGB image (3 channels), got 4");
+  std::string bytes = kgtest::readFile(det);
+  bytes[bytes.size() / 3] ^= 0x11;
+  kgtest::writeFile(tempPath("corrupt_cli.kgw"), bytes);
+  bad("keypoints " + tempPath("corrupt_cli.kgw") + " " + rgb + " " + depth, 1, "corrupt_cli.kgw", "checksum mismatch");
+  bad("keypoints " + det + " " + rgb, 2, "keypoints", "expected DETECTOR.kgw RGB.png DEPTH.png");
+  // Bad data-set folders: nothing is written.
+  const std::string never = tempPath("never.kgw");
+  std::remove(never.c_str());
+  bad("train-keypoints " + tempPath("no_such_dir") + " --out " + never, 1, "no_such_dir", "index.json");
+  {
+    const std::string broken = tempPath("dataset_broken");
+    io::writeDataset(broken, ds);
+    // Images are named by content (s0001_f0003.<hash>.png, docs/dataset_format.md): overwrite that file.
+    std::string frame_png;
+    for (const auto& entry : std::filesystem::directory_iterator(broken + "/rgb"))
+      if (entry.path().filename().string().rfind("s0001_f0003.", 0) == 0) frame_png = entry.path().string();
+    REQUIRE_FALSE(frame_png.empty());
+    io::writePng(frame_png, big);
+    bad("train-keypoints " + broken + " --out " + never + " --steps 2", 1, "s0001_f0003.", "20x20");
+  }
+  CHECK_FALSE(exists(never));
+  CHECK_FALSE(exists(never + ".tmp"));
+  bad("train-keypoints " + dir, 2, "train-keypoints", "missing --out");
+  bad("train-keypoints " + dir + " --out " + never + " --proprio-share 2 --multimodal", 2, "--proprio-share", "[0, 1]");
+}
+
+#endif
