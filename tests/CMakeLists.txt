@@ -43,7 +43,7 @@ endfunction()
 # smoke training, in 30 s). At -O1 with ASan, test_kinematics.cpp needed 3.0 GB, test_pipeline.cpp
 # (one hidden case, not in CTest) 3.0 GB, test_grasp_change.cpp 1.9 GB, test_usability.cpp 2.6 GB,
 # test_schema.cpp 2.9 GB, test_nn*.cpp 1.65 GB, test_perception_training.cpp 1.7 GB (its training
-# case then takes about a minute instead of 20 s), test_perception_cli.cpp 1.7 GB; test_ad.cpp,
+# case takes 265 s under ASan in kinegrad_tests either way), test_perception_cli.cpp 1.7 GB; test_ad.cpp,
 # before it was split in six, 511 -> 228 s of compiler CPU. docs/benchmarks.md has the figures per file.
 if(KINEGRAD_SANITIZE)
   file(GLOB _kg_ad_sources ${CMAKE_CURRENT_SOURCE_DIR}/test_ad*.cpp ${CMAKE_CURRENT_SOURCE_DIR}/test_control*.cpp
