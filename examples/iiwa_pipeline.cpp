@@ -30,10 +30,11 @@
 // pipeline_regrasp.png, pipeline_dataset.png. Exits non-zero with a FAIL line when a
 // step fails (see docs/pipeline.md for the thresholds); prints OK otherwise.
 
+// The stages live in examples/iiwa_pipeline/ (one translation unit each, see stages.hpp); this
+// file parses the arguments, sequences the stages, checks the goals and prints the summary.
+
 #include <Eigen/Core>
 #include <algorithm>
-#include <chrono>
-#include <cmath>
 #include <cstdio>
 #include <cstdlib>
 #include <cstring>
@@ -42,187 +43,19 @@
 #include <string>
 #include <vector>
 
-#include "kinegrad/control/action_optimization.hpp"
-#include "kinegrad/control/placing.hpp"
+#include "iiwa_pipeline/stages.hpp"
 #include "kinegrad/io/dataset_file.hpp"
-#include "kinegrad/io/detector_file.hpp"
 #include "kinegrad/io/image.hpp"
-#include "kinegrad/perception/detector.hpp"
+#include "kinegrad/io/virtual_links_file.hpp"
 #include "kinegrad/scene/data_collection.hpp"
 #include "kinegrad/scene/default_scene.hpp"
-#include "kinegrad/scene/draw.hpp"
-#include "kinegrad/random.hpp"
-#include "kinegrad/scene/renderer.hpp"
 #include "kinegrad/schema/grasp_change.hpp"
-#include "kinegrad/schema/regression.hpp"
-#include "kinegrad/io/virtual_links_file.hpp"
-
-#include "pipeline_support.hpp"
 
 using namespace kinegrad;
 using namespace kinegrad_examples;
+using namespace kinegrad_examples::pipeline;
 
 namespace {
-
-constexpr int kImageSize = 64;           // the detector's input, the data set's images
-constexpr double kSigmaPx = 1.0;         // simulated keypoint noise (ground-truth mode), px at 64×64
-constexpr double kSigmaDepth = 0.005;    // m
-constexpr double kMaxHeldOutMedianPx = 2.0;  // schema vs held-out detections, median |error|
-constexpr double kMaxPlacingRmsePx = 2.0;    // the paper's metric and the ground-truth one, at 64×64
-constexpr double kMaxGtFitErrorM = 0.005;    // ground-truth mode: |φ − φ̄|
-constexpr int kMaxFramesToNotice = 5;
-
-const scene::Rgb kGoalColour{255, 230, 0};      // goal keypoints: yellow "+"
-const scene::Rgb kAchievedColour{0, 255, 255};  // detected / achieved keypoints: cyan square
-const scene::Rgb kBadColour{255, 40, 40};       // outlier-flagged detections: red square
-
-/// Where keypoints come from: the trained detector, or (ground-truth mode) the scene's truth.
-class KeypointSource {
- public:
-  KeypointSource(perception::KeypointDetector* detector, std::uint64_t noise_seed)
-      : detector_(detector), rng_(noise_seed) {}
-  bool usesDetector() const { return detector_ != nullptr; }
-
-  /// One keypoint sample per frame. Detector: (u, v, depth), a keypoint without valid depth
-  /// is marked missing. Ground truth: truth + noise, `bad_fraction` gross errors, `miss_fraction` misses.
-  schema::KeypointDataset observe(const std::vector<const Sample*>& frames, double bad_fraction = 0.01,
-                                  double miss_fraction = 0.01) {
-    if (detector_) return detectFrames(*detector_, frames);
-    schema::KeypointDataset out;
-    for (const Sample* s : frames) {
-      schema::KeypointSample ks;
-      ks.q = s->q;
-      ks.z = toMatrix(s->ground_truth.keypoints_uvd);
-      const int K = static_cast<int>(ks.z.cols());
-      for (int k = 0; k < K; ++k)
-        ks.z.col(k) += Eigen::Vector3d(kSigmaPx * rng_.normal(), kSigmaPx * rng_.normal(), kSigmaDepth * rng_.normal());
-      const double r = rng_.uniform();
-      const int k = static_cast<int>(rng_.uniform(0.0, double(K) - 1e-9));
-      if (r < bad_fraction) {
-        // A gross error: half the time two keypoints are confused, otherwise one lands 6–15 px away.
-        if (rng_.uniform() < 0.5) {
-          ks.z.col(k).head<2>() = ks.z.col((k + 1) % K).head<2>();
-        } else {
-          const double a = rng_.uniform(0.0, 2.0 * kPi), d = rng_.uniform(6.0, 15.0);
-          ks.z(0, k) += d * std::cos(a);
-          ks.z(1, k) += d * std::sin(a);
-        }
-      } else if (r < bad_fraction + miss_fraction) {
-        ks.visible.assign(static_cast<size_t>(K), true);
-        ks.visible[static_cast<size_t>(k)] = false;
-        ks.z.col(k).setConstant(std::numeric_limits<double>::quiet_NaN());
-      }
-      out.push_back(std::move(ks));
-    }
-    return out;
-  }
-
-  /// The keypoints of one image (a goal or a final image): detected, or the exact truth.
-  Eigen::Matrix3Xd keypointsOf(const scene::RenderResult& r, const Eigen::VectorXd& q) {
-    if (!detector_) return toMatrix(r.ground_truth.keypoints_uvd);
-    return keypointSample(q, detector_->detect(r.rgb, r.depth)).z;
-  }
-
- private:
-  perception::KeypointDetector* detector_;
-  Rng rng_;
-};
-
-/// A seeded reachable goal: near `home`, within the limits less 0.1 rad, keypoints at least 10 % of the
-/// width inside the image, arm and object above the table, the object covering >= 1 % of the image, and
-/// some keypoint moved by >= 15 % of the width from home.
-Eigen::VectorXd pickGoal(const scene::Scene& sc, const Eigen::VectorXd& home, std::uint64_t seed, int& attempts) {
-  Rng rng(seed);
-  Eigen::VectorXd lo, hi;
-  control::detail::limitsWithMargin(sc.robot, 0.1, lo, hi);
-  scene::CollectionOptions accept;
-  accept.image_margin = 0.1 * sc.camera.width();
-  const GroundTruth gt_home = scene::computeGroundTruth(sc, home);
-  Data<double> data(sc.robot);
-  for (attempts = 1; attempts <= 10000; ++attempts) {
-    Eigen::VectorXd q = home;
-    for (Eigen::Index i = 0; i < q.size(); ++i) q[i] = std::min(hi[i], std::max(lo[i], q[i] + rng.uniform(-0.6, 0.6)));
-    forwardKinematics(sc.robot, data, q);
-    const GroundTruth gt = scene::computeGroundTruth(sc, data);
-    if (!scene::configurationAcceptable(sc, data, gt, accept)) continue;
-    double moved = 0;
-    for (size_t k = 0; k < gt.keypoints_uvd.size(); ++k)
-      moved = std::max(moved, (gt.keypoints_uvd[k] - gt_home.keypoints_uvd[k]).head<2>().norm());
-    if (moved < 0.15 * sc.camera.width()) continue;
-    const scene::RenderResult r = scene::render(sc, data);
-    const auto n = std::count(r.labels.pixels.begin(), r.labels.pixels.end(), scene::kLabelObject);
-    if (double(n) < 0.01 * double(r.labels.pixels.size())) continue;
-    return q;
-  }
-  KINEGRAD_THROW(ValueError, "pickGoal: no acceptable goal configuration after 10000 attempts");
-}
-
-/// One placing run: goal image → goal keypoints → plan (schema, T = 10, restarts) → feedforward
-/// execution in the scene → final image → final keypoints; scored by both metrics.
-struct PlacingRun {
-  Eigen::Matrix3Xd goal;        // keypoints of the goal image (detected, or true in ground-truth mode)
-  Eigen::Matrix3Xd final_kp;    // keypoints of the final image
-  control::ActionResult plan;
-  int restarts = 0;
-  std::vector<Eigen::VectorXd> executed;
-  double paper_rmse = 0;        // px, detections final vs goal
-  double truth_rmse = 0;        // px, the object's true keypoints final vs goal
-  double seconds = 0;
-};
-
-PlacingRun place(const scene::Scene& sc, KeypointSource& source, const schema::VirtualLinks& links,
-                 const Eigen::VectorXd& home, const Eigen::VectorXd& q_goal, std::uint64_t seed) {
-  PlacingRun run;
-  const Clock::time_point t0 = Clock::now();
-  const scene::RenderResult goal_image = scene::render(sc, q_goal);
-  run.goal = source.keypointsOf(goal_image, q_goal);
-  const control::KeypointModel km(sc.robot, sc.camera, links);
-  control::HorizonCost cost;  // the paper's: final-step pixel error
-  cost.goal = run.goal;
-  for (Eigen::Index k = 0; k < cost.goal.cols(); ++k)
-    if (!std::isfinite(cost.goal(2, k))) cost.goal(2, k) = 0;  // depth is not costed
-  auto ws = km.makeWorkspace();
-  const int T = 10;
-  control::PlanRestartOptions ro;
-  ro.seed = seed;
-  const control::ActionOptimizationOptions oo;
-  run.plan = control::planWithRestarts(
-      [&](const Eigen::MatrixXd* init) { return control::optimizeActions(km, ws, home, cost, T, oo, init); },
-      sc.robot.nq(), T, ro, &run.restarts);
-  run.executed = executeClamped(sc.robot, home, run.plan.actions);
-  const scene::RenderResult final_image = scene::render(sc, run.executed.back());
-  run.final_kp = source.keypointsOf(final_image, run.executed.back());
-  run.paper_rmse = pixelRmse(run.final_kp, run.goal);
-  run.truth_rmse = pixelRmse(toMatrix(final_image.ground_truth.keypoints_uvd), toMatrix(goal_image.ground_truth.keypoints_uvd));
-  run.seconds = secondsSince(t0);
-  return run;
-}
-
-void printPlacing(const char* what, const PlacingRun& run) {
-  const control::ActionResult& p = run.plan;
-  std::printf("  %s: planner %s after %d iterations%s, predicted max error %.3f px; paper's metric (detections "
-              "final vs goal) %.3f px RMSE, ground truth (object keypoints) %.3f px RMSE (%.2f s)\n",
-              what, optim::toString(p.status), p.iterations,
-              run.restarts ? (" + " + std::to_string(run.restarts) + " restart(s)").c_str() : "", p.max_pixel_error,
-              run.paper_rmse, run.truth_rmse, run.seconds);
-}
-
-/// A 256×256 render (3×3 supersampled) with 64×64 keypoints drawn: goal "+", others squares.
-RgbImage annotated(const scene::Scene& sc64, const Eigen::VectorXd& q, const Eigen::Matrix3Xd* goal,
-                          const Eigen::Matrix3Xd* achieved) {
-  const scene::Scene big = scene::defaultIiwaScene(256, sc64.object);
-  scene::RenderOptions ro;
-  ro.supersample = 3;
-  scene::RenderResult r = scene::render(big, q, ro);
-  auto px = [](double u) { return (u + 0.5) * 4.0 - 0.5; };
-  if (achieved)
-    for (Eigen::Index k = 0; k < achieved->cols(); ++k)
-      scene::drawBox(r.rgb, px((*achieved)(0, k)), px((*achieved)(1, k)), 9, kAchievedColour);
-  if (goal)
-    for (Eigen::Index k = 0; k < goal->cols(); ++k)
-      scene::drawMarker(r.rgb, px((*goal)(0, k)), px((*goal)(1, k)), 6, kGoalColour);
-  return std::move(r.rgb);
-}
 
 struct Args {
   std::string out = ".";
@@ -300,30 +133,13 @@ int main(int argc, char** argv) {
         kImageSize, t_collect);
 
     // 2. The multimodal detector (helper P's fast configuration: the TrainDetectorOptions defaults).
-    std::unique_ptr<perception::KeypointDetector> detector;
+    std::shared_ptr<perception::KeypointDetector> detector;
     if (!args.ground_truth) {
-      perception::TrainDetectorOptions to;
-      to.multimodal = true;
-      to.seed = seed;
-      if (args.detector_steps > 0) to.steps = args.detector_steps;
-      to.progress = [](const perception::TrainProgress& p) {
-        std::fprintf(stderr, "\r  detector step %d/%d loss %.4f (rec %.4f, kin %.4f) %.0f img/s ETA %.0f s   ", p.step,
-                     p.steps, p.total, p.reconstruction, p.kinematic, p.images_per_second, p.eta_seconds);
-        if (p.step == p.steps) std::fprintf(stderr, "\n");
-      };
-      perception::TrainDetectorResult tr = perception::trainDetector(ds, to, &sc.robot);
-      std::printf("\n2. multimodal detector: %d steps, batch %d, K = %d, %s (%s) in %.1f s; loss %.4f -> %.4f\n",
-                  to.steps, to.batch_size, tr.detector.numKeypoints(), optim::toString(tr.status), tr.message.c_str(),
-                  tr.seconds, tr.history.empty() ? 0.0 : tr.history.front().total,
-                  tr.history.empty() ? 0.0 : tr.history.back().total);
-      row("detector training", "%d steps in %.0f s, %s, loss %.4f -> %.4f", to.steps, tr.seconds,
-          optim::toString(tr.status), tr.history.empty() ? 0.0 : tr.history.front().total,
-          tr.history.empty() ? 0.0 : tr.history.back().total);
-      detector = std::make_unique<perception::KeypointDetector>(std::move(tr.detector));
-      io::saveDetector(out + "/detector.kgw", *detector);
-      std::printf("  saved to %s/detector.kgw\n", out.c_str());
+      std::string summary;
+      detector = trainPipelineDetector(ds, sc, seed, args.detector_steps, out + "/detector.kgw", summary);
+      row("detector training", "%s", summary.c_str());
     }
-    KeypointSource source(detector.get(), seed);
+    KeypointSource source(detector, seed);
 
     // 3. Keypoints on the regression set: sequences 0-47 fit, 48-59 held out (the paper fits 15
     //    configurations; more frames average the detector's noise down).
@@ -340,18 +156,14 @@ int main(int argc, char** argv) {
                 missing, fit_frames.size() * size_t(K));
 
     // 4. Virtual-link regression: LM + Cauchy loss on the detections.
-    schema::RegressionOptions fo;
-    fo.parent_link = sc.eeLinkName();
-    fo.sigma = Eigen::Vector3d(kSigmaPx, kSigmaPx, source.usesDetector() ? 0.02 : kSigmaDepth);
-    fo.loss = optim::RobustLoss::cauchy(3.0);
-    t0 = Clock::now();
-    schema::RegressionResult fit = schema::fitVirtualLinks(sc.robot, sc.camera, fit_frames, fo);
-    const double t_fit = secondsSince(t0);
+    const double depth_sigma = source.usesDetector() ? 0.02 : kSigmaDepth;
+    SchemaFit fit = fitSchema(sc, fit_frames, depth_sigma);
+    const double t_fit = fit.seconds;
     for (int k = 0; k < K; ++k) fit.links.names.push_back("kp" + std::to_string(k));
     const std::vector<double> err = predictionErrors(sc.robot, sc.camera, fit.links, held_out);
     std::printf("\n4. virtual-link regression on %s from %zu frames: %s after %d iterations (%.3f s), rms pixel error "
                 "%.3f px, %zu samples flagged as outliers\n",
-                fo.parent_link.c_str(), fit_frames.size(), optim::toString(fit.status), fit.iterations,
+                sc.eeLinkName().c_str(), fit_frames.size(), optim::toString(fit.status), fit.iterations,
                 t_fit, fit.rms_pixel_error, fit.outlier_samples.size());
     const Eigen::Matrix3Xd sd = fit.links.stddev();
     for (int k = 0; k < K; ++k)
@@ -388,10 +200,10 @@ int main(int argc, char** argv) {
     printPlacing("learned schema", run);
     for (int k = 0; k < K; ++k)
       std::printf("    keypoint %d: goal (%6.2f, %6.2f), predicted (%6.2f, %6.2f), final image (%6.2f, %6.2f)\n", k,
-                  run.goal(0, k), run.goal(1, k), run.plan.predicted.keypoints.back()(0, k),
-                  run.plan.predicted.keypoints.back()(1, k), run.final_kp(0, k), run.final_kp(1, k));
+                  run.goal(0, k), run.goal(1, k), run.predicted(0, k),
+                  run.predicted(1, k), run.final_kp(0, k), run.final_kp(1, k));
     row("placing", "paper's metric %.3f px RMSE, ground truth %.3f px RMSE (64x64); predicted max %.3f px",
-        run.paper_rmse, run.truth_rmse, run.plan.max_pixel_error);
+        run.paper_rmse, run.truth_rmse, run.max_pixel_error);
     if (!(run.paper_rmse <= kMaxPlacingRmsePx) || !(run.truth_rmse <= kMaxPlacingRmsePx))
       fail("placing RMSE (paper's metric " + std::to_string(run.paper_rmse) + " px, ground truth " +
            std::to_string(run.truth_rmse) + " px) above " + std::to_string(kMaxPlacingRmsePx) + " px");
@@ -441,9 +253,7 @@ int main(int argc, char** argv) {
     const schema::KeypointDataset fresh(stream.begin() + long(from),
                                         stream.begin() + long(std::min(stream.size(), from + relearn_frames)));
     const schema::KeypointDataset after(stream.begin() + long(std::min(stream.size(), from + relearn_frames)), stream.end());
-    schema::RegressionOptions ro = fo;
-    ro.initial_phi = links.phi;
-    schema::RegressionResult fit_re = schema::fitVirtualLinks(sc_re.robot, sc_re.camera, fresh, ro);
+    SchemaFit fit_re = fitSchema(sc_re, fresh, depth_sigma, &links.phi);
     fit_re.links.names = fit.links.names;
     const std::vector<double> err_stale = predictionErrors(sc.robot, sc.camera, links, after);
     const std::vector<double> err_fresh = predictionErrors(sc.robot, sc.camera, fit_re.links, after);

@@ -1,0 +1,40 @@
+// iiwa_pipeline, step 2: the multimodal detector (see stages.hpp).
+
+#include <cstdio>
+
+#include "iiwa_pipeline/stages.hpp"
+#include "kinegrad/io/detector_file.hpp"
+#include "kinegrad/perception/detector.hpp"
+
+namespace kinegrad_examples::pipeline {
+
+std::shared_ptr<perception::KeypointDetector> trainPipelineDetector(const Dataset& ds, const scene::Scene& sc,
+                                                                    std::uint64_t seed, int steps,
+                                                                    const std::string& save_path,
+                                                                    std::string& summary) {
+  perception::TrainDetectorOptions to;
+  to.multimodal = true;
+  to.seed = seed;
+  if (steps > 0) to.steps = steps;
+  to.progress = [](const perception::TrainProgress& p) {
+    std::fprintf(stderr, "\r  detector step %d/%d loss %.4f (rec %.4f, kin %.4f) %.0f img/s ETA %.0f s   ", p.step,
+                 p.steps, p.total, p.reconstruction, p.kinematic, p.images_per_second, p.eta_seconds);
+    if (p.step == p.steps) std::fprintf(stderr, "\n");
+  };
+  perception::TrainDetectorResult tr = perception::trainDetector(ds, to, &sc.robot);
+  const double first = tr.history.empty() ? 0.0 : tr.history.front().total;
+  const double last = tr.history.empty() ? 0.0 : tr.history.back().total;
+  std::printf("\n2. multimodal detector: %d steps, batch %d, K = %d, %s (%s) in %.1f s; loss %.4f -> %.4f\n", to.steps,
+              to.batch_size, tr.detector.numKeypoints(), optim::toString(tr.status), tr.message.c_str(), tr.seconds,
+              first, last);
+  char buf[256];
+  std::snprintf(buf, sizeof buf, "%d steps in %.0f s, %s, loss %.4f -> %.4f", to.steps, tr.seconds,
+                optim::toString(tr.status), first, last);
+  summary = buf;
+  auto detector = std::make_shared<perception::KeypointDetector>(std::move(tr.detector));
+  io::saveDetector(save_path, *detector);
+  std::printf("  saved to %s\n", save_path.c_str());
+  return detector;
+}
+
+}  // namespace kinegrad_examples::pipeline
