@@ -11,6 +11,8 @@ function(kinegrad_add_benchmark target src)
   kinegrad_link_available(${target})
   target_link_libraries(${target} PRIVATE benchmark::benchmark)
   target_compile_options(${target} PRIVATE ${ARGN})
+  string(REPLACE ";" " " _kg_flags "${ARGN}")
+  target_compile_definitions(${target} PRIVATE KINEGRAD_BENCH_FLAGS="${_kg_flags}")
   target_compile_definitions(${target} PRIVATE KINEGRAD_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 endfunction()
 

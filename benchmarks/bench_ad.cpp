@@ -1,17 +1,29 @@
-// Forward-mode AD against a hand-written Jacobian, all in the same run.
+// Forward-mode AD against a hand-written Jacobian, all in the same run, on a corpus of
+// differently written functions (issue 12: a dual number must be fast on code we did not
+// write, at the flags users build with).
 //
-// Test function (self-contained here, templated on the scalar): a 7-revolute
-// chain with the KUKA LBR iiwa 14 R820 geometry (URDF joint origins and rpy),
-// three points fixed to the flange, projected by a pinhole camera (fx = fy =
-// 500, cx = cy = 320) that looks at the arm from about 2 m, to (u, v, depth).
-// Output: 9 values; the benchmark computes the 9 x 7 Jacobian J_uvd_q with
-//   * analytic:   forward kinematics in double + geometric Jacobian columns
-//                 z_i x (p_k - o_i) through the projection derivative (baseline)
-//   * kinegrad::Dual<double, 7> (stored padded to 8) and Dual<double, 8>
-//   * Eigen::AutoDiffScalar with 7 and 8 fixed derivative lanes
-//   * ceres::Jet<double, 7> and <double, 8>   (if Ceres was found)
-// A summary at the end prints each as a ratio to the analytic baseline (the
-// minimum CPU time over repetitions, which is robust to other load).
+// The function: a 7-revolute chain with the KUKA LBR iiwa 14 R820 geometry (URDF joint
+// origins and rpy), three points fixed to the flange, projected by a pinhole camera
+// (fx = fy = 500, cx = cy = 320) that looks at the arm from about 2 m, to (u, v, depth):
+// 9 outputs, a 9 x 7 Jacobian J_uvd_q. Written four ways (the corpus):
+//   eigen    Eigen fixed-size 3x3 / 3-vector code (the original benchmark)
+//   arrays   plain scalar code: rotations as C arrays of 9 scalars, for loops, sin/cos
+//   mixed    scalar code that mixes double constants and duals heavily: each joint's
+//            rotation by Rodrigues' formula c I + s K + (1 - c) a a^T with constant
+//            double matrices, u = (fx x + cx z) / z
+//   kinegrad kinegrad's own FK and projection (projectVirtualPoints) through a model
+//            cast once with Model::cast<Dual>() (Dual only: the model takes no other scalar)
+// Each is differentiated by
+//   * kinegrad::Dual<double, 7> (stored padded to 8), and Dual<double, 8> on `eigen`
+//   * Eigen::AutoDiffScalar with 7 (and 8 on `eigen`) fixed derivative lanes
+//   * ceres::Jet<double, 7> (and 8 on `eigen`)   (if Ceres was found)
+// against the analytic baseline: for eigen / arrays / mixed the hand-written Jacobian
+// below (FK in double + geometric columns z_i x (p_k - o_i) through the projection
+// derivative), for kinegrad its analytic pointPosition Jacobian through the camera's.
+// Every variant is checked against its baseline before anything is timed. The summary
+// prints each as a ratio to its function's analytic baseline (minimum CPU time over
+// repetitions, which is robust to other load), and one `corpus` line per cell for
+// scripts/bench_ad_corpus.sh, which builds the table over the four flag sets.
 
 #include <benchmark/benchmark.h>
 
@@ -29,9 +41,19 @@
 #include <unsupported/Eigen/AutoDiff>
 
 #include "kinegrad/ad/dual.hpp"
+#include "kinegrad/camera/pinhole_camera.hpp"
+#include "kinegrad/kinematics/data.hpp"
+#include "kinegrad/kinematics/forward_kinematics.hpp"
+#include "kinegrad/kinematics/jacobian.hpp"
+#include "kinegrad/robots/iiwa14.hpp"
+#include "kinegrad/schema/virtual_links.hpp"
 
 #if defined(KINEGRAD_BENCH_HAVE_CERES)
 #include <ceres/jet.h>
+#endif
+
+#ifndef KINEGRAD_BENCH_FLAGS
+#define KINEGRAD_BENCH_FLAGS "unknown flags"
 #endif
 
 namespace {
@@ -56,6 +78,10 @@ struct Scene {
   Mat3 camR;                   // camera_R_world
   Vec3 camT;                   // camera_t_world
   double fx = 500, fy = 500, cx = 320, cy = 320;
+  // The same as plain row-major arrays, for the scalar-code functions.
+  double jr[7][9], jt[7][3], ft[3], pts[3][3], cr[9], ct[3];
+  // Eye, target and up of the camera (the kinegrad function builds a PinholeCamera from them).
+  Vec3 eye{2.0, 0.3, 0.8}, target{0.0, 0.0, 0.6}, up{0, 0, 1};
 
   Scene() {
     const double h = 1.5707963267948966, pi = 3.141592653589793;
@@ -69,7 +95,6 @@ struct Scene {
     flangeT = Vec3(0, 0, 0.045);
     points = {Vec3(0.05, 0.0, 0.03), Vec3(0.0, 0.06, 0.05), Vec3(-0.04, -0.03, 0.08)};
     // Camera 2 m in front of the arm, looking at its middle; image y points down.
-    const Vec3 eye(2.0, 0.3, 0.8), target(0.0, 0.0, 0.6), up(0, 0, 1);
     const Vec3 zc = (target - eye).normalized();
     const Vec3 xc = zc.cross(up).normalized();
     const Vec3 yc = zc.cross(xc);
@@ -77,6 +102,17 @@ struct Scene {
     camR.row(1) = yc.transpose();
     camR.row(2) = zc.transpose();
     camT = -camR * eye;
+    for (int i = 0; i < 7; ++i)
+      for (int r = 0; r < 3; ++r) {
+        jt[i][r] = jointT[i](r);
+        for (int c = 0; c < 3; ++c) jr[i][3 * r + c] = jointR[i](r, c);
+      }
+    for (int r = 0; r < 3; ++r) {
+      ft[r] = flangeT(r);
+      ct[r] = camT(r);
+      for (int k = 0; k < 3; ++k) pts[k][r] = points[k](r);
+      for (int c = 0; c < 3; ++c) cr[3 * r + c] = camR(r, c);
+    }
   }
 };
 
@@ -113,6 +149,96 @@ void projectFlangePoints(const Eigen::Matrix<S, 7, 1>& q, Eigen::Matrix<S, 9, 1>
   }
 }
 
+// The same function as plain scalar code: rotations as arrays of 9 scalars (row-major),
+// for loops, sin/cos of the joint angles, no Eigen types (how a user often writes it).
+template <typename S>
+void projectScalarArrays(const S* q, S* y) {
+  using std::cos;
+  using std::sin;
+  const Scene& sc = scene();
+  S R[9] = {S(1), S(0), S(0), S(0), S(1), S(0), S(0), S(0), S(1)};
+  S p[3] = {S(0), S(0), S(0)};
+  for (int i = 0; i < 7; ++i) {
+    const double* t = sc.jt[i];
+    const double* F = sc.jr[i];
+    for (int r = 0; r < 3; ++r) p[r] += R[3 * r] * t[0] + R[3 * r + 1] * t[1] + R[3 * r + 2] * t[2];
+    S Rf[9];
+    for (int r = 0; r < 3; ++r)
+      for (int c = 0; c < 3; ++c) Rf[3 * r + c] = R[3 * r] * F[c] + R[3 * r + 1] * F[3 + c] + R[3 * r + 2] * F[6 + c];
+    const S c = cos(q[i]), s = sin(q[i]);
+    for (int r = 0; r < 3; ++r) {
+      R[3 * r] = Rf[3 * r] * c + Rf[3 * r + 1] * s;
+      R[3 * r + 1] = Rf[3 * r + 1] * c - Rf[3 * r] * s;
+      R[3 * r + 2] = Rf[3 * r + 2];
+    }
+  }
+  for (int r = 0; r < 3; ++r) p[r] += R[3 * r] * sc.ft[0] + R[3 * r + 1] * sc.ft[1] + R[3 * r + 2] * sc.ft[2];
+  for (int k = 0; k < 3; ++k) {
+    S pw[3], pc[3];
+    for (int r = 0; r < 3; ++r)
+      pw[r] = p[r] + R[3 * r] * sc.pts[k][0] + R[3 * r + 1] * sc.pts[k][1] + R[3 * r + 2] * sc.pts[k][2];
+    for (int r = 0; r < 3; ++r) pc[r] = sc.cr[3 * r] * pw[0] + sc.cr[3 * r + 1] * pw[1] + sc.cr[3 * r + 2] * pw[2] + sc.ct[r];
+    const S invZ = 1.0 / pc[2];
+    y[3 * k + 0] = sc.fx * pc[0] * invZ + sc.cx;
+    y[3 * k + 1] = sc.fy * pc[1] * invZ + sc.cy;
+    y[3 * k + 2] = pc[2];
+  }
+}
+
+// The same function again, written with double constants everywhere: each joint rotation
+// by Rodrigues' formula Rz = c I + s K + (1 - c) a a^T (a = z, constant double matrices,
+// so most products are dual x double and many lanes multiply zeros), R <- (R F) Rz as a
+// full 3x3 product, and u = (fx x + cx z) / z.
+template <typename S>
+void projectMixedConstants(const S* q, S* y) {
+  using std::cos;
+  using std::sin;
+  static constexpr double kI[9] = {1, 0, 0, 0, 1, 0, 0, 0, 1};
+  static constexpr double kK[9] = {0, -1, 0, 1, 0, 0, 0, 0, 0};
+  static constexpr double kA[9] = {0, 0, 0, 0, 0, 0, 0, 0, 1};
+  const Scene& sc = scene();
+  S R[9], p[3];
+  for (int j = 0; j < 9; ++j) R[j] = S(kI[j]);
+  for (int r = 0; r < 3; ++r) p[r] = S(0.0);
+  for (int i = 0; i < 7; ++i) {
+    for (int r = 0; r < 3; ++r)
+      for (int c = 0; c < 3; ++c) p[r] = p[r] + sc.jt[i][c] * R[3 * r + c];
+    const S c = cos(q[i]), s = sin(q[i]);
+    const S one_minus_c = 1.0 - c;
+    S Rz[9];
+    for (int j = 0; j < 9; ++j) Rz[j] = kI[j] * c + kK[j] * s + kA[j] * one_minus_c;
+    S Rf[9];
+    for (int r = 0; r < 3; ++r)
+      for (int col = 0; col < 3; ++col) {
+        S acc = S(0.0);
+        for (int m = 0; m < 3; ++m) acc = acc + R[3 * r + m] * sc.jr[i][3 * m + col];
+        Rf[3 * r + col] = acc;
+      }
+    for (int r = 0; r < 3; ++r)
+      for (int col = 0; col < 3; ++col) {
+        S acc = S(0.0);
+        for (int m = 0; m < 3; ++m) acc = acc + Rf[3 * r + m] * Rz[3 * m + col];
+        R[3 * r + col] = acc;
+      }
+  }
+  for (int r = 0; r < 3; ++r)
+    for (int c = 0; c < 3; ++c) p[r] = p[r] + sc.ft[c] * R[3 * r + c];
+  for (int k = 0; k < 3; ++k) {
+    S pc[3];
+    for (int r = 0; r < 3; ++r) {
+      pc[r] = S(sc.ct[r]);
+      for (int m = 0; m < 3; ++m) {
+        S pw = p[m];
+        for (int c = 0; c < 3; ++c) pw = pw + sc.pts[k][c] * R[3 * m + c];
+        pc[r] = pc[r] + sc.cr[3 * r + m] * pw;
+      }
+    }
+    y[3 * k + 0] = (sc.fx * pc[0] + sc.cx * pc[2]) / pc[2];
+    y[3 * k + 1] = (sc.fy * pc[1] + sc.cy * pc[2]) / pc[2];
+    y[3 * k + 2] = 0.5 * (pc[2] + pc[2]);
+  }
+}
+
 // Hand-written Jacobian: FK in double, keeping each joint's world origin o_i and
 // axis z_i; dp_k/dq_i = z_i x (p_k - o_i); chained with d(u, v, d)/d p_world.
 void analyticJacobian(const Config& q, Output& y, Jacobian& J) {
@@ -146,6 +272,59 @@ void analyticJacobian(const Config& q, Output& y, Jacobian& J) {
   }
 }
 
+// kinegrad's own FK and projection: the iiwa14 model, three points on its flange link
+// (iiwa_link_ee, whose origin is the benchmark's flange), the same camera.
+struct KinegradScene {
+  kinegrad::Model<double> model = kinegrad::robots::iiwa14();
+  int flange = model.linkIndex("iiwa_link_ee");
+  kinegrad::PinholeCamera camera;
+  Eigen::Matrix3Xd phi{3, 3};
+  KinegradScene()
+      : camera(kinegrad::PinholeCamera::lookAt(kinegrad::Intrinsics{500, 500, 320, 320, 640, 640}, scene().eye,
+                                               scene().target, scene().up)) {
+    for (int k = 0; k < 3; ++k) phi.col(k) = scene().points[k];
+  }
+};
+
+const KinegradScene& kinegradScene() {
+  static const KinegradScene s;
+  return s;
+}
+
+// Analytic baseline of the kinegrad function: FK in double, pointPosition's analytic 3 x 7
+// Jacobian, the camera's d(u, v, depth)/dp.
+void kinegradAnalytic(const Config& q, Output& y, Jacobian& J) {
+  const KinegradScene& ks = kinegradScene();
+  static thread_local kinegrad::Data<double> data(ks.model);
+  kinegrad::forwardKinematics(ks.model, data, q);
+  kinegrad::Matrix3X<double> Jp;
+  Mat3 Juvd;
+  for (int k = 0; k < 3; ++k) {
+    const Vec3 pw = kinegrad::pointPosition(ks.model, data, ks.flange, ks.phi.col(k), &Jp);
+    const kinegrad::Projection<double> pr = ks.camera.project(pw, &Juvd);
+    y.segment<3>(3 * k) = pr.uvd;
+    J.middleRows<3>(3 * k).noalias() = Juvd * Jp;
+  }
+}
+
+// The same by a dual number: the model cast once, seeded q, projectVirtualPoints.
+template <typename S>
+void kinegradDual(const Config& q, Output& y, Jacobian& J) {
+  const KinegradScene& ks = kinegradScene();
+  static const kinegrad::Model<S> model = ks.model.cast<S>();
+  static const kinegrad::Matrix3X<S> phi = ks.phi.cast<S>();
+  static thread_local kinegrad::Data<S> data(model);
+  Eigen::Matrix<S, 7, 1> qd;
+  for (int i = 0; i < 7; ++i) qd(i) = S(q(i), i);
+  kinegrad::Matrix3X<S> z;
+  kinegrad::schema::projectVirtualPoints(model, data, ks.camera, ks.flange, phi, qd, z);
+  for (int k = 0; k < 3; ++k)
+    for (int r = 0; r < 3; ++r) {
+      y(3 * k + r) = z(r, k).a;
+      for (int i = 0; i < 7; ++i) J(3 * k + r, i) = z(r, k).v[i];
+    }
+}
+
 // Seeding and read-back for each AD type.
 template <typename S>
 struct AdTraits;
@@ -176,13 +355,33 @@ struct AdTraits<ceres::Jet<double, N>> {
 };
 #endif
 
-template <typename S>
+// The corpus' generic functions, as types, so one adJacobian serves them all.
+struct EigenFn {
+  template <typename S>
+  static void eval(const Eigen::Matrix<S, 7, 1>& q, Eigen::Matrix<S, 9, 1>& y) {
+    projectFlangePoints(q, y);
+  }
+};
+struct ArraysFn {
+  template <typename S>
+  static void eval(const Eigen::Matrix<S, 7, 1>& q, Eigen::Matrix<S, 9, 1>& y) {
+    projectScalarArrays(q.data(), y.data());
+  }
+};
+struct MixedFn {
+  template <typename S>
+  static void eval(const Eigen::Matrix<S, 7, 1>& q, Eigen::Matrix<S, 9, 1>& y) {
+    projectMixedConstants(q.data(), y.data());
+  }
+};
+
+template <typename F, typename S>
 void adJacobian(const Config& q, Output& y, Jacobian& J) {
   using T = AdTraits<S>;
   Eigen::Matrix<S, 7, 1> qd;
   for (int i = 0; i < 7; ++i) qd(i) = T::seed(q(i), i);
   Eigen::Matrix<S, 9, 1> yd;
-  projectFlangePoints(qd, yd);
+  F::eval(qd, yd);
   for (int r = 0; r < 9; ++r) {
     y(r) = T::value(yd(r));
     for (int i = 0; i < 7; ++i) J(r, i) = T::d(yd(r), i);
@@ -218,22 +417,37 @@ void runJacobian(benchmark::State& state, JacobianFn fn) {
 }
 
 struct Variant {
-  const char* name;
+  std::string function;  // eigen, arrays, mixed, kinegrad
+  std::string method;    // analytic, kinegrad_Dual7, ...
   JacobianFn fn;
+  std::string name() const { return function + "/" + method; }
 };
 
-const std::vector<Variant>& variants() {
-  static const std::vector<Variant> v = {
-      {"analytic", &analyticJacobian},
-      {"kinegrad_Dual7", &adJacobian<kinegrad::Dual<double, 7>>},
-      {"kinegrad_Dual8", &adJacobian<kinegrad::Dual<double, 8>>},
-      {"Eigen_AutoDiff7", &adJacobian<Eigen::AutoDiffScalar<Eigen::Matrix<double, 7, 1>>>},
-      {"Eigen_AutoDiff8", &adJacobian<Eigen::AutoDiffScalar<Eigen::Matrix<double, 8, 1>>>},
+template <typename F>
+void addGeneric(std::vector<Variant>& v, const char* function, bool eight_lanes) {
+  using AutoDiff7 = Eigen::AutoDiffScalar<Eigen::Matrix<double, 7, 1>>;
+  using AutoDiff8 = Eigen::AutoDiffScalar<Eigen::Matrix<double, 8, 1>>;
+  v.push_back({function, "analytic", &analyticJacobian});
+  v.push_back({function, "kinegrad_Dual7", &adJacobian<F, kinegrad::Dual<double, 7>>});
+  if (eight_lanes) v.push_back({function, "kinegrad_Dual8", &adJacobian<F, kinegrad::Dual<double, 8>>});
+  v.push_back({function, "Eigen_AutoDiff7", &adJacobian<F, AutoDiff7>});
+  if (eight_lanes) v.push_back({function, "Eigen_AutoDiff8", &adJacobian<F, AutoDiff8>});
 #if defined(KINEGRAD_BENCH_HAVE_CERES)
-      {"ceres_Jet7", &adJacobian<ceres::Jet<double, 7>>},
-      {"ceres_Jet8", &adJacobian<ceres::Jet<double, 8>>},
+  v.push_back({function, "ceres_Jet7", &adJacobian<F, ceres::Jet<double, 7>>});
+  if (eight_lanes) v.push_back({function, "ceres_Jet8", &adJacobian<F, ceres::Jet<double, 8>>});
 #endif
-  };
+}
+
+const std::vector<Variant>& variants() {
+  static const std::vector<Variant> v = [] {
+    std::vector<Variant> out;
+    addGeneric<EigenFn>(out, "eigen", true);
+    addGeneric<ArraysFn>(out, "arrays", false);
+    addGeneric<MixedFn>(out, "mixed", false);
+    out.push_back({"kinegrad", "analytic", &kinegradAnalytic});
+    out.push_back({"kinegrad", "kinegrad_Dual7", &kinegradDual<kinegrad::Dual<double, 7>>});
+    return out;
+  }();
   return v;
 }
 
@@ -241,16 +455,40 @@ const std::vector<Variant>& variants() {
 bool verifyVariants() {
   bool ok = true;
   for (const auto& q : configs()) {
-    Output y0;
-    Jacobian J0;
+    Output y0, y0k;
+    Jacobian J0, J0k;
     analyticJacobian(q, y0, J0);
+    kinegradAnalytic(q, y0k, J0k);
+    // The two baselines compute different cameras; each is checked against central differences.
+    for (const auto& base : {std::make_pair(&analyticJacobian, "analytic"), std::make_pair(&kinegradAnalytic, "kinegrad/analytic")}) {
+      Output yp, ym, yb;
+      Jacobian Jb, Jn;
+      base.first(q, yb, Jb);
+      for (int i = 0; i < 7; ++i) {
+        Config qp = q, qm = q;
+        qp(i) += 1e-6;
+        qm(i) -= 1e-6;
+        base.first(qp, yp, Jn);
+        base.first(qm, ym, Jn);
+        const double e = ((yp - ym) / 2e-6 - Jb.col(i)).cwiseAbs().maxCoeff();
+        if (!(e < 1e-4 * (1.0 + Jb.cwiseAbs().maxCoeff()))) {
+          std::fprintf(stderr, "bench_ad: %s disagrees with central differences in column %d: %g\n", base.second, i, e);
+          ok = false;
+        }
+      }
+    }
     for (const auto& v : variants()) {
+      if (v.method == "analytic") continue;
+      const bool own = v.function == "kinegrad";
+      const Output& yr = own ? y0k : y0;
+      const Jacobian& Jr = own ? J0k : J0;
       Output y;
       Jacobian J;
       v.fn(q, y, J);
-      const double ey = (y - y0).cwiseAbs().maxCoeff(), eJ = (J - J0).cwiseAbs().maxCoeff();
-      if (!(ey < 1e-9 && eJ < 1e-8 * (1.0 + J0.cwiseAbs().maxCoeff()))) {
-        std::fprintf(stderr, "bench_ad: %s disagrees with analytic: |dy| = %g, |dJ| = %g\n", v.name, ey, eJ);
+      const double ey = (y - yr).cwiseAbs().maxCoeff(), eJ = (J - Jr).cwiseAbs().maxCoeff();
+      if (!(ey < 1e-9 && eJ < 1e-8 * (1.0 + Jr.cwiseAbs().maxCoeff()))) {
+        std::fprintf(stderr, "bench_ad: %s disagrees with its analytic baseline: |dy| = %g, |dJ| = %g\n",
+                     v.name().c_str(), ey, eJ);
         ok = false;
       }
     }
@@ -272,17 +510,28 @@ class SummaryReporter : public benchmark::ConsoleReporter {
     ConsoleReporter::ReportRuns(runs);
   }
   void printSummary() const {
-    const auto base = best_.find("analytic");
-    if (base == best_.end()) return;
-    std::printf("\nSummary (min CPU time over repetitions; ratio = time / analytic):\n");
+    std::printf("\nSummary, built with %s (min CPU time over repetitions; ratio = time / the function's analytic):\n",
+                KINEGRAD_BENCH_FLAGS);
     for (const auto& v : variants()) {
-      const auto it = best_.find(v.name);
-      if (it == best_.end()) continue;
-      std::printf("  %-18s %9.1f ns   %6.2fx analytic\n", v.name, it->second, it->second / base->second);
+      const auto it = best_.find(v.name()), base = best_.find(v.function + "/analytic");
+      if (it == best_.end() || base == best_.end()) continue;
+      std::printf("  %-26s %9.1f ns   %6.2fx analytic\n", v.name().c_str(), it->second, it->second / base->second);
     }
-    const auto dual7 = best_.find("kinegrad_Dual7"), eig7 = best_.find("Eigen_AutoDiff7");
-    if (dual7 != best_.end() && eig7 != best_.end())
-      std::printf("  Eigen_AutoDiff7 / kinegrad_Dual7 = %.2fx\n", eig7->second / dual7->second);
+    for (const char* f : {"eigen", "arrays", "mixed"}) {
+      const auto d = best_.find(std::string(f) + "/kinegrad_Dual7");
+      for (const char* other : {"Eigen_AutoDiff7", "ceres_Jet7"}) {
+        const auto o = best_.find(std::string(f) + "/" + other);
+        if (d != best_.end() && o != best_.end())
+          std::printf("  %-8s %s / kinegrad_Dual7 = %.2fx\n", f, other, o->second / d->second);
+      }
+    }
+    // One machine-readable line per cell, for scripts/bench_ad_corpus.sh.
+    for (const auto& v : variants()) {
+      const auto it = best_.find(v.name()), base = best_.find(v.function + "/analytic");
+      if (it == best_.end() || base == best_.end()) continue;
+      std::printf("corpus\t%s\t%s\t%s\t%.1f\t%.3f\n", KINEGRAD_BENCH_FLAGS, v.function.c_str(), v.method.c_str(),
+                  it->second, it->second / base->second);
+    }
   }
 
  private:
@@ -294,7 +543,7 @@ class SummaryReporter : public benchmark::ConsoleReporter {
 int main(int argc, char** argv) {
   if (!verifyVariants()) return 1;
   for (const auto& v : variants())
-    benchmark::RegisterBenchmark(v.name, [fn = v.fn](benchmark::State& st) { runJacobian(st, fn); });
+    benchmark::RegisterBenchmark(v.name().c_str(), [fn = v.fn](benchmark::State& st) { runJacobian(st, fn); });
   // Default: 5 repetitions, so the summary can take the minimum.
   std::vector<char*> args(argv, argv + argc);
   std::string reps = "--benchmark_repetitions=5";

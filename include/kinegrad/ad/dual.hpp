@@ -8,9 +8,12 @@
 //
 // Layout and speed: for arithmetic T and fixed N the lanes are padded to the
 // SIMD width (N = 7 doubles are stored as 8, N = 3 as 4; see
-// detail::paddedLaneCount) and held as one GCC/Clang vector-extension value
-// (detail::LaneStore), so each lane kernel is whole-register code at -O2 as
-// well as at -march=native; every scalar operation is force-inlined. The
+// detail::paddedLaneCount) and held as GCC/Clang vector-extension chunks of
+// the target's native vector width (detail::LaneStore: 64 bytes with AVX-512,
+// 32 with AVX, 16 with SSE2 or NEON), so each lane kernel is a few
+// whole-register operations at -O2 as well as at -march=native; every scalar
+// operation is force-inlined. The layout (size, alignment, lane order) is the
+// same on every target. The
 // lanes are declared before the value (see Dual::v) and seeds are loaded, not
 // poked lane by lane, so no lane load waits on a failed store forwarding. Nested
 // duals and other sizes use plain arrays with loops. Padding lanes are never read

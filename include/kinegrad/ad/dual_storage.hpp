@@ -93,19 +93,33 @@ class DualLanes;
 namespace detail {
 
 // Arithmetic lanes whose padded size is a multiple of 16 bytes are stored as
-// GCC/Clang vector-extension chunks (up to 64 bytes each), so every lane
-// kernel is a handful of whole-register operations at any -O level and any
-// target: one zmm op with AVX-512, two ymm with AVX2, four xmm with SSE2.
+// GCC/Clang vector-extension chunks of the target's native vector width: 64
+// bytes with AVX-512, 32 with AVX, 16 otherwise (SSE2, NEON). Every lane kernel
+// is then a fold of whole-register operations over the chunks: one zmm op with
+// AVX-512, two ymm with AVX2, four xmm with SSE2. (A chunk wider than the target's
+// registers — the earlier single 64-byte chunk everywhere — is split by the
+// compiler through stack slots: on plain scalar user code at -O3 without -march
+// that was 3–5x slower; docs/benchmarks.md, "The dual number where users build".)
 // The chunk type keeps the alignment of T, so Dual<double, 7> is 72 bytes
 // whatever the chunk width (the layout does not depend on the target).
+// KINEGRAD_AD_LANE_BYTES (16, 32, 64, or 0 for plain arrays) overrides the
+// choice, for measurements.
+#ifndef KINEGRAD_AD_LANE_BYTES
+#if defined(__AVX512F__)
+#define KINEGRAD_AD_LANE_BYTES 64
+#elif defined(__AVX__)
+#define KINEGRAD_AD_LANE_BYTES 32
+#else
+#define KINEGRAD_AD_LANE_BYTES 16
+#endif
+#endif
 template <typename T, int Storage>
 constexpr int laneChunkBytes() {
   if constexpr (!std::is_arithmetic<T>::value) {
     return 0;
   } else {
-    // One chunk when possible: a single vector value is kept in registers
-    // even at -O2, where loops over several chunks are not unrolled.
-    constexpr int widest = 64;
+    constexpr int widest = KINEGRAD_AD_LANE_BYTES;
+    if (widest == 0) return 0;
     constexpr int bytes = Storage * static_cast<int>(sizeof(T));
     if (widest >= 64 && bytes % 64 == 0) return 64;
     if (widest >= 32 && bytes % 32 == 0) return 32;
@@ -168,9 +182,11 @@ struct LaneStore<T, Storage, ChunkBytes, true> {
   // Vector types may alias their element type (GCC and Clang).
   KINEGRAD_AD_INLINE T* data() { return reinterpret_cast<T*>(chunk); }
   KINEGRAD_AD_INLINE const T* data() const { return reinterpret_cast<const T*>(chunk); }
-  KINEGRAD_AD_INLINE void zero() {
-    for (int k = 0; k < kChunks; ++k) chunk[k] = Chunk{};
+  template <int... K>
+  KINEGRAD_AD_INLINE void zero(std::integer_sequence<int, K...>) {
+    ((chunk[K] = Chunk{}), ...);
   }
+  KINEGRAD_AD_INLINE void zero() { zero(std::make_integer_sequence<int, kChunks>()); }
   // Lane `lane` one, all others zero: one load of a window onto the constant
   // {0, ..., 0, 1, 0, ..., 0}. Writing the one through data() and reading the
   // lanes back as a vector stalls on store-to-load forwarding (measured: ~9% of
@@ -194,27 +210,45 @@ struct LaneStore<T, Storage, ChunkBytes, true> {
   static KINEGRAD_AD_INLINE void splat(Chunk& out, T c) {
     splat(out, c, std::make_integer_sequence<int, kPerChunk>());
   }
+  // Every kernel is a fold over the chunks: unrolled by construction, so the chunks stay in
+  // registers at -O2 too (where GCC does not unroll a loop over them).
+  using Chunks = std::make_integer_sequence<int, kChunks>;
+  template <int... K>
+  static KINEGRAD_AD_INLINE void scale(LaneStore& r, const LaneStore& x, const Chunk& b, std::integer_sequence<int, K...>) {
+    ((r.chunk[K] = x.chunk[K] * b), ...);
+  }
   static KINEGRAD_AD_INLINE void scale(LaneStore& r, const LaneStore& x, const T& c) {
     Chunk b;
     splat(b, c);
-    for (int k = 0; k < kChunks; ++k) r.chunk[k] = x.chunk[k] * b;
+    scale(r, x, b, Chunks());
+  }
+  template <int... K>
+  static KINEGRAD_AD_INLINE void combine(LaneStore& r, const LaneStore& x, const Chunk& bx, const LaneStore& y,
+                                         const Chunk& by, std::integer_sequence<int, K...>) {
+    ((r.chunk[K] = x.chunk[K] * bx + y.chunk[K] * by), ...);
   }
   static KINEGRAD_AD_INLINE void combine(LaneStore& r, const LaneStore& x, const T& cx, const LaneStore& y,
                                          const T& cy) {
     Chunk bx, by;
     splat(bx, cx);
     splat(by, cy);
-    for (int k = 0; k < kChunks; ++k) r.chunk[k] = x.chunk[k] * bx + y.chunk[k] * by;
+    combine(r, x, bx, y, by, Chunks());
   }
-  static KINEGRAD_AD_INLINE void add(LaneStore& r, const LaneStore& x, const LaneStore& y) {
-    for (int k = 0; k < kChunks; ++k) r.chunk[k] = x.chunk[k] + y.chunk[k];
+  template <int... K>
+  static KINEGRAD_AD_INLINE void add(LaneStore& r, const LaneStore& x, const LaneStore& y, std::integer_sequence<int, K...>) {
+    ((r.chunk[K] = x.chunk[K] + y.chunk[K]), ...);
   }
-  static KINEGRAD_AD_INLINE void sub(LaneStore& r, const LaneStore& x, const LaneStore& y) {
-    for (int k = 0; k < kChunks; ++k) r.chunk[k] = x.chunk[k] - y.chunk[k];
+  static KINEGRAD_AD_INLINE void add(LaneStore& r, const LaneStore& x, const LaneStore& y) { add(r, x, y, Chunks()); }
+  template <int... K>
+  static KINEGRAD_AD_INLINE void sub(LaneStore& r, const LaneStore& x, const LaneStore& y, std::integer_sequence<int, K...>) {
+    ((r.chunk[K] = x.chunk[K] - y.chunk[K]), ...);
   }
-  static KINEGRAD_AD_INLINE void negate(LaneStore& r, const LaneStore& x) {
-    for (int k = 0; k < kChunks; ++k) r.chunk[k] = -x.chunk[k];
+  static KINEGRAD_AD_INLINE void sub(LaneStore& r, const LaneStore& x, const LaneStore& y) { sub(r, x, y, Chunks()); }
+  template <int... K>
+  static KINEGRAD_AD_INLINE void negate(LaneStore& r, const LaneStore& x, std::integer_sequence<int, K...>) {
+    ((r.chunk[K] = -x.chunk[K]), ...);
   }
+  static KINEGRAD_AD_INLINE void negate(LaneStore& r, const LaneStore& x) { negate(r, x, Chunks()); }
 };
 #endif
 
