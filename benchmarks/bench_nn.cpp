@@ -5,10 +5,10 @@
 //  * BM_Conv3x3: one 3x3 leaky-ReLU convolution, forward + backward (weights
 //    and input gradient), at each size of the keypoint encoder, batch 16.
 //  * BM_TrainStep: one full training step of the 64x64 RGB-D keypoint
-//    autoencoder (pair mode, K = 3, batch 16) at 1 and 2 threads, images/s,
-//    against PyTorch 1.13 (oneDNN, channels-last) figures measured on this
-//    machine: 21.5 images/s (1 thread), 41 images/s (2 threads).
-//  * BM_KeypointInference: keypoints of one image, against PyTorch's 4.3 ms.
+//    autoencoder (pair mode, K = 3, batch 16) at 1 and 2 threads, images/s.
+//  * BM_KeypointInference: keypoints of one image.
+// PyTorch runs the same network (benchmarks/torch_reference.py) in the same session:
+// scripts/bench_nn_vs_torch.sh runs both back to back and prints the ratios.
 #include <benchmark/benchmark.h>
 
 #include <ctime>
@@ -26,10 +26,6 @@ double threadCpuSeconds() {
   clock_gettime(CLOCK_THREAD_CPUTIME_ID, &ts);
   return double(ts.tv_sec) + 1e-9 * double(ts.tv_nsec);
 }
-
-constexpr double kTorchImagesPerSecond1 = 21.5;
-constexpr double kTorchImagesPerSecond2 = 41.0;
-constexpr double kTorchInferenceMs = 4.3;
 
 // 12 independent chains of FMAs on the target's native vector width (GCC vector extension:
 // vfmadd on AVX-512 and AVX2+FMA, mul+add on SSE2). One register per vector, so the empty asm
@@ -90,10 +86,11 @@ Tensor<float> randomImages(int n, int s, int c, std::uint64_t seed) {
   return t;
 }
 
-// args: input size, cin, cout, stride, threads
+// args: input size, cin, cout, stride, threads, algorithm (0 Auto, 1 im2col, 2 Winograd)
 void BM_Conv3x3(benchmark::State& state) {
   const int size = int(state.range(0)), cin = int(state.range(1)), cout = int(state.range(2));
   const int stride = int(state.range(3)), threads = int(state.range(4)), batch = 16;
+  const auto algorithm = ConvAlgorithm(state.range(5));
   Conv2dOptions o;
   o.in_channels = cin;
   o.out_channels = cout;
@@ -104,6 +101,7 @@ void BM_Conv3x3(benchmark::State& state) {
   conv.initialize(rng);
   ConvWorkspace<float> ws;
   ws.num_threads = threads;
+  ws.algorithm = algorithm;
   const Tensor<float> x = randomImages(batch, size, cin, 2);
   Tensor<float> y, dy, dx;
   const double cpu0 = threadCpuSeconds();
@@ -123,17 +121,30 @@ void BM_Conv3x3(benchmark::State& state) {
   const double gflopsCpu = gflop / cpu * threads;
   state.counters["GFLOPs_cpu"] = gflopsCpu;
   state.counters["of_peak"] = gflopsCpu / (peakGflops() * threads);
+  const char* names[] = {"auto", "im2col", "winograd"};
   state.SetLabel(std::to_string(size) + "px " + std::to_string(cin) + "->" + std::to_string(cout) + " stride " +
-                 std::to_string(stride));
+                 std::to_string(stride) + " " + names[int(algorithm)]);
 }
+// Every layer shape of the benchmarked autoencoder (F = 32), the stride-1 ones with each algorithm.
 BENCHMARK(BM_Conv3x3)
-    ->Args({64, 32, 32, 1, 1})
-    ->Args({64, 32, 64, 2, 1})
-    ->Args({32, 64, 64, 1, 1})
-    ->Args({32, 64, 128, 2, 1})
-    ->Args({16, 128, 128, 1, 1})
-    ->Args({64, 32, 32, 1, 2})
-    ->Args({16, 128, 128, 1, 2})
+    ->Args({64, 6, 32, 1, 1, 1})
+    ->Args({64, 6, 32, 1, 1, 2})
+    ->Args({64, 32, 32, 1, 1, 1})
+    ->Args({64, 32, 32, 1, 1, 2})
+    ->Args({64, 32, 64, 2, 1, 0})
+    ->Args({32, 64, 64, 1, 1, 1})
+    ->Args({32, 64, 64, 1, 1, 2})
+    ->Args({32, 64, 128, 2, 1, 0})
+    ->Args({16, 128, 128, 1, 1, 1})
+    ->Args({16, 128, 128, 1, 1, 2})
+    ->Args({32, 128, 64, 1, 1, 1})
+    ->Args({32, 128, 64, 1, 1, 2})
+    ->Args({64, 64, 32, 1, 1, 1})
+    ->Args({64, 64, 32, 1, 1, 2})
+    ->Args({64, 32, 32, 1, 2, 1})
+    ->Args({64, 32, 32, 1, 2, 2})
+    ->Args({16, 128, 128, 1, 2, 1})
+    ->Args({16, 128, 128, 1, 2, 2})
     ->Unit(benchmark::kMillisecond)
     ->UseRealTime();
 
@@ -148,11 +159,13 @@ KeypointAutoencoderOptions benchConfig() {
   return cfg;
 }
 
+// args: threads, convolution algorithm (0 Auto, 1 im2col, 2 Winograd)
 void BM_TrainStep(benchmark::State& state) {
   const int threads = int(state.range(0)), batch = 16;
   KeypointAutoencoderOptions options = benchConfig();
   options.num_threads = threads;
   KeypointAutoencoder<float> model(options);
+  model.workspace().algorithm = ConvAlgorithm(state.range(1));
   Adam<float> adam(model.parameters(), AdamStepOptions{});
   const Tensor<float> target = randomImages(batch, 64, 4, 3), reference = randomImages(batch, 64, 4, 4);
   model.trainStep(target, reference, adam);  // warm-up: allocates the workspaces
@@ -164,25 +177,24 @@ void BM_TrainStep(benchmark::State& state) {
   // uncontended images/s if the threads scale evenly.
   state.counters["images/cpu_s"] = ips / cpu * threads;
   state.counters["images/s"] = benchmark::Counter(ips, benchmark::Counter::kIsRate);
-  const double torch = threads == 1 ? kTorchImagesPerSecond1 : kTorchImagesPerSecond2;
-  state.counters["torch_images/s"] = torch;
   state.counters["GFLOP/img"] = 2 * model.macsPerTrainingImage() / 1e9;
   state.counters["params"] = double(model.parameterCount());
 }
-BENCHMARK(BM_TrainStep)->Arg(1)->Arg(2)->Unit(benchmark::kMillisecond)->UseRealTime()->MinTime(3.0);
+BENCHMARK(BM_TrainStep)->Args({1, 0})->Args({2, 0})->Args({1, 1})->Args({2, 1})->Unit(benchmark::kMillisecond)->UseRealTime()->MinTime(3.0);
 
+// args: threads, convolution algorithm (0 Auto, 1 im2col, 2 Winograd)
 void BM_KeypointInference(benchmark::State& state) {
   KeypointAutoencoderOptions options = benchConfig();
   options.num_threads = int(state.range(0));
   KeypointAutoencoder<float> model(options);
+  model.workspace().algorithm = ConvAlgorithm(state.range(1));
   const Tensor<float> image = randomImages(1, 64, 4, 5);
   model.keypoints(image);
   const double cpu0 = threadCpuSeconds();
   for (auto _ : state) benchmark::DoNotOptimize(model.keypoints(image).data());
   state.counters["cpu_ms"] = (threadCpuSeconds() - cpu0) * 1e3 / double(state.iterations());
-  state.counters["torch_ms"] = kTorchInferenceMs;
 }
-BENCHMARK(BM_KeypointInference)->Arg(1)->Arg(2)->Unit(benchmark::kMillisecond)->UseRealTime();
+BENCHMARK(BM_KeypointInference)->Args({1, 0})->Args({2, 0})->Args({1, 2})->Args({2, 2})->Unit(benchmark::kMillisecond)->UseRealTime();
 
 }  // namespace
 

@@ -9,6 +9,7 @@
 #include <functional>
 #include <iostream>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include "kinegrad/nn/nn.hpp"
@@ -69,36 +70,79 @@ TEMPLATE_TEST_CASE("conv2d: hand-computed 3x3 stride 2 outputs", "[nn]", float, 
 }
 
 TEST_CASE("conv2d: multi-channel output matches a direct loop", "[nn]") {
-  Rng rng(kSeed);
-  ConvWorkspace<double> ws;
+  // Both algorithms of the stride-1 3x3 layer; odd and even sizes (Winograd's partial 2x2 tiles).
+  for (ConvAlgorithm alg : {ConvAlgorithm::Im2col, ConvAlgorithm::Winograd})
+    for (const auto& hw : {std::pair<int, int>{5, 4}, std::pair<int, int>{3, 7}, std::pair<int, int>{1, 1}}) {
+      const int H = hw.first, W = hw.second;
+      Rng rng(kSeed);
+      ConvWorkspace<double> ws;
+      ws.algorithm = alg;
+      Conv2dOptions o;
+      o.in_channels = 3;
+      o.out_channels = 4;
+      o.kernel = 3;
+      o.stride = 1;
+      Conv2d<double> conv("direct", o);
+      conv.initialize(rng);
+      for (Eigen::Index i = 0; i < conv.bias.value.size(); ++i) conv.bias.value[i] = rng.uniform(-1, 1);
+      const Tensor<double> x = randomTensor<double>({2, H, W, 3}, rng);
+      Tensor<double> y;
+      conv.forward(x, y, ws);
+      REQUIRE(y.shape() == (Shape{2, H, W, 4}));
+      double worst = 0;
+      for (int n = 0; n < 2; ++n)
+        for (int r = 0; r < H; ++r)
+          for (int c = 0; c < W; ++c)
+            for (int co = 0; co < 4; ++co) {
+              double s = conv.bias.value[co];
+              for (int ky = 0; ky < 3; ++ky)
+                for (int kx = 0; kx < 3; ++kx)
+                  for (int ci = 0; ci < 3; ++ci) {
+                    const int iy = r + ky - 1, ix = c + kx - 1;
+                    if (iy < 0 || iy >= H || ix < 0 || ix >= W) continue;
+                    // HWIO kernel layout.
+                    s += conv.weight.value[((ky * 3 + kx) * 3 + ci) * 4 + co] * x(n, iy, ix, ci);
+                  }
+              worst = std::max(worst, std::abs(s - y(n, r, c, co)));
+            }
+      INFO((alg == ConvAlgorithm::Winograd ? "winograd " : "im2col ") << H << "x" << W);
+      CHECK(worst < 1e-12);
+    }
+}
+
+TEST_CASE("conv2d: Winograd and im2col agree in float, per thread count", "[nn]") {
+  Rng rng(kSeed + 5);
   Conv2dOptions o;
-  o.in_channels = 3;
-  o.out_channels = 4;
-  o.kernel = 3;
-  o.stride = 1;
-  Conv2d<double> conv("direct", o);
+  o.in_channels = 16;
+  o.out_channels = 24;
+  o.activation = Activation::LeakyRelu;
+  Conv2d<float> conv("wino", o);
   conv.initialize(rng);
-  for (Eigen::Index i = 0; i < conv.bias.value.size(); ++i) conv.bias.value[i] = rng.uniform(-1, 1);
-  const Tensor<double> x = randomTensor<double>({2, 5, 4, 3}, rng);
-  Tensor<double> y;
-  conv.forward(x, y, ws);
-  double worst = 0;
-  for (int n = 0; n < 2; ++n)
-    for (int r = 0; r < 5; ++r)
-      for (int c = 0; c < 4; ++c)
-        for (int co = 0; co < 4; ++co) {
-          double s = conv.bias.value[co];
-          for (int ky = 0; ky < 3; ++ky)
-            for (int kx = 0; kx < 3; ++kx)
-              for (int ci = 0; ci < 3; ++ci) {
-                const int iy = r + ky - 1, ix = c + kx - 1;
-                if (iy < 0 || iy >= 5 || ix < 0 || ix >= 4) continue;
-                // HWIO kernel layout.
-                s += conv.weight.value[((ky * 3 + kx) * 3 + ci) * 4 + co] * x(n, iy, ix, ci);
-              }
-          worst = std::max(worst, std::abs(s - y(n, r, c, co)));
-        }
-  CHECK(worst < 1e-12);
+  for (Eigen::Index i = 0; i < conv.bias.value.size(); ++i) conv.bias.value[i] = float(rng.uniform(-0.5, 0.5));
+  const Tensor<float> x = randomTensor<float>({3, 13, 10, 16}, rng);
+  const Tensor<float> r = randomTensor<float>({3, 13, 10, 24}, rng);
+  auto run = [&](ConvAlgorithm alg, int threads, Tensor<float>& y, Eigen::VectorXf& g_w, Tensor<float>& dx) {
+    ConvWorkspace<float> ws;
+    ws.algorithm = alg;
+    ws.num_threads = threads;
+    ws.block_scalars = 4096;  // several tile blocks per image
+    Tensor<float> dy = r;
+    conv.forward(x, y, ws);
+    conv.weight.grad.setZero();
+    conv.backward(x, y, dy, &dx, ws);
+    g_w = conv.weight.grad;
+  };
+  Tensor<float> y_i, y_w, y_w2, dx_i, dx_w, dx_w2;
+  Eigen::VectorXf g_i, g_w, g_w2;
+  run(ConvAlgorithm::Im2col, 1, y_i, g_i, dx_i);
+  run(ConvAlgorithm::Winograd, 1, y_w, g_w, dx_w);
+  run(ConvAlgorithm::Winograd, 2, y_w2, g_w2, dx_w2);
+  const float ynorm = y_i.array().abs().maxCoeff(), dxnorm = dx_i.array().abs().maxCoeff();
+  CHECK((y_i.array() - y_w.array()).abs().maxCoeff() <= 1e-5f * ynorm);
+  CHECK((dx_i.array() - dx_w.array()).abs().maxCoeff() <= 1e-5f * dxnorm);
+  CHECK((g_i - g_w).norm() <= 1e-5f * g_i.norm());
+  CHECK((y_w.array() == y_w2.array()).all());  // outputs are per tile block: no reduction
+  CHECK((dx_w.array() == dx_w2.array()).all());
 }
 
 TEST_CASE("conv2d: gradient check over kernels, strides, paddings, activations", "[nn][grad]") {
@@ -113,6 +157,7 @@ TEST_CASE("conv2d: gradient check over kernels, strides, paddings, activations",
       {3, 2, Padding::Same, Activation::Tanh, 4, 4},      {1, 1, Padding::Same, Activation::Softplus, 3, 3},
       {3, 1, Padding::Valid, Activation::Relu, 5, 5},     {2, 2, Padding::Same, Activation::LeakyRelu, 5, 3},
       {5, 3, Padding::Same, Activation::None, 7, 6}};
+  for (ConvAlgorithm alg : {ConvAlgorithm::Im2col, ConvAlgorithm::Winograd})
   for (int threads : {1, 2}) {
     for (const Case& cs : cases) {
       Rng rng(kSeed + std::uint64_t(cs.k * 10 + cs.s));
@@ -128,6 +173,7 @@ TEST_CASE("conv2d: gradient check over kernels, strides, paddings, activations",
       for (Eigen::Index i = 0; i < conv.bias.value.size(); ++i) conv.bias.value[i] = rng.uniform(-0.5, 0.5);
       ConvWorkspace<double> ws;
       ws.num_threads = threads;
+      ws.algorithm = alg;
       Tensor<double> x = randomTensor<double>({3, cs.h, cs.w, 3}, rng), y, dx;
       conv.forward(x, y, ws);
       const Tensor<double> r = randomTensor<double>(y.shape(), rng);
@@ -141,7 +187,7 @@ TEST_CASE("conv2d: gradient check over kernels, strides, paddings, activations",
       conv.bias.grad.setZero();
       conv.backward(x, y, dy, &dx, ws);
       INFO("kernel " << cs.k << " stride " << cs.s << " activation " << activationName(cs.act) << " threads "
-                     << threads);
+                     << threads << (alg == ConvAlgorithm::Winograd ? " winograd" : " im2col"));
       checkGradient("dx", x.data(), x.size(), loss, toVector(dx));
       checkGradient("dW", conv.weight.value.data(), conv.weight.size(), loss, toVector(conv.weight.grad));
       checkGradient("db", conv.bias.value.data(), conv.bias.size(), loss, toVector(conv.bias.grad));

@@ -7,6 +7,8 @@
 //       function attributes; empty where the compiler has no equivalent.
 //   KINEGRAD_LIKELY(x), KINEGRAD_UNLIKELY(x)
 //       branch hints (__builtin_expect); plain (x) elsewhere.
+//   KINEGRAD_RESTRICT
+//       the compiler's restrict qualifier (no aliasing through this pointer); empty elsewhere.
 //   kinegrad::kPi
 //       π to double precision.
 
@@ -17,6 +19,7 @@
 #define KINEGRAD_FLATTEN __attribute__((flatten))
 #define KINEGRAD_LIKELY(x) __builtin_expect(!!(x), 1)
 #define KINEGRAD_UNLIKELY(x) __builtin_expect(!!(x), 0)
+#define KINEGRAD_RESTRICT __restrict__
 #elif defined(_MSC_VER)
 #define KINEGRAD_NOINLINE __declspec(noinline)
 #define KINEGRAD_COLD
@@ -24,6 +27,7 @@
 #define KINEGRAD_FLATTEN
 #define KINEGRAD_LIKELY(x) (x)
 #define KINEGRAD_UNLIKELY(x) (x)
+#define KINEGRAD_RESTRICT __restrict
 #else
 #define KINEGRAD_NOINLINE
 #define KINEGRAD_COLD
@@ -31,6 +35,7 @@
 #define KINEGRAD_FLATTEN
 #define KINEGRAD_LIKELY(x) (x)
 #define KINEGRAD_UNLIKELY(x) (x)
+#define KINEGRAD_RESTRICT
 #endif
 
 namespace kinegrad {

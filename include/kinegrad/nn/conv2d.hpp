@@ -17,6 +17,9 @@
 // left) and the rest after. For k = 3, stride 2 and an even input that is 0
 // before and 1 after.
 //
+// Stride-1 3x3 'same' layers with enough channels use Winograd F(2x2, 3x3)
+// instead (nn/winograd.hpp; ConvWorkspace::algorithm chooses).
+//
 // Batches are split over threads (see parallel.hpp); each thread accumulates
 // its own weight gradient, summed in thread order.
 
@@ -33,6 +36,7 @@
 #include "kinegrad/nn/parallel.hpp"
 #include "kinegrad/nn/parameter.hpp"
 #include "kinegrad/nn/tensor.hpp"
+#include "kinegrad/nn/winograd.hpp"
 
 namespace kinegrad {
 namespace nn {
@@ -74,12 +78,20 @@ inline ConvGeometry convGeometry(int in_h, int in_w, int k, int stride, Padding 
   return g;
 }
 
+/// How a stride-1 3x3 'same' convolution computes its forward pass and both gradients.
+/// Results agree to rounding.
+enum class ConvAlgorithm {
+  Auto,      ///< Winograd where it was measured faster (docs/benchmarks.md), im2col elsewhere
+  Im2col,    ///< im2col + GEMM everywhere
+  Winograd,  ///< Winograd F(2x2, 3x3) (nn/winograd.hpp) wherever it applies
+};
+
 /// Per-thread scratch shared by all convolutions of a network.
 template <class T>
 class ConvWorkspace {
  public:
   struct PerThread {
-    Scratch<T> patches, dpatches, grad_w, grad_b;
+    Scratch<T> patches, dpatches, grad_w, grad_b, winograd, winograd_grad;
   };
   PerThread& thread(int t) { return threads_[std::size_t(t)]; }
   void reserveThreads(int n) {
@@ -90,6 +102,9 @@ class ConvWorkspace {
   /// Threads the convolutions run on: 0 = OpenMP's maximum (1 without OpenMP). Results are
   /// bit-identical for a fixed count (static schedule, reductions in thread order).
   int num_threads = 0;
+  ConvAlgorithm algorithm = ConvAlgorithm::Auto;
+  /// The transformed kernels of the current Winograd pass (shared by the threads).
+  Scratch<T> winograd_kernels;
 
  private:
   std::vector<PerThread> threads_;
@@ -201,6 +216,10 @@ class Conv2d {
   void forward(const Tensor<T>& x, Tensor<T>& y, ConvWorkspace<T>& ws) const {
     const Shape os = outputShape(x.shape());
     y.resize(os);
+    if (useWinograd(ws)) {
+      forwardWinograd(x, y, ws);
+      return;
+    }
     const ConvGeometry g = convGeometry(x.h(), x.w(), opt_.kernel, opt_.stride, opt_.padding);
     const ConstMatrixMap<T> W(weight.value.data(), opt_.out_channels, kd());
     const int P = g.out_h * g.out_w;
@@ -239,24 +258,42 @@ class Conv2d {
     const Shape os = outputShape(x.shape());
     checkShape(name_.c_str(), "output", y.shape(), os);
     checkShape(name_.c_str(), "output gradient", dy.shape(), os);
+    // Winograd (nn/winograd.hpp) for the weight gradient and the input gradient; the input gradient is
+    // the same convolution of dL/dz with the rotated, channel-swapped kernels.
+    const bool winograd = useWinograd(ws);
     if (dx) {
       dx->resize(x.shape());
-      dx->setZero();
+      if (!winograd) dx->setZero();  // col2im accumulates; Winograd writes every pixel
     }
     const ConvGeometry g = convGeometry(x.h(), x.w(), opt_.kernel, opt_.stride, opt_.padding);
-    const int cout = opt_.out_channels;
+    const int cout = opt_.out_channels, cin = opt_.in_channels;
     const double work = 3.0 * x.n() * g.out_h * g.out_w * kd() * cout;
     const int nt = chunkThreads(ws.num_threads, x.n(), work);
     ws.reserveThreads(nt);
     const ConstMatrixMap<T> W(weight.value.data(), cout, kd());
     const int P = g.out_h * g.out_w;
     const int pb = blockPixels(ws, g);
+    const int tile_rows = winograd ? winogradTileRows(ws, cout, cin, x.w()) : 0;
+    const std::ptrdiff_t mat = std::ptrdiff_t(cout) * cin;
+    const T* U = nullptr;
+    if (winograd && dx) {
+      T* u = ws.winograd_kernels.get(detail::winogradKernelScratch(cout, cin) + 16 * mat);
+      detail::winogradKernels(weight.value.data(), cout, cin, true, u, u + 16 * mat);
+      U = u;
+    }
     parallelChunks(ws.num_threads, x.n(), work, [&](int t, int begin, int end) {
       auto& s = ws.thread(t);
       MatrixMap<T> g_w = s.grad_w.matrix(cout, kd());
       MatrixMap<T> g_b = s.grad_b.matrix(cout, 1);
       g_w.setZero();
       g_b.setZero();
+      T* dU = nullptr;
+      T* scratch = nullptr;
+      if (winograd) {
+        dU = s.winograd_grad.get(16 * mat + 12 * std::ptrdiff_t(cout));
+        std::fill(dU, dU + 16 * mat, T(0));
+        scratch = s.winograd.get(detail::winogradScratch(cin, cout, std::ptrdiff_t(tile_rows) * ((x.w() + 1) / 2)));
+      }
       for (int i = begin; i < end; ++i) {
         MatrixMap<T> G = dy.imageMat(i);
         activationBackward(opt_.activation, opt_.slope, y.imageMat(i).array(), G.array());
@@ -266,20 +303,30 @@ class Conv2d {
           if (dx) gemm(Op::T, Op::N, kd(), P, cout, W.data(), cout, G.data(), cout, dx->image(i), kd());
           continue;
         }
+        if (winograd) {
+          const int th = (x.h() + 1) / 2;
+          for (int r0 = 0; r0 < th; r0 += tile_rows) {
+            const int r1 = std::min(th, r0 + tile_rows);
+            detail::winogradWeightGradientTiles(x.image(i), G.data(), x.h(), x.w(), cin, cout, r0, r1, scratch, dU);
+            if (dx) detail::winogradTiles(G.data(), x.h(), x.w(), cout, cin, U, r0, r1, scratch, dx->image(i));
+          }
+          continue;
+        }
         for (int p0 = 0; p0 < P; p0 += pb) {
           const int p1 = std::min(P, p0 + pb);
           MatrixMap<T> cols = s.patches.matrix(kd(), p1 - p0);
-          detail::im2col(x.image(i), opt_.in_channels, g, opt_.kernel, opt_.stride, p0, p1, cols.data());
+          detail::im2col(x.image(i), cin, g, opt_.kernel, opt_.stride, p0, p1, cols.data());
           const int np = p1 - p0;
           const T* Gb = G.data() + std::ptrdiff_t(p0) * cout;
           gemmAccumulate(Op::N, Op::T, cout, kd(), np, Gb, cout, cols.data(), kd(), g_w.data(), cout);
           if (dx) {
             MatrixMap<T> dcols = s.dpatches.matrix(kd(), np);
             gemm(Op::T, Op::N, kd(), np, cout, W.data(), cout, Gb, cout, dcols.data(), kd());
-            detail::col2im(dcols.data(), opt_.in_channels, g, opt_.kernel, opt_.stride, p0, p1, dx->image(i));
+            detail::col2im(dcols.data(), cin, g, opt_.kernel, opt_.stride, p0, p1, dx->image(i));
           }
         }
       }
+      if (winograd) detail::winogradKernelGradient(dU, cout, cin, g_w.data(), dU + 16 * mat);
     });
     MatrixMap<T> d_w(weight.grad.data(), cout, kd());
     for (int t = 0; t < nt; ++t) {
@@ -292,6 +339,48 @@ class Conv2d {
 
  private:
   bool pointwise() const { return opt_.kernel == 1 && opt_.stride == 1; }
+  bool winogradApplies() const { return opt_.kernel == 3 && opt_.stride == 1 && opt_.padding == Padding::Same; }
+  // Auto: Winograd for the layers with enough channels. Measured (bench_nn, docs/benchmarks.md): it
+  // loses with 6 input channels (the first layer), where the transforms cost more than the saved multiplies.
+  bool useWinograd(const ConvWorkspace<T>& ws) const {
+    if (!winogradApplies() || ws.algorithm == ConvAlgorithm::Im2col) return false;
+    if (ws.algorithm == ConvAlgorithm::Winograd) return true;
+    return opt_.in_channels >= kWinogradMinChannels && opt_.out_channels >= kWinogradMinChannels;
+  }
+  // Tile rows per Winograd block: the transformed tiles and their products take up to 8 x block_scalars
+  // (larger GEMMs; measured 3-7 % faster than 2 x, docs/benchmarks.md).
+  static int winogradTileRows(const ConvWorkspace<T>& ws, int cin, int cout, int width) {
+    const std::ptrdiff_t tiles = std::max<std::ptrdiff_t>(1, 8 * ws.block_scalars / (16 * std::ptrdiff_t(cin + cout)));
+    return int(std::max<std::ptrdiff_t>(1, tiles / ((width + 1) / 2)));
+  }
+  void forwardWinograd(const Tensor<T>& x, Tensor<T>& y, ConvWorkspace<T>& ws) const {
+    const int cin = opt_.in_channels, cout = opt_.out_channels, H = x.h(), W = x.w();
+    T* u = ws.winograd_kernels.get(detail::winogradKernelScratch(cout, cin) + 16 * std::ptrdiff_t(cout) * cin);
+    detail::winogradKernels(weight.value.data(), cout, cin, false, u, u + 16 * std::ptrdiff_t(cout) * cin);
+    const T* U = u;
+    const int th = (H + 1) / 2;
+    int tr = std::min(th, winogradTileRows(ws, cin, cout, W));
+    const double work = double(x.n()) * H * W * kd() * cout;
+    // Fewer images than threads (inference): smaller blocks, so that every thread gets one.
+    const int threads = chunkThreads(ws.num_threads, x.n() * th, work);
+    if (x.n() * ((th + tr - 1) / tr) < threads) {
+      const int per_image = (threads + x.n() - 1) / x.n();
+      tr = std::max(1, (th + per_image - 1) / per_image);
+    }
+    const int blocks = (th + tr - 1) / tr, items = x.n() * blocks;
+    ws.reserveThreads(chunkThreads(ws.num_threads, items, work));
+    parallelChunks(ws.num_threads, items, work, [&](int t, int begin, int end) {
+      T* scratch = ws.thread(t).winograd.get(detail::winogradScratch(cin, cout, std::ptrdiff_t(tr) * ((W + 1) / 2)));
+      for (int item = begin; item < end; ++item) {
+        const int i = item / blocks, r0 = (item % blocks) * tr, r1 = std::min(th, r0 + tr);
+        detail::winogradTiles(x.image(i), H, W, cin, cout, U, r0, r1, scratch, y.image(i));
+        const int p0 = 2 * r0 * W, p1 = std::min(H, 2 * r1) * W;
+        auto Y = y.imageMat(i).middleCols(p0, p1 - p0);
+        Y.colwise() += bias.value;
+        activationForward(opt_.activation, opt_.slope, Y.array());
+      }
+    });
+  }
   void checkInput(const Shape& in) const {
     KINEGRAD_CHECK(in.c == opt_.in_channels, SizeError, "Conv2d(", name_, "): input channels: expected ",
                    opt_.in_channels, ", got ", in.c, " (input shape ", in.str(), ")");
@@ -305,6 +394,8 @@ class Conv2d {
     const std::ptrdiff_t rows = std::max<std::ptrdiff_t>(1, per / g.out_w);
     return int(std::min<std::ptrdiff_t>(rows * g.out_w, std::ptrdiff_t(g.out_h) * g.out_w));
   }
+
+  static constexpr int kWinogradMinChannels = 16;
 
   std::string name_;
   Conv2dOptions opt_;

@@ -21,6 +21,9 @@ struct KeypointAutoencoderOptions {
   double keypoint_sigma = 1.5;  ///< Gaussian map width (see keypoint_ops.hpp)
   int encoder_extra_channels = 0;  ///< extra keypoint-encoder input channels (multimodal)
   int decoder_extra_channels = 0;  ///< extra decoder input channels at feature_map_size (multimodal)
+  /// Give the appearance encoder the coordinate channels too. video_structure does not (false); the
+  /// keypoint detector (perception/) was trained and measured with them (docs/experiments.md) and keeps them.
+  bool appearance_coordinates = false;
   double reconstruction_weight = 1.0;
   double heatmap_sparsity_weight = 0.0;  ///< weight of (1/n) sum |heat maps|
   double separation_weight = 0.0;       ///< weight of the temporal separation loss

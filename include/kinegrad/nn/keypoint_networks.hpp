@@ -13,11 +13,12 @@
 //                  per level: conv3x3 stride 2 (2x channels) -> layers_per_scale x conv3x3
 //                  (F = 32: 32 ch @ 64 px, 64 @ 32, 128 @ 16)
 //   KeypointEncoder:   ImageEncoder -> conv1x1 K + softplus (heat maps) -> keypoints
-//   AppearanceEncoder: ImageEncoder (reference features, F 2^L ch at feature_map_size)
+//   AppearanceEncoder: ImageEncoder on the reference image itself, without coordinate channels
+//                      as video_structure's unless appearance_coordinates (F 2^L ch at feature_map_size)
 //   KeypointDecoder:   [gauss(target kp), ref features, gauss(ref kp), decoder extra, coords]
-//                      -> conv1x1 F 2^L -> per level: layers_per_scale x conv3x3, bilinear x2
-//                      (align corners), channels / 2 -> layers_per_scale x conv3x3
-//                      -> conv1x1 C (linear) -> + reference image
+//                      -> conv1x1 F 2^L -> per level: bilinear x2 (align corners), channels / 2,
+//                      layers_per_scale x conv3x3 -> conv1x1 C (linear) -> + reference image
+//                      (video_structure's build_image_decoder: no convolution at feature_map_size)
 //
 
 #include <algorithm>
@@ -35,8 +36,8 @@
 namespace kinegrad {
 namespace nn {
 
-/// A stack of convolutions (3x3, leaky ReLU) from image to features; its
-/// input already carries the coordinate channels.
+/// A stack of convolutions (3x3, leaky ReLU) from image to features; the caller
+/// adds the coordinate channels where they belong (the keypoint encoder's input).
 template <class T>
 class ImageEncoder {
  public:
@@ -178,7 +179,7 @@ class AppearanceEncoder {
  public:
   AppearanceEncoder() = default;
   explicit AppearanceEncoder(const KeypointAutoencoderOptions& cfg)
-      : cfg_(cfg), encoder_("appearance_encoder", cfg.input_channels + 2, cfg) {}
+      : cfg_(cfg), encoder_("appearance_encoder", cfg.input_channels + (cfg.appearance_coordinates ? 2 : 0), cfg) {}
   void initialize(Rng& rng) { encoder_.initialize(rng); }
   void parameters(ParameterList<T>& out) { encoder_.parameters(out); }
   int outChannels() const { return encoder_.outChannels(); }
@@ -186,20 +187,30 @@ class AppearanceEncoder {
   const Tensor<T>& forward(const Tensor<T>& images, ConvWorkspace<T>& ws) {
     checkShape("AppearanceEncoder", "images", images.shape(),
                Shape{images.n(), cfg_.image_size, cfg_.image_size, cfg_.input_channels});
-    addCoordChannels(images, input_);
-    return encoder_.forward(input_, ws);
+    if (cfg_.appearance_coordinates) {
+      addCoordChannels(images, input_);
+      images_ = &input_;
+    } else {
+      images_ = &images;
+    }
+    return encoder_.forward(*images_, ws);
   }
   const Tensor<T>& features() const { return encoder_.output(); }
-  /// d_features is overwritten.
-  void backward(Tensor<T>& d_features, ConvWorkspace<T>& ws) { encoder_.backward(input_, d_features, ws); }
+  /// d_features is overwritten. The images of the last forward must still be alive.
+  void backward(Tensor<T>& d_features, ConvWorkspace<T>& ws) {
+    KINEGRAD_CHECK(images_ != nullptr, ValueError, "AppearanceEncoder::backward: no forward pass before it");
+    encoder_.backward(*images_, d_features, ws);
+  }
   double macsPerImage() const {
-    return encoder_.macsPerImage(Shape{1, cfg_.image_size, cfg_.image_size, cfg_.input_channels + 2});
+    return encoder_.macsPerImage(Shape{1, cfg_.image_size, cfg_.image_size,
+                                       cfg_.input_channels + (cfg_.appearance_coordinates ? 2 : 0)});
   }
 
  private:
   KeypointAutoencoderOptions cfg_;
   ImageEncoder<T> encoder_;
   Tensor<T> input_;
+  const Tensor<T>* images_ = nullptr;
 };
 
 /// Gaussian maps of target and reference keypoints + reference features ->
@@ -225,17 +236,15 @@ class KeypointDecoder {
     };
     conv(in_channels_, ch, 1, Activation::LeakyRelu);
     int prev = ch;
+    // video_structure's build_image_decoder: per level, upsample first, then the extra
+    // convolutions at the new scale with half the channels; none at feature_map_size.
     for (int l = 0; l < cfg.levels(); ++l) {
+      steps_.push_back(kUpsample);
+      ch = std::max(1, ch / 2);
       for (int j = 0; j < cfg.layers_per_scale; ++j) {
         conv(prev, ch, 3, Activation::LeakyRelu);
         prev = ch;
       }
-      steps_.push_back(kUpsample);
-      ch = std::max(1, ch / 2);
-    }
-    for (int j = 0; j < cfg.layers_per_scale; ++j) {
-      conv(prev, ch, 3, Activation::LeakyRelu);
-      prev = ch;
     }
     conv(prev, cfg.input_channels, 1, Activation::None);
     acts_.resize(steps_.size());

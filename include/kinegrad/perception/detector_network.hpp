@@ -59,6 +59,7 @@ inline nn::KeypointAutoencoderOptions autoencoderOptions(int image_size, int cha
   c.feature_map_size = feature_map_size;
   c.layers_per_scale = layers_per_scale;
   c.keypoint_sigma = keypoint_sigma;
+  c.appearance_coordinates = true;  // as every detector in docs/experiments.md was trained
   c.validate();
   return c;
 }
