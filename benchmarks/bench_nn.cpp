@@ -86,7 +86,7 @@ Tensor<float> randomImages(int n, int s, int c, std::uint64_t seed) {
   return t;
 }
 
-// args: input size, cin, cout, stride, threads, algorithm (0 Auto, 1 im2col, 2 Winograd)
+// args: input size, cin, cout, stride, threads, algorithm (0 Auto, 1 im2col, 2 Winograd F(2x2, 3x3), 3 F(4x4, 3x3))
 void BM_Conv3x3(benchmark::State& state) {
   const int size = int(state.range(0)), cin = int(state.range(1)), cout = int(state.range(2));
   const int stride = int(state.range(3)), threads = int(state.range(4)), batch = 16;
@@ -121,7 +121,7 @@ void BM_Conv3x3(benchmark::State& state) {
   const double gflopsCpu = gflop / cpu * threads;
   state.counters["GFLOPs_cpu"] = gflopsCpu;
   state.counters["of_peak"] = gflopsCpu / (peakGflops() * threads);
-  const char* names[] = {"auto", "im2col", "winograd"};
+  const char* names[] = {"auto", "im2col", "winograd2", "winograd4"};
   state.SetLabel(std::to_string(size) + "px " + std::to_string(cin) + "->" + std::to_string(cout) + " stride " +
                  std::to_string(stride) + " " + names[int(algorithm)]);
 }
@@ -129,22 +129,30 @@ void BM_Conv3x3(benchmark::State& state) {
 BENCHMARK(BM_Conv3x3)
     ->Args({64, 6, 32, 1, 1, 1})
     ->Args({64, 6, 32, 1, 1, 2})
+    ->Args({64, 6, 32, 1, 1, 3})
     ->Args({64, 32, 32, 1, 1, 1})
     ->Args({64, 32, 32, 1, 1, 2})
+    ->Args({64, 32, 32, 1, 1, 3})
     ->Args({64, 32, 64, 2, 1, 0})
     ->Args({32, 64, 64, 1, 1, 1})
     ->Args({32, 64, 64, 1, 1, 2})
+    ->Args({32, 64, 64, 1, 1, 3})
     ->Args({32, 64, 128, 2, 1, 0})
     ->Args({16, 128, 128, 1, 1, 1})
     ->Args({16, 128, 128, 1, 1, 2})
+    ->Args({16, 128, 128, 1, 1, 3})
     ->Args({32, 128, 64, 1, 1, 1})
     ->Args({32, 128, 64, 1, 1, 2})
+    ->Args({32, 128, 64, 1, 1, 3})
     ->Args({64, 64, 32, 1, 1, 1})
     ->Args({64, 64, 32, 1, 1, 2})
+    ->Args({64, 64, 32, 1, 1, 3})
     ->Args({64, 32, 32, 1, 2, 1})
     ->Args({64, 32, 32, 1, 2, 2})
+    ->Args({64, 32, 32, 1, 2, 3})
     ->Args({16, 128, 128, 1, 2, 1})
     ->Args({16, 128, 128, 1, 2, 2})
+    ->Args({16, 128, 128, 1, 2, 3})
     ->Unit(benchmark::kMillisecond)
     ->UseRealTime();
 
@@ -159,7 +167,7 @@ KeypointAutoencoderOptions benchConfig() {
   return cfg;
 }
 
-// args: threads, convolution algorithm (0 Auto, 1 im2col, 2 Winograd)
+// args: threads, convolution algorithm (0 Auto, 1 im2col, 2 Winograd F(2x2, 3x3), 3 F(4x4, 3x3))
 void BM_TrainStep(benchmark::State& state) {
   const int threads = int(state.range(0)), batch = 16;
   KeypointAutoencoderOptions options = benchConfig();
@@ -180,9 +188,9 @@ void BM_TrainStep(benchmark::State& state) {
   state.counters["GFLOP/img"] = 2 * model.macsPerTrainingImage() / 1e9;
   state.counters["params"] = double(model.parameterCount());
 }
-BENCHMARK(BM_TrainStep)->Args({1, 0})->Args({2, 0})->Args({1, 1})->Args({2, 1})->Unit(benchmark::kMillisecond)->UseRealTime()->MinTime(3.0);
+BENCHMARK(BM_TrainStep)->Args({1, 0})->Args({2, 0})->Args({1, 1})->Args({1, 2})->Args({1, 3})->Unit(benchmark::kMillisecond)->UseRealTime()->MinTime(3.0);
 
-// args: threads, convolution algorithm (0 Auto, 1 im2col, 2 Winograd)
+// args: threads, convolution algorithm (0 Auto, 1 im2col, 2 Winograd F(2x2, 3x3), 3 F(4x4, 3x3))
 void BM_KeypointInference(benchmark::State& state) {
   KeypointAutoencoderOptions options = benchConfig();
   options.num_threads = int(state.range(0));
@@ -194,7 +202,7 @@ void BM_KeypointInference(benchmark::State& state) {
   for (auto _ : state) benchmark::DoNotOptimize(model.keypoints(image).data());
   state.counters["cpu_ms"] = (threadCpuSeconds() - cpu0) * 1e3 / double(state.iterations());
 }
-BENCHMARK(BM_KeypointInference)->Args({1, 0})->Args({2, 0})->Args({1, 2})->Args({2, 2})->Unit(benchmark::kMillisecond)->UseRealTime();
+BENCHMARK(BM_KeypointInference)->Args({1, 0})->Args({2, 0})->Args({1, 1})->Args({1, 2})->Args({1, 3})->Unit(benchmark::kMillisecond)->UseRealTime();
 
 }  // namespace
 

@@ -71,7 +71,7 @@ TEMPLATE_TEST_CASE("conv2d: hand-computed 3x3 stride 2 outputs", "[nn]", float, 
 
 TEST_CASE("conv2d: multi-channel output matches a direct loop", "[nn]") {
   // Both algorithms of the stride-1 3x3 layer; odd and even sizes (Winograd's partial 2x2 tiles).
-  for (ConvAlgorithm alg : {ConvAlgorithm::Im2col, ConvAlgorithm::Winograd})
+  for (ConvAlgorithm alg : {ConvAlgorithm::Im2col, ConvAlgorithm::Winograd2, ConvAlgorithm::Winograd4})
     for (const auto& hw : {std::pair<int, int>{5, 4}, std::pair<int, int>{3, 7}, std::pair<int, int>{1, 1}}) {
       const int H = hw.first, W = hw.second;
       Rng rng(kSeed);
@@ -105,7 +105,7 @@ TEST_CASE("conv2d: multi-channel output matches a direct loop", "[nn]") {
                   }
               worst = std::max(worst, std::abs(s - y(n, r, c, co)));
             }
-      INFO((alg == ConvAlgorithm::Winograd ? "winograd " : "im2col ") << H << "x" << W);
+      INFO("algorithm " << int(alg) << ", " << H << "x" << W);
       CHECK(worst < 1e-12);
     }
 }
@@ -119,6 +119,7 @@ TEST_CASE("conv2d: Winograd and im2col agree in float, per thread count", "[nn]"
   Conv2d<float> conv("wino", o);
   conv.initialize(rng);
   for (Eigen::Index i = 0; i < conv.bias.value.size(); ++i) conv.bias.value[i] = float(rng.uniform(-0.5, 0.5));
+  // 13 x 10: partial tiles of both sizes at the bottom (and, for m = 4, at the right).
   const Tensor<float> x = randomTensor<float>({3, 13, 10, 16}, rng);
   const Tensor<float> r = randomTensor<float>({3, 13, 10, 24}, rng);
   auto run = [&](ConvAlgorithm alg, int threads, Tensor<float>& y, Eigen::VectorXf& g_w, Tensor<float>& dx) {
@@ -132,17 +133,24 @@ TEST_CASE("conv2d: Winograd and im2col agree in float, per thread count", "[nn]"
     conv.backward(x, y, dy, &dx, ws);
     g_w = conv.weight.grad;
   };
-  Tensor<float> y_i, y_w, y_w2, dx_i, dx_w, dx_w2;
-  Eigen::VectorXf g_i, g_w, g_w2;
+  Tensor<float> y_i, dx_i;
+  Eigen::VectorXf g_i;
   run(ConvAlgorithm::Im2col, 1, y_i, g_i, dx_i);
-  run(ConvAlgorithm::Winograd, 1, y_w, g_w, dx_w);
-  run(ConvAlgorithm::Winograd, 2, y_w2, g_w2, dx_w2);
   const float ynorm = y_i.array().abs().maxCoeff(), dxnorm = dx_i.array().abs().maxCoeff();
-  CHECK((y_i.array() - y_w.array()).abs().maxCoeff() <= 1e-5f * ynorm);
-  CHECK((dx_i.array() - dx_w.array()).abs().maxCoeff() <= 1e-5f * dxnorm);
-  CHECK((g_i - g_w).norm() <= 1e-5f * g_i.norm());
-  CHECK((y_w.array() == y_w2.array()).all());  // outputs are per tile block: no reduction
-  CHECK((dx_w.array() == dx_w2.array()).all());
+  for (ConvAlgorithm alg : {ConvAlgorithm::Winograd2, ConvAlgorithm::Winograd4, ConvAlgorithm::Auto}) {
+    INFO("algorithm " << int(alg));
+    Tensor<float> y_w, y_w2, dx_w, dx_w2;
+    Eigen::VectorXf g_w, g_w2;
+    run(alg, 1, y_w, g_w, dx_w);
+    run(alg, 2, y_w2, g_w2, dx_w2);
+    // F(4x4, 3x3) rounds more than F(2x2, 3x3) (its transforms have entries up to 8 and 1/24).
+    const float tol = alg == ConvAlgorithm::Winograd2 ? 1e-5f : 5e-5f;
+    CHECK((y_i.array() - y_w.array()).abs().maxCoeff() <= tol * ynorm);
+    CHECK((dx_i.array() - dx_w.array()).abs().maxCoeff() <= tol * dxnorm);
+    CHECK((g_i - g_w).norm() <= tol * g_i.norm());
+    CHECK((y_w.array() == y_w2.array()).all());  // outputs are per tile block: no reduction
+    CHECK((dx_w.array() == dx_w2.array()).all());
+  }
 }
 
 TEST_CASE("conv2d: gradient check over kernels, strides, paddings, activations", "[nn][grad]") {
@@ -157,7 +165,7 @@ TEST_CASE("conv2d: gradient check over kernels, strides, paddings, activations",
       {3, 2, Padding::Same, Activation::Tanh, 4, 4},      {1, 1, Padding::Same, Activation::Softplus, 3, 3},
       {3, 1, Padding::Valid, Activation::Relu, 5, 5},     {2, 2, Padding::Same, Activation::LeakyRelu, 5, 3},
       {5, 3, Padding::Same, Activation::None, 7, 6}};
-  for (ConvAlgorithm alg : {ConvAlgorithm::Im2col, ConvAlgorithm::Winograd})
+  for (ConvAlgorithm alg : {ConvAlgorithm::Im2col, ConvAlgorithm::Winograd2, ConvAlgorithm::Winograd4})
   for (int threads : {1, 2}) {
     for (const Case& cs : cases) {
       Rng rng(kSeed + std::uint64_t(cs.k * 10 + cs.s));
@@ -187,7 +195,7 @@ TEST_CASE("conv2d: gradient check over kernels, strides, paddings, activations",
       conv.bias.grad.setZero();
       conv.backward(x, y, dy, &dx, ws);
       INFO("kernel " << cs.k << " stride " << cs.s << " activation " << activationName(cs.act) << " threads "
-                     << threads << (alg == ConvAlgorithm::Winograd ? " winograd" : " im2col"));
+                     << threads << " algorithm " << int(alg));
       checkGradient("dx", x.data(), x.size(), loss, toVector(dx));
       checkGradient("dW", conv.weight.value.data(), conv.weight.size(), loss, toVector(conv.weight.grad));
       checkGradient("db", conv.bias.value.data(), conv.bias.size(), loss, toVector(conv.bias.grad));

@@ -81,9 +81,10 @@ inline ConvGeometry convGeometry(int in_h, int in_w, int k, int stride, Padding 
 /// How a stride-1 3x3 'same' convolution computes its forward pass and both gradients.
 /// Results agree to rounding.
 enum class ConvAlgorithm {
-  Auto,      ///< Winograd where it was measured faster (docs/benchmarks.md), im2col elsewhere
-  Im2col,    ///< im2col + GEMM everywhere
-  Winograd,  ///< Winograd F(2x2, 3x3) (nn/winograd.hpp) wherever it applies
+  Auto,       ///< Winograd where it was measured faster (docs/benchmarks.md), im2col elsewhere
+  Im2col,     ///< im2col + GEMM everywhere
+  Winograd2,  ///< Winograd F(2x2, 3x3) (nn/winograd.hpp) wherever it applies
+  Winograd4,  ///< Winograd F(4x4, 3x3) wherever it applies
 };
 
 /// Per-thread scratch shared by all convolutions of a network.
@@ -105,6 +106,15 @@ class ConvWorkspace {
   ConvAlgorithm algorithm = ConvAlgorithm::Auto;
   /// The transformed kernels of the current Winograd pass (shared by the threads).
   Scratch<T> winograd_kernels;
+  /// The forward pass's transformed kernels per layer, with the kernels they came from: reused
+  /// while the kernels are bit-identical (inference), recomputed after every change (training).
+  struct KernelCache {
+    const void* layer = nullptr;
+    int tile = 0, cout = 0, cin = 0;
+    std::vector<T> kernels;
+    std::vector<T, Eigen::aligned_allocator<T>> transformed;
+  };
+  std::vector<KernelCache> kernel_cache;
 
  private:
   std::vector<PerThread> threads_;
@@ -216,9 +226,15 @@ class Conv2d {
   void forward(const Tensor<T>& x, Tensor<T>& y, ConvWorkspace<T>& ws) const {
     const Shape os = outputShape(x.shape());
     y.resize(os);
-    if (useWinograd(ws)) {
-      forwardWinograd(x, y, ws);
-      return;
+    switch (winogradTile(ws)) {
+      case 2:
+        forwardWinograd<2>(x, y, ws);
+        return;
+      case 4:
+        forwardWinograd<4>(x, y, ws);
+        return;
+      default:
+        break;
     }
     const ConvGeometry g = convGeometry(x.h(), x.w(), opt_.kernel, opt_.stride, opt_.padding);
     const ConstMatrixMap<T> W(weight.value.data(), opt_.out_channels, kd());
@@ -258,12 +274,20 @@ class Conv2d {
     const Shape os = outputShape(x.shape());
     checkShape(name_.c_str(), "output", y.shape(), os);
     checkShape(name_.c_str(), "output gradient", dy.shape(), os);
-    // Winograd (nn/winograd.hpp) for the weight gradient and the input gradient; the input gradient is
-    // the same convolution of dL/dz with the rotated, channel-swapped kernels.
-    const bool winograd = useWinograd(ws);
+    // Winograd (nn/winograd.hpp) for the weight and input gradients where it applies.
+    switch (winogradTile(ws)) {
+      case 2:
+        backwardWinograd<2>(x, y, dy, dx, ws);
+        return;
+      case 4:
+        backwardWinograd<4>(x, y, dy, dx, ws);
+        return;
+      default:
+        break;
+    }
     if (dx) {
       dx->resize(x.shape());
-      if (!winograd) dx->setZero();  // col2im accumulates; Winograd writes every pixel
+      dx->setZero();  // col2im accumulates
     }
     const ConvGeometry g = convGeometry(x.h(), x.w(), opt_.kernel, opt_.stride, opt_.padding);
     const int cout = opt_.out_channels, cin = opt_.in_channels;
@@ -273,27 +297,12 @@ class Conv2d {
     const ConstMatrixMap<T> W(weight.value.data(), cout, kd());
     const int P = g.out_h * g.out_w;
     const int pb = blockPixels(ws, g);
-    const int tile_rows = winograd ? winogradTileRows(ws, cout, cin, x.w()) : 0;
-    const std::ptrdiff_t mat = std::ptrdiff_t(cout) * cin;
-    const T* U = nullptr;
-    if (winograd && dx) {
-      T* u = ws.winograd_kernels.get(detail::winogradKernelScratch(cout, cin) + 16 * mat);
-      detail::winogradKernels(weight.value.data(), cout, cin, true, u, u + 16 * mat);
-      U = u;
-    }
     parallelChunks(ws.num_threads, x.n(), work, [&](int t, int begin, int end) {
       auto& s = ws.thread(t);
       MatrixMap<T> g_w = s.grad_w.matrix(cout, kd());
       MatrixMap<T> g_b = s.grad_b.matrix(cout, 1);
       g_w.setZero();
       g_b.setZero();
-      T* dU = nullptr;
-      T* scratch = nullptr;
-      if (winograd) {
-        dU = s.winograd_grad.get(16 * mat + 12 * std::ptrdiff_t(cout));
-        std::fill(dU, dU + 16 * mat, T(0));
-        scratch = s.winograd.get(detail::winogradScratch(cin, cout, std::ptrdiff_t(tile_rows) * ((x.w() + 1) / 2)));
-      }
       for (int i = begin; i < end; ++i) {
         MatrixMap<T> G = dy.imageMat(i);
         activationBackward(opt_.activation, opt_.slope, y.imageMat(i).array(), G.array());
@@ -301,15 +310,6 @@ class Conv2d {
         if (pointwise()) {
           gemmAccumulate(Op::N, Op::T, cout, kd(), P, G.data(), cout, x.image(i), kd(), g_w.data(), cout);
           if (dx) gemm(Op::T, Op::N, kd(), P, cout, W.data(), cout, G.data(), cout, dx->image(i), kd());
-          continue;
-        }
-        if (winograd) {
-          const int th = (x.h() + 1) / 2;
-          for (int r0 = 0; r0 < th; r0 += tile_rows) {
-            const int r1 = std::min(th, r0 + tile_rows);
-            detail::winogradWeightGradientTiles(x.image(i), G.data(), x.h(), x.w(), cin, cout, r0, r1, scratch, dU);
-            if (dx) detail::winogradTiles(G.data(), x.h(), x.w(), cout, cin, U, r0, r1, scratch, dx->image(i));
-          }
           continue;
         }
         for (int p0 = 0; p0 < P; p0 += pb) {
@@ -326,60 +326,142 @@ class Conv2d {
           }
         }
       }
-      if (winograd) detail::winogradKernelGradient(dU, cout, cin, g_w.data(), dU + 16 * mat);
     });
+    sumThreadGradients(nt, ws);
+  }
+
+  Parameter<T> weight, bias;
+
+ private:
+  void sumThreadGradients(int nt, ConvWorkspace<T>& ws) {
+    const int cout = opt_.out_channels;
     MatrixMap<T> d_w(weight.grad.data(), cout, kd());
     for (int t = 0; t < nt; ++t) {
       d_w += ws.thread(t).grad_w.matrix(cout, kd());
       bias.grad += ws.thread(t).grad_b.matrix(cout, 1);
     }
   }
-
-  Parameter<T> weight, bias;
-
- private:
   bool pointwise() const { return opt_.kernel == 1 && opt_.stride == 1; }
   bool winogradApplies() const { return opt_.kernel == 3 && opt_.stride == 1 && opt_.padding == Padding::Same; }
-  // Auto: Winograd for the layers with enough channels. Measured (bench_nn, docs/benchmarks.md): it
-  // loses with 6 input channels (the first layer), where the transforms cost more than the saved multiplies.
-  bool useWinograd(const ConvWorkspace<T>& ws) const {
-    if (!winogradApplies() || ws.algorithm == ConvAlgorithm::Im2col) return false;
-    if (ws.algorithm == ConvAlgorithm::Winograd) return true;
-    return opt_.in_channels >= kWinogradMinChannels && opt_.out_channels >= kWinogradMinChannels;
+  // The Winograd tile size m of this layer (0: im2col). Auto, measured per layer (bench_nn,
+  // docs/benchmarks.md): F(4x4, 3x3) for the layers with >= 16 input and output channels; im2col
+  // for fewer (the first layer, 6 input channels), where the transforms cost more than they save.
+  int winogradTile(const ConvWorkspace<T>& ws) const {
+    if (!winogradApplies()) return 0;
+    switch (ws.algorithm) {
+      case ConvAlgorithm::Im2col:
+        return 0;
+      case ConvAlgorithm::Winograd2:
+        return 2;
+      case ConvAlgorithm::Winograd4:
+        return 4;
+      case ConvAlgorithm::Auto:
+        break;
+    }
+    return opt_.in_channels >= kWinogradMinChannels && opt_.out_channels >= kWinogradMinChannels ? kAutoTile : 0;
   }
   // Tile rows per Winograd block: the transformed tiles and their products take up to 8 x block_scalars
   // (larger GEMMs; measured 3-7 % faster than 2 x, docs/benchmarks.md).
+  template <int m>
   static int winogradTileRows(const ConvWorkspace<T>& ws, int cin, int cout, int width) {
-    const std::ptrdiff_t tiles = std::max<std::ptrdiff_t>(1, 8 * ws.block_scalars / (16 * std::ptrdiff_t(cin + cout)));
-    return int(std::max<std::ptrdiff_t>(1, tiles / ((width + 1) / 2)));
+    constexpr int a = detail::WinogradMatrices<m>::a;
+    const std::ptrdiff_t tiles = std::max<std::ptrdiff_t>(1, 8 * ws.block_scalars / (a * a * std::ptrdiff_t(cin + cout)));
+    return int(std::max<std::ptrdiff_t>(1, tiles / ((width + m - 1) / m)));
   }
+  template <int m>
   void forwardWinograd(const Tensor<T>& x, Tensor<T>& y, ConvWorkspace<T>& ws) const {
     const int cin = opt_.in_channels, cout = opt_.out_channels, H = x.h(), W = x.w();
-    T* u = ws.winograd_kernels.get(detail::winogradKernelScratch(cout, cin) + 16 * std::ptrdiff_t(cout) * cin);
-    detail::winogradKernels(weight.value.data(), cout, cin, false, u, u + 16 * std::ptrdiff_t(cout) * cin);
-    const T* U = u;
-    const int th = (H + 1) / 2;
-    int tr = std::min(th, winogradTileRows(ws, cin, cout, W));
+    const T* U = cachedKernels<m>(ws);
+    const int th = (H + m - 1) / m, tw = (W + m - 1) / m;
+    int tr = std::min(th, winogradTileRows<m>(ws, cin, cout, W));
     const double work = double(x.n()) * H * W * kd() * cout;
-    // Fewer images than threads (inference): smaller blocks, so that every thread gets one.
+    // Fewer images than threads (inference): split each image into a multiple of threads / n
+    // blocks of equal size, so that the threads get the same work.
     const int threads = chunkThreads(ws.num_threads, x.n() * th, work);
-    if (x.n() * ((th + tr - 1) / tr) < threads) {
+    if (x.n() < threads) {
       const int per_image = (threads + x.n() - 1) / x.n();
-      tr = std::max(1, (th + per_image - 1) / per_image);
+      int nb = std::max((th + tr - 1) / tr, per_image);
+      nb = (nb + per_image - 1) / per_image * per_image;
+      tr = std::max(1, (th + nb - 1) / nb);
     }
     const int blocks = (th + tr - 1) / tr, items = x.n() * blocks;
     ws.reserveThreads(chunkThreads(ws.num_threads, items, work));
     parallelChunks(ws.num_threads, items, work, [&](int t, int begin, int end) {
-      T* scratch = ws.thread(t).winograd.get(detail::winogradScratch(cin, cout, std::ptrdiff_t(tr) * ((W + 1) / 2)));
+      T* scratch = ws.thread(t).winograd.get(detail::winogradScratch<m>(cin, cout, std::ptrdiff_t(tr) * tw));
       for (int item = begin; item < end; ++item) {
         const int i = item / blocks, r0 = (item % blocks) * tr, r1 = std::min(th, r0 + tr);
-        detail::winogradTiles(x.image(i), H, W, cin, cout, U, r0, r1, scratch, y.image(i));
-        const int p0 = 2 * r0 * W, p1 = std::min(H, 2 * r1) * W;
+        detail::winogradTiles<m>(x.image(i), H, W, cin, cout, U, r0, r1, scratch, y.image(i));
+        const int p0 = m * r0 * W, p1 = std::min(H, m * r1) * W;
         auto Y = y.imageMat(i).middleCols(p0, p1 - p0);
         Y.colwise() += bias.value;
         activationForward(opt_.activation, opt_.slope, Y.array());
       }
     });
+  }
+  // The forward's transformed kernels from ws.kernel_cache, recomputed when the kernels changed.
+  template <int m>
+  const T* cachedKernels(ConvWorkspace<T>& ws) const {
+    constexpr int a = detail::WinogradMatrices<m>::a;
+    const int cin = opt_.in_channels, cout = opt_.out_channels;
+    const T* w = weight.value.data();
+    const std::size_t nw = std::size_t(weight.value.size());
+    typename ConvWorkspace<T>::KernelCache* entry = nullptr;
+    for (auto& e : ws.kernel_cache)
+      if (e.layer == this && e.tile == m && e.cout == cout && e.cin == cin) entry = &e;
+    if (entry && entry->kernels.size() == nw && std::memcmp(entry->kernels.data(), w, nw * sizeof(T)) == 0)
+      return entry->transformed.data();
+    if (!entry) {
+      ws.kernel_cache.emplace_back();
+      entry = &ws.kernel_cache.back();
+      entry->layer = this;
+      entry->tile = m;
+      entry->cout = cout;
+      entry->cin = cin;
+    }
+    entry->kernels.assign(w, w + nw);
+    entry->transformed.resize(std::size_t(a * a) * std::size_t(cout) * std::size_t(cin));
+    detail::winogradKernels<m>(w, cout, cin, false, entry->transformed.data(), static_cast<T*>(nullptr));
+    return entry->transformed.data();
+  }
+  template <int m>
+  void backwardWinograd(const Tensor<T>& x, const Tensor<T>& y, Tensor<T>& dy, Tensor<T>* dx, ConvWorkspace<T>& ws) {
+    constexpr int a = detail::WinogradMatrices<m>::a;
+    if (dx) dx->resize(x.shape());  // every pixel is written
+    const int cout = opt_.out_channels, cin = opt_.in_channels, H = x.h(), W = x.w();
+    const double work = 3.0 * x.n() * H * W * kd() * cout;
+    const int nt = chunkThreads(ws.num_threads, x.n(), work);
+    ws.reserveThreads(nt);
+    const int th = (H + m - 1) / m, tw = (W + m - 1) / m;
+    const int tile_rows = std::min(th, winogradTileRows<m>(ws, cout, cin, W));
+    const std::ptrdiff_t mat = std::ptrdiff_t(cout) * cin;
+    const T* U = nullptr;  // the input gradient's kernels: rotated, channels swapped
+    if (dx) {
+      T* u = ws.winograd_kernels.get(detail::winogradKernelScratch(cout, cin) + a * a * mat);
+      detail::winogradKernels<m>(weight.value.data(), cout, cin, true, u, u + a * a * mat);
+      U = u;
+    }
+    parallelChunks(ws.num_threads, x.n(), work, [&](int t, int begin, int end) {
+      auto& s = ws.thread(t);
+      MatrixMap<T> g_w = s.grad_w.matrix(cout, kd());
+      MatrixMap<T> g_b = s.grad_b.matrix(cout, 1);
+      g_w.setZero();
+      g_b.setZero();
+      T* dU = s.winograd_grad.get(a * a * mat);
+      std::fill(dU, dU + a * a * mat, T(0));
+      T* scratch = s.winograd.get(detail::winogradScratch<m>(cin, cout, std::ptrdiff_t(tile_rows) * tw));
+      for (int i = begin; i < end; ++i) {
+        MatrixMap<T> G = dy.imageMat(i);
+        activationBackward(opt_.activation, opt_.slope, y.imageMat(i).array(), G.array());
+        g_b.noalias() += G.rowwise().sum();
+        for (int r0 = 0; r0 < th; r0 += tile_rows) {
+          const int r1 = std::min(th, r0 + tile_rows);
+          detail::winogradWeightGradientTiles<m>(x.image(i), G.data(), H, W, cin, cout, r0, r1, scratch, dU);
+          if (dx) detail::winogradTiles<m>(G.data(), H, W, cout, cin, U, r0, r1, scratch, dx->image(i));
+        }
+      }
+      detail::winogradKernelGradient<m>(dU, cout, cin, g_w.data());
+    });
+    sumThreadGradients(nt, ws);
   }
   void checkInput(const Shape& in) const {
     KINEGRAD_CHECK(in.c == opt_.in_channels, SizeError, "Conv2d(", name_, "): input channels: expected ",
@@ -396,6 +478,7 @@ class Conv2d {
   }
 
   static constexpr int kWinogradMinChannels = 16;
+  static constexpr int kAutoTile = 4;
 
   std::string name_;
   Conv2dOptions opt_;

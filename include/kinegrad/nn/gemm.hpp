@@ -15,6 +15,7 @@
 
 #include <Eigen/Core>
 
+#include <algorithm>
 #include <cstddef>
 
 #include "kinegrad/port.hpp"
@@ -52,8 +53,11 @@ KINEGRAD_NOINLINE void gemmAccumulate(Op op_a, Op op_b, std::ptrdiff_t m, std::p
 template <class T>
 void gemm(Op op_a, Op op_b, std::ptrdiff_t m, std::ptrdiff_t n, std::ptrdiff_t k, const T* A, std::ptrdiff_t lda,
           const T* B, std::ptrdiff_t ldb, T* C, std::ptrdiff_t ldc) {
-  for (std::ptrdiff_t j = 0; j < n; ++j)
-    for (std::ptrdiff_t i = 0; i < m; ++i) C[j * ldc + i] = T(0);
+  if (ldc == m) {
+    std::fill(C, C + m * n, T(0));  // one pass (column by column, m = 32 was a memset call per 128 bytes)
+  } else {
+    for (std::ptrdiff_t j = 0; j < n; ++j) std::fill(C + j * ldc, C + j * ldc + m, T(0));
+  }
   gemmAccumulate(op_a, op_b, m, n, k, A, lda, B, ldb, C, ldc);
 }
 
