@@ -122,23 +122,27 @@ TEST_CASE("conv2d: Winograd and im2col agree in float, per thread count", "[nn]"
   // 13 x 10: partial tiles of both sizes at the bottom (and, for m = 4, at the right).
   const Tensor<float> x = randomTensor<float>({3, 13, 10, 16}, rng);
   const Tensor<float> r = randomTensor<float>({3, 13, 10, 24}, rng);
+  // Small blocks: several blocks of tile rows per image; the default: several images per block.
+  std::ptrdiff_t block_scalars = 0;
   auto run = [&](ConvAlgorithm alg, int threads, Tensor<float>& y, Eigen::VectorXf& g_w, Tensor<float>& dx) {
     ConvWorkspace<float> ws;
     ws.algorithm = alg;
     ws.num_threads = threads;
-    ws.block_scalars = 4096;  // several tile blocks per image
+    ws.block_scalars = block_scalars;
     Tensor<float> dy = r;
     conv.forward(x, y, ws);
     conv.weight.grad.setZero();
     conv.backward(x, y, dy, &dx, ws);
     g_w = conv.weight.grad;
   };
+  for (std::ptrdiff_t bs : {std::ptrdiff_t(4096), ConvWorkspace<float>().block_scalars}) {
+  block_scalars = bs;
   Tensor<float> y_i, dx_i;
   Eigen::VectorXf g_i;
   run(ConvAlgorithm::Im2col, 1, y_i, g_i, dx_i);
   const float ynorm = y_i.array().abs().maxCoeff(), dxnorm = dx_i.array().abs().maxCoeff();
   for (ConvAlgorithm alg : {ConvAlgorithm::Winograd2, ConvAlgorithm::Winograd4, ConvAlgorithm::Auto}) {
-    INFO("algorithm " << int(alg));
+    INFO("algorithm " << int(alg) << ", block_scalars " << bs);
     Tensor<float> y_w, y_w2, dx_w, dx_w2;
     Eigen::VectorXf g_w, g_w2;
     run(alg, 1, y_w, g_w, dx_w);
@@ -150,6 +154,7 @@ TEST_CASE("conv2d: Winograd and im2col agree in float, per thread count", "[nn]"
     CHECK((g_i - g_w).norm() <= tol * g_i.norm());
     CHECK((y_w.array() == y_w2.array()).all());  // outputs are per tile block: no reduction
     CHECK((dx_w.array() == dx_w2.array()).all());
+  }
   }
 }
 

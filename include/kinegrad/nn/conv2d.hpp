@@ -360,13 +360,27 @@ class Conv2d {
     }
     return opt_.in_channels >= kWinogradMinChannels && opt_.out_channels >= kWinogradMinChannels ? kAutoTile : 0;
   }
-  // Tile rows per Winograd block: the transformed tiles and their products take up to 8 x block_scalars
+  // Tiles per Winograd block: the transformed tiles and their products take up to 8 x block_scalars
   // (larger GEMMs; measured 3-7 % faster than 2 x, docs/benchmarks.md).
   template <int m>
-  static int winogradTileRows(const ConvWorkspace<T>& ws, int cin, int cout, int width) {
+  static std::ptrdiff_t winogradBlockTiles(const ConvWorkspace<T>& ws, int cin, int cout) {
     constexpr int a = detail::WinogradMatrices<m>::a;
-    const std::ptrdiff_t tiles = std::max<std::ptrdiff_t>(1, 8 * ws.block_scalars / (a * a * std::ptrdiff_t(cin + cout)));
-    return int(std::max<std::ptrdiff_t>(1, tiles / ((width + m - 1) / m)));
+    return std::max<std::ptrdiff_t>(1, 8 * ws.block_scalars / (a * a * std::ptrdiff_t(cin + cout)));
+  }
+  template <int m>
+  static int winogradTileRows(const ConvWorkspace<T>& ws, int cin, int cout, int width) {
+    return int(std::max<std::ptrdiff_t>(1, winogradBlockTiles<m>(ws, cin, cout) / ((width + m - 1) / m)));
+  }
+  // Images per Winograd block when an image has few tiles (16 px: 16 tiles of 4 x 4): several
+  // images in one block make the products larger. 1 = blocks of tile rows of one image. At least
+  // `threads` blocks are kept.
+  template <int m>
+  int winogradImageGroup(const ConvWorkspace<T>& ws, int n, int h, int w, int threads) const {
+    const std::ptrdiff_t per_image = std::ptrdiff_t((h + m - 1) / m) * ((w + m - 1) / m);
+    const std::ptrdiff_t budget = winogradBlockTiles<m>(ws, opt_.in_channels, opt_.out_channels);
+    if (n < 2 || 2 * per_image > budget) return 1;
+    const int by_budget = int(std::min<std::ptrdiff_t>(n, budget / per_image));
+    return std::max(1, std::min(by_budget, (n + threads - 1) / threads));
   }
   template <int m>
   void forwardWinograd(const Tensor<T>& x, Tensor<T>& y, ConvWorkspace<T>& ws) const {
@@ -383,6 +397,25 @@ class Conv2d {
       int nb = std::max((th + tr - 1) / tr, per_image);
       nb = (nb + per_image - 1) / per_image * per_image;
       tr = std::max(1, (th + nb - 1) / nb);
+    }
+    const int group = winogradImageGroup<m>(ws, x.n(), H, W, chunkThreads(ws.num_threads, x.n(), work));
+    if (group > 1) {
+      const int items = (x.n() + group - 1) / group;
+      ws.reserveThreads(chunkThreads(ws.num_threads, items, work));
+      parallelChunks(ws.num_threads, items, work, [&](int t, int begin, int end) {
+        T* scratch =
+            ws.thread(t).winograd.get(detail::winogradScratch<m>(cin, cout, std::ptrdiff_t(group) * th * tw));
+        for (int item = begin; item < end; ++item) {
+          const int i0 = item * group, ni = std::min(group, x.n() - i0);
+          detail::winogradTiles<m>(x.image(i0), H, W, cin, cout, U, 0, th, scratch, y.image(i0), ni);
+          for (int i = i0; i < i0 + ni; ++i) {
+            auto Y = y.imageMat(i);
+            Y.colwise() += bias.value;
+            activationForward(opt_.activation, opt_.slope, Y.array());
+          }
+        }
+      });
+      return;
     }
     const int blocks = (th + tr - 1) / tr, items = x.n() * blocks;
     ws.reserveThreads(chunkThreads(ws.num_threads, items, work));
@@ -433,6 +466,7 @@ class Conv2d {
     ws.reserveThreads(nt);
     const int th = (H + m - 1) / m, tw = (W + m - 1) / m;
     const int tile_rows = std::min(th, winogradTileRows<m>(ws, cout, cin, W));
+    const int group = winogradImageGroup<m>(ws, x.n(), H, W, nt);
     const std::ptrdiff_t mat = std::ptrdiff_t(cout) * cin;
     const T* U = nullptr;  // the input gradient's kernels: rotated, channels swapped
     if (dx) {
@@ -448,16 +482,26 @@ class Conv2d {
       g_b.setZero();
       T* dU = s.winograd_grad.get(a * a * mat);
       std::fill(dU, dU + a * a * mat, T(0));
-      T* scratch = s.winograd.get(detail::winogradScratch<m>(cin, cout, std::ptrdiff_t(tile_rows) * tw));
+      const std::ptrdiff_t tiles = group > 1 ? std::ptrdiff_t(group) * th * tw : std::ptrdiff_t(tile_rows) * tw;
+      T* scratch = s.winograd.get(detail::winogradScratch<m>(cin, cout, tiles));
       for (int i = begin; i < end; ++i) {
         MatrixMap<T> G = dy.imageMat(i);
         activationBackward(opt_.activation, opt_.slope, y.imageMat(i).array(), G.array());
         g_b.noalias() += G.rowwise().sum();
-        for (int r0 = 0; r0 < th; r0 += tile_rows) {
-          const int r1 = std::min(th, r0 + tile_rows);
-          detail::winogradWeightGradientTiles<m>(x.image(i), G.data(), H, W, cin, cout, r0, r1, scratch, dU);
-          if (dx) detail::winogradTiles<m>(G.data(), H, W, cout, cin, U, r0, r1, scratch, dx->image(i));
+      }
+      if (group > 1) {
+        for (int i0 = begin; i0 < end; i0 += group) {
+          const int ni = std::min(group, end - i0);
+          detail::winogradWeightGradientTiles<m>(x.image(i0), dy.image(i0), H, W, cin, cout, 0, th, scratch, dU, ni);
+          if (dx) detail::winogradTiles<m>(dy.image(i0), H, W, cout, cin, U, 0, th, scratch, dx->image(i0), ni);
         }
+      } else {
+        for (int i = begin; i < end; ++i)
+          for (int r0 = 0; r0 < th; r0 += tile_rows) {
+            const int r1 = std::min(th, r0 + tile_rows);
+            detail::winogradWeightGradientTiles<m>(x.image(i), dy.image(i), H, W, cin, cout, r0, r1, scratch, dU);
+            if (dx) detail::winogradTiles<m>(dy.image(i), H, W, cout, cin, U, r0, r1, scratch, dx->image(i));
+          }
       }
       detail::winogradKernelGradient<m>(dU, cout, cin, g_w.data());
     });

@@ -243,16 +243,19 @@ KINEGRAD_ALWAYS_INLINE void winogradGradChunk(const T* const* g, int co0, T* dm,
 }
 
 /// V_ξ (cin x tiles, a^2 matrices one after the other) = B^T d B of the input tiles of tile rows
-/// [tr0, tr1) of one image x (H x W x cin, NHWC); `tile` holds 2 a^2 cin scalars.
+/// [tr0, tr1) of `images` consecutive images from x0_image (each H x W x cin, NHWC); `tile` holds
+/// 2 a^2 cin scalars.
 template <int m, class T>
-void winogradInputTiles(const T* x, int H, int W, int cin, int tr0, int tr1, T* V, T* tile) {
+void winogradInputTiles(const T* x0_image, int H, int W, int cin, int tr0, int tr1, int images, T* V, T* tile) {
   constexpr int a = WinogradMatrices<m>::a;
   constexpr int kLanes = kWinogradLanes<T>;
   const int tw = (W + m - 1) / m;
-  const std::ptrdiff_t nt = std::ptrdiff_t(tr1 - tr0) * tw, vs = std::ptrdiff_t(cin) * nt;
+  const std::ptrdiff_t nt = std::ptrdiff_t(images) * (tr1 - tr0) * tw, vs = std::ptrdiff_t(cin) * nt;
+  for (int img = 0; img < images; ++img)
   for (int ty = tr0; ty < tr1; ++ty)
     for (int tx = 0; tx < tw; ++tx) {
-      const std::ptrdiff_t t = std::ptrdiff_t(ty - tr0) * tw + tx;
+      const T* x = x0_image + std::ptrdiff_t(img) * H * W * cin;
+      const std::ptrdiff_t t = (std::ptrdiff_t(img) * (tr1 - tr0) + ty - tr0) * tw + tx;
       const int y0 = m * ty - 1, x0 = m * tx - 1;
       const bool inside = y0 >= 0 && x0 >= 0 && y0 + a <= H && x0 + a <= W;
       // A tile inside the image is read where it is; one on the border is gathered (zeros outside).
@@ -278,27 +281,31 @@ void winogradInputTiles(const T* x, int H, int W, int cin, int tr0, int tr1, T* 
     }
 }
 
-/// Output rows m tr0 .. m tr1 - 1 (those inside the image) of the 3x3 'same' convolution of one
-/// image x (H x W x cin, NHWC) with the transformed kernels U (cout x cin per ξ): written to y
-/// (H x W x cout), without bias or activation. `scratch` holds winogradScratch(cin, cout, tiles).
+/// Output rows m tr0 .. m tr1 - 1 (those inside the image) of the 3x3 'same' convolution of
+/// `images` consecutive images from x (each H x W x cin, NHWC) with the transformed kernels U
+/// (cout x cin per ξ): written to the images from y0_image (each H x W x cout), without bias or
+/// activation. `scratch` holds winogradScratch(cin, cout, tiles).
 template <int m, class T>
-void winogradTiles(const T* x, int H, int W, int cin, int cout, const T* U, int tr0, int tr1, T* scratch, T* y) {
+void winogradTiles(const T* x, int H, int W, int cin, int cout, const T* U, int tr0, int tr1, T* scratch, T* y0_image,
+                   int images = 1) {
   constexpr int a = WinogradMatrices<m>::a;
   const int tw = (W + m - 1) / m;
-  const std::ptrdiff_t nt = std::ptrdiff_t(tr1 - tr0) * tw;
+  const std::ptrdiff_t nt = std::ptrdiff_t(images) * (tr1 - tr0) * tw;
   T* V = scratch;                   // a^2 x (cin x nt)
   T* M = V + a * a * cin * nt;      // a^2 x (cout x nt)
   T* tile = M + a * a * cout * nt;  // 2 a^2 x max(cin, cout)
   const std::ptrdiff_t vs = std::ptrdiff_t(cin) * nt, ms = std::ptrdiff_t(cout) * nt;
-  winogradInputTiles<m>(x, H, W, cin, tr0, tr1, V, tile);
+  winogradInputTiles<m>(x, H, W, cin, tr0, tr1, images, V, tile);
   for (int xi = 0; xi < a * a; ++xi)
     gemm(Op::N, Op::N, cout, nt, cin, U + std::ptrdiff_t(xi) * cout * cin, cout, V + xi * vs, cin, M + xi * ms, cout);
   // Output transform A^T M A, CH channels at a time, into the output pixels (through `tile` for a
   // partial tile).
   constexpr int kLanes = kWinogradLanes<T>;
+  for (int img = 0; img < images; ++img)
   for (int ty = tr0; ty < tr1; ++ty)
     for (int tx = 0; tx < tw; ++tx) {
-      const std::ptrdiff_t t = std::ptrdiff_t(ty - tr0) * tw + tx;
+      T* y = y0_image + std::ptrdiff_t(img) * H * W * cout;
+      const std::ptrdiff_t t = (std::ptrdiff_t(img) * (tr1 - tr0) + ty - tr0) * tw + tx;
       const T* mt = M + t * cout;
       const int oy = m * ty, ox = m * tx;
       const bool full = oy + m <= H && ox + m <= W;
@@ -318,27 +325,29 @@ void winogradTiles(const T* x, int H, int W, int cin, int cout, const T* U, int 
     }
 }
 
-/// The weight gradient over tile rows [tr0, tr1) of one image: dU_ξ += dM_ξ V_ξ^T, where V are the
-/// forward's transformed input tiles of x (H x W x cin) and dM = A dz A^T the transformed m x m
-/// tiles of dz = dL/dz (H x W x cout). dU: a^2 cout x cin matrices. `scratch` holds
+/// The weight gradient over tile rows [tr0, tr1) of `images` consecutive images: dU_ξ += dM_ξ V_ξ^T,
+/// where V are the forward's transformed input tiles of x (each H x W x cin) and dM = A dz A^T the
+/// transformed m x m tiles of dz = dL/dz (each H x W x cout, from dz0_image). dU: a^2 cout x cin matrices. `scratch` holds
 /// winogradScratch(cin, cout, tiles).
 template <int m, class T>
-void winogradWeightGradientTiles(const T* x, const T* dz, int H, int W, int cin, int cout, int tr0, int tr1,
-                                 T* scratch, T* dU) {
+void winogradWeightGradientTiles(const T* x, const T* dz0_image, int H, int W, int cin, int cout, int tr0, int tr1,
+                                 T* scratch, T* dU, int images = 1) {
   constexpr int a = WinogradMatrices<m>::a;
   const int tw = (W + m - 1) / m;
-  const std::ptrdiff_t nt = std::ptrdiff_t(tr1 - tr0) * tw;
+  const std::ptrdiff_t nt = std::ptrdiff_t(images) * (tr1 - tr0) * tw;
   T* V = scratch;
   T* dM = V + a * a * cin * nt;
   T* tile = dM + a * a * cout * nt;
   const std::ptrdiff_t vs = std::ptrdiff_t(cin) * nt, ms = std::ptrdiff_t(cout) * nt;
-  winogradInputTiles<m>(x, H, W, cin, tr0, tr1, V, tile);
+  winogradInputTiles<m>(x, H, W, cin, tr0, tr1, images, V, tile);
   T* zero = tile;  // one row of cout zeros, for pixels outside the image
   std::fill(zero, zero + cout, T(0));
   constexpr int kLanes = kWinogradLanes<T>;
+  for (int img = 0; img < images; ++img)
   for (int ty = tr0; ty < tr1; ++ty)
     for (int tx = 0; tx < tw; ++tx) {
-      const std::ptrdiff_t t = std::ptrdiff_t(ty - tr0) * tw + tx;
+      const T* dz = dz0_image + std::ptrdiff_t(img) * H * W * cout;
+      const std::ptrdiff_t t = (std::ptrdiff_t(img) * (tr1 - tr0) + ty - tr0) * tw + tx;
       const int oy = m * ty, ox = m * tx;
       const T* g[m * m];
       for (int r = 0; r < m; ++r)
