@@ -6,3 +6,18 @@ if(CMAKE_CXX_COMPILER_ID STREQUAL "GNU")
     target_compile_options(${name}_O2 PRIVATE -Wno-maybe-uninitialized)
   endif()
 endif()
+
+# The optional BLAS backend, measured beside the default build: bench_nn_blas is bench_nn with
+# EIGEN_USE_BLAS (Eigen's large float products go to sgemm) against OpenBLAS, built when Debian's
+# libopenblas-dev is installed. Run it with OPENBLAS_NUM_THREADS=1: the nn layers make their own
+# threads. Benchmarks only: the library itself stays Eigen-only (docs/benchmarks.md).
+set(BLA_VENDOR OpenBLAS)
+find_package(BLAS QUIET)
+if(BLAS_FOUND)
+  kinegrad_add_benchmark(bench_nn_blas ${CMAKE_CURRENT_SOURCE_DIR}/bench_nn.cpp -O3 -march=native)
+  target_compile_definitions(bench_nn_blas PRIVATE EIGEN_USE_BLAS)
+  target_link_libraries(bench_nn_blas PRIVATE ${BLAS_LIBRARIES})
+  if(CMAKE_CXX_COMPILER_ID STREQUAL "GNU")
+    target_compile_options(bench_nn_blas PRIVATE -Wno-maybe-uninitialized)
+  endif()
+endif()
