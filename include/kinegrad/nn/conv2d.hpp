@@ -17,7 +17,7 @@
 // left) and the rest after. For k = 3, stride 2 and an even input that is 0
 // before and 1 after.
 //
-// Stride-1 3x3 'same' layers with enough channels use Winograd F(2x2, 3x3)
+// Stride-1 3x3 'same' layers with enough channels use Winograd F(4x4, 3x3)
 // instead (nn/winograd.hpp; ConvWorkspace::algorithm chooses).
 //
 // Batches are split over threads (see parallel.hpp); each thread accumulates
@@ -444,6 +444,8 @@ class Conv2d {
     if (entry && entry->kernels.size() == nw && std::memcmp(entry->kernels.data(), w, nw * sizeof(T)) == 0)
       return entry->transformed.data();
     if (!entry) {
+      // Layers that no longer exist leave entries behind: start over rather than grow without bound.
+      if (ws.kernel_cache.size() >= kMaxCachedLayers) ws.kernel_cache.clear();
       ws.kernel_cache.emplace_back();
       entry = &ws.kernel_cache.back();
       entry->layer = this;
@@ -523,6 +525,7 @@ class Conv2d {
 
   static constexpr int kWinogradMinChannels = 16;
   static constexpr int kAutoTile = 4;
+  static constexpr std::size_t kMaxCachedLayers = 256;
 
   std::string name_;
   Conv2dOptions opt_;
