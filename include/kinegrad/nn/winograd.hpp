@@ -19,9 +19,10 @@
 // `transposed`); the weight gradient is dU_ξ = dM_ξ V_ξ^T with dM = A dz A^T (the
 // adjoint of the output transform), then dW = G^T dU G.
 //
-// Every transform is a few linear combinations of rows of channels, each a loop
-// over contiguous scalars (NHWC keeps a pixel's channels together), so the
-// compiler vectorises them.
+// Every transform applies a small constant matrix to one 64-byte chunk of channels
+// at a time (NHWC keeps a pixel's channels together): winogradApply unrolls it at
+// compile time, drops the zero coefficients and turns ±1 into additions, so the
+// compiler keeps the chunk in vector registers.
 
 #include <algorithm>
 #include <cstddef>
