@@ -27,6 +27,7 @@
 #include <algorithm>
 #include <cstddef>
 #include <cstring>
+#include <type_traits>
 #include <utility>
 
 #include <Eigen/Core>
@@ -124,6 +125,16 @@ KINEGRAD_ALWAYS_INLINE void winogradApply(const T* x, int xs, T* o, int os, std:
 template <class T>
 constexpr int kWinogradLanes = int(64 / sizeof(T));
 
+// body(std::integral_constant<int, CH>(), offset) over [0, n): chunks of kWinogradLanes<T>, then
+// the rest one at a time.
+template <class T, class Body>
+KINEGRAD_ALWAYS_INLINE void winogradChunks(int n, Body&& body) {
+  constexpr int L = kWinogradLanes<T>;
+  int i = 0;
+  for (; i + L <= n; i += L) body(std::integral_constant<int, L>(), i);
+  for (; i < n; ++i) body(std::integral_constant<int, 1>(), i);
+}
+
 // U_ξ(o, i) = (G g G^T)_ξ for output channels [o0, o0 + CH) of input channel i.
 template <int m, int CH, class T>
 KINEGRAD_ALWAYS_INLINE void winogradKernelChunk(const T* W, int cout, int cin, int i, int o0, T* U,
@@ -178,11 +189,8 @@ void winogradKernels(const T* W, int cout, int cin, bool transposed, T* U, T* sc
     return;
   }
   const std::ptrdiff_t mat = std::ptrdiff_t(cout) * cin;
-  constexpr int kLanes = kWinogradLanes<T>;
   for (int i = 0; i < cin; ++i) {
-    int o0 = 0;
-    for (; o0 + kLanes <= cout; o0 += kLanes) winogradKernelChunk<m, kLanes>(W, cout, cin, i, o0, U, mat);
-    for (; o0 < cout; ++o0) winogradKernelChunk<m, 1>(W, cout, cin, i, o0, U, mat);
+    winogradChunks<T>(cout, [&](auto ch, int o0) { winogradKernelChunk<m, decltype(ch)::value>(W, cout, cin, i, o0, U, mat); });
   }
 }
 
@@ -249,7 +257,6 @@ KINEGRAD_ALWAYS_INLINE void winogradGradChunk(const T* const* g, int co0, T* dm,
 template <int m, class T>
 void winogradInputTiles(const T* x0_image, int H, int W, int cin, int tr0, int tr1, int images, T* V, T* tile) {
   constexpr int a = WinogradMatrices<m>::a;
-  constexpr int kLanes = kWinogradLanes<T>;
   const int tw = (W + m - 1) / m;
   const std::ptrdiff_t nt = std::ptrdiff_t(images) * (tr1 - tr0) * tw, vs = std::ptrdiff_t(cin) * nt;
   for (int img = 0; img < images; ++img)
@@ -276,9 +283,9 @@ void winogradInputTiles(const T* x0_image, int H, int W, int cin, int tr0, int t
         }
       // B^T d over the rows, then (B^T d) B over the columns, CH channels at a time.
       T* v = V + t * cin;
-      int ch0 = 0;
-      for (; ch0 + kLanes <= cin; ch0 += kLanes) winogradInputChunk<m, kLanes>(src, row_stride, cin, ch0, v, vs);
-      for (; ch0 < cin; ++ch0) winogradInputChunk<m, 1>(src, row_stride, cin, ch0, v, vs);
+      winogradChunks<T>(cin, [&](auto ch, int ch0) {
+        winogradInputChunk<m, decltype(ch)::value>(src, row_stride, cin, ch0, v, vs);
+      });
     }
 }
 
@@ -301,7 +308,6 @@ void winogradTiles(const T* x, int H, int W, int cin, int cout, const T* U, int 
     gemm(Op::N, Op::N, cout, nt, cin, U + std::ptrdiff_t(xi) * cout * cin, cout, V + xi * vs, cin, M + xi * ms, cout);
   // Output transform A^T M A, CH channels at a time, into the output pixels (through `tile` for a
   // partial tile).
-  constexpr int kLanes = kWinogradLanes<T>;
   for (int img = 0; img < images; ++img)
   for (int ty = tr0; ty < tr1; ++ty)
     for (int tx = 0; tx < tw; ++tx) {
@@ -314,9 +320,7 @@ void winogradTiles(const T* x, int H, int W, int cin, int cout, const T* U, int 
       for (int r = 0; r < m; ++r)
         for (int s = 0; s < m; ++s)
           out[r * m + s] = full ? y + (std::ptrdiff_t(oy + r) * W + ox + s) * cout : tile + (r * m + s) * cout;
-      int co0 = 0;
-      for (; co0 + kLanes <= cout; co0 += kLanes) winogradOutputChunk<m, kLanes>(mt, ms, co0, out);
-      for (; co0 < cout; ++co0) winogradOutputChunk<m, 1>(mt, ms, co0, out);
+      winogradChunks<T>(cout, [&](auto ch, int co0) { winogradOutputChunk<m, decltype(ch)::value>(mt, ms, co0, out); });
       if (!full)
         for (int r = 0; r < m; ++r)
           for (int s = 0; s < m; ++s)
@@ -343,7 +347,6 @@ void winogradWeightGradientTiles(const T* x, const T* dz0_image, int H, int W, i
   winogradInputTiles<m>(x, H, W, cin, tr0, tr1, images, V, tile);
   T* zero = tile;  // one row of cout zeros, for pixels outside the image
   std::fill(zero, zero + cout, T(0));
-  constexpr int kLanes = kWinogradLanes<T>;
   for (int img = 0; img < images; ++img)
   for (int ty = tr0; ty < tr1; ++ty)
     for (int tx = 0; tx < tw; ++tx) {
@@ -355,9 +358,7 @@ void winogradWeightGradientTiles(const T* x, const T* dz0_image, int H, int W, i
         for (int c = 0; c < m; ++c)
           g[r * m + c] = (oy + r < H && ox + c < W) ? dz + (std::ptrdiff_t(oy + r) * W + ox + c) * cout : zero;
       T* mt = dM + t * cout;
-      int co0 = 0;
-      for (; co0 + kLanes <= cout; co0 += kLanes) winogradGradChunk<m, kLanes>(g, co0, mt, ms);
-      for (; co0 < cout; ++co0) winogradGradChunk<m, 1>(g, co0, mt, ms);
+      winogradChunks<T>(cout, [&](auto ch, int co0) { winogradGradChunk<m, decltype(ch)::value>(g, co0, mt, ms); });
     }
   for (int xi = 0; xi < a * a; ++xi)
     gemmAccumulate(Op::N, Op::T, cout, cin, nt, dM + xi * ms, cout, V + xi * vs, cin,
@@ -369,11 +370,10 @@ void winogradWeightGradientTiles(const T* x, const T* dz0_image, int H, int W, i
 template <int m, class T>
 void winogradKernelGradient(const T* dU, int cout, int cin, T* dW) {
   const std::ptrdiff_t mat = std::ptrdiff_t(cout) * cin;
-  constexpr int kLanes = kWinogradLanes<T>;
   for (int i = 0; i < cin; ++i) {
-    int o0 = 0;
-    for (; o0 + kLanes <= cout; o0 += kLanes) winogradKernelGradientChunk<m, kLanes>(dU, cout, cin, i, o0, dW, mat);
-    for (; o0 < cout; ++o0) winogradKernelGradientChunk<m, 1>(dU, cout, cin, i, o0, dW, mat);
+    winogradChunks<T>(cout, [&](auto ch, int o0) {
+      winogradKernelGradientChunk<m, decltype(ch)::value>(dU, cout, cin, i, o0, dW, mat);
+    });
   }
 }
 
