@@ -7,6 +7,12 @@ if(CMAKE_CXX_COMPILER_ID STREQUAL "GNU")
   endif()
 endif()
 
+# CMake's plain Release flags (-O3, no -march), where most users build; bench_nn_O2 is the -O2 copy.
+kinegrad_add_benchmark(bench_nn_O3 ${CMAKE_CURRENT_SOURCE_DIR}/bench_nn.cpp -O3)
+if(CMAKE_CXX_COMPILER_ID STREQUAL "GNU")
+  target_compile_options(bench_nn_O3 PRIVATE -Wno-maybe-uninitialized)
+endif()
+
 # The optional BLAS backend, measured beside the default build: bench_nn_blas is bench_nn with
 # EIGEN_USE_BLAS (Eigen's large float products go to sgemm) against OpenBLAS, built when Debian's
 # libopenblas-dev is installed. Run it with OPENBLAS_NUM_THREADS=1: the nn layers make their own

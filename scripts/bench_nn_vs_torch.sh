@@ -3,20 +3,23 @@
 # PyTorch (benchmarks/torch_reference.py, the same network), back to back on 1 and 2 threads,
 # ROUNDS times, and one table of the ratios.
 #
-# Usage: scripts/bench_nn_vs_torch.sh BUILD_DIR [ROUNDS]
-#   BUILD_DIR: a build configured with -DKINEGRAD_BUILD_BENCHMARKS=ON (bench_nn is built here).
+# Usage: scripts/bench_nn_vs_torch.sh BUILD_DIR [ROUNDS] [BENCH]
+#   BUILD_DIR: a build configured with -DKINEGRAD_BUILD_BENCHMARKS=ON (BENCH is built here).
+#   BENCH: bench_nn (-O3 -march=native, the default), bench_nn_O3 (CMake's plain Release flags) or
+#          bench_nn_O2 (-O2).
 #   Needs Debian's python3-torch: scripts/install_deps.sh --bench.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 build=${1:?usage: scripts/bench_nn_vs_torch.sh BUILD_DIR [ROUNDS]}
 rounds=${2:-2}
+bench=${3:-bench_nn}
 py=/usr/bin/python3  # Debian's interpreter: python3-torch is installed for it
 [[ -x $py ]] || py=python3
 "$py" -c "import torch" 2>/dev/null || {
   echo "bench_nn_vs_torch: PyTorch is missing (scripts/install_deps.sh --bench installs python3-torch)" >&2
   exit 1
 }
-cmake --build "$build" --target bench_nn -j "$(nproc)" >/dev/null
+cmake --build "$build" --target "$bench" -j "$(nproc)" >/dev/null
 out=$(mktemp -d)
 trap 'rm -rf "$out"' EXIT
 # glibc keeps freed memory instead of returning it to the kernel: without this, PyTorch's
@@ -24,8 +27,8 @@ trap 'rm -rf "$out"' EXIT
 export MALLOC_MMAP_MAX_=0 MALLOC_TRIM_THRESHOLD_=17179869184
 for r in $(seq 1 "$rounds"); do
   for t in 1 2; do
-    echo "round $r, $t thread(s): kinegrad ..." >&2
-    "$build/benchmarks/bench_nn" --benchmark_filter="BM_(TrainStep|KeypointInference)/$t/0/" \
+    echo "round $r, $t thread(s): kinegrad ($bench) ..." >&2
+    "$build/benchmarks/$bench" --benchmark_filter="BM_(TrainStep|KeypointInference)/$t/0/" \
       --benchmark_format=json >"$out/kinegrad_${r}_$t.json" 2>/dev/null
     echo "round $r, $t thread(s): PyTorch ..." >&2
     OMP_NUM_THREADS=$t "$py" benchmarks/torch_reference.py --threads "$t" >"$out/torch_${r}_$t.json"
