@@ -6,6 +6,9 @@
 //   keypoint_experiments single [--object t|mug|box] [--keypoints K] [--multimodal]
 //                               [--fusion feature-add|input-concat] [--proprio-share P]
 //                               [--steps N] [--filters F] [--seed S] [--threads N] [--save FILE]
+//                               [--kin-radius R] [--kin-anneal A] [--kin-map-share S] [--kin-map-warmup W]
+//                               [--spatial-separation L] [--spatial-sigma S] [--sparsity L] [--arm-maps]
+//                               [--json FILE]
 //   keypoint_experiments run --out DIR [--full] [--shard i/N] [--steps N] [--threads N]
 //   keypoint_experiments summarise --out DIR [--markdown FILE] [--figures DIR]
 //   keypoint_experiments sheet --out DIR [--object t] [--figures DIR]
@@ -73,9 +76,13 @@ struct Settings {
   double learning_rate = perception::TrainDetectorOptions{}.learning_rate;
   double sparsity = perception::TrainDetectorOptions{}.sparsity_weight;
   double separation = perception::TrainDetectorOptions{}.separation_weight;
+  double spatial_separation = perception::TrainDetectorOptions{}.spatial_separation_weight;
+  double spatial_sigma = perception::TrainDetectorOptions{}.spatial_separation_sigma;
   double kinematic = perception::TrainDetectorOptions{}.kinematic_weight;
   double kinematic_radius = perception::TrainDetectorOptions{}.kinematic_radius;
   double kinematic_anneal = perception::TrainDetectorOptions{}.kinematic_anneal;
+  double kinematic_map_share = perception::TrainDetectorOptions{}.kinematic_map_share;
+  double kinematic_map_warmup = perception::TrainDetectorOptions{}.kinematic_map_warmup;
   bool arm_maps = perception::TrainDetectorOptions{}.arm_maps;
   int threads = 0;
   int train_sequences = 40;
@@ -157,9 +164,13 @@ perception::TrainDetectorOptions trainOptions(const Job& j, const Settings& st) 
   o.learning_rate = st.learning_rate;
   o.sparsity_weight = st.sparsity;
   o.separation_weight = st.separation;
+  o.spatial_separation_weight = st.spatial_separation;
+  o.spatial_separation_sigma = st.spatial_sigma;
   o.kinematic_weight = st.kinematic;
   o.kinematic_radius = st.kinematic_radius;
   o.kinematic_anneal = st.kinematic_anneal;
+  o.kinematic_map_share = st.kinematic_map_share;
+  o.kinematic_map_warmup = st.kinematic_map_warmup;
   o.arm_maps = st.arm_maps && j.multimodal;
   o.network.fusion = j.fusion;
   o.multimodal = j.multimodal;
@@ -200,9 +211,13 @@ Json runJob(const Job& j, const Settings& st, const std::string& save_detector, 
            {"layers_per_scale", o.network.layers_per_scale},
            {"learning_rate", o.learning_rate},
            {"loss_weights", {{"sparsity", o.sparsity_weight}, {"separation", o.separation_weight},
+                              {"spatial_separation", o.spatial_separation_weight},
+                              {"spatial_separation_sigma", o.spatial_separation_sigma},
                              {"kinematic", o.kinematic_weight},
                              {"kinematic_radius", o.kinematic_radius},
-                             {"kinematic_anneal", o.kinematic_anneal}}},
+                             {"kinematic_anneal", o.kinematic_anneal},
+                             {"kinematic_map_share", o.kinematic_map_share},
+                             {"kinematic_map_warmup", o.kinematic_map_warmup}}},
            {"arm_maps", o.arm_maps},
            {"batch_size", o.batch_size},
            {"train_frames", train.samples.size()},
@@ -242,9 +257,13 @@ Settings settings(const std::vector<std::string>& a) {
   st.learning_rate = std::stod(arg(a, "--lr", std::to_string(st.learning_rate)));
   st.sparsity = std::stod(arg(a, "--sparsity", std::to_string(st.sparsity)));
   st.separation = std::stod(arg(a, "--separation", std::to_string(st.separation)));
+  st.spatial_separation = std::stod(arg(a, "--spatial-separation", std::to_string(st.spatial_separation)));
+  st.spatial_sigma = std::stod(arg(a, "--spatial-sigma", std::to_string(st.spatial_sigma)));
   st.kinematic = std::stod(arg(a, "--kin-weight", std::to_string(st.kinematic)));
   st.kinematic_radius = std::stod(arg(a, "--kin-radius", std::to_string(st.kinematic_radius)));
   st.kinematic_anneal = std::stod(arg(a, "--kin-anneal", std::to_string(st.kinematic_anneal)));
+  st.kinematic_map_share = std::stod(arg(a, "--kin-map-share", std::to_string(st.kinematic_map_share)));
+  st.kinematic_map_warmup = std::stod(arg(a, "--kin-map-warmup", std::to_string(st.kinematic_map_warmup)));
   if (flag(a, "--arm-maps")) st.arm_maps = true;
   st.train_sequences = std::stoi(arg(a, "--train-sequences", std::to_string(st.train_sequences)));
   return st;

@@ -498,6 +498,20 @@ TEST_CASE("losses: values and gradient checks", "[nn][grad]") {
         same(0, s, k, 2) = 1;
       }
     CHECK(temporalSeparationLoss(same, 0.2, 1.0, nullptr) == Approx(1.0));
+    // Spatially they are 0.5 apart: exp(-0.25 / (2 * 0.04)).
+    CHECK(spatialSeparationLoss(same, 0.2, 1.0, nullptr) == Approx(std::exp(-0.25 / 0.08)));
+    CHECK_THROWS_WITH(spatialSeparationLoss(same, 0.0, 1.0, nullptr),
+                      Catch::Contains("spatialSeparationLoss: sigma must be positive"));
+  }
+  SECTION("spatial separation") {
+    Tensor<double> traj = randomTensor<double>({2, 2, 4, 3}, rng, -0.3, 0.3), gt(traj.shape());
+    gt.setZero();
+    const double l = spatialSeparationLoss(traj, 0.2, 0.7, &gt);
+    CHECK(l > 0);
+    CHECK(l <= 0.7);
+    CHECK(l != Approx(temporalSeparationLoss(traj, 0.2, 0.7, nullptr)));
+    checkGradient("spatial separation", traj.data(), traj.size(),
+                  [&] { return spatialSeparationLoss(traj, 0.2, 0.7, nullptr); }, toVector(gt));
   }
   SECTION("weight decay") {
     Parameter<double> w("w", {3, 2}, true), b("b", {2}, false);

@@ -87,6 +87,17 @@ TEST_CASE("perception: the kinematic map and loss move keypoints onto the object
   CHECK(sk.centre_line_px < 0.5 * sv.centre_line_px);
   // At test time the multimodal detector runs from vision alone: o_kin changes little.
   CHECK(std::abs(sk.centre_line_px - sm.centre_line_px) < 0.5 * sm.centre_line_px);
+  // o_kin dropout: with kinematic_map_share = 0 the encoder never sees o_kin, yet L_kin still
+  // applies to every sample with joint angles, so it alone must move the keypoints (measured,
+  // seeded: centre line 4.1 px against the vision-only 17.7 px).
+  TrainDetectorOptions nomap = tinyTraining(S, true);
+  nomap.kinematic_map_share = 0.0;
+  TrainDetectorResult md = trainDetector(train, nomap, &robot);
+  const DetectorScores sd = scores(md.detector, test);
+  INFO("kinematic_map_share 0: centre line " << sd.centre_line_px << " px");
+  CHECK(md.history.front().kinematic > 0);
+  CHECK(md.history.back().kinematic < md.history.front().kinematic);
+  CHECK(sd.centre_line_px < 0.5 * sv.centre_line_px);
   // Seeded: the same options give the same detector.
   TrainDetectorOptions again = tinyTraining(S, true);
   again.steps = 20;
@@ -146,7 +157,15 @@ TEST_CASE("perception: bad training inputs throw naming the problem", "[percepti
   CHECK_THAT(message(ds, bad, &robot), Catch::Contains("kinematic_radius must be >= 0"));
   bad = o;
   bad.kinematic_anneal = 1.5;
-  CHECK_THAT(message(ds, bad, &robot), Catch::Contains("kinematic_anneal in [0, 1]"));
+  CHECK_THAT(message(ds, bad, &robot), Catch::Contains("kinematic_anneal, kinematic_map_share and kinematic_map_warmup in [0, 1]"));
+  bad = o;
+  bad.kinematic_map_share = -0.5;
+  CHECK_THAT(message(ds, bad, &robot), Catch::Contains("got 0, 1, -0.5, 0"));
+  bad.kinematic_map_share = std::nan("");
+  CHECK_THAT(message(ds, bad, &robot), Catch::Contains("got 0, 1, nan, 0"));
+  bad = o;
+  bad.kinematic_map_warmup = 2;
+  CHECK_THAT(message(ds, bad, &robot), Catch::Contains("got 0, 1, 1, 2"));
   bad = o;
   bad.network.image_size = 32;
   bad.network.feature_map_size = 8;

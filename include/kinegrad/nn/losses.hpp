@@ -64,18 +64,14 @@ T l1Loss(const Tensor<T>& x, detail::NonDeducedT<T> weight, detail::NonDeducedT<
   return loss;
 }
 
-/// Temporal separation loss (Minderer et al. 2019) on trajectories of shape
-/// [n, T, K, c >= 2] (x, y in the first two channels, e.g. keypoints stacked
-/// over time). With the centred trajectories u_tk = (x,y)_tk - mean_t (x,y)_tk
-/// and D_ij = (1/T) sum_t |u_ti - u_tj|^2,
-///   L = weight * (1/n) sum_batch mean_{i != j} exp(-D_ij / (2 sigma^2)).
-/// Keypoints that move alike are pushed apart in motion; K = 1 gives 0.
+namespace detail {
+/// Temporal (centred) or spatial (not centred) separation; see the two functions below.
 template <class T>
-T temporalSeparationLoss(const Tensor<T>& traj, double sigma, detail::NonDeducedT<T> weight, detail::NonDeducedT<Tensor<T>>* grad = nullptr) {
-  KINEGRAD_CHECK(traj.c() >= 2 && traj.h() >= 1, SizeError,
-                 "temporalSeparationLoss: trajectories: expected shape [n, T, K, c>=2], got ", traj.shape().str());
-  KINEGRAD_CHECK(sigma > 0, ValueError, "temporalSeparationLoss: sigma must be positive, got ", sigma);
-  if (grad) checkShape("temporalSeparationLoss", "gradient", grad->shape(), traj.shape());
+T separationLoss(const char* who, bool centred, const Tensor<T>& traj, double sigma, T weight, Tensor<T>* grad) {
+  KINEGRAD_CHECK(traj.c() >= 2 && traj.h() >= 1, SizeError, who,
+                 ": trajectories: expected shape [n, T, K, c>=2], got ", traj.shape().str());
+  KINEGRAD_CHECK(std::isfinite(sigma) && sigma > 0, ValueError, who, ": sigma must be positive, got ", sigma);
+  if (grad) checkShape(who, "gradient", grad->shape(), traj.shape());
   const int N = traj.n(), Tn = traj.h(), K = traj.w();
   if (K < 2 || N == 0) return T(0);
   const T pair_scale = weight / (T(N) * T(K) * T(K - 1));
@@ -89,8 +85,10 @@ T temporalSeparationLoss(const Tensor<T>& traj, double sigma, detail::NonDeduced
         ux(t, k) = traj(i, t, k, 0);
         uy(t, k) = traj(i, t, k, 1);
       }
-    ux.rowwise() -= ux.colwise().mean();
-    uy.rowwise() -= uy.colwise().mean();
+    if (centred) {
+      ux.rowwise() -= ux.colwise().mean();
+      uy.rowwise() -= uy.colwise().mean();
+    }
     gx.setZero();
     gy.setZero();
     for (int a = 0; a < K; ++a)
@@ -108,8 +106,10 @@ T temporalSeparationLoss(const Tensor<T>& traj, double sigma, detail::NonDeduced
       }
     if (grad) {
       // Centring is a projection: its backward subtracts the mean over time.
-      gx.rowwise() -= gx.colwise().mean();
-      gy.rowwise() -= gy.colwise().mean();
+      if (centred) {
+        gx.rowwise() -= gx.colwise().mean();
+        gy.rowwise() -= gy.colwise().mean();
+      }
       for (int t = 0; t < Tn; ++t)
         for (int k = 0; k < K; ++k) {
           (*grad)(i, t, k, 0) += gx(t, k);
@@ -118,6 +118,31 @@ T temporalSeparationLoss(const Tensor<T>& traj, double sigma, detail::NonDeduced
     }
   }
   return loss;
+}
+}  // namespace detail
+
+/// Temporal separation loss (Minderer et al. 2019) on trajectories of shape
+/// [n, T, K, c >= 2] (x, y in the first two channels, e.g. keypoints stacked
+/// over time). With the centred trajectories u_tk = (x,y)_tk - mean_t (x,y)_tk
+/// and D_ij = (1/T) sum_t |u_ti - u_tj|^2,
+///   L = weight * (1/n) sum_batch mean_{i != j} exp(-D_ij / (2 sigma^2)).
+/// Keypoints that move alike are pushed apart in motion; K = 1 gives 0. Keypoints
+/// on one rigid object that mostly translates move alike wherever they sit on it:
+/// this term cannot spread them over the object (spatialSeparationLoss can).
+template <class T>
+T temporalSeparationLoss(const Tensor<T>& traj, double sigma, detail::NonDeducedT<T> weight,
+                         detail::NonDeducedT<Tensor<T>>* grad = nullptr) {
+  return detail::separationLoss<T>("temporalSeparationLoss", true, traj, sigma, weight, grad);
+}
+
+/// Spatial separation: the same with the trajectories not centred, so
+/// D_ij = (1/T) sum_t |p_ti - p_tj|^2 is the mean squared distance between two
+/// keypoints over the frames. Keypoints closer than about sigma are pushed apart
+/// in the image, whether or not they move alike.
+template <class T>
+T spatialSeparationLoss(const Tensor<T>& traj, double sigma, detail::NonDeducedT<T> weight,
+                        detail::NonDeducedT<Tensor<T>>* grad = nullptr) {
+  return detail::separationLoss<T>("spatialSeparationLoss", false, traj, sigma, weight, grad);
 }
 
 /// L = weight * sum ||w||^2 over the parameters with decay set (kernels);

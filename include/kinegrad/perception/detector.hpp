@@ -174,6 +174,11 @@ struct TrainDetectorOptions {
   double sparsity_weight = 0.002;     ///< λ_spa: heat-map L1 sparsity (per-image sum, batch mean)
   double separation_weight = 0.5;     ///< λ_sep: temporal separation
   double separation_sigma = 0.1;      ///< its length scale (grid units)
+  /// λ of nn::spatialSeparationLoss on each frame's keypoints: pushes keypoints closer than
+  /// about spatial_separation_sigma apart in the image. The temporal term cannot do this for
+  /// keypoints on one rigid object, which move alike (docs/experiments.md, "spatial separation").
+  double spatial_separation_weight = 0.0;
+  double spatial_separation_sigma = 0.1;  ///< its length scale (grid units)
   double kinematic_weight = 0.5;      ///< λ_kin
   double kinematic_depth_scale = 0.5; ///< L_kin depth residual divided by this (metres per grid unit)
   /// L_kin hinge radius (grid units, [-1, 1] across the image; 0.08 ≈ 2.5 px at 64×64): keypoints
@@ -181,6 +186,14 @@ struct TrainDetectorOptions {
   /// keypoint onto the end-effector (docs/experiments.md, "L_kin with a hinge").
   double kinematic_radius = 0.08;
   double kinematic_anneal = 1.0;      ///< λ_kin held for this fraction of the steps, then decayed linearly to 0 (1: constant)
+  /// Of the training samples that carry joint angles, the fraction (drawn per sample and step,
+  /// seeded) that also get o_kin in the input; L_kin applies to all of them. Below 1, the
+  /// encoder must place its keypoints from vision alone on the other samples under L_kin,
+  /// which is the test-time condition (docs/experiments.md, "o_kin dropout").
+  double kinematic_map_share = 1.0;
+  /// Fraction of the steps over which that share falls linearly from 1 to kinematic_map_share
+  /// (0: constant from the start). o_kin first bootstraps the keypoints onto the end-effector.
+  double kinematic_map_warmup = 0.0;
   /// Multimodal only: also give the training decoder a Gaussian map of every link origin
   /// (FK + camera, one channel per link, for the target and the reference frame), so the
   /// arm's own motion is explained by proprioception and the keypoints are left to the
@@ -514,12 +527,19 @@ inline void checkTrainOptions(const TrainDetectorOptions& o) {
                  "trainDetector: proprio_share must be in [0, 1], got ", o.proprio_share);
   KINEGRAD_CHECK(std::isfinite(o.learning_rate) && o.learning_rate > 0, ValueError,
                  "trainDetector: learning_rate must be positive, got ", o.learning_rate);
-  for (double w : {o.sparsity_weight, o.separation_weight, o.kinematic_weight, o.weight_decay, o.clip_norm})
+  for (double w : {o.sparsity_weight, o.separation_weight, o.spatial_separation_weight, o.kinematic_weight,
+                   o.weight_decay, o.clip_norm})
     KINEGRAD_CHECK(std::isfinite(w) && w >= 0, ValueError, "trainDetector: loss weights must be finite and >= 0");
   KINEGRAD_CHECK(std::isfinite(o.kinematic_radius) && o.kinematic_radius >= 0 && std::isfinite(o.kinematic_anneal) &&
-                     o.kinematic_anneal >= 0 && o.kinematic_anneal <= 1,
-                 ValueError, "trainDetector: kinematic_radius must be >= 0 and kinematic_anneal in [0, 1], got ",
-                 o.kinematic_radius, ", ", o.kinematic_anneal);
+                     o.kinematic_anneal >= 0 && o.kinematic_anneal <= 1 && std::isfinite(o.kinematic_map_share) &&
+                     o.kinematic_map_share >= 0 && o.kinematic_map_share <= 1 &&
+                     std::isfinite(o.kinematic_map_warmup) && o.kinematic_map_warmup >= 0 && o.kinematic_map_warmup <= 1,
+                 ValueError,
+                 "trainDetector: kinematic_radius must be >= 0, kinematic_anneal, kinematic_map_share and "
+                 "kinematic_map_warmup in [0, 1], got ",
+                 o.kinematic_radius, ", ", o.kinematic_anneal, ", ", o.kinematic_map_share, ", ", o.kinematic_map_warmup);
+  KINEGRAD_CHECK(std::isfinite(o.spatial_separation_sigma) && o.spatial_separation_sigma > 0, ValueError,
+                 "trainDetector: spatial_separation_sigma must be positive, got ", o.spatial_separation_sigma);
   KINEGRAD_CHECK(o.separation_sigma > 0 && o.kinematic_depth_scale > 0 && o.progress_every >= 1 &&
                      o.max_pair_offset >= 0 && o.threads >= 0 && o.plateau_tolerance >= 0,
                  ValueError, "trainDetector: separation_sigma, kinematic_depth_scale and progress_every must be positive");
@@ -576,6 +596,11 @@ inline TrainDetectorResult trainDetector(const Dataset& dataset, const TrainDete
   TrainProgress acc;
   int acc_steps = 0;
   for (int step = 1; step <= options.steps; ++step) {
+    const double progress = double(step - 1) / double(std::max(1, options.steps - 1));
+    const double map_share =
+        options.kinematic_map_warmup > 0 && progress < options.kinematic_map_warmup
+            ? 1.0 - (1.0 - options.kinematic_map_share) * progress / options.kinematic_map_warmup
+            : options.kinematic_map_share;
     // Batch: B pairs (target, reference) from random sequences; rows 0..B-1 targets, B..2B-1 references.
     for (int b = 0; b < B; ++b) {
       const std::vector<int>& seq = data.sequences[size_t(rng.uniform() * double(data.sequences.size()))];
@@ -609,9 +634,10 @@ inline TrainDetectorResult trainDetector(const Dataset& dataset, const TrainDete
                                  arm_extra, b);
         }
         if (m > 0) {
-          if (data.proprio[size_t(f)]) {
+          const bool map = data.proprio[size_t(f)] && (map_share >= 1.0 || rng.uniform() < map_share);
+          if (data.proprio[size_t(f)]) targets[size_t(row)] = detail::kinematicTarget(data.ee[size_t(f)], S);
+          if (map) {
             detail::fillKinematicMap(data.ee[size_t(f)], netopt, m, kin, row);
-            targets[size_t(row)] = detail::kinematicTarget(data.ee[size_t(f)], S);
           } else {
             std::fill(kin.image(row), kin.image(row) + size_t(m) * m, 0.0f);
           }
@@ -619,7 +645,6 @@ inline TrainDetectorResult trainDetector(const Dataset& dataset, const TrainDete
       }
     }
     // Cosine decay of the step size to 10 %.
-    const double progress = double(step - 1) / double(std::max(1, options.steps - 1));
     adam.setLearningRate(options.learning_rate * (0.1 + 0.9 * 0.5 * (1 + std::cos(kPi * progress))));
 
     nn::zeroGradients(params);
@@ -652,6 +677,11 @@ inline TrainDetectorResult trainDetector(const Dataset& dataset, const TrainDete
         options.separation_weight > 0
             ? nn::temporalSeparationLoss(traj, options.separation_sigma, float(options.separation_weight), &d_traj)
             : 0.0;
+    const double l_spatial =
+        options.spatial_separation_weight > 0
+            ? nn::spatialSeparationLoss(traj, options.spatial_separation_sigma,
+                                        float(options.spatial_separation_weight), &d_traj)
+            : 0.0;
     const double l_wd = nn::weightDecayLoss(params, float(options.weight_decay), options.weight_decay > 0);
     d_kin.resize(kp.shape());
     d_kin.setZero();
@@ -662,7 +692,7 @@ inline TrainDetectorResult trainDetector(const Dataset& dataset, const TrainDete
                              ? kinematicConsistencyLoss(kp, targets, depth_pair, kin_weight,
                                                         options.kinematic_depth_scale, &d_kin, options.kinematic_radius)
                              : 0.0;
-    const double total = l_rec + l_spa + l_sep + l_wd + l_kin;
+    const double total = l_rec + l_spa + l_sep + l_spatial + l_wd + l_kin;
     if (!std::isfinite(total)) {
       result.status = optim::Status::NonFiniteCost;
       result.message = "the loss became non-finite at step " + std::to_string(step) +
@@ -684,7 +714,7 @@ inline TrainDetectorResult trainDetector(const Dataset& dataset, const TrainDete
 
     acc.reconstruction += l_rec;
     acc.sparsity += l_spa;
-    acc.separation += l_sep;
+    acc.separation += l_sep + l_spatial;
     acc.kinematic += l_kin;
     acc.total += total;
     ++acc_steps;
