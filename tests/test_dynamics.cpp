@@ -5,6 +5,7 @@
 
 #include <catch2/catch.hpp>
 
+#include <algorithm>
 #include <cmath>
 
 #include "kinegrad/dynamics/network_dynamics.hpp"
@@ -187,6 +188,48 @@ TEST_CASE("network dynamics: training reaches held-out NMSE < 0.1 on a small syn
     auto ws = net.makeWorkspace();
     CHECK(heldOutNmse(net, ws, toMatrices(net, held_out)).all == Approx(r.final_nmse.all).epsilon(1e-9));
   }
+}
+
+TEST_CASE("network dynamics: without the target, training returns the weights of the best held-out NMSE",
+          "[dynamics]") {
+  const std::uint64_t seed = 5;
+  INFO("seed " << seed);
+  // Few transitions with keypoint noise far larger than their motion: a wide network overfits.
+  KeypointTransitions train = planarTransitions(60, seed), held_out = planarTransitions(60, seed + 1);
+  Rng rng(seed + 2);
+  for (KeypointTransitions* set : {&train, &held_out})
+    for (KeypointTransition& t : *set)
+      for (Eigen::Index i = 0; i < t.z_next.size(); ++i) t.z_next.data()[i] += rng.uniform(-3.0, 3.0);
+  NetworkDynamicsOptions o;
+  o.hidden = {64, 64};
+  o.seed = seed;
+  NetworkTrainingOptions to;
+  to.max_epochs = 300;
+  to.batch_size = 16;
+  to.learning_rate = 1e-2;
+  to.eval_every = 5;
+  NetworkDynamics last_net(2, 2, o), best_net(2, 2, o);
+  to.keep_best = false;
+  const NetworkTrainingResult last = trainNetworkDynamics(last_net, train, held_out, to);
+  to.keep_best = true;
+  const NetworkTrainingResult best = trainNetworkDynamics(best_net, train, held_out, to);
+  INFO(last.message << " | " << best.message);
+  REQUIRE_FALSE(last.converged());
+  REQUIRE(last.curve.size() == best.curve.size());
+  // The same run (seeded); only the returned weights differ.
+  CHECK(last.curve.back().held_out.all == best.curve.back().held_out.all);
+  CHECK(last.final_nmse.all == last.curve.back().held_out.all);
+  CHECK(last.best_epoch == 300);
+  const auto lowest = std::min_element(best.curve.begin(), best.curve.end(), [](const auto& a, const auto& b) {
+    return a.held_out.all < b.held_out.all;
+  });
+  // It did overfit, so early stopping has something to choose.
+  CHECK(lowest->held_out.all < 0.8 * best.curve.back().held_out.all);
+  CHECK(best.best_epoch == lowest->epoch);
+  CHECK(best.final_nmse.all == lowest->held_out.all);
+  CHECK_THAT(best.message, Catch::Contains("the weights of epoch " + std::to_string(lowest->epoch)));
+  auto ws = best_net.makeWorkspace();
+  CHECK(heldOutNmse(best_net, ws, toMatrices(best_net, held_out)).all == Approx(best.final_nmse.all).epsilon(1e-9));
 }
 
 TEST_CASE("network dynamics: bad input is a kinegrad error", "[dynamics]") {

@@ -29,6 +29,9 @@ std::shared_ptr<perception::KeypointDetector> loadJobDetector(const std::string&
 void sineTransitions(const scene::Scene& sc, perception::KeypointDetector& mm, perception::KeypointDetector& vo,
                      std::uint64_t seed, int wanted, std::vector<DetectedTransition>& out_mm,
                      std::vector<DetectedTransition>& out_vo) {
+  for (const perception::KeypointDetector* d : {&mm, &vo})
+    KINEGRAD_CHECK(d->options().depth_far == kMissingDepth, ValueError, "sineTransitions: a detector's depth_far is ",
+                   d->options().depth_far, " m; the networks' missing-depth value is ", kMissingDepth, " m");
   scene::SineMotionOptions so;
   so.num_transitions = 12 * wanted;
   so.seed = seed;
@@ -57,16 +60,10 @@ void sineTransitions(const scene::Scene& sc, perception::KeypointDetector& mm, p
   std::vector<const Sample*> ptrs;
   for (const auto& f : frames) ptrs.push_back(&f);
   const schema::KeypointDataset dm = detectFrames(mm, ptrs), dv = detectFrames(vo, ptrs);
-  auto valid = [](const schema::KeypointSample& s) {
-    for (int k = 0; k < s.z.cols(); ++k)
-      if (!s.isVisible(k)) return false;
-    return true;
-  };
   for (size_t i = 0; i < kept.size() && static_cast<int>(out_mm.size()) < wanted; ++i) {
     const auto &a = dm[2 * i], &b = dm[2 * i + 1], &c = dv[2 * i], &d = dv[2 * i + 1];
-    if (!valid(a) || !valid(b) || !valid(c) || !valid(d)) continue;
-    out_mm.push_back({kept[i]->theta, kept[i]->u, kept[i]->theta_next, a.z, b.z});
-    out_vo.push_back({kept[i]->theta, kept[i]->u, kept[i]->theta_next, c.z, d.z});
+    out_mm.push_back({kept[i]->theta, kept[i]->u, kept[i]->theta_next, networkKeypoints(a.z), networkKeypoints(b.z)});
+    out_vo.push_back({kept[i]->theta, kept[i]->u, kept[i]->theta_next, networkKeypoints(c.z), networkKeypoints(d.z)});
   }
 }
 

@@ -73,7 +73,7 @@ Json runJob(const JobSpec& job, const RunOptions& ro, const std::vector<PlacingT
   std::vector<DetectedTransition> tr_mm, tr_vo;
   sineTransitions(sc, *mm, *vo, static_cast<std::uint64_t>(job.seed) + 100, 2400, tr_mm, tr_vo);
   KINEGRAD_CHECK(tr_mm.size() >= 2400, ValueError, "runJob: only ", tr_mm.size(),
-                 " sine-motion transitions with the object in view and valid detections (need 2400)");
+                 " sine-motion transitions with the object in view (need 2400)");
   for (int m = 1; m < 5; ++m) {
     const bool multimodal = m >= 3, three_d = (m % 2) == 0;
     Method& me = methods[static_cast<size_t>(m)];
@@ -98,6 +98,11 @@ Json runJob(const JobSpec& job, const RunOptions& ro, const std::vector<PlacingT
     const Eigen::Matrix3Xd true_goal = toMatrix(goal_img.ground_truth.keypoints_uvd);
     Json tj;
     tj["name"] = task.name;
+    // How well ours can represent the goal at all: the schema's keypoints at the goal
+    // configuration against the detections on the goal image (a floor for its paper's metric).
+    tj["ours_model_at_goal_px"] =
+        pixelRmse(methods[0].model->predict({task.goal, task.goal}, judge_goal, Eigen::MatrixXd::Zero(sc.robot.nq(), 1))[0],
+                  judge_goal);
     Eigen::MatrixXd ours_executed_actions;
     for (Method& me : methods) {
       const Eigen::Matrix3Xd goal = detectKeypoints(*me.detector, goal_img.rgb, goal_img.depth, task.goal);

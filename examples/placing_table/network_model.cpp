@@ -24,7 +24,7 @@ class NetworkModel final : public PlacingModel {
     PlanOutcome out;
     const dynamics::NetworkActionResult p = control::planWithRestarts(
         [&](const Eigen::MatrixXd* init) {
-          return dynamics::planWithNetwork(*net_, start, z_start, lo_, hi_, cost, kHorizon, oo, init);
+          return dynamics::planWithNetwork(*net_, start, networkKeypoints(z_start), lo_, hi_, cost, kHorizon, oo, init);
         },
         static_cast<int>(start.size()), kHorizon, pr, &out.restarts);
     out.actions = p.actions;
@@ -36,7 +36,7 @@ class NetworkModel final : public PlacingModel {
   std::vector<Eigen::Matrix3Xd> predict(const std::vector<Eigen::VectorXd>& qs, const Eigen::Matrix3Xd& z0,
                                         const Eigen::MatrixXd& U) const override {
     auto ws = net_->makeWorkspace();
-    const dynamics::NetworkRollout r = dynamics::rolloutNetwork(*net_, ws, net_->state(qs[0], z0), U);
+    const dynamics::NetworkRollout r = dynamics::rolloutNetwork(*net_, ws, net_->state(qs[0], networkKeypoints(z0)), U);
     return std::vector<Eigen::Matrix3Xd>(r.keypoints.begin() + 1, r.keypoints.end());
   }
 

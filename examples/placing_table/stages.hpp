@@ -84,8 +84,9 @@ struct DetectedTransition {
 };
 
 /// Sine-motion transitions with the keypoints of two detectors on rendered frames; transitions
-/// whose two frames keep the object in view and above the table (the protocol's acceptance) and
-/// whose keypoints all have valid depth in both detectors.
+/// whose two frames keep the object in view and above the table (the protocol's acceptance). A
+/// keypoint without valid depth (on the background or a hole) gets kMissingDepth, so the 3-D
+/// networks see it as the detectors' input normalisation does.
 void sineTransitions(const scene::Scene& sc, perception::KeypointDetector& mm, perception::KeypointDetector& vo,
                      std::uint64_t seed, int wanted, std::vector<DetectedTransition>& out_mm,
                      std::vector<DetectedTransition>& out_vo);
@@ -127,6 +128,17 @@ std::unique_ptr<PlacingModel> trainNetworkModel(const scene::Scene& sc, int num_
 
 /// The network as a PlacingModel (network_model.cpp; used by network_train.cpp).
 std::unique_ptr<PlacingModel> makeNetworkModel(const scene::Scene& sc, std::unique_ptr<dynamics::NetworkDynamics> net);
+
+/// The depth a network state gives a keypoint without valid depth: the detectors' far clamp
+/// (perception::DetectorOptions::depth_far), the value background and holes have in their input.
+inline constexpr double kMissingDepth = 4.0;
+
+/// z with every non-finite depth set to kMissingDepth (the networks' states must be finite).
+inline Eigen::Matrix3Xd networkKeypoints(Eigen::Matrix3Xd z) {
+  for (Eigen::Index k = 0; k < z.cols(); ++k)
+    if (!std::isfinite(z(2, k))) z(2, k) = kMissingDepth;
+  return z;
+}
 
 /// The goal of the planners' cost: depth set to 0 (not costed) where not finite or for a 2-D model.
 inline Eigen::Matrix3Xd costGoal(Eigen::Matrix3Xd goal, bool three_d) {

@@ -113,6 +113,10 @@ struct NetworkTrainingOptions {
   double final_learning_rate = 1e-4;  ///< cosine decay from learning_rate to this over max_epochs
   double target_nmse = 0.1;       ///< held-out NMSE (all coordinates) below which training has converged
   bool stop_at_target = true;     ///< stop as soon as the target is met (the paper's rule); false: run max_epochs
+  /// When training ends without meeting the target, return the weights of the evaluation with
+  /// the lowest held-out NMSE (early stopping) rather than the last ones. A network fitted to
+  /// noisy keypoints overfits: its held-out NMSE falls for tens of epochs and then rises.
+  bool keep_best = true;
   int eval_every = 5;             ///< epochs between held-out evaluations (and curve points)
   std::uint64_t seed = 0;         ///< minibatch shuffling
   /// Called after each evaluation with (epoch, train loss, held-out NMSE); false stops.
@@ -129,8 +133,9 @@ struct NetworkTrainingResult {
   optim::Status status = optim::Status::MaxIterations;
   std::string message;
   std::vector<TrainingCurvePoint> curve;
-  NmseResult final_nmse;
-  int epochs = 0;
+  NmseResult final_nmse;  ///< of the returned weights (the best evaluation's under keep_best)
+  int epochs = 0;          ///< epochs run
+  int best_epoch = 0;      ///< the evaluation whose weights are returned (the last one unless keep_best chose another)
   double seconds = 0;
   /// Converged = the held-out NMSE reached the target.
   bool converged() const { return status == optim::Status::CostBelowThreshold; }
@@ -169,10 +174,14 @@ inline NetworkTrainingResult trainNetworkDynamics(NetworkDynamics& net, const Ke
   const int B = static_cast<int>(std::min<Eigen::Index>(options.batch_size, n));
   Eigen::MatrixXd xb(X.rows(), B), yb(Y.rows(), B);
   NetworkTrainingResult res;
+  std::vector<nn::Dense<double>> best_layers;  // keep_best: the weights at the lowest held-out NMSE so far
+  NmseResult best_nmse;
+  int best_epoch = 0;
   auto finish = [&](optim::Status st, std::string msg) {
     res.status = st;
     res.message = std::move(msg);
     net.layers() = ws.layers;
+    if (res.best_epoch == 0) res.best_epoch = res.epochs;
     res.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
     return res;
   };
@@ -208,6 +217,11 @@ inline NetworkTrainingResult trainNetworkDynamics(NetworkDynamics& net, const Ke
       p.held_out = heldOutNmse(net, ws, ho);
       res.curve.push_back(p);
       res.final_nmse = p.held_out;
+      if (options.keep_best && (best_epoch == 0 || p.held_out.all < best_nmse.all)) {
+        best_layers = ws.layers;
+        best_nmse = p.held_out;
+        best_epoch = epoch;
+      }
       if (options.progress && !options.progress(epoch, p.train_loss, p.held_out))
         return finish(optim::Status::StoppedByCallback, "the progress callback asked to stop");
       if (options.stop_at_target && p.held_out.all < options.target_nmse)
@@ -216,10 +230,19 @@ inline NetworkTrainingResult trainNetworkDynamics(NetworkDynamics& net, const Ke
                           " after " + std::to_string(epoch) + " epochs");
     }
   }
+  std::string best;
+  if (options.keep_best && best_epoch > 0 && best_epoch != res.epochs) {
+    best = " (the weights of epoch " + std::to_string(best_epoch) + ", the lowest; the last evaluation's was " +
+           std::to_string(res.final_nmse.all) + ")";
+    ws.layers = best_layers;
+    res.final_nmse = best_nmse;
+    res.best_epoch = best_epoch;
+  }
   const bool met = res.final_nmse.all < options.target_nmse;
   return finish(met ? optim::Status::CostBelowThreshold : optim::Status::MaxIterations,
                 "held-out NMSE " + std::to_string(res.final_nmse.all) + (met ? " < " : " >= ") +
-                    std::to_string(options.target_nmse) + " after " + std::to_string(options.max_epochs) + " epochs");
+                    std::to_string(options.target_nmse) + " after " + std::to_string(options.max_epochs) + " epochs" +
+                    best);
 }
 
 }  // namespace dynamics
