@@ -11,9 +11,9 @@
 //                                                 (defaults: . 1, ground-truth mode)
 //
 // The default (and scripts/main.sh) is still the ground-truth-keypoint variant:
-// the detector mode (--detector) runs end to end but misses its placing and
-// re-grasp goals and its 10-minute budget today (docs/pipeline.md, issue 11), so
-// it is opt-in until the phase-1 detector meets its goals.
+// the detector mode (--detector; 6000 detector steps unless --detector-steps N) runs
+// end to end in about 3 minutes but misses its placing and re-grasp goals today
+// (docs/pipeline.md, issue 11), so it is opt-in until the phase-1 detector meets them.
 //
 // The scene's ground truth only scores: the paper's metric (RMSE in pixels between
 // the keypoints detected on the final and on the goal image) and the ground-truth
@@ -61,7 +61,7 @@ struct Args {
   std::string out = ".";
   std::uint64_t seed = 1;
   bool ground_truth = true;  // --detector switches to the trained detector
-  int detector_steps = 0;  // 0: the detector's default (the fast configuration)
+  int detector_steps = 6000;  // as placing_table's (examples/placing_table/stages.hpp); 0: the library's default
 };
 
 Args parseArgs(int argc, char** argv) {

@@ -1,0 +1,29 @@
+# Smoke tests of the experiment programs (examples/keypoint_experiments.cpp and
+# examples/placing_table.cpp) at a tiny size: every stage of a sweep runs (data, training,
+# result files, summarise with its table and plots) in seconds, with far too few steps
+# for meaningful numbers. The full experiments are run by hand (docs/experiments.md).
+# Only where the examples are configured (the Release build of scripts/test.sh). The exit
+# status decides (no PASS_REGULAR_EXPRESSION, which would override it).
+if(TARGET keypoint_experiments AND TARGET placing_table)
+  set(_kg_smoke ${CMAKE_CURRENT_BINARY_DIR}/smoke_experiments)
+  # The detector sweep: the reduced sweep's 11 jobs at 10 steps, then the table and the plots.
+  add_test(NAME keypoint_experiments_smoke
+    COMMAND sh -c "rm -rf '${_kg_smoke}/detector' && \
+'$<TARGET_FILE:keypoint_experiments>' run --out '${_kg_smoke}/detector' --steps 10 --threads 1 && \
+'$<TARGET_FILE:keypoint_experiments>' summarise --out '${_kg_smoke}/detector' \
+--markdown '${_kg_smoke}/detector/table.md' --figures '${_kg_smoke}/detector/figures' && \
+test -s '${_kg_smoke}/detector/table.md' && \
+test $(ls '${_kg_smoke}/detector/results' | wc -l) -eq 11 && \
+grep -q 'multimodal' '${_kg_smoke}/detector/table.md'")
+  set_tests_properties(keypoint_experiments_smoke PROPERTIES FAIL_REGULAR_EXPRESSION "FAIL:")
+  # The placing table: the tasks, one job (20-step detectors, 5-epoch networks), the summary.
+  add_test(NAME placing_table_smoke
+    COMMAND sh -c "rm -rf '${_kg_smoke}/placing' && \
+'$<TARGET_FILE:placing_table>' tasks --out '${_kg_smoke}/placing' && \
+'$<TARGET_FILE:placing_table>' run --out '${_kg_smoke}/placing' --detector-steps 20 --max-epochs 5 && \
+'$<TARGET_FILE:placing_table>' summarise --out '${_kg_smoke}/placing' && \
+test -s '${_kg_smoke}/placing/placing_tasks.png' && test -s '${_kg_smoke}/placing/jobs/t_g0_s0.json' && \
+grep -q 'Placing table (1 job' '${_kg_smoke}/placing/placing_table.md' && \
+grep -q 'ours (schema)' '${_kg_smoke}/placing/placing_table.md'")
+  set_tests_properties(placing_table_smoke PROPERTIES FAIL_REGULAR_EXPRESSION "FAIL:")
+endif()
