@@ -43,6 +43,10 @@ Json runJob(const JobSpec& job, const RunOptions& ro, const std::vector<PlacingT
   // Data and detectors.
   scene::CollectionOptions co;
   co.seed = static_cast<std::uint64_t>(job.seed);
+  // The tasks put the object down to 0.5 cm above the table (placingTasks); the protocol's
+  // default keeps every keypoint 5 cm above it, which would leave the goals' images outside
+  // what the detectors are trained on.
+  co.min_height_above_table = 0.005;
   const Dataset ds = scene::collectDataset(sc, co);
   auto train = [&](bool multimodal) {
     Json info;

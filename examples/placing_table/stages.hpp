@@ -63,7 +63,8 @@ struct RunOptions {
   /// Adam steps of both detectors (0: perception::TrainDetectorOptions' default, 1500). 6000:
   /// on the default job the multimodal detector's keypoints then sit further apart on the T
   /// (4.7 against 1.9–6.9 cm) and stay on it on the tasks' configurations, and ours placed to
-  /// 4.6 / 6.8 / 2.7 px against 7.1 / 5.8 / 16.9 px at 1500 steps (docs/experiments.md).
+  /// 4.6 / 6.8 / 2.7 px against 7.1 / 5.8 / 16.9 px at 1500 steps (both on the protocol's
+  /// 5 cm data, before the job collected down to 0.5 cm; docs/experiments.md).
   int detector_steps = 6000;
   int max_epochs = 1500;
   std::string multimodal_detector;  ///< load this multimodal detector instead of training one (object t, grasp 0 only)
