@@ -7,6 +7,10 @@
 
 #include <benchmark/benchmark.h>
 
+#ifndef KINEGRAD_BENCH_FLAGS
+#define KINEGRAD_BENCH_FLAGS "unknown flags"
+#endif
+
 #include <cstdio>
 #include <map>
 #include <random>
@@ -240,8 +244,15 @@ class RatioReporter : public benchmark::ConsoleReporter {
   }
   void Finalize() override {
     ConsoleReporter::Finalize();
-    std::printf("\nkinegrad CPU time / KDL CPU time (same run, iiwa14):\n");
-    const char* names[][2] = {{"FkAllFrames", "0.25"}, {"FkEndEffector", "0.25"}, {"Jacobian", "0.15"},
+    // Issue 12's goals: FK to the end-effector <= 0.20 x KDL and the 6x7 Jacobian <= 0.12 x at
+    // -O3 -march=native, <= 0.30 and <= 0.20 at -O2; the all-frames FK goal (0.25) is older.
+    const std::string flags = KINEGRAD_BENCH_FLAGS;
+    const bool native = flags.find("-march=native") != std::string::npos;
+    const bool o2 = flags == "-O2";
+    std::printf("\nkinegrad CPU time / KDL CPU time (same run, iiwa14, %s):\n", flags.c_str());
+    const char* names[][2] = {{"FkAllFrames", native ? "0.25" : "-"},
+                              {"FkEndEffector", native ? "0.20" : o2 ? "0.30" : "-"},
+                              {"Jacobian", native ? "0.12" : o2 ? "0.20" : "-"},
                               {"Project3", "-"}};
     for (const auto& n : names) {
       const auto a = times_.find(std::string("BM_Kinegrad_") + n[0]);

@@ -123,6 +123,72 @@ TEST_CASE("linkPlacement equals forwardKinematics on random trees", "[kinematics
   }
 }
 
+TEST_CASE("support paths are each link's joints back to the root and FK is the product along them",
+          "[kinematics]") {
+  KGTEST_SEEDED_RNG(rng);
+  for (int trial = 0; trial < 10; ++trial) {
+    const Model<double> m = randomTree(rng, 14);
+    const Model<double> cast_back = m.cast<double>();
+    Data<double> d(m);
+    const Eigen::VectorXd q = randomConfiguration(rng, m);
+    kinegrad::forwardKinematics(m, d, q);
+    std::vector<double> values;
+    kinegrad::computeJointValues(m, q, values);
+    for (int l = 0; l < m.numLinks(); ++l) {
+      // The parent walk, root first, and the pose as a product of whole joint transforms
+      // (detail::jointTransform: Eigen 3x3 products, no ChainPose, no stored path).
+      std::vector<int> walk, moving;
+      for (int ji = m.link(l).parent_joint; ji >= 0; ji = m.link(m.joint(ji).parent_link).parent_joint)
+        walk.insert(walk.begin(), ji);
+      RigidTransform<double> expected;
+      for (int ji : walk) {
+        const auto& j = m.joint(ji);
+        expected = expected * kinegrad::detail::jointTransform(j, j.parent_T_joint, values[ji]);
+        if (j.q_index >= 0) moving.push_back(ji);
+      }
+      const kinegrad::IndexRange support = m.supportJoints(l), moving_support = m.movingSupportJoints(l);
+      CHECK(std::vector<int>(support.begin(), support.end()) == walk);
+      CHECK(std::vector<int>(moving_support.begin(), moving_support.end()) == moving);
+      const kinegrad::IndexRange copied = cast_back.supportJoints(l);
+      CHECK(std::vector<int>(copied.begin(), copied.end()) == walk);
+      CHECK_THAT(d.world_T_link[l].R, kgtest::isApprox(expected.R, 1e-13));
+      CHECK_THAT(d.world_T_link[l].t, kgtest::isApprox(expected.t, 1e-13));
+    }
+  }
+  const Model<double> m = randomTree(rng, 3);
+  CHECK_THROWS_AS(m.supportJoints(m.numLinks()), kinegrad::LookupError);
+  CHECK_THROWS_AS(m.movingSupportJoints(-1), kinegrad::LookupError);
+  CHECK(m.supportJoints(0).empty());
+}
+
+TEST_CASE("accumulateSupportTranspose adds J_p^T b without forming J_p", "[kinematics]") {
+  KGTEST_SEEDED_RNG(rng);
+  for (int trial = 0; trial < 10; ++trial) {
+    const Model<double> m = randomTree(rng, 12);  // revolute, continuous, prismatic, fixed, mimic
+    Data<double> d(m);
+    kinegrad::forwardKinematics(m, d, randomConfiguration(rng, m));
+    for (int l = 0; l < m.numLinks(); ++l) {
+      // Three points on link l with weights b_k: Σ_k J_p_kᵀ b_k, from the stacked Jacobian.
+      const Eigen::VectorXd r = kgtest::uniformVector(rng, 18, -1.0, 1.0);
+      const Eigen::Matrix3d points_link = Eigen::Map<const Eigen::Matrix3d>(r.data());
+      const Eigen::Matrix3d b = Eigen::Map<const Eigen::Matrix3d>(r.data() + 9);
+      Matrix3X<double> world;
+      Eigen::MatrixXd J;
+      kinegrad::pointSetPositions(m, d, std::vector<int>(3, l), points_link, world, &J);
+      Eigen::VectorXd expected = Eigen::VectorXd::Zero(m.nq());
+      Eigen::Vector3d sum_b = Eigen::Vector3d::Zero(), sum_pb = Eigen::Vector3d::Zero();
+      for (int k = 0; k < 3; ++k) {
+        expected += J.middleRows<3>(3 * k).transpose() * b.col(k);
+        sum_b += b.col(k);
+        sum_pb += world.col(k).cross(b.col(k));
+      }
+      Eigen::VectorXd grad = Eigen::VectorXd::Constant(m.nq(), 0.5);  // it accumulates
+      kinegrad::detail::accumulateSupportTranspose(m, d, l, sum_b, sum_pb, grad);
+      CHECK_THAT(grad, kgtest::isApprox((expected.array() + 0.5).matrix(), 1e-12));
+    }
+  }
+}
+
 TEST_CASE("point-set and frame-position Jacobians stack the point Jacobians", "[kinematics]") {
   KGTEST_SEEDED_RNG(rng);
   const Model<double> m = randomTree(rng, 8);

@@ -9,6 +9,7 @@
 
 #include <cmath>
 #include <limits>
+#include <vector>
 
 #include <Eigen/LU>
 
@@ -291,4 +292,60 @@ TEST_CASE("sinCos agrees with std::sin and std::cos", "[spatial]") {
   double s, c;
   kinegrad::sinCos(std::numeric_limits<double>::quiet_NaN(), s, c);
   CHECK((std::isnan(s) && std::isnan(c)));
+}
+
+TEST_CASE("sinCos of a dual number equals sin and cos of it, nested and dynamic duals included", "[spatial]") {
+  KGTEST_SEEDED_RNG(rng);
+  for (int k = 0; k < 200; ++k) {
+    const double x = kgtest::uniform(rng, -20.0, 20.0);
+    const kinegrad::Dual<double, 3> d(x, 1);
+    kinegrad::Dual<double, 3> s, c;
+    kinegrad::sinCos(d, s, c);
+    const kinegrad::Dual<double, 3> s_ref = sin(d), c_ref = cos(d);
+    CHECK(std::abs(s.a - s_ref.a) < 4e-16);
+    CHECK(std::abs(c.a - c_ref.a) < 4e-16);
+    for (int i = 0; i < 3; ++i) {
+      CHECK(std::abs(s.v.lane(i) - s_ref.v.lane(i)) < 4e-16);
+      CHECK(std::abs(c.v.lane(i) - c_ref.v.lane(i)) < 4e-16);
+    }
+    // Second order: d²/dx² sin = −sin, through a nested dual.
+    using D2 = kinegrad::Dual<kinegrad::Dual<double, 1>, 1>;
+    const D2 dd(kinegrad::Dual<double, 1>(x, 0), 0);
+    D2 s2, c2;
+    kinegrad::sinCos(dd, s2, c2);
+    CHECK(std::abs(s2.v.lane(0).v.lane(0) + std::sin(x)) < 1e-15);
+    CHECK(std::abs(c2.v.lane(0).v.lane(0) + std::cos(x)) < 1e-15);
+    const kinegrad::Dual<double, Eigen::Dynamic> dyn(x, 1, 4);
+    kinegrad::Dual<double, Eigen::Dynamic> sd, cd;
+    kinegrad::sinCos(dyn, sd, cd);
+    CHECK(std::abs(sd.v.lane(1) - std::cos(x)) < 4e-16);
+    CHECK(std::abs(cd.v.lane(1) + std::sin(x)) < 4e-16);
+    CHECK(sd.v.lane(0) == 0.0);
+  }
+}
+
+TEST_CASE("sinCosArray gives sinCos's values, bit for bit, on every path", "[spatial]") {
+  KGTEST_SEEDED_RNG(rng);
+  // Within the reduced range (the vectorised loop) and with one entry outside it (the fallback).
+  for (const double outlier : {0.0, 3e5, std::numeric_limits<double>::infinity()}) {
+    std::vector<double> x(37), s(37), c(37);
+    for (double& v : x) v = kgtest::uniform(rng, -50.0, 50.0);
+    x[3] = -0.0;
+    x[5] = kPi / 2;
+    x[7] = -kPi;
+    if (outlier != 0.0) x[20] = outlier;
+    kinegrad::sinCosArray(x.data(), s.data(), c.data(), static_cast<int>(x.size()));
+    for (size_t i = 0; i < x.size(); ++i) {
+      double s1, c1;
+      kinegrad::sinCos(x[i], s1, c1);
+      if (std::isnan(s1)) {
+        CHECK((std::isnan(s[i]) && std::isnan(c[i])));
+        continue;
+      }
+      CHECK(s[i] == s1);
+      CHECK(c[i] == c1);
+      CHECK(std::signbit(s[i]) == std::signbit(s1));
+    }
+  }
+  kinegrad::sinCosArray(nullptr, nullptr, nullptr, 0);  // an empty batch touches nothing
 }

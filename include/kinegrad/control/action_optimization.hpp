@@ -34,7 +34,7 @@ struct ActionOptimizationOptions : optim::FirstOrderMethodOptions {
     gradient_descent = defaultGradientDescent();
     adam = defaultAdam();
   }
-  RolloutGradient gradient = RolloutGradient::StructuredDual;
+  RolloutGradient gradient = RolloutGradient::StructuredAnalytic;
   bool respect_limits = true;   ///< project every iterate into the joint limits
   double limit_margin = 0;      ///< stay this far inside the limits (rad or m)
 

@@ -9,14 +9,14 @@
 //   hi = upper − margin, lo = lower + margin.
 //
 // Gradient methods (all exact; test_control checks them against each other and
-// finite differences):
-//  - StructuredDual (the product): θ_t is a prefix sum of u, so
-//    ∂C/∂u_s = 2λ_u u_s + Σ_{t>s} ∂c_t/∂θ_t. Each step's ∂c_t/∂θ_t is one
-//    forward pass with Dual<double, 7> (one lane per joint; ⌈nq/7⌉ passes when
-//    nq > 7), and the sum is accumulated backwards over time. Steps without a
-//    cost term are never differentiated.
-//  - StructuredAnalytic: the same accumulation, ∂c_t/∂θ_t from the analytic
-//    point Jacobians (kinematics/jacobian.hpp) and the camera Jacobian.
+// finite differences). θ_t is a prefix sum of u, so
+// ∂C/∂u_s = 2λ_u u_s + Σ_{t>s} ∂c_t/∂θ_t, and each method differentiates the costed steps
+// only, then accumulates the sum backwards over time:
+//  - StructuredAnalytic (the default): ∂c_t/∂θ_t = Σ_k J_p_kᵀ b_k with b_k = 2 J_uvd_pᵀ W e_k,
+//    fused: one pass over each keypoint link's support joints with Σ b_k and Σ p_k × b_k, no
+//    Jacobian matrix formed (revolute, continuous, prismatic, fixed and mimic joints).
+//  - StructuredDual: ∂c_t/∂θ_t by one forward pass with Dual<double, 7> (one lane per joint;
+//    ⌈nq/7⌉ passes when nq > 7): the cross-check that needs no Jacobian code.
 //  - NaiveDual: the cross-check: one dual lane per action coordinate, pushed
 //    through the whole rollout: ⌈nq·T/7⌉ passes of Dual<double, 7>
 //    (rolloutCostNaive<D> takes any dual type: Dual<double, 70> or
@@ -154,17 +154,24 @@ double stepCostGradientDual(const KeypointModel& km, const Model<D>& md, Data<D>
   return value;
 }
 
-/// The same with the analytic Jacobians.
+/// The same with the analytic Jacobians, fused: per keypoint b_k = 2 J_uvd_pᵀ W e_k, and per
+/// link carrying keypoints one pass over its moving support joints with Σ b_k and Σ p_k × b_k
+/// (detail::accumulateSupportTranspose). No point Jacobian is formed.
 inline double stepCostGradientAnalytic(const KeypointModel& km, KeypointModel::Workspace& ws, const HorizonCost& cost,
                                        const Eigen::VectorXd& theta, bool keypoints, Eigen::Ref<Eigen::VectorXd> grad) {
   grad.setZero();
   double c = 0;
   if (keypoints) {
-    forwardKinematics(km.model(), ws.data, theta);
-    framePositions(km.model(), ws.data, km.frames(), ws.points, &ws.J_points_q);
+    const Model<double>& model = km.model();
+    forwardKinematics(model, ws.data, theta);
+    const std::vector<int>& frames = km.frames();
+    const int K = km.numKeypoints();
     Eigen::Matrix3d J_uvd_p;
-    for (int k = 0; k < km.numKeypoints(); ++k) {
-      const Projection<double> pr = km.camera().project<double>(ws.points.col(k), &J_uvd_p);
+    // b_k and p_k × b_k per keypoint, in ws.points' scratch (3×2K).
+    ws.points.resize(3, 2 * K);
+    for (int k = 0; k < K; ++k) {
+      const Eigen::Vector3d p = ws.data.world_T_frame[static_cast<size_t>(frames[static_cast<size_t>(k)])].t;
+      const Projection<double> pr = km.camera().project<double>(p, &J_uvd_p);
       if (!pr.in_front) return std::numeric_limits<double>::quiet_NaN();
       Eigen::Vector3d we = Eigen::Vector3d::Zero();
       for (int i = 0; i < 3; ++i) {
@@ -173,8 +180,24 @@ inline double stepCostGradientAnalytic(const KeypointModel& km, KeypointModel::W
         we[i] = cost.weights[i] * e;
         c += we[i] * e;
       }
-      // ∂c/∂θ = 2 J_p_qᵀ J_uvd_pᵀ W e.
-      grad.noalias() += ws.J_points_q.middleRows(3 * k, 3).transpose() * (2.0 * (J_uvd_p.transpose() * we));
+      const Eigen::Vector3d b = 2.0 * (J_uvd_p.transpose() * we);
+      ws.points.col(2 * k) = b;
+      ws.points.col(2 * k + 1) = p.cross(b);
+    }
+    // One pass over the support per distinct link (keypoints on the same link are summed first).
+    for (int k = 0; k < K; ++k) {
+      const int link = model.frames()[static_cast<size_t>(frames[static_cast<size_t>(k)])].parent_link;
+      bool seen = false;
+      for (int m = 0; m < k && !seen; ++m)
+        seen = model.frames()[static_cast<size_t>(frames[static_cast<size_t>(m)])].parent_link == link;
+      if (seen) continue;
+      Eigen::Vector3d sum_b = ws.points.col(2 * k), sum_pb = ws.points.col(2 * k + 1);
+      for (int m = k + 1; m < K; ++m)
+        if (model.frames()[static_cast<size_t>(frames[static_cast<size_t>(m)])].parent_link == link) {
+          sum_b += ws.points.col(2 * m);
+          sum_pb += ws.points.col(2 * m + 1);
+        }
+      kinegrad::detail::accumulateSupportTranspose(model, ws.data, link, sum_b, sum_pb, grad);
     }
   }
   if (cost.limit_weight != 0) {
@@ -216,7 +239,7 @@ inline Rollout rollout(const KeypointModel& km, KeypointModel::Workspace& ws, co
 /// Returns NaN (and a NaN gradient) when a costed keypoint falls behind the camera.
 inline double rolloutCost(const KeypointModel& km, KeypointModel::Workspace& ws, const Eigen::VectorXd& theta0,
                           const Eigen::MatrixXd& actions, const HorizonCost& cost, Eigen::MatrixXd* grad = nullptr,
-                          RolloutGradient method = RolloutGradient::StructuredDual);
+                          RolloutGradient method = RolloutGradient::StructuredAnalytic);
 
 /// The naive cross-check: one dual lane per action coordinate (coordinate (i, t) is lane
 /// t·nq + i) through the whole rollout. md/dd: the model cast to D and its Data. D with Dynamic

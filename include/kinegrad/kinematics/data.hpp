@@ -16,6 +16,8 @@ struct Data {
         world_T_frame(static_cast<size_t>(model.numFrames())),
         world_T_joint(static_cast<size_t>(model.numJoints())),
         joint_value(static_cast<size_t>(model.numJoints()), S(0)),
+        joint_sin(static_cast<size_t>(model.numJoints()), 0.0),
+        joint_cos(static_cast<size_t>(model.numJoints()), 1.0),
         num_links(model.numLinks()),
         num_frames(model.numFrames()),
         num_joints(model.numJoints()),
@@ -30,6 +32,9 @@ struct Data {
   std::vector<RigidTransform<S>> world_T_joint;
   /// Joint values (mimic relations applied; 0 for fixed joints).
   std::vector<S> joint_value;
+  /// Scratch of the double forward kinematics: sin and cos of every joint value (computed
+  /// together, in one vectorised loop, before the chain). Unused for other scalars.
+  std::vector<double> joint_sin, joint_cos;
 
   /// Sizes of the model this Data was made for (checked by the algorithms).
   int num_links, num_frames, num_joints, nq;

@@ -120,85 +120,231 @@ void updateFramePlacements(const Model<S>& model, Data<S>& data) {
 
 namespace detail {
 
-/// world_T_joint = world_T_parent · parent_T_joint, using the origin's structure.
-template <class S>
-inline void composeJointOrigin(const Joint<S>& j, const RigidTransform<S>& world_T_parent,
-                               RigidTransform<S>& world_T_joint) {
-  const Matrix3<S>& Rp = world_T_parent.R;
-  switch (j.origin_rotation_kind) {
-    case RotationKind::Identity: world_T_joint.R = Rp; break;
-    case RotationKind::SignedPermutation:
-      for (int c = 0; c < 3; ++c) {
-        if (j.origin_sign[c] > 0)
-          world_T_joint.R.col(c) = Rp.col(j.origin_perm[c]);
-        else
-          world_T_joint.R.col(c) = -Rp.col(j.origin_perm[c]);
-      }
-      break;
-    case RotationKind::General: world_T_joint.R.noalias() = Rp * j.parent_T_joint.R; break;
-  }
-  world_T_joint.t.noalias() = Rp * j.parent_T_joint.t;
-  world_T_joint.t += world_T_parent.t;
+/// f(0), f(1), f(2): a loop over three rows or columns, unrolled at every optimisation level
+/// (GCC does not unroll small loops at -O2, and an indexed array stays in memory).
+template <class F>
+KINEGRAD_ALWAYS_INLINE void unroll3(F&& f) {
+  f(0);
+  f(1);
+  f(2);
 }
 
-/// world_T_child = world_T_joint · motion(value), written in place.
+/// A pose as 12 named scalars (R column-major, then t) for the FK recursion. Every access
+/// uses a constant index, so the compiler keeps a pose in registers through the chain.
+/// With Eigen's 3-vectors it kept the pose in memory, stored as 16 + 8 bytes per column and
+/// reloaded 16 bytes at other offsets: a store-to-load forwarding stall on every joint.
 template <class S>
-inline void applyJointMotion(const Joint<S>& j, const RigidTransform<S>& world_T_joint, const S& value,
-                             RigidTransform<S>& world_T_child) {
-  using std::cos;
-  using std::sin;
-  const Matrix3<S>& P = world_T_joint.R;
-  Matrix3<S>& R = world_T_child.R;
+struct ChainPose {
+  S R[9];
+  S t[3];
+
+  static ChainPose identity() {
+    ChainPose p;
+    unroll3([&](int c) {
+      unroll3([&](int r) { p.R[3 * c + r] = S(r == c ? 1 : 0); });
+      p.t[c] = S(0);
+    });
+    return p;
+  }
+  static ChainPose from(const RigidTransform<S>& T) {
+    ChainPose p;
+    unroll3([&](int c) {
+      unroll3([&](int r) { p.R[3 * c + r] = T.R(r, c); });
+      p.t[c] = T.t[c];
+    });
+    return p;
+  }
+  void store(RigidTransform<S>& T) const {
+    unroll3([&](int c) {
+      unroll3([&](int r) { T.R(r, c) = R[3 * c + r]; });
+      T.t[c] = t[c];
+    });
+  }
+  void copyRotation(const ChainPose& P) {
+    unroll3([&](int c) { unroll3([&](int r) { R[3 * c + r] = P.R[3 * c + r]; }); });
+  }
+  RigidTransform<S> transform() const {
+    RigidTransform<S> T;
+    store(T);
+    return T;
+  }
+};
+
+/// Column `perm` of R, times `sign`, into out[0..2] (constant indices in every branch).
+template <class S>
+inline void signedColumn(const S* R, signed char perm, signed char sign, S* out) {
+  const int c = perm == 0 ? 0 : (perm == 1 ? 3 : 6);
+  S x, y, z;
+  if (c == 0) {
+    x = R[0], y = R[1], z = R[2];
+  } else if (c == 3) {
+    x = R[3], y = R[4], z = R[5];
+  } else {
+    x = R[6], y = R[7], z = R[8];
+  }
+  if (sign < 0) {
+    out[0] = -x, out[1] = -y, out[2] = -z;
+  } else {
+    out[0] = x, out[1] = y, out[2] = z;
+  }
+}
+
+/// The 9 rotation scalars (column-major) and 3 translation scalars of a pose: a ChainPose
+/// (locals, for double) or a RigidTransform in Data (written in place, for dual scalars, whose
+/// poses are too large to copy around).
+template <class S>
+inline S* poseR(ChainPose<S>& p) { return p.R; }
+template <class S>
+inline const S* poseR(const ChainPose<S>& p) { return p.R; }
+template <class S>
+inline S* poseT(ChainPose<S>& p) { return p.t; }
+template <class S>
+inline const S* poseT(const ChainPose<S>& p) { return p.t; }
+template <class S>
+inline S* poseR(RigidTransform<S>& p) { return p.R.data(); }
+template <class S>
+inline const S* poseR(const RigidTransform<S>& p) { return p.R.data(); }
+template <class S>
+inline S* poseT(RigidTransform<S>& p) { return p.t.data(); }
+template <class S>
+inline const S* poseT(const RigidTransform<S>& p) { return p.t.data(); }
+
+/// world_T_joint = world_T_parent · parent_T_joint, using the origin's structure.
+template <class S, class PIn, class POut>
+inline void composeJointOrigin(const Joint<S>& j, const PIn& P, POut& out) {
+  const S* PR = poseR(P);
+  const S* Pt = poseT(P);
+  S* oR = poseR(out);
+  S* ot = poseT(out);
+  const Vector3<S>& o = j.parent_T_joint.t;
+  unroll3([&](int r) { ot[r] = PR[r] * o[0] + PR[3 + r] * o[1] + PR[6 + r] * o[2] + Pt[r]; });
+  if (j.origin_rotation_kind == RotationKind::Identity) {
+    unroll3([&](int k) { unroll3([&](int r) { oR[3 * k + r] = PR[3 * k + r]; }); });
+  } else if (j.origin_rotation_kind == RotationKind::SignedPermutation) {
+    signedColumn(PR, j.origin_perm[0], j.origin_sign[0], oR);
+    signedColumn(PR, j.origin_perm[1], j.origin_sign[1], oR + 3);
+    signedColumn(PR, j.origin_perm[2], j.origin_sign[2], oR + 6);
+  } else {
+    const Matrix3<S>& O = j.parent_T_joint.R;
+    unroll3([&](int c) {
+      unroll3([&](int r) { oR[3 * c + r] = PR[r] * O(0, c) + PR[3 + r] * O(1, c) + PR[6 + r] * O(2, c); });
+    });
+  }
+}
+
+/// world_T_child = world_T_joint · motion(value), given s = sin(value) and c = cos(value)
+/// (used by revolute and continuous joints only).
+template <class S, class T, class PIn, class POut>
+inline void applyJointMotion(const Joint<S>& j, const PIn& P, const S& value, const T& s, const T& c, POut& out) {
+  const S* PR = poseR(P);
+  const S* Pt = poseT(P);
+  S* oR = poseR(out);
+  S* ot = poseT(out);
   if (j.type == JointType::Fixed) {
-    world_T_child = world_T_joint;
+    unroll3([&](int k) {
+      unroll3([&](int r) { oR[3 * k + r] = PR[3 * k + r]; });
+      ot[k] = Pt[k];
+    });
     return;
   }
   if (j.type == JointType::Prismatic) {
-    R = P;
+    unroll3([&](int k) { unroll3([&](int r) { oR[3 * k + r] = PR[3 * k + r]; }); });
     switch (j.axis_kind) {
-      case AxisKind::X: world_T_child.t = world_T_joint.t + value * P.col(0); break;
-      case AxisKind::Y: world_T_child.t = world_T_joint.t + value * P.col(1); break;
-      case AxisKind::Z: world_T_child.t = world_T_joint.t + value * P.col(2); break;
-      case AxisKind::General: world_T_child.t = world_T_joint.t + P * (j.axis * value); break;
+      case AxisKind::X:
+        unroll3([&](int r) { ot[r] = Pt[r] + value * PR[r]; });
+        break;
+      case AxisKind::Y:
+        unroll3([&](int r) { ot[r] = Pt[r] + value * PR[3 + r]; });
+        break;
+      case AxisKind::Z:
+        unroll3([&](int r) { ot[r] = Pt[r] + value * PR[6 + r]; });
+        break;
+      default: {
+        const S a0 = j.axis[0] * value, a1 = j.axis[1] * value, a2 = j.axis[2] * value;
+        unroll3([&](int r) { ot[r] = Pt[r] + PR[r] * a0 + PR[3 + r] * a1 + PR[6 + r] * a2; });
+        break;
+      }
     }
     return;
   }
-  S s, c;
-  sinCos(value, s, c);
-  world_T_child.t = world_T_joint.t;
+  unroll3([&](int r) { ot[r] = Pt[r]; });
+  // P · Rot(axis, value), with the cheap forms for coordinate axes.
   switch (j.axis_kind) {
     case AxisKind::X:
-      R.col(0) = P.col(0);
-      R.col(1) = c * P.col(1) + s * P.col(2);
-      R.col(2) = c * P.col(2) - s * P.col(1);
+      unroll3([&](int r) {
+        oR[r] = PR[r];
+        oR[3 + r] = c * PR[3 + r] + s * PR[6 + r];
+        oR[6 + r] = c * PR[6 + r] - s * PR[3 + r];
+      });
       break;
     case AxisKind::Y:
-      R.col(0) = c * P.col(0) - s * P.col(2);
-      R.col(1) = P.col(1);
-      R.col(2) = s * P.col(0) + c * P.col(2);
+      unroll3([&](int r) {
+        oR[r] = c * PR[r] - s * PR[6 + r];
+        oR[3 + r] = PR[3 + r];
+        oR[6 + r] = s * PR[r] + c * PR[6 + r];
+      });
       break;
     case AxisKind::Z:
-      R.col(0) = c * P.col(0) + s * P.col(1);
-      R.col(1) = c * P.col(1) - s * P.col(0);
-      R.col(2) = P.col(2);
+      unroll3([&](int r) {
+        oR[r] = c * PR[r] + s * PR[3 + r];
+        oR[3 + r] = c * PR[3 + r] - s * PR[r];
+        oR[6 + r] = PR[6 + r];
+      });
       break;
-    case AxisKind::General: R.noalias() = P * rotationAboutAxis(j.axis, value); break;
+    default: {  // AxisKind::General
+      const Matrix3<S> M = rotationAboutAxisSinCos(j.axis, S(s), S(c));
+      unroll3([&](int k) {
+        unroll3([&](int r) { oR[3 * k + r] = PR[r] * M(0, k) + PR[3 + r] * M(1, k) + PR[6 + r] * M(2, k); });
+      });
+      break;
+    }
   }
 }
 
-/// The FK recursion on data.joint_value (already filled).
+/// The same, computing sin and cos of the value (revolute and continuous joints).
+template <class S, class PIn, class POut>
+inline void applyJointMotion(const Joint<S>& j, const PIn& P, const S& value, POut& out) {
+  S s(0), c(1);
+  if (j.type == JointType::Revolute || j.type == JointType::Continuous) sinCos(value, s, c);
+  applyJointMotion(j, P, value, s, c, out);
+}
+
+/// The FK recursion on data.joint_value (already filled). For double, the pose being extended
+/// stays in a local (registers) while the joints form a chain; Data is only written, and read
+/// back only where the tree branches (a joint whose parent is not the previous joint's child).
+/// Dual poses (12 × (N + 1) scalars) are written in place in Data: copying them cost more.
 template <class S>
 KINEGRAD_FLATTEN inline void forwardRecursion(const Model<S>& model, Data<S>& data) {
-  data.world_T_link[0] = RigidTransform<S>::Identity();
-  const Joint<S>* joints = model.joints().data();
   RigidTransform<S>* world_T_link = data.world_T_link.data();
   RigidTransform<S>* world_T_joint = data.world_T_joint.data();
+  const Joint<S>* joints = model.joints().data();
   const S* values = data.joint_value.data();
   const int nj = model.numJoints();
-  for (int ji = 0; ji < nj; ++ji) {
-    const Joint<S>& j = joints[ji];
-    composeJointOrigin(j, world_T_link[j.parent_link], world_T_joint[ji]);
-    applyJointMotion(j, world_T_joint[ji], values[ji], world_T_link[j.child_link]);
+  // Every joint's sin and cos first, in one vectorised loop: the chain then only multiplies.
+  double* sines = data.joint_sin.data();
+  double* cosines = data.joint_cos.data();
+  if constexpr (std::is_same<S, double>::value) sinCosArray(values, sines, cosines, nj);
+  if constexpr (std::is_same<S, double>::value) {
+    ChainPose<S> current = ChainPose<S>::identity();  // world_T_link[current_link]
+    int current_link = 0;
+    current.store(world_T_link[0]);
+    for (int ji = 0; ji < nj; ++ji) {
+      const Joint<S>& j = joints[ji];
+      if (j.parent_link != current_link) current = ChainPose<S>::from(world_T_link[j.parent_link]);
+      ChainPose<S> joint_pose;
+      composeJointOrigin(j, current, joint_pose);
+      joint_pose.store(world_T_joint[ji]);
+      applyJointMotion(j, joint_pose, values[ji], sines[ji], cosines[ji], current);
+      current_link = j.child_link;
+      current.store(world_T_link[current_link]);
+    }
+  } else {
+    world_T_link[0] = RigidTransform<S>::Identity();
+    for (int ji = 0; ji < nj; ++ji) {
+      const Joint<S>& j = joints[ji];
+      composeJointOrigin(j, world_T_link[j.parent_link], world_T_joint[ji]);
+      applyJointMotion(j, world_T_joint[ji], values[ji], world_T_link[j.child_link]);
+    }
   }
   updateFramePlacements(model, data);
 }
@@ -226,7 +372,7 @@ void forwardKinematics(const Model<S>& model, Data<S>& data, const Eigen::Matrix
 }
 
 /// The pose world_T_link of one link for configuration q, without a Data
-/// (composes only the joints on the path from the root). Checks q like forwardKinematics.
+/// (composes only the link's support joints, model.supportJoints(link)). Checks q like forwardKinematics.
 template <class S, class Derived>
 KINEGRAD_FLATTEN RigidTransform<S> linkPlacement(const Model<S>& model, const Eigen::MatrixBase<Derived>& q, int link) {
   constexpr bool agree = detail::kScalarsAgree<S, typename Derived::Scalar>;
@@ -237,35 +383,34 @@ KINEGRAD_FLATTEN RigidTransform<S> linkPlacement(const Model<S>& model, const Ei
     detail::checkConfiguration(model, q, "linkPlacement");
     KINEGRAD_CHECK(link >= 0 && link < model.numLinks(), LookupError, "linkPlacement: link index: expected 0..",
                    model.numLinks() - 1, ", got ", link);
-    const auto& joints = model.joints();
-    const auto& links = model.links();
-    // The path root → link, collected leaf-first (on the stack for trees up to 64 deep).
-    int path_buffer[64];
-    std::vector<int> path_heap;
-    int* path = path_buffer;
-    int depth = 0;
-    for (int ji = links[link].parent_joint; ji >= 0; ji = links[joints[ji].parent_link].parent_joint) {
-      if (depth == 64 && path == path_buffer) {
-        path_heap.assign(path_buffer, path_buffer + 64);
-        path = nullptr;
+    const Joint<S>* joints = model.joints().data();
+    const IndexRange support = model.supportJoints(link);
+    const int n = support.size();
+    auto jointValue = [&](const Joint<S>& j) {
+      if (j.q_index < 0) return S(0);
+      return j.isMimic() ? S(j.multiplier * S(q[j.q_index]) + j.offset) : S(q[j.q_index]);
+    };
+    detail::ChainPose<S> world_T_link = detail::ChainPose<S>::identity(), world_T_joint;
+    constexpr int kBatch = 64;  // chains up to this long get their sines and cosines in one loop
+    if constexpr (std::is_same<S, double>::value) {
+      if (n <= kBatch) {
+        double values[kBatch], sines[kBatch], cosines[kBatch];
+        for (int k = 0; k < n; ++k) values[k] = jointValue(joints[support[k]]);
+        sinCosArray(values, sines, cosines, n);
+        for (int k = 0; k < n; ++k) {
+          const Joint<S>& j = joints[support[k]];
+          detail::composeJointOrigin(j, world_T_link, world_T_joint);
+          detail::applyJointMotion(j, world_T_joint, values[k], sines[k], cosines[k], world_T_link);
+        }
+        return world_T_link.transform();
       }
-      if (path) {
-        path[depth] = ji;
-      } else {
-        path_heap.push_back(ji);
-      }
-      ++depth;
     }
-    if (!path) path = path_heap.data();
-    RigidTransform<S> world_T_link, world_T_joint;
-    for (int k = depth - 1; k >= 0; --k) {
-      const Joint<S>& j = joints[path[k]];
-      S value(0);
-      if (j.q_index >= 0) value = j.isMimic() ? S(j.multiplier * S(q[j.q_index]) + j.offset) : S(q[j.q_index]);
+    for (const int ji : support) {
+      const Joint<S>& j = joints[ji];
       detail::composeJointOrigin(j, world_T_link, world_T_joint);
-      detail::applyJointMotion(j, world_T_joint, value, world_T_link);
+      detail::applyJointMotion(j, world_T_joint, jointValue(j), world_T_link);
     }
-    return world_T_link;
+    return world_T_link.transform();
   }
 }
 

@@ -79,34 +79,84 @@ Vector3<S> worldAxis(const Joint<S>& j, const RigidTransform<S>& world_T_joint) 
   return world_T_joint.R * j.axis;
 }
 
+/// worldAxis as three scalars, always inlined: the Jacobian loops keep them in registers (an
+/// Eigen 3-vector returned through memory stalled them on store-to-load forwarding).
+template <class S>
+KINEGRAD_ALWAYS_INLINE void worldAxisScalars(const Joint<S>& j, const RigidTransform<S>& wTj, S& ax, S& ay, S& az) {
+  switch (j.axis_kind) {
+    case AxisKind::X: ax = wTj.R(0, 0), ay = wTj.R(1, 0), az = wTj.R(2, 0); return;
+    case AxisKind::Y: ax = wTj.R(0, 1), ay = wTj.R(1, 1), az = wTj.R(2, 1); return;
+    case AxisKind::Z: ax = wTj.R(0, 2), ay = wTj.R(1, 2), az = wTj.R(2, 2); return;
+    default: {
+      const Vector3<S>& u = j.axis;
+      ax = wTj.R(0, 0) * u[0] + wTj.R(0, 1) * u[1] + wTj.R(0, 2) * u[2];
+      ay = wTj.R(1, 0) * u[0] + wTj.R(1, 1) * u[1] + wTj.R(1, 2) * u[2];
+      az = wTj.R(2, 0) * u[0] + wTj.R(2, 1) * u[1] + wTj.R(2, 2) * u[2];
+    }
+  }
+}
+
 /// Adds into J (6×nq or its top 3 rows, zeroed by the caller) the world-aligned
-/// columns of every joint supporting `link`, reference point p_world.
+/// columns of every joint supporting `link` (model.movingSupportJoints, stored when the
+/// model was built), reference point p_world.
 /// Rows = 6 writes (v; ω), Rows = 3 writes v only. J's columns start at J.col(0).
 template <int Rows, class S, class JD>
 void accumulateSupport(const Model<S>& model, const Data<S>& data, int link, const Vector3<S>& p_world,
                        Eigen::MatrixBase<JD>& J) {
-  const auto& joints = model.joints();
-  const auto& links = model.links();
-  for (int ji = links[link].parent_joint; ji >= 0; ji = links[joints[ji].parent_link].parent_joint) {
+  const Joint<S>* joints = model.joints().data();
+  const RigidTransform<S>* world_T_joint = data.world_T_joint.data();
+  const S px = p_world[0], py = p_world[1], pz = p_world[2];
+  for (const int ji : model.movingSupportJoints(link)) {
     const Joint<S>& j = joints[ji];
-    if (j.q_index < 0) continue;
-    const RigidTransform<S>& wTj = data.world_T_joint[ji];
-    const Vector3<S> a = worldAxis(j, wTj);
-    Vector3<S> v;
-    Vector3<S> w;
+    const RigidTransform<S>& wTj = world_T_joint[ji];
+    S ax, ay, az;
+    worldAxisScalars(j, wTj, ax, ay, az);
+    const S m = j.isMimic() ? j.multiplier : S(1);
+    const Eigen::Index col = j.q_index;
     if (j.type == JointType::Prismatic) {
-      v = a;
-      w.setZero();
+      // v = a, ω = 0.
+      J.coeffRef(0, col) += m * ax;
+      J.coeffRef(1, col) += m * ay;
+      J.coeffRef(2, col) += m * az;
+      continue;
+    }
+    // v = a × (p − o), ω = a.
+    const S dx = px - wTj.t[0], dy = py - wTj.t[1], dz = pz - wTj.t[2];
+    J.coeffRef(0, col) += m * (ay * dz - az * dy);
+    J.coeffRef(1, col) += m * (az * dx - ax * dz);
+    J.coeffRef(2, col) += m * (ax * dy - ay * dx);
+    if constexpr (Rows == 6) {
+      J.coeffRef(3, col) += m * ax;
+      J.coeffRef(4, col) += m * ay;
+      J.coeffRef(5, col) += m * az;
+    }
+  }
+}
+
+/// grad += J_pᵀ b summed over points p_k fixed to `link`, without forming J_p: given
+/// sum_b = Σ_k b_k and sum_p_cross_b = Σ_k p_k × b_k (world coordinates), each revolute joint
+/// adds a · (Σ p_k × b_k − o × Σ b_k) = Σ_k b_k · (a × (p_k − o)) and each prismatic joint a · Σ b_k
+/// (times the multiplier for a mimic joint) at its coordinate. grad has nq entries.
+template <class S, class G>
+void accumulateSupportTranspose(const Model<S>& model, const Data<S>& data, int link, const Vector3<S>& sum_b,
+                                const Vector3<S>& sum_p_cross_b, G& grad) {
+  const Joint<S>* joints = model.joints().data();
+  const RigidTransform<S>* world_T_joint = data.world_T_joint.data();
+  const S bx = sum_b[0], by = sum_b[1], bz = sum_b[2];
+  for (const int ji : model.movingSupportJoints(link)) {
+    const Joint<S>& j = joints[ji];
+    const RigidTransform<S>& wTj = world_T_joint[ji];
+    S ax, ay, az;
+    worldAxisScalars(j, wTj, ax, ay, az);
+    S g;
+    if (j.type == JointType::Prismatic) {
+      g = ax * bx + ay * by + az * bz;
     } else {
-      v = a.cross(p_world - wTj.t);
-      w = a;
+      const S ox = wTj.t[0], oy = wTj.t[1], oz = wTj.t[2];
+      g = ax * (sum_p_cross_b[0] - (oy * bz - oz * by)) + ay * (sum_p_cross_b[1] - (oz * bx - ox * bz)) +
+          az * (sum_p_cross_b[2] - (ox * by - oy * bx));
     }
-    if (j.isMimic()) {
-      v *= j.multiplier;
-      w *= j.multiplier;
-    }
-    J.template block<3, 1>(0, j.q_index) += v;
-    if constexpr (Rows == 6) J.template block<3, 1>(3, j.q_index) += w;
+    grad[j.q_index] += j.isMimic() ? S(j.multiplier * g) : g;
   }
 }
 

@@ -178,6 +178,17 @@ struct Frame {
 template <class S>
 class ModelBuilder;
 
+/// A read-only range of indices stored in a Model (e.g. a link's support joints).
+struct IndexRange {
+  const int* first = nullptr;
+  const int* last = nullptr;
+  const int* begin() const { return first; }
+  const int* end() const { return last; }
+  int size() const { return static_cast<int>(last - first); }
+  bool empty() const { return first == last; }
+  int operator[](int i) const { return first[i]; }
+};
+
 template <class S = double>
 class Model {
  public:
@@ -211,6 +222,16 @@ class Model {
   int linkIndex(const std::string& n) const { return require(findLink(n), "link", n); }
   int jointIndex(const std::string& n) const { return require(findJoint(n), "joint", n); }
   int frameIndex(const std::string& n) const { return require(findFrame(n), "frame", n); }
+  /// The support of link `link` (Pinocchio's term): every joint between the root and the
+  /// link, root first, fixed joints included. Stored when the model is built, so FK to one
+  /// link and its Jacobians touch only their own chain.
+  IndexRange supportJoints(int link) const { return range(support_offset_, support_joints_, link, "supportJoints"); }
+  /// The moving joints (q_index >= 0: independent and mimic) of supportJoints(link), root first:
+  /// the joints that give the link's Jacobian its columns.
+  IndexRange movingSupportJoints(int link) const {
+    return range(moving_offset_, moving_joints_, link, "movingSupportJoints");
+  }
+
   /// Links without child joints (the tips of the tree), in link order; a chain has one.
   std::vector<int> leafLinks() const {
     std::vector<int> out;
@@ -251,6 +272,10 @@ class Model {
     m.coordinate_joint_ = coordinate_joint_;
     m.lower_ = lower_;
     m.upper_ = upper_;
+    m.support_offset_ = support_offset_;
+    m.support_joints_ = support_joints_;
+    m.moving_offset_ = moving_offset_;
+    m.moving_joints_ = moving_joints_;
     return m;
   }
 
@@ -258,6 +283,36 @@ class Model {
   template <class T>
   friend class Model;
   friend class ModelBuilder<S>;
+
+  IndexRange range(const std::vector<int>& offset, const std::vector<int>& items, int link, const char* fn) const {
+    KINEGRAD_CHECK(link >= 0 && link < numLinks(), LookupError, fn, ": link index: expected 0..", numLinks() - 1,
+                   ", got ", link);
+    const int* base = items.data();
+    return IndexRange{base + offset[static_cast<size_t>(link)], base + offset[static_cast<size_t>(link) + 1]};
+  }
+  /// Fills the support ranges from links_ / joints_ (links are stored parent before child).
+  void computeSupport() {
+    const size_t nl = links_.size();
+    std::vector<std::vector<int>> support(nl);
+    for (size_t l = 1; l < nl; ++l) {
+      const int ji = links_[l].parent_joint;
+      if (ji < 0) continue;
+      support[l] = support[static_cast<size_t>(joints_[static_cast<size_t>(ji)].parent_link)];
+      support[l].push_back(ji);
+    }
+    support_offset_.assign(1, 0);
+    moving_offset_.assign(1, 0);
+    support_joints_.clear();
+    moving_joints_.clear();
+    for (size_t l = 0; l < nl; ++l) {
+      for (int ji : support[l]) {
+        support_joints_.push_back(ji);
+        if (joints_[static_cast<size_t>(ji)].q_index >= 0) moving_joints_.push_back(ji);
+      }
+      support_offset_.push_back(static_cast<int>(support_joints_.size()));
+      moving_offset_.push_back(static_cast<int>(moving_joints_.size()));
+    }
+  }
 
   template <class V>
   static int findByName(const V& v, const std::string& n) {
@@ -287,6 +342,10 @@ class Model {
   std::vector<Frame<S>> frames_;
   std::vector<int> coordinate_joint_;
   Eigen::VectorXd lower_, upper_;
+  // supportJoints(l) = support_joints_[support_offset_[l] .. support_offset_[l + 1]); the same for
+  // the moving joints.
+  std::vector<int> support_offset_{0}, support_joints_;
+  std::vector<int> moving_offset_{0}, moving_joints_;
 };
 
 }  // namespace kinegrad

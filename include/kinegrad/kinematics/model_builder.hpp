@@ -274,6 +274,7 @@ class ModelBuilder {
       m.lower_[i] = j.lower;
       m.upper_[i] = j.upper;
     }
+    m.computeSupport();
     return m;
   }
 

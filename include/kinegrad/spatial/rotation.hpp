@@ -23,6 +23,19 @@ Matrix3<S> skew(const Vector3<S>& w) {
   return K;
 }
 
+/// Rotation about the unit vector `axis` by the angle θ with s = sin(θ), c = cos(θ) (Rodrigues):
+/// R = I + s [a]x + (1 − c) [a]x².
+template <class S, class A>
+Matrix3<S> rotationAboutAxisSinCos(const Vector3<A>& axis, const S& s, const S& c) {
+  const S one_c = S(1) - c;
+  const S x = S(axis.x()), y = S(axis.y()), z = S(axis.z());
+  Matrix3<S> R;
+  R << c + x * x * one_c, x * y * one_c - z * s, x * z * one_c + y * s,  //
+      y * x * one_c + z * s, c + y * y * one_c, y * z * one_c - x * s,   //
+      z * x * one_c - y * s, z * y * one_c + x * s, c + z * z * one_c;
+  return R;
+}
+
 /// Rotation by `angle` about the unit vector `axis` (Rodrigues):
 /// R = I + sin(θ) [a]x + (1 − cos(θ)) [a]x².
 template <class S, class A>
@@ -31,13 +44,7 @@ Matrix3<S> rotationAboutAxis(const Vector3<A>& axis, const S& angle) {
   using std::sin;
   const S s = sin(angle);
   const S c = cos(angle);
-  const S one_c = S(1) - c;
-  const S x = S(axis.x()), y = S(axis.y()), z = S(axis.z());
-  Matrix3<S> R;
-  R << c + x * x * one_c, x * y * one_c - z * s, x * z * one_c + y * s,  //
-      y * x * one_c + z * s, c + y * y * one_c, y * z * one_c - x * s,   //
-      z * x * one_c - y * s, z * y * one_c + x * s, c + z * z * one_c;
-  return R;
+  return rotationAboutAxisSinCos(axis, s, c);
 }
 
 /// URDF's fixed-axis roll-pitch-yaw: R = Rz(yaw) · Ry(pitch) · Rx(roll).
