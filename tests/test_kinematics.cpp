@@ -155,6 +155,42 @@ TEST_CASE("support paths are each link's joints back to the root and FK is the p
       CHECK_THAT(d.world_T_link[l].t, kgtest::isApprox(expected.t, 1e-13));
     }
   }
+  // A 90-joint chain: support paths longer than linkPlacement's 64-joint stack batch.
+  ModelBuilder<double> chain("long_chain");
+  chain.addLink("c0");
+  for (int i = 1; i <= 90; ++i) {
+    chain.addLink("c" + std::to_string(i));
+    kinegrad::JointSpec<double> s;
+    s.name = "cj" + std::to_string(i);
+    s.parent = "c" + std::to_string(i - 1);
+    s.child = "c" + std::to_string(i);
+    s.type = i % 7 == 0 ? JointType::Prismatic : JointType::Continuous;
+    s.parent_T_joint = RigidTransform<double>::fromXyzRpy(kgtest::uniformVector(rng, 3, -0.1, 0.1),
+                                                          kgtest::uniformVector(rng, 3, -3.0, 3.0));
+    s.axis = randomUnitishAxis(rng);
+    s.has_position_limits = s.type == JointType::Prismatic;
+    s.lower = -1;
+    s.upper = 1;
+    chain.addJoint(s);
+  }
+  const Model<double> long_chain = chain.build();
+  Data<double> dl(long_chain);
+  const Eigen::VectorXd ql = randomConfiguration(rng, long_chain);
+  kinegrad::forwardKinematics(long_chain, dl, ql);
+  std::vector<double> values;
+  kinegrad::computeJointValues(long_chain, ql, values);
+  RigidTransform<double> expected;
+  for (int ji = 0; ji < long_chain.numJoints(); ++ji) {
+    const auto& j = long_chain.joint(ji);
+    expected = expected * kinegrad::detail::jointTransform(j, j.parent_T_joint, values[ji]);
+  }
+  const int tip = long_chain.numLinks() - 1;
+  CHECK(long_chain.supportJoints(tip).size() == 90);
+  CHECK_THAT(dl.world_T_link[tip].t, kgtest::isApprox(expected.t, 1e-11));
+  const RigidTransform<double> T = kinegrad::linkPlacement(long_chain, ql, tip);
+  CHECK_THAT(T.R, kgtest::isApprox(dl.world_T_link[tip].R, 1e-12));
+  CHECK_THAT(T.t, kgtest::isApprox(dl.world_T_link[tip].t, 1e-12));
+
   const Model<double> m = randomTree(rng, 3);
   CHECK_THROWS_AS(m.supportJoints(m.numLinks()), kinegrad::LookupError);
   CHECK_THROWS_AS(m.movingSupportJoints(-1), kinegrad::LookupError);

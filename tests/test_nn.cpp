@@ -3,11 +3,13 @@
 // autoencoder, weight files and training are test_nn_autoencoder.cpp.
 #include <catch2/catch.hpp>
 
+#include <algorithm>
 #include <cmath>
 #include <limits>
 #include <cstdio>
 #include <functional>
 #include <iostream>
+#include <random>
 #include <string>
 #include <utility>
 #include <vector>
@@ -21,6 +23,62 @@ using namespace kinegrad::nn;
 
 using namespace kgtest::nn_check;
 
+
+// The float product every layer uses, against a double reference, for each kernel this
+// machine can run: Eigen's, and (builds without AVX2 on a CPU that has it) the dispatched
+// AVX2 + FMA and AVX-512 kernels, called directly so both are tested wherever the CPU allows.
+TEST_CASE("gemm: every float kernel matches a double reference, any op, edge and leading dimension", "[nn]") {
+  using kinegrad::nn::Op;
+  std::mt19937 rng(7);
+  std::uniform_real_distribution<float> u(-1.0f, 1.0f);
+  using Kernel = std::function<void(Op, Op, std::ptrdiff_t, std::ptrdiff_t, std::ptrdiff_t, const float*,
+                                    std::ptrdiff_t, const float*, std::ptrdiff_t, float*, std::ptrdiff_t)>;
+  std::vector<std::pair<std::string, Kernel>> kernels;
+  kernels.emplace_back("gemmAccumulate", kinegrad::nn::gemmAccumulate<float>);
+  kernels.emplace_back("eigen", kinegrad::nn::gemmAccumulateEigen<float>);
+#if KINEGRAD_NN_GEMM_DISPATCH
+  __builtin_cpu_init();
+  if (__builtin_cpu_supports("avx2") && __builtin_cpu_supports("fma"))
+    kernels.emplace_back("avx2", kinegrad::nn::detail::gemmAvx2);
+  if (__builtin_cpu_supports("avx512f")) kernels.emplace_back("avx512", kinegrad::nn::detail::gemmAvx512);
+#endif
+  INFO("dispatched kernel: " << kinegrad::nn::gemmKernelName());
+  struct Case {
+    int m, n, k;
+  };
+  // Tile edges (MR = 16 / 32 rows, NR = 6 / 12 columns), k past the 256 block, the layers' shapes.
+  const Case cases[] = {{1, 1, 1},   {3, 5, 7},     {31, 13, 300}, {32, 12, 256}, {33, 97, 513},
+                        {64, 200, 9}, {16, 6, 1},   {128, 75, 64}, {17, 1100, 3}, {5, 3, 1200}};
+  for (const Case& c : cases)
+    for (const Op op_a : {Op::N, Op::T})
+      for (const Op op_b : {Op::N, Op::T}) {
+        const std::ptrdiff_t lda = (op_a == Op::N ? c.m : c.k) + 3, ldb = (op_b == Op::N ? c.k : c.n) + 2,
+                             ldc = c.m + 1;
+        std::vector<float> A(std::size_t(lda * (op_a == Op::N ? c.k : c.m))), B(std::size_t(ldb * (op_b == Op::N ? c.n : c.k))),
+            C0(std::size_t(ldc * c.n));
+        for (float& x : A) x = u(rng);
+        for (float& x : B) x = u(rng);
+        for (float& x : C0) x = u(rng);
+        auto a = [&](int i, int p) { return double(op_a == Op::N ? A[i + p * lda] : A[p + i * lda]); };
+        auto b = [&](int p, int j) { return double(op_b == Op::N ? B[p + j * ldb] : B[j + p * ldb]); };
+        for (const auto& kernel : kernels) {
+          std::vector<float> C = C0;
+          kernel.second(op_a, op_b, c.m, c.n, c.k, A.data(), lda, B.data(), ldb, C.data(), ldc);
+          double worst = 0;
+          for (int j = 0; j < c.n; ++j) {
+            for (int i = 0; i < c.m; ++i) {
+              double ref = C0[std::size_t(i + j * ldc)];
+              for (int p = 0; p < c.k; ++p) ref += a(i, p) * b(p, j);
+              worst = std::max(worst, std::abs(double(C[std::size_t(i + j * ldc)]) - ref) / std::sqrt(double(c.k) + 1));
+            }
+            for (std::ptrdiff_t i = c.m; i < ldc; ++i)  // the padding rows of C are untouched
+              CHECK(C[std::size_t(i + j * ldc)] == C0[std::size_t(i + j * ldc)]);
+          }
+          INFO(kernel.first << " m=" << c.m << " n=" << c.n << " k=" << c.k << " ops " << int(op_a) << int(op_b));
+          CHECK(worst < 2e-6);
+        }
+      }
+}
 
 TEST_CASE("conv2d: TF 'same' padding geometry", "[nn]") {
   auto g = convGeometry(64, 64, 3, 2, Padding::Same);
@@ -318,6 +376,35 @@ TEST_CASE("activations: values and stable softplus", "[nn]") {
   activationForward(Activation::LeakyRelu, 0.2, y);
   CHECK(y[1] == Approx(-0.2));
   CHECK(y[3] == Approx(1.0));
+}
+
+TEST_CASE("activations: the contiguous (leaky) ReLU backward equals the element-wise rule", "[nn]") {
+  const float inf = std::numeric_limits<float>::infinity();
+  // y values: positive, +0, -0, negative, a denormal each side; g with an infinity.
+  Eigen::MatrixXf y(3, 3), g(3, 3);
+  y << 2.f, 0.f, -0.f, -3.f, 1e-40f, -1e-40f, 5.f, -1.f, 0.5f;
+  g << 1.f, 2.f, 3.f, inf, 5.f, 6.f, -7.f, 8.f, 9.f;
+  for (const Activation act : {Activation::Relu, Activation::LeakyRelu}) {
+    Eigen::MatrixXf fast = g;
+    activationBackward(act, 0.2, y.array(), fast.array());  // contiguous: the vectorised loop
+    for (int c = 0; c < 3; ++c) {
+      for (int r = 0; r < 3; ++r) {
+        const float expected = y(r, c) > 0 ? g(r, c) : (act == Activation::Relu ? 0.f : 0.2f * g(r, c));
+        CHECK(fast(r, c) == expected);
+      }
+      // A strided row of a larger matrix takes Eigen's expression path; it agrees.
+      Eigen::MatrixXf wide = g.transpose();
+      activationBackward(act, 0.2, y.transpose().row(c).array(), wide.row(c).array());
+      for (int r = 0; r < 3; ++r) CHECK(wide(c, r) == fast(r, c));
+    }
+  }
+  Eigen::MatrixXd yd(1, 3), gd(1, 3);
+  yd << -0.0, 1e-310, -2.0;
+  gd << 1.0, 1.0, 1.0;
+  activationBackward(Activation::LeakyRelu, 0.25, yd.array(), gd.array());
+  CHECK(gd(0, 0) == 0.25);
+  CHECK(gd(0, 1) == 1.0);
+  CHECK(gd(0, 2) == 0.25);
 }
 
 TEST_CASE("tensor ops: coordinate channels", "[nn]") {

@@ -8,8 +8,12 @@
 //   Tanh      y = tanh(z)                    dy/dz = 1 - y^2
 
 #include <Eigen/Core>
+#include <cstdint>
+#include <cstring>
+#include <type_traits>
 
 #include "kinegrad/errors.hpp"
+#include "kinegrad/port.hpp"
 
 namespace kinegrad {
 namespace nn {
@@ -45,6 +49,41 @@ void activationForward(Activation act, double slope, ArrayT&& z) {
 template <class ArrayY, class ArrayG>
 void activationBackward(Activation act, double slope, const ArrayY& y, ArrayG&& g) {
   using T = typename std::decay_t<ArrayG>::Scalar;
+  using G = std::decay_t<ArrayG>;
+  // (Leaky) ReLU on contiguous storage (whole images, the layers' case): one plain loop that the
+  // compiler vectorises at any SSE level. y > 0 is tested on y's bits as a signed integer (positive
+  // floats are positive integers, +0 is 0, negatives and -0 are negative): GCC does not if-convert
+  // the float comparison, and Eigen's select() of a boolean comparison ran one element at a time,
+  // 12 % of a training step at plain -O3.
+  if constexpr ((std::is_same<T, float>::value || std::is_same<T, double>::value) &&
+                (int(G::Flags) & Eigen::DirectAccessBit) && (int(ArrayY::Flags) & Eigen::DirectAccessBit)) {
+    const bool contiguous = g.size() == y.size() && g.innerStride() == 1 && y.innerStride() == 1 &&
+                            (g.cols() == 1 || g.outerStride() == g.rows()) &&
+                            (y.cols() == 1 || y.outerStride() == y.rows()) && g.rows() == y.rows();
+    if (contiguous && (act == Activation::Relu || act == Activation::LeakyRelu)) {
+      using Bits = std::conditional_t<sizeof(T) == 4, std::int32_t, std::int64_t>;
+      T* KINEGRAD_RESTRICT gp = g.data();
+      const T* KINEGRAD_RESTRICT yp = y.data();
+      const Eigen::Index n = g.size();
+      if (act == Activation::Relu) {
+        for (Eigen::Index i = 0; i < n; ++i) {
+          Bits bits;
+          std::memcpy(&bits, yp + i, sizeof bits);
+          const T v = gp[i];
+          gp[i] = bits > 0 ? v : T(0);
+        }
+      } else {
+        const T a = T(slope);
+        for (Eigen::Index i = 0; i < n; ++i) {
+          Bits bits;
+          std::memcpy(&bits, yp + i, sizeof bits);
+          const T factor = bits > 0 ? T(1) : a;
+          gp[i] *= factor;
+        }
+      }
+      return;
+    }
+  }
   switch (act) {
     case Activation::None: break;
     case Activation::Relu: g = (y > T(0)).select(g, T(0)); break;

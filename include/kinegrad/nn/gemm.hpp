@@ -17,6 +17,9 @@
 
 #include <algorithm>
 #include <cstddef>
+#include <cstring>
+#include <type_traits>
+#include <vector>
 
 #include "kinegrad/port.hpp"
 
@@ -26,12 +29,12 @@ namespace nn {
 /// Whether an operand of `gemm` is used as stored or transposed.
 enum class Op { N, T };
 
-/// C += op(A) op(B), where op(A) is m x k, op(B) is k x n and C is m x n. All three are
+/// Eigen's GEMM: C += op(A) op(B), where op(A) is m x k, op(B) is k x n and C is m x n. All three are
 /// column-major with leading dimensions lda, ldb, ldc (the stride between columns as
 /// stored: A is m x k stored when op_a == N and k x m stored when op_a == T). C must not
 /// overlap A or B.
 template <class T>
-KINEGRAD_NOINLINE void gemmAccumulate(Op op_a, Op op_b, std::ptrdiff_t m, std::ptrdiff_t n, std::ptrdiff_t k,
+KINEGRAD_NOINLINE void gemmAccumulateEigen(Op op_a, Op op_b, std::ptrdiff_t m, std::ptrdiff_t n, std::ptrdiff_t k,
                                       const T* A, std::ptrdiff_t lda, const T* B, std::ptrdiff_t ldb, T* C,
                                       std::ptrdiff_t ldc) {
   using Dyn = Eigen::Matrix<T, Eigen::Dynamic, Eigen::Dynamic>;
@@ -47,6 +50,222 @@ KINEGRAD_NOINLINE void gemmAccumulate(Op op_a, Op op_b, std::ptrdiff_t m, std::p
     Cm.noalias() += Am.transpose() * Bm;
   else
     Cm.noalias() += Am.transpose() * Bm.transpose();
+}
+
+
+// ---------------------------------------------------------------------------------------------
+// Run-time ISA dispatch for float (x86-64, GCC or Clang). Eigen picks its GEMM kernel when the
+// program is compiled: a plain Release build (-O3, SSE2 only) gets 4-float vectors on a core
+// that has 16-float AVX-512 or 8-float AVX2 + FMA units. When the build has no AVX2, the float
+// products here check the CPU once and run a packed GEMM of their own compiled for AVX-512 or
+// AVX2 + FMA (a function-level target attribute; the rest of the program stays SSE2). Builds
+// with -mavx2 / -march=native keep Eigen's kernels, and double always does (the gradient checks).
+// KINEGRAD_NN_NO_DISPATCH turns it off; nn::gemmKernelName() says which kernel runs.
+// ---------------------------------------------------------------------------------------------
+#if !defined(KINEGRAD_NN_NO_DISPATCH) && defined(__x86_64__) && (defined(__GNUC__) || defined(__clang__)) && \
+    !defined(__AVX2__)
+#define KINEGRAD_NN_GEMM_DISPATCH 1
+#else
+#define KINEGRAD_NN_GEMM_DISPATCH 0
+#endif
+
+namespace detail {
+
+enum class GemmKernel { Eigen, Avx2, Avx512 };
+
+inline GemmKernel detectGemmKernel() {
+#if KINEGRAD_NN_GEMM_DISPATCH
+  static const GemmKernel kernel = [] {
+    __builtin_cpu_init();
+    if (__builtin_cpu_supports("avx512f")) return GemmKernel::Avx512;
+    if (__builtin_cpu_supports("avx2") && __builtin_cpu_supports("fma")) return GemmKernel::Avx2;
+    return GemmKernel::Eigen;
+  }();
+  return kernel;
+#else
+  return GemmKernel::Eigen;
+#endif
+}
+
+#if KINEGRAD_NN_GEMM_DISPATCH
+/// Packing buffers of the dispatched GEMM, one set per thread (grow-only).
+struct GemmPackBuffers {
+  std::vector<float> a, b;
+};
+inline GemmPackBuffers& gemmPackBuffers() {
+  static thread_local GemmPackBuffers buffers;
+  return buffers;
+}
+
+/// op(A)[i0 .. i0 + mc, p0 .. p0 + kc) into MR-row slivers: sliver s holds rows s*MR .. s*MR + MR
+/// as kc columns of MR contiguous floats, zero past row mc.
+template <int MR>
+inline void gemmPackA(Op op_a, const float* A, std::ptrdiff_t lda, std::ptrdiff_t i0, std::ptrdiff_t mc,
+                      std::ptrdiff_t p0, std::ptrdiff_t kc, float* out) {
+  for (std::ptrdiff_t s = 0; s < mc; s += MR) {
+    const std::ptrdiff_t rows = std::min<std::ptrdiff_t>(MR, mc - s);
+    for (std::ptrdiff_t p = 0; p < kc; ++p) {
+      float* dst = out + s * kc + p * MR;
+      if (op_a == Op::N) {
+        const float* src = A + (i0 + s) + (p0 + p) * lda;
+        for (std::ptrdiff_t r = 0; r < rows; ++r) dst[r] = src[r];
+      } else {
+        const float* src = A + (p0 + p) + (i0 + s) * lda;
+        for (std::ptrdiff_t r = 0; r < rows; ++r) dst[r] = src[r * lda];
+      }
+      for (std::ptrdiff_t r = rows; r < MR; ++r) dst[r] = 0.0f;
+    }
+  }
+}
+
+/// op(B)[p0 .. p0 + kc, j0 .. j0 + nc) into NR-column slivers: kc rows of NR contiguous floats,
+/// zero past column nc.
+template <int NR>
+inline void gemmPackB(Op op_b, const float* B, std::ptrdiff_t ldb, std::ptrdiff_t p0, std::ptrdiff_t kc,
+                      std::ptrdiff_t j0, std::ptrdiff_t nc, float* out) {
+  for (std::ptrdiff_t s = 0; s < nc; s += NR) {
+    const std::ptrdiff_t cols = std::min<std::ptrdiff_t>(NR, nc - s);
+    float* dst = out + s * kc;
+    if (op_b == Op::N) {
+      for (std::ptrdiff_t c = 0; c < cols; ++c) {
+        const float* src = B + p0 + (j0 + s + c) * ldb;
+        for (std::ptrdiff_t p = 0; p < kc; ++p) dst[p * NR + c] = src[p];
+      }
+    } else {
+      for (std::ptrdiff_t p = 0; p < kc; ++p) {
+        const float* src = B + (j0 + s) + (p0 + p) * ldb;
+        for (std::ptrdiff_t c = 0; c < cols; ++c) dst[p * NR + c] = src[c];
+      }
+    }
+    for (std::ptrdiff_t p = 0; p < kc; ++p)
+      for (std::ptrdiff_t c = cols; c < NR; ++c) dst[p * NR + c] = 0.0f;
+  }
+}
+
+/// The packed GEMM over vectors V of W floats: MR = 2W rows by NR columns per micro-tile, kept in
+/// 2·NR vector accumulators. Always inlined into the ISA-specific functions below, which compile
+/// it for their vector width. Summation order: over k in blocks of kKc, in order, per C element.
+template <class V, int W, int NR>
+KINEGRAD_ALWAYS_INLINE void gemmPacked(Op op_a, Op op_b, std::ptrdiff_t m, std::ptrdiff_t n, std::ptrdiff_t k,
+                                       const float* A, std::ptrdiff_t lda, const float* B, std::ptrdiff_t ldb,
+                                       float* C, std::ptrdiff_t ldc) {
+  constexpr int MR = 2 * W;
+  constexpr std::ptrdiff_t kKc = 256, kMc = 8 * MR, kNc = 96 * NR;
+  GemmPackBuffers& buf = gemmPackBuffers();
+  const std::ptrdiff_t mc_max = std::min<std::ptrdiff_t>(kMc, (m + MR - 1) / MR * MR);
+  const std::ptrdiff_t nc_max = std::min<std::ptrdiff_t>(kNc, (n + NR - 1) / NR * NR);
+  const std::ptrdiff_t kc_max = std::min<std::ptrdiff_t>(kKc, k);
+  if (buf.a.size() < std::size_t(mc_max * kc_max)) buf.a.resize(std::size_t(mc_max * kc_max));
+  if (buf.b.size() < std::size_t(nc_max * kc_max)) buf.b.resize(std::size_t(nc_max * kc_max));
+  float* Ap = buf.a.data();
+  float* Bp = buf.b.data();
+  for (std::ptrdiff_t j0 = 0; j0 < n; j0 += kNc) {
+    const std::ptrdiff_t nc = std::min(kNc, n - j0);
+    for (std::ptrdiff_t p0 = 0; p0 < k; p0 += kKc) {
+      const std::ptrdiff_t kc = std::min(kKc, k - p0);
+      gemmPackB<NR>(op_b, B, ldb, p0, kc, j0, nc, Bp);
+      for (std::ptrdiff_t i0 = 0; i0 < m; i0 += kMc) {
+        const std::ptrdiff_t mc = std::min(kMc, m - i0);
+        gemmPackA<MR>(op_a, A, lda, i0, mc, p0, kc, Ap);
+        for (std::ptrdiff_t js = 0; js < nc; js += NR) {
+          const float* bp = Bp + js * kc;
+          const std::ptrdiff_t cols = std::min<std::ptrdiff_t>(NR, nc - js);
+          for (std::ptrdiff_t is = 0; is < mc; is += MR) {
+            const float* ap = Ap + is * kc;
+            V acc0[NR], acc1[NR];
+#pragma GCC unroll 16
+            for (int c = 0; c < NR; ++c) acc0[c] = acc1[c] = V{};
+            for (std::ptrdiff_t p = 0; p < kc; ++p) {
+              V a0, a1;
+              std::memcpy(&a0, ap + p * MR, sizeof(V));
+              std::memcpy(&a1, ap + p * MR + W, sizeof(V));
+              const float* bk = bp + p * NR;
+#pragma GCC unroll 16
+              for (int c = 0; c < NR; ++c) {
+                const float b = bk[c];
+                acc0[c] += a0 * b;
+                acc1[c] += a1 * b;
+              }
+            }
+            float* Ct = C + (i0 + is) + (j0 + js) * ldc;
+            const std::ptrdiff_t rows = std::min<std::ptrdiff_t>(MR, mc - is);
+            if (rows == MR && cols == NR) {
+#pragma GCC unroll 16
+              for (int c = 0; c < NR; ++c) {
+                V c0, c1;
+                std::memcpy(&c0, Ct + c * ldc, sizeof(V));
+                std::memcpy(&c1, Ct + c * ldc + W, sizeof(V));
+                c0 += acc0[c];
+                c1 += acc1[c];
+                std::memcpy(Ct + c * ldc, &c0, sizeof(V));
+                std::memcpy(Ct + c * ldc + W, &c1, sizeof(V));
+              }
+            } else {
+              float tile[MR * NR];
+              for (int c = 0; c < NR; ++c) {
+                std::memcpy(tile + c * MR, &acc0[c], sizeof(V));
+                std::memcpy(tile + c * MR + W, &acc1[c], sizeof(V));
+              }
+              for (std::ptrdiff_t c = 0; c < cols; ++c)
+                for (std::ptrdiff_t r = 0; r < rows; ++r) Ct[r + c * ldc] += tile[r + c * MR];
+            }
+          }
+        }
+      }
+    }
+  }
+}
+
+typedef float GemmV16 __attribute__((vector_size(64), aligned(4)));
+typedef float GemmV8 __attribute__((vector_size(32), aligned(4)));
+
+__attribute__((target("avx512f,fma"), noinline)) inline void gemmAvx512(Op op_a, Op op_b, std::ptrdiff_t m,
+                                                                      std::ptrdiff_t n, std::ptrdiff_t k,
+                                                                      const float* A, std::ptrdiff_t lda,
+                                                                      const float* B, std::ptrdiff_t ldb, float* C,
+                                                                      std::ptrdiff_t ldc) {
+  gemmPacked<GemmV16, 16, 12>(op_a, op_b, m, n, k, A, lda, B, ldb, C, ldc);
+}
+
+__attribute__((target("avx2,fma"), noinline)) inline void gemmAvx2(Op op_a, Op op_b, std::ptrdiff_t m,
+                                                                 std::ptrdiff_t n, std::ptrdiff_t k, const float* A,
+                                                                 std::ptrdiff_t lda, const float* B,
+                                                                 std::ptrdiff_t ldb, float* C, std::ptrdiff_t ldc) {
+  gemmPacked<GemmV8, 8, 6>(op_a, op_b, m, n, k, A, lda, B, ldb, C, ldc);
+}
+#endif  // KINEGRAD_NN_GEMM_DISPATCH
+
+}  // namespace detail
+
+/// The kernel the float products run on this machine and build: "eigen", "avx2" or "avx512"
+/// (the last two only in builds without AVX2, see above).
+inline const char* gemmKernelName() {
+  switch (detail::detectGemmKernel()) {
+    case detail::GemmKernel::Avx512: return "avx512";
+    case detail::GemmKernel::Avx2: return "avx2";
+    default: return "eigen";
+  }
+}
+
+/// C += op(A) op(B), where op(A) is m x k, op(B) is k x n and C is m x n. All three are
+/// column-major with leading dimensions lda, ldb, ldc (the stride between columns as
+/// stored: A is m x k stored when op_a == N and k x m stored when op_a == T). C must not
+/// overlap A or B. Float products use the dispatched kernel when there is one.
+template <class T>
+void gemmAccumulate(Op op_a, Op op_b, std::ptrdiff_t m, std::ptrdiff_t n, std::ptrdiff_t k, const T* A,
+                    std::ptrdiff_t lda, const T* B, std::ptrdiff_t ldb, T* C, std::ptrdiff_t ldc) {
+#if KINEGRAD_NN_GEMM_DISPATCH
+  if constexpr (std::is_same<T, float>::value) {
+    if (m > 0 && n > 0 && k > 0) {
+      switch (detail::detectGemmKernel()) {
+        case detail::GemmKernel::Avx512: detail::gemmAvx512(op_a, op_b, m, n, k, A, lda, B, ldb, C, ldc); return;
+        case detail::GemmKernel::Avx2: detail::gemmAvx2(op_a, op_b, m, n, k, A, lda, B, ldb, C, ldc); return;
+        default: break;
+      }
+    }
+  }
+#endif
+  gemmAccumulateEigen(op_a, op_b, m, n, k, A, lda, B, ldb, C, ldc);
 }
 
 /// C = op(A) op(B): C is set to zero, then `gemmAccumulate`.
