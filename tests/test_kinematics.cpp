@@ -191,6 +191,36 @@ TEST_CASE("support paths are each link's joints back to the root and FK is the p
   CHECK_THAT(T.R, kgtest::isApprox(dl.world_T_link[tip].R, 1e-12));
   CHECK_THAT(T.t, kgtest::isApprox(dl.world_T_link[tip].t, 1e-12));
 
+  // 3 000 links in a chain: Σ depth = 4.5 M entries, more than the Model stores
+  // (kMaxStoredSupport), so every range is computed on demand: same answers, linear memory.
+  ModelBuilder<double> deep("deep_chain");
+  deep.addLink("d0");
+  for (int i = 1; i <= 3000; ++i) {
+    deep.addLink("d" + std::to_string(i));
+    kinegrad::JointSpec<double> s;
+    s.name = "dj" + std::to_string(i);
+    s.parent = "d" + std::to_string(i - 1);
+    s.child = "d" + std::to_string(i);
+    s.type = i % 3 == 0 ? JointType::Fixed : JointType::Continuous;
+    s.parent_T_joint = RigidTransform<double>::fromXyzRpy(Eigen::Vector3d(0, 0, 0.001), Eigen::Vector3d(0.01, 0, 0));
+    deep.addJoint(s);
+  }
+  const Model<double> deep_chain = deep.build();
+  const int deep_tip = deep_chain.numLinks() - 1;
+  CHECK(deep_chain.supportJoints(deep_tip).size() == 3000);
+  CHECK(deep_chain.movingSupportJoints(deep_tip).size() == 2000);
+  CHECK(deep_chain.supportJoints(deep_tip)[0] == 0);
+  CHECK(deep_chain.supportJoints(deep_tip)[2999] == 2999);
+  CHECK(deep_chain.supportJoints(7).size() == 7);
+  Data<double> dd(deep_chain);
+  const Eigen::VectorXd qd = randomConfiguration(rng, deep_chain);
+  kinegrad::forwardKinematics(deep_chain, dd, qd);
+  const RigidTransform<double> Td = kinegrad::linkPlacement(deep_chain, qd, deep_tip);
+  CHECK_THAT(Td.t, kgtest::isApprox(dd.world_T_link[deep_tip].t, 1e-10));
+  const Matrix6X<double> Jd = kinegrad::linkJacobian(deep_chain, dd, deep_tip);
+  CHECK(Jd.cols() == 2000);
+  CHECK(Jd.col(0).tail<3>().norm() == Approx(1.0));  // every column's ω is a unit axis
+
   const Model<double> m = randomTree(rng, 3);
   CHECK_THROWS_AS(m.supportJoints(m.numLinks()), kinegrad::LookupError);
   CHECK_THROWS_AS(m.movingSupportJoints(-1), kinegrad::LookupError);

@@ -25,6 +25,7 @@
 #include <algorithm>
 #include <array>
 #include <limits>
+#include <memory>
 #include <string>
 #include <utility>
 #include <vector>
@@ -178,10 +179,12 @@ struct Frame {
 template <class S>
 class ModelBuilder;
 
-/// A read-only range of indices stored in a Model (e.g. a link's support joints).
+/// A read-only range of indices: a link's support joints, stored in the Model, or computed on
+/// demand (and owned by the range) for a model too deep to store every path.
 struct IndexRange {
   const int* first = nullptr;
   const int* last = nullptr;
+  std::shared_ptr<const std::vector<int>> owned;  // null when the Model stores the indices
   const int* begin() const { return first; }
   const int* end() const { return last; }
   int size() const { return static_cast<int>(last - first); }
@@ -224,7 +227,8 @@ class Model {
   int frameIndex(const std::string& n) const { return require(findFrame(n), "frame", n); }
   /// The support of link `link` (Pinocchio's term): every joint between the root and the
   /// link, root first, fixed joints included. Stored when the model is built, so FK to one
-  /// link and its Jacobians touch only their own chain.
+  /// link and its Jacobians touch only their own chain (a model of thousands of links in a
+  /// chain, whose paths would not fit in 16 MB, computes each range on demand instead).
   IndexRange supportJoints(int link) const { return range(support_offset_, support_joints_, link, "supportJoints"); }
   /// The moving joints (q_index >= 0: independent and mimic) of supportJoints(link), root first:
   /// the joints that give the link's Jacobian its columns.
@@ -287,27 +291,53 @@ class Model {
   IndexRange range(const std::vector<int>& offset, const std::vector<int>& items, int link, const char* fn) const {
     KINEGRAD_CHECK(link >= 0 && link < numLinks(), LookupError, fn, ": link index: expected 0..", numLinks() - 1,
                    ", got ", link);
-    const int* base = items.data();
-    return IndexRange{base + offset[static_cast<size_t>(link)], base + offset[static_cast<size_t>(link) + 1]};
+    if (offset.size() == links_.size() + 1) {
+      const int* base = items.data();
+      return IndexRange{base + offset[static_cast<size_t>(link)], base + offset[static_cast<size_t>(link) + 1], {}};
+    }
+    // Not stored (a model whose paths would not fit kMaxStoredSupport): walk the parent chain.
+    const bool moving_only = &offset == &moving_offset_;
+    auto path = std::make_shared<std::vector<int>>();
+    for (int ji = links_[static_cast<size_t>(link)].parent_joint; ji >= 0;
+         ji = links_[static_cast<size_t>(joints_[static_cast<size_t>(ji)].parent_link)].parent_joint)
+      if (!moving_only || joints_[static_cast<size_t>(ji)].q_index >= 0) path->push_back(ji);
+    std::reverse(path->begin(), path->end());
+    const int* base = path->data();
+    const size_t n = path->size();
+    return IndexRange{base, base + n, std::move(path)};
   }
+  /// At most this many stored path entries (Σ over links of the depth, 16 MB of int): every
+  /// robot arm, hand and humanoid fits many times over; a chain of thousands of links (depth²/2
+  /// entries) keeps no paths and its ranges are computed on demand, in O(depth) each.
+  static constexpr size_t kMaxStoredSupport = size_t(1) << 22;
+
   /// Fills the support ranges from links_ / joints_ (links are stored parent before child).
   void computeSupport() {
     const size_t nl = links_.size();
-    std::vector<std::vector<int>> support(nl);
+    std::vector<int> depth(nl, 0);
+    size_t total = 0;
     for (size_t l = 1; l < nl; ++l) {
       const int ji = links_[l].parent_joint;
-      if (ji < 0) continue;
-      support[l] = support[static_cast<size_t>(joints_[static_cast<size_t>(ji)].parent_link)];
-      support[l].push_back(ji);
+      if (ji >= 0) depth[l] = depth[static_cast<size_t>(joints_[static_cast<size_t>(ji)].parent_link)] + 1;
+      total += static_cast<size_t>(depth[l]);
     }
-    support_offset_.assign(1, 0);
-    moving_offset_.assign(1, 0);
+    support_offset_.clear();
+    moving_offset_.clear();
     support_joints_.clear();
     moving_joints_.clear();
+    if (total > kMaxStoredSupport) return;
+    support_offset_.assign(1, 0);
+    moving_offset_.assign(1, 0);
+    support_joints_.reserve(total);
+    std::vector<int> path;
     for (size_t l = 0; l < nl; ++l) {
-      for (int ji : support[l]) {
-        support_joints_.push_back(ji);
-        if (joints_[static_cast<size_t>(ji)].q_index >= 0) moving_joints_.push_back(ji);
+      path.clear();
+      for (int ji = links_[l].parent_joint; ji >= 0;
+           ji = links_[static_cast<size_t>(joints_[static_cast<size_t>(ji)].parent_link)].parent_joint)
+        path.push_back(ji);
+      for (auto it = path.rbegin(); it != path.rend(); ++it) {
+        support_joints_.push_back(*it);
+        if (joints_[static_cast<size_t>(*it)].q_index >= 0) moving_joints_.push_back(*it);
       }
       support_offset_.push_back(static_cast<int>(support_joints_.size()));
       moving_offset_.push_back(static_cast<int>(moving_joints_.size()));
@@ -343,9 +373,9 @@ class Model {
   std::vector<int> coordinate_joint_;
   Eigen::VectorXd lower_, upper_;
   // supportJoints(l) = support_joints_[support_offset_[l] .. support_offset_[l + 1]); the same for
-  // the moving joints.
-  std::vector<int> support_offset_{0}, support_joints_;
-  std::vector<int> moving_offset_{0}, moving_joints_;
+  // the moving joints. Empty offsets: not stored (see kMaxStoredSupport).
+  std::vector<int> support_offset_, support_joints_;
+  std::vector<int> moving_offset_, moving_joints_;
 };
 
 }  // namespace kinegrad
