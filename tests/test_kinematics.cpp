@@ -7,6 +7,7 @@
 
 #include <Eigen/SVD>
 #include <cmath>
+#include <functional>
 #include <string>
 #include <thread>
 #include <vector>
@@ -155,15 +156,23 @@ TEST_CASE("support paths are each link's joints back to the root and FK is the p
       CHECK_THAT(d.world_T_link[l].t, kgtest::isApprox(expected.t, 1e-13));
     }
   }
+  // A chain of n joints l0 -> l1 -> ... -> ln; spec(i, s) fills joint i's type, origin and axis.
+  auto buildChain = [](const std::string& prefix, int n, const std::function<void(int, kinegrad::JointSpec<double>&)>& spec) {
+    ModelBuilder<double> b(prefix + "_chain");
+    b.addLink(prefix + "0");
+    for (int i = 1; i <= n; ++i) {
+      b.addLink(prefix + std::to_string(i));
+      kinegrad::JointSpec<double> s;
+      s.name = prefix + "j" + std::to_string(i);
+      s.parent = prefix + std::to_string(i - 1);
+      s.child = prefix + std::to_string(i);
+      spec(i, s);
+      b.addJoint(s);
+    }
+    return b.build();
+  };
   // A 90-joint chain: support paths longer than linkPlacement's 64-joint stack batch.
-  ModelBuilder<double> chain("long_chain");
-  chain.addLink("c0");
-  for (int i = 1; i <= 90; ++i) {
-    chain.addLink("c" + std::to_string(i));
-    kinegrad::JointSpec<double> s;
-    s.name = "cj" + std::to_string(i);
-    s.parent = "c" + std::to_string(i - 1);
-    s.child = "c" + std::to_string(i);
+  const Model<double> long_chain = buildChain("c", 90, [&](int i, kinegrad::JointSpec<double>& s) {
     s.type = i % 7 == 0 ? JointType::Prismatic : JointType::Continuous;
     s.parent_T_joint = RigidTransform<double>::fromXyzRpy(kgtest::uniformVector(rng, 3, -0.1, 0.1),
                                                           kgtest::uniformVector(rng, 3, -3.0, 3.0));
@@ -171,9 +180,7 @@ TEST_CASE("support paths are each link's joints back to the root and FK is the p
     s.has_position_limits = s.type == JointType::Prismatic;
     s.lower = -1;
     s.upper = 1;
-    chain.addJoint(s);
-  }
-  const Model<double> long_chain = chain.build();
+  });
   Data<double> dl(long_chain);
   const Eigen::VectorXd ql = randomConfiguration(rng, long_chain);
   kinegrad::forwardKinematics(long_chain, dl, ql);
@@ -193,19 +200,10 @@ TEST_CASE("support paths are each link's joints back to the root and FK is the p
 
   // 3 000 links in a chain: Σ depth = 4.5 M entries, more than the Model stores
   // (kMaxStoredSupport), so every range is computed on demand: same answers, linear memory.
-  ModelBuilder<double> deep("deep_chain");
-  deep.addLink("d0");
-  for (int i = 1; i <= 3000; ++i) {
-    deep.addLink("d" + std::to_string(i));
-    kinegrad::JointSpec<double> s;
-    s.name = "dj" + std::to_string(i);
-    s.parent = "d" + std::to_string(i - 1);
-    s.child = "d" + std::to_string(i);
+  const Model<double> deep_chain = buildChain("d", 3000, [](int i, kinegrad::JointSpec<double>& s) {
     s.type = i % 3 == 0 ? JointType::Fixed : JointType::Continuous;
     s.parent_T_joint = RigidTransform<double>::fromXyzRpy(Eigen::Vector3d(0, 0, 0.001), Eigen::Vector3d(0.01, 0, 0));
-    deep.addJoint(s);
-  }
-  const Model<double> deep_chain = deep.build();
+  });
   const int deep_tip = deep_chain.numLinks() - 1;
   CHECK(deep_chain.supportJoints(deep_tip).size() == 3000);
   CHECK(deep_chain.movingSupportJoints(deep_tip).size() == 2000);
