@@ -66,21 +66,9 @@ void checkFrameIndex(const Model<S>& model, int frame, const char* fn) {
                  model.numFrames() - 1, ", got ", frame);
 }
 
-/// The world direction of a joint's axis (the axis is fixed in the joint frame
-/// and unchanged by the joint's own rotation).
-template <class S>
-Vector3<S> worldAxis(const Joint<S>& j, const RigidTransform<S>& world_T_joint) {
-  switch (j.axis_kind) {
-    case AxisKind::X: return world_T_joint.R.col(0);
-    case AxisKind::Y: return world_T_joint.R.col(1);
-    case AxisKind::Z: return world_T_joint.R.col(2);
-    case AxisKind::General: break;
-  }
-  return world_T_joint.R * j.axis;
-}
-
-/// worldAxis as three scalars, always inlined: the Jacobian loops keep them in registers (an
-/// Eigen 3-vector returned through memory stalled them on store-to-load forwarding).
+/// A joint's world axis (see worldAxis) as three scalars, always inlined: the Jacobian loops
+/// keep them in registers (an Eigen 3-vector returned through memory stalled them on
+/// store-to-load forwarding).
 template <class S>
 KINEGRAD_ALWAYS_INLINE void worldAxisScalars(const Joint<S>& j, const RigidTransform<S>& wTj, S& ax, S& ay, S& az) {
   switch (j.axis_kind) {
@@ -94,6 +82,15 @@ KINEGRAD_ALWAYS_INLINE void worldAxisScalars(const Joint<S>& j, const RigidTrans
       az = wTj.R(2, 0) * u[0] + wTj.R(2, 1) * u[1] + wTj.R(2, 2) * u[2];
     }
   }
+}
+
+/// The world direction of a joint's axis (the axis is fixed in the joint frame
+/// and unchanged by the joint's own rotation).
+template <class S>
+Vector3<S> worldAxis(const Joint<S>& j, const RigidTransform<S>& world_T_joint) {
+  Vector3<S> a;
+  worldAxisScalars(j, world_T_joint, a[0], a[1], a[2]);
+  return a;
 }
 
 /// Adds into J (6×nq or its top 3 rows, zeroed by the caller) the world-aligned
