@@ -1,7 +1,9 @@
 // Benchmarks of the nn module (see docs/benchmarks.md, "Neural network").
 //
 //  * BM_PeakFma: the machine's single-core FMA peak (independent FMA chains
-//    in registers), the baseline the convolution GFLOP/s are compared with.
+//    in registers, at the widest vectors this build's nn kernels use: the
+//    dispatched ones in a build without AVX2), the baseline the convolution
+//    GFLOP/s are compared with.
 //  * BM_Conv3x3: one 3x3 leaky-ReLU convolution, forward + backward (weights
 //    and input gradient), at each size of the keypoint encoder, batch 16.
 //  * BM_TrainStep: one full training step of the 64x64 RGB-D keypoint
@@ -12,6 +14,7 @@
 #include <benchmark/benchmark.h>
 
 #include <ctime>
+#include <string>
 
 #include "kinegrad/nn/nn.hpp"
 
@@ -27,26 +30,17 @@ double threadCpuSeconds() {
   return double(ts.tv_sec) + 1e-9 * double(ts.tv_nsec);
 }
 
-// 12 independent chains of FMAs on the target's native vector width (GCC vector extension:
-// vfmadd on AVX-512 and AVX2+FMA, mul+add on SSE2). One register per vector, so the empty asm
-// that keeps the loop from being folded can name it; a wider type than the target has would be
-// split over several registers, which the "+x" constraint cannot hold (it did not compile at
-// plain -O2 on x86-64).
-#if defined(__AVX512F__)
-constexpr int kPeakLanes = 16;
-#elif defined(__AVX__)
-constexpr int kPeakLanes = 8;
-#else
-constexpr int kPeakLanes = 4;
-#endif
-typedef float vpeak __attribute__((vector_size(4 * kPeakLanes)));
-
-double measurePeakGflops() {
-  vpeak a[12];
+// 12 independent chains of FMAs on vectors of L floats (GCC vector extension: vfmadd on AVX-512
+// and AVX2+FMA, mul+add on SSE2). One register per vector, so the empty asm that keeps the loop
+// from being folded can name it; a wider type than the target has would be split over several
+// registers, which the "+x" constraint cannot hold (it did not compile at plain -O2 on x86-64).
+template <class V, int L>
+KINEGRAD_ALWAYS_INLINE double peakGflopsOf() {
+  V a[12];
   for (int i = 0; i < 12; ++i)
-    for (int j = 0; j < kPeakLanes; ++j) a[i][j] = 1.0f + 1e-3f * float(i + j);
-  vpeak b, c;
-  for (int j = 0; j < kPeakLanes; ++j) {
+    for (int j = 0; j < L; ++j) a[i][j] = 1.0f + 1e-3f * float(i + j);
+  V b, c;
+  for (int j = 0; j < L; ++j) {
     b[j] = 0.99999f;
     c[j] = 1e-6f;
   }
@@ -59,9 +53,37 @@ double measurePeakGflops() {
   const double s = threadCpuSeconds() - t0;  // CPU time: robust to other jobs on the core
   float sum = 0;
   for (int i = 0; i < 12; ++i)
-    for (int j = 0; j < kPeakLanes; ++j) sum += a[i][j];
+    for (int j = 0; j < L; ++j) sum += a[i][j];
   benchmark::DoNotOptimize(sum);
-  return double(iters) * 12 * kPeakLanes * 2 / s / 1e9;
+  return double(iters) * 12 * L * 2 / s / 1e9;
+}
+
+#if defined(__AVX512F__)
+constexpr int kPeakLanes = 16;
+#elif defined(__AVX__)
+constexpr int kPeakLanes = 8;
+#else
+constexpr int kPeakLanes = 4;
+#endif
+typedef float vpeak __attribute__((vector_size(4 * kPeakLanes)));
+
+#if KINEGRAD_NN_GEMM_DISPATCH
+// A build without AVX2 whose float GEMM dispatches (nn/gemm.hpp): the peak is the core's, at the
+// width the dispatched kernels run, not SSE2's.
+typedef float vpeak16 __attribute__((vector_size(64)));
+typedef float vpeak8 __attribute__((vector_size(32)));
+__attribute__((target("avx512f,fma"), noinline)) double peakGflopsAvx512() { return peakGflopsOf<vpeak16, 16>(); }
+__attribute__((target("avx2,fma"), noinline)) double peakGflopsAvx2() { return peakGflopsOf<vpeak8, 8>(); }
+#endif
+
+// The machine's FMA peak on one core, at the widest vectors the nn kernels of this build use.
+double measurePeakGflops() {
+#if KINEGRAD_NN_GEMM_DISPATCH
+  const std::string kernel = gemmKernelName();
+  if (kernel == "avx512") return peakGflopsAvx512();
+  if (kernel == "avx2") return peakGflopsAvx2();
+#endif
+  return peakGflopsOf<vpeak, kPeakLanes>();
 }
 
 double peakGflops() {
@@ -76,6 +98,7 @@ double peakGflops() {
 void BM_PeakFma(benchmark::State& state) {
   for (auto _ : state) benchmark::DoNotOptimize(measurePeakGflops());
   state.counters["GFLOPs"] = peakGflops();
+  state.SetLabel(std::string("float GEMM kernel: ") + gemmKernelName());
 }
 BENCHMARK(BM_PeakFma)->Iterations(3)->Unit(benchmark::kMillisecond);
 

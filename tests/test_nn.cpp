@@ -216,6 +216,122 @@ TEST_CASE("conv2d: Winograd and im2col agree in float, per thread count", "[nn]"
   }
 }
 
+// One Winograd transform pass on one ISA variant: 0 the generic code, 1 and 2 (builds without
+// AVX2) the dispatched AVX2 + FMA and AVX-512 copies, called directly.
+template <class Pass, class... A>
+void runWinogradPass(int variant, A... args) {
+#if KINEGRAD_NN_GEMM_DISPATCH
+  if (variant == 1) return kinegrad::nn::detail::winogradPassAvx2<Pass>(args...);
+  if (variant == 2) return kinegrad::nn::detail::winogradPassAvx512<Pass>(args...);
+#endif
+  (void)variant;
+  Pass::run(args...);
+}
+
+// max |a - b| over max |b|.
+double relativeMaxError(const std::vector<float>& a, const std::vector<double>& b) {
+  REQUIRE(a.size() == b.size());
+  double worst = 0, scale = 1e-30;
+  for (std::size_t i = 0; i < a.size(); ++i) {
+    worst = std::max(worst, std::abs(double(a[i]) - b[i]));
+    scale = std::max(scale, std::abs(b[i]));
+  }
+  return worst / scale;
+}
+
+// Every transform pass of nn/winograd.hpp (input tiles, output tiles, dz tiles, kernels, kernel
+// gradient) in float on each variant this CPU runs, against the generic pass in double, with
+// channel counts that leave partial 16-float chunks and image sizes that leave partial tiles.
+TEMPLATE_TEST_CASE_SIG("winograd: every transform pass on every ISA variant matches double", "[nn]", ((int m), m),
+                       2, 4) {
+  using namespace kinegrad::nn::detail;
+  constexpr int a = WinogradMatrices<m>::a;
+  std::vector<int> variants = {0};
+#if KINEGRAD_NN_GEMM_DISPATCH
+  __builtin_cpu_init();
+  if (__builtin_cpu_supports("avx2") && __builtin_cpu_supports("fma")) variants.push_back(1);
+  if (__builtin_cpu_supports("avx512f")) variants.push_back(2);
+#endif
+  std::mt19937 rng(11);
+  std::uniform_real_distribution<float> u(-1.0f, 1.0f);
+  auto random = [&](std::size_t n) {
+    std::vector<float> v(n);
+    for (float& x : v) x = u(rng);
+    return v;
+  };
+  auto toDouble = [](const std::vector<float>& v) { return std::vector<double>(v.begin(), v.end()); };
+  struct Case {
+    int H, W, cin, cout, images, tr0, tr1;  // tile rows [tr0, tr1); tr1 < 0: all
+  };
+  const Case cases[] = {{7, 9, 21, 19, 2, 0, -1}, {8, 8, 16, 32, 1, 0, -1}, {5, 6, 3, 17, 2, 0, -1},
+                        {13, 10, 33, 5, 1, 1, 3}};
+  for (const Case& c0 : cases)
+    for (int variant : variants) {
+      Case c = c0;
+      const int th = (c.H + m - 1) / m, tw = (c.W + m - 1) / m;
+      if (c.tr1 < 0) c.tr1 = th;
+      const std::size_t nt = std::size_t(c.images) * std::size_t(c.tr1 - c.tr0) * std::size_t(tw);
+      const std::size_t pixels = std::size_t(c.images) * std::size_t(c.H) * std::size_t(c.W);
+      const int wide = std::max(c.cin, c.cout);
+      INFO("m " << m << ", variant " << variant << ", " << c.H << "x" << c.W << ", " << c.cin << " -> " << c.cout);
+      {  // input tiles
+        const std::vector<float> x = random(pixels * std::size_t(c.cin));
+        std::vector<float> V(std::size_t(a * a * c.cin) * nt), tile(std::size_t(2 * a * a * wide));
+        std::vector<double> Vd(V.size()), tiled(tile.size());
+        const std::vector<double> xd = toDouble(x);
+        runWinogradPass<WinogradInputPass<m>>(variant, x.data(), c.H, c.W, c.cin, c.tr0, c.tr1, c.images, V.data(),
+                                              tile.data());
+        WinogradInputPass<m>::run(xd.data(), c.H, c.W, c.cin, c.tr0, c.tr1, c.images, Vd.data(), tiled.data());
+        CHECK(relativeMaxError(V, Vd) < 1e-6);
+      }
+      {  // output tiles: rows m tr0 .. m tr1 - 1 written, the rest untouched
+        const std::vector<float> M = random(std::size_t(a * a * c.cout) * nt), y0 = random(pixels * std::size_t(c.cout));
+        std::vector<float> y = y0, tile(std::size_t(2 * a * a * wide));
+        std::vector<double> yd = toDouble(y0), tiled(tile.size());
+        const std::vector<double> Md = toDouble(M);
+        runWinogradPass<WinogradOutputPass<m>>(variant, static_cast<const float*>(M.data()), c.H, c.W, c.cout, c.tr0,
+                                               c.tr1, c.images, tile.data(), y.data());
+        WinogradOutputPass<m>::run(static_cast<const double*>(Md.data()), c.H, c.W, c.cout, c.tr0, c.tr1, c.images,
+                                   tiled.data(), yd.data());
+        CHECK(relativeMaxError(y, yd) < 1e-6);
+        const std::size_t per_image = std::size_t(c.H) * std::size_t(c.W) * std::size_t(c.cout);
+        const std::size_t row0 = std::size_t(m * c.tr0), row1 = std::size_t(std::min(c.H, m * c.tr1));
+        bool untouched = true;
+        for (std::size_t i = 0; i < y.size(); ++i) {
+          const std::size_t row = (i % per_image) / (std::size_t(c.W) * std::size_t(c.cout));
+          if ((row < row0 || row >= row1) && y[i] != y0[i]) untouched = false;
+        }
+        CHECK(untouched);
+      }
+      {  // dz tiles
+        const std::vector<float> dz = random(pixels * std::size_t(c.cout)), zero(std::size_t(c.cout), 0.0f);
+        std::vector<float> dM(std::size_t(a * a * c.cout) * nt);
+        std::vector<double> dMd(dM.size());
+        const std::vector<double> dzd = toDouble(dz), zerod(zero.size(), 0.0);
+        runWinogradPass<WinogradGradPass<m>>(variant, dz.data(), c.H, c.W, c.cout, c.tr0, c.tr1, c.images,
+                                             zero.data(), dM.data());
+        WinogradGradPass<m>::run(dzd.data(), c.H, c.W, c.cout, c.tr0, c.tr1, c.images, zerod.data(), dMd.data());
+        CHECK(relativeMaxError(dM, dMd) < 1e-6);
+      }
+      {  // kernels, and the kernel gradient (accumulated)
+        const std::vector<float> W = random(std::size_t(9 * c.cin * c.cout));
+        std::vector<float> U(std::size_t(a * a * c.cin * c.cout));
+        std::vector<double> Ud(U.size());
+        const std::vector<double> Wd = toDouble(W);
+        runWinogradPass<WinogradKernelPass<m, false>>(variant, W.data(), c.cout, c.cin, U.data());
+        WinogradKernelPass<m, false>::run(Wd.data(), c.cout, c.cin, Ud.data());
+        CHECK(relativeMaxError(U, Ud) < 1e-6);
+        const std::vector<float> dU = random(U.size()), dW0 = random(W.size());
+        std::vector<float> dW = dW0;
+        std::vector<double> dWd = toDouble(dW0);
+        const std::vector<double> dUd = toDouble(dU);
+        runWinogradPass<WinogradKernelPass<m, true>>(variant, dU.data(), c.cout, c.cin, dW.data());
+        WinogradKernelPass<m, true>::run(dUd.data(), c.cout, c.cin, dWd.data());
+        CHECK(relativeMaxError(dW, dWd) < 1e-6);
+      }
+    }
+}
+
 TEST_CASE("conv2d: gradient check over kernels, strides, paddings, activations", "[nn][grad]") {
   struct Case {
     int k, s;

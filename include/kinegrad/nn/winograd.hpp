@@ -125,14 +125,35 @@ KINEGRAD_ALWAYS_INLINE void winogradApply(const T* x, int xs, T* o, int os, std:
 template <class T>
 constexpr int kWinogradLanes = int(64 / sizeof(T));
 
-// body(std::integral_constant<int, CH>(), offset) over [0, n): chunks of kWinogradLanes<T>, then
-// the rest one at a time.
-template <class T, class Body>
-KINEGRAD_ALWAYS_INLINE void winogradChunks(int n, Body&& body) {
-  constexpr int L = kWinogradLanes<T>;
-  int i = 0;
-  for (; i + L <= n; i += L) body(std::integral_constant<int, L>(), i);
-  for (; i < n; ++i) body(std::integral_constant<int, 1>(), i);
+// ISA dispatch of the transform passes, as nn/gemm.hpp's for the products: in a float build
+// without AVX2 (a plain Release build), the 16-float chunks of the transforms would run as four
+// SSE2 vectors on a core with AVX-512 or AVX2. Each pass is a struct whose static `run` is always
+// inlined into its caller; winogradDispatch calls it from a function compiled for the kernel the
+// GEMM dispatches to, so the same code is vectorised for that width (a lambda would not inherit
+// the target, which is why the passes below spell their channel loops out).
+#if KINEGRAD_NN_GEMM_DISPATCH
+template <class Pass, class... A>
+__attribute__((target("avx512f,fma"), noinline)) void winogradPassAvx512(A... args) {
+  Pass::run(args...);
+}
+template <class Pass, class... A>
+__attribute__((target("avx2,fma"), noinline)) void winogradPassAvx2(A... args) {
+  Pass::run(args...);
+}
+#endif
+
+template <class Pass, class T, class... A>
+void winogradDispatch(A... args) {
+#if KINEGRAD_NN_GEMM_DISPATCH
+  if constexpr (std::is_same<T, float>::value) {
+    switch (detectGemmKernel()) {
+      case GemmKernel::Avx512: winogradPassAvx512<Pass>(args...); return;
+      case GemmKernel::Avx2: winogradPassAvx2<Pass>(args...); return;
+      default: break;
+    }
+  }
+#endif
+  Pass::run(args...);
 }
 
 // U_ξ(o, i) = (G g G^T)_ξ for output channels [o0, o0 + CH) of input channel i.
@@ -169,6 +190,29 @@ KINEGRAD_ALWAYS_INLINE void winogradKernelGradientChunk(const T* dU, int cout, i
     for (int k = 0; k < CH; ++k) dW[(std::ptrdiff_t(tap) * cin + i) * cout + o0 + k] += dg[tap * CH + k];
 }
 
+// The kernel transform of winogradKernels (not transposed, Gradient = false) or its adjoint
+// (winogradKernelGradient, accumulated), all input channels, for winogradDispatch below.
+template <int m, bool Gradient>
+struct WinogradKernelPass {
+  template <class T>
+  static KINEGRAD_ALWAYS_INLINE void run(const T* in, int cout, int cin, T* out) {
+    constexpr int L = kWinogradLanes<T>;
+    const std::ptrdiff_t mat = std::ptrdiff_t(cout) * cin;
+    for (int i = 0; i < cin; ++i) {
+      int o0 = 0;
+      for (; o0 + L <= cout; o0 += L) chunk<L>(in, cout, cin, i, o0, out, mat);
+      for (; o0 < cout; ++o0) chunk<1>(in, cout, cin, i, o0, out, mat);
+    }
+  }
+  template <int CH, class T>
+  static KINEGRAD_ALWAYS_INLINE void chunk(const T* in, int cout, int cin, int i, int o0, T* out, std::ptrdiff_t mat) {
+    if constexpr (Gradient)
+      winogradKernelGradientChunk<m, CH>(in, cout, cin, i, o0, out, mat);
+    else
+      winogradKernelChunk<m, CH>(in, cout, cin, i, o0, out, mat);
+  }
+};
+
 /// Scalars of the scratch winogradKernels needs (the rotated kernels of the input gradient).
 inline std::ptrdiff_t winogradKernelScratch(int cout, int cin) { return 9 * std::ptrdiff_t(cout) * cin; }
 
@@ -188,10 +232,7 @@ void winogradKernels(const T* W, int cout, int cin, bool transposed, T* U, T* sc
     winogradKernels<m>(static_cast<const T*>(Wt), cin, cout, false, U, static_cast<T*>(nullptr));
     return;
   }
-  const std::ptrdiff_t mat = std::ptrdiff_t(cout) * cin;
-  for (int i = 0; i < cin; ++i) {
-    winogradChunks<T>(cout, [&](auto ch, int o0) { winogradKernelChunk<m, decltype(ch)::value>(W, cout, cin, i, o0, U, mat); });
-  }
+  winogradDispatch<WinogradKernelPass<m, false>, T>(W, cout, cin, U);
 }
 
 /// Scalars of the per-thread scratch the tile functions need for `tiles` tiles.
@@ -251,42 +292,114 @@ KINEGRAD_ALWAYS_INLINE void winogradGradChunk(const T* const* g, int co0, T* dm,
     for (int k = 0; k < CH; ++k) dm[e * ms + co0 + k] = out[e * CH + k];
 }
 
+// The passes of the tile functions below, one struct each for winogradDispatch.
+template <int m>
+struct WinogradInputPass {
+  template <class T>
+  static KINEGRAD_ALWAYS_INLINE void run(const T* x0_image, int H, int W, int cin, int tr0, int tr1, int images, T* V,
+                                         T* tile) {
+    constexpr int a = WinogradMatrices<m>::a, L = kWinogradLanes<T>;
+    const int tw = (W + m - 1) / m;
+    const std::ptrdiff_t nt = std::ptrdiff_t(images) * (tr1 - tr0) * tw, vs = std::ptrdiff_t(cin) * nt;
+    for (int img = 0; img < images; ++img)
+      for (int ty = tr0; ty < tr1; ++ty)
+        for (int tx = 0; tx < tw; ++tx) {
+          const T* x = x0_image + std::ptrdiff_t(img) * H * W * cin;
+          const std::ptrdiff_t t = (std::ptrdiff_t(img) * (tr1 - tr0) + ty - tr0) * tw + tx;
+          const int y0 = m * ty - 1, x0 = m * tx - 1;
+          const bool inside = y0 >= 0 && x0 >= 0 && y0 + a <= H && x0 + a <= W;
+          // A tile inside the image is read where it is; one on the border is gathered (zeros outside).
+          const T* src = inside ? x + (std::ptrdiff_t(y0) * W + x0) * cin : tile;
+          const std::ptrdiff_t row_stride = inside ? std::ptrdiff_t(W) * cin : std::ptrdiff_t(a) * cin;
+          if (!inside)
+            for (int r = 0; r < a; ++r) {
+              const int iy = y0 + r;
+              T* dst = tile + r * a * cin;
+              for (int c = 0; c < a; ++c) {
+                const int ix = x0 + c;
+                if (iy < 0 || iy >= H || ix < 0 || ix >= W)
+                  std::fill(dst + c * cin, dst + (c + 1) * cin, T(0));
+                else
+                  std::memcpy(dst + c * cin, x + (std::ptrdiff_t(iy) * W + ix) * cin, sizeof(T) * std::size_t(cin));
+              }
+            }
+          // B^T d over the rows, then (B^T d) B over the columns, L channels at a time.
+          T* v = V + t * cin;
+          int ch0 = 0;
+          for (; ch0 + L <= cin; ch0 += L) winogradInputChunk<m, L>(src, row_stride, cin, ch0, v, vs);
+          for (; ch0 < cin; ++ch0) winogradInputChunk<m, 1>(src, row_stride, cin, ch0, v, vs);
+        }
+  }
+};
+
+// The output transform A^T M A of every tile, L channels at a time, into the output pixels
+// (through `tile` for a partial tile).
+template <int m>
+struct WinogradOutputPass {
+  template <class T>
+  static KINEGRAD_ALWAYS_INLINE void run(const T* M, int H, int W, int cout, int tr0, int tr1, int images, T* tile,
+                                         T* y0_image) {
+    constexpr int L = kWinogradLanes<T>;
+    const int tw = (W + m - 1) / m;
+    const std::ptrdiff_t ms = std::ptrdiff_t(cout) * images * (tr1 - tr0) * tw;
+    for (int img = 0; img < images; ++img)
+      for (int ty = tr0; ty < tr1; ++ty)
+        for (int tx = 0; tx < tw; ++tx) {
+          T* y = y0_image + std::ptrdiff_t(img) * H * W * cout;
+          const std::ptrdiff_t t = (std::ptrdiff_t(img) * (tr1 - tr0) + ty - tr0) * tw + tx;
+          const T* mt = M + t * cout;
+          const int oy = m * ty, ox = m * tx;
+          const bool full = oy + m <= H && ox + m <= W;
+          T* out[m * m];
+          for (int r = 0; r < m; ++r)
+            for (int s = 0; s < m; ++s)
+              out[r * m + s] = full ? y + (std::ptrdiff_t(oy + r) * W + ox + s) * cout : tile + (r * m + s) * cout;
+          int co0 = 0;
+          for (; co0 + L <= cout; co0 += L) winogradOutputChunk<m, L>(mt, ms, co0, out);
+          for (; co0 < cout; ++co0) winogradOutputChunk<m, 1>(mt, ms, co0, out);
+          if (!full)
+            for (int r = 0; r < m; ++r)
+              for (int s = 0; s < m; ++s)
+                if (oy + r < H && ox + s < W)
+                  std::memcpy(y + (std::ptrdiff_t(oy + r) * W + ox + s) * cout, tile + (r * m + s) * cout,
+                              sizeof(T) * std::size_t(cout));
+        }
+  }
+};
+
+// dM = A dz A^T of every m x m tile of dz (pixels outside the image read `zero`, cout zeros).
+template <int m>
+struct WinogradGradPass {
+  template <class T>
+  static KINEGRAD_ALWAYS_INLINE void run(const T* dz0_image, int H, int W, int cout, int tr0, int tr1, int images,
+                                         const T* zero, T* dM) {
+    constexpr int L = kWinogradLanes<T>;
+    const int tw = (W + m - 1) / m;
+    const std::ptrdiff_t ms = std::ptrdiff_t(cout) * images * (tr1 - tr0) * tw;
+    for (int img = 0; img < images; ++img)
+      for (int ty = tr0; ty < tr1; ++ty)
+        for (int tx = 0; tx < tw; ++tx) {
+          const T* dz = dz0_image + std::ptrdiff_t(img) * H * W * cout;
+          const std::ptrdiff_t t = (std::ptrdiff_t(img) * (tr1 - tr0) + ty - tr0) * tw + tx;
+          const int oy = m * ty, ox = m * tx;
+          const T* g[m * m];
+          for (int r = 0; r < m; ++r)
+            for (int c = 0; c < m; ++c)
+              g[r * m + c] = (oy + r < H && ox + c < W) ? dz + (std::ptrdiff_t(oy + r) * W + ox + c) * cout : zero;
+          T* mt = dM + t * cout;
+          int co0 = 0;
+          for (; co0 + L <= cout; co0 += L) winogradGradChunk<m, L>(g, co0, mt, ms);
+          for (; co0 < cout; ++co0) winogradGradChunk<m, 1>(g, co0, mt, ms);
+        }
+  }
+};
+
 /// V_ξ (cin x tiles, a^2 matrices one after the other) = B^T d B of the input tiles of tile rows
 /// [tr0, tr1) of `images` consecutive images from x0_image (each H x W x cin, NHWC); `tile` holds
 /// 2 a^2 cin scalars.
 template <int m, class T>
 void winogradInputTiles(const T* x0_image, int H, int W, int cin, int tr0, int tr1, int images, T* V, T* tile) {
-  constexpr int a = WinogradMatrices<m>::a;
-  const int tw = (W + m - 1) / m;
-  const std::ptrdiff_t nt = std::ptrdiff_t(images) * (tr1 - tr0) * tw, vs = std::ptrdiff_t(cin) * nt;
-  for (int img = 0; img < images; ++img)
-  for (int ty = tr0; ty < tr1; ++ty)
-    for (int tx = 0; tx < tw; ++tx) {
-      const T* x = x0_image + std::ptrdiff_t(img) * H * W * cin;
-      const std::ptrdiff_t t = (std::ptrdiff_t(img) * (tr1 - tr0) + ty - tr0) * tw + tx;
-      const int y0 = m * ty - 1, x0 = m * tx - 1;
-      const bool inside = y0 >= 0 && x0 >= 0 && y0 + a <= H && x0 + a <= W;
-      // A tile inside the image is read where it is; one on the border is gathered (zeros outside).
-      const T* src = inside ? x + (std::ptrdiff_t(y0) * W + x0) * cin : tile;
-      const std::ptrdiff_t row_stride = inside ? std::ptrdiff_t(W) * cin : std::ptrdiff_t(a) * cin;
-      if (!inside)
-        for (int r = 0; r < a; ++r) {
-          const int iy = y0 + r;
-          T* dst = tile + r * a * cin;
-          for (int c = 0; c < a; ++c) {
-            const int ix = x0 + c;
-            if (iy < 0 || iy >= H || ix < 0 || ix >= W)
-              std::fill(dst + c * cin, dst + (c + 1) * cin, T(0));
-            else
-              std::memcpy(dst + c * cin, x + (std::ptrdiff_t(iy) * W + ix) * cin, sizeof(T) * std::size_t(cin));
-          }
-        }
-      // B^T d over the rows, then (B^T d) B over the columns, CH channels at a time.
-      T* v = V + t * cin;
-      winogradChunks<T>(cin, [&](auto ch, int ch0) {
-        winogradInputChunk<m, decltype(ch)::value>(src, row_stride, cin, ch0, v, vs);
-      });
-    }
+  winogradDispatch<WinogradInputPass<m>, T>(x0_image, H, W, cin, tr0, tr1, images, V, tile);
 }
 
 /// Output rows m tr0 .. m tr1 - 1 (those inside the image) of the 3x3 'same' convolution of
@@ -306,28 +419,7 @@ void winogradTiles(const T* x, int H, int W, int cin, int cout, const T* U, int 
   winogradInputTiles<m>(x, H, W, cin, tr0, tr1, images, V, tile);
   for (int xi = 0; xi < a * a; ++xi)
     gemm(Op::N, Op::N, cout, nt, cin, U + std::ptrdiff_t(xi) * cout * cin, cout, V + xi * vs, cin, M + xi * ms, cout);
-  // Output transform A^T M A, CH channels at a time, into the output pixels (through `tile` for a
-  // partial tile).
-  for (int img = 0; img < images; ++img)
-  for (int ty = tr0; ty < tr1; ++ty)
-    for (int tx = 0; tx < tw; ++tx) {
-      T* y = y0_image + std::ptrdiff_t(img) * H * W * cout;
-      const std::ptrdiff_t t = (std::ptrdiff_t(img) * (tr1 - tr0) + ty - tr0) * tw + tx;
-      const T* mt = M + t * cout;
-      const int oy = m * ty, ox = m * tx;
-      const bool full = oy + m <= H && ox + m <= W;
-      T* out[m * m];
-      for (int r = 0; r < m; ++r)
-        for (int s = 0; s < m; ++s)
-          out[r * m + s] = full ? y + (std::ptrdiff_t(oy + r) * W + ox + s) * cout : tile + (r * m + s) * cout;
-      winogradChunks<T>(cout, [&](auto ch, int co0) { winogradOutputChunk<m, decltype(ch)::value>(mt, ms, co0, out); });
-      if (!full)
-        for (int r = 0; r < m; ++r)
-          for (int s = 0; s < m; ++s)
-            if (oy + r < H && ox + s < W)
-              std::memcpy(y + (std::ptrdiff_t(oy + r) * W + ox + s) * cout, tile + (r * m + s) * cout,
-                          sizeof(T) * std::size_t(cout));
-    }
+  winogradDispatch<WinogradOutputPass<m>, T>(static_cast<const T*>(M), H, W, cout, tr0, tr1, images, tile, y0_image);
 }
 
 /// The weight gradient over tile rows [tr0, tr1) of `images` consecutive images: dU_ξ += dM_ξ V_ξ^T,
@@ -347,19 +439,7 @@ void winogradWeightGradientTiles(const T* x, const T* dz0_image, int H, int W, i
   winogradInputTiles<m>(x, H, W, cin, tr0, tr1, images, V, tile);
   T* zero = tile;  // one row of cout zeros, for pixels outside the image
   std::fill(zero, zero + cout, T(0));
-  for (int img = 0; img < images; ++img)
-  for (int ty = tr0; ty < tr1; ++ty)
-    for (int tx = 0; tx < tw; ++tx) {
-      const T* dz = dz0_image + std::ptrdiff_t(img) * H * W * cout;
-      const std::ptrdiff_t t = (std::ptrdiff_t(img) * (tr1 - tr0) + ty - tr0) * tw + tx;
-      const int oy = m * ty, ox = m * tx;
-      const T* g[m * m];
-      for (int r = 0; r < m; ++r)
-        for (int c = 0; c < m; ++c)
-          g[r * m + c] = (oy + r < H && ox + c < W) ? dz + (std::ptrdiff_t(oy + r) * W + ox + c) * cout : zero;
-      T* mt = dM + t * cout;
-      winogradChunks<T>(cout, [&](auto ch, int co0) { winogradGradChunk<m, decltype(ch)::value>(g, co0, mt, ms); });
-    }
+  winogradDispatch<WinogradGradPass<m>, T>(dz0_image, H, W, cout, tr0, tr1, images, static_cast<const T*>(zero), dM);
   for (int xi = 0; xi < a * a; ++xi)
     gemmAccumulate(Op::N, Op::T, cout, cin, nt, dM + xi * ms, cout, V + xi * vs, cin,
                    dU + std::ptrdiff_t(xi) * cout * cin, cout);
@@ -369,12 +449,7 @@ void winogradWeightGradientTiles(const T* x, const T* dz0_image, int H, int W, i
 /// cout x 9 cin as W.
 template <int m, class T>
 void winogradKernelGradient(const T* dU, int cout, int cin, T* dW) {
-  const std::ptrdiff_t mat = std::ptrdiff_t(cout) * cin;
-  for (int i = 0; i < cin; ++i) {
-    winogradChunks<T>(cout, [&](auto ch, int o0) {
-      winogradKernelGradientChunk<m, decltype(ch)::value>(dU, cout, cin, i, o0, dW, mat);
-    });
-  }
+  winogradDispatch<WinogradKernelPass<m, true>, T>(dU, cout, cin, dW);
 }
 
 }  // namespace detail
