@@ -2,7 +2,7 @@
 //
 //  * BM_PeakFma: the machine's single-core FMA peak (independent FMA chains
 //    in registers, at the widest vectors this build's nn kernels use: the
-//    dispatched ones in a build without AVX2), the baseline the convolution
+//    dispatched ones in a build without their ISA), the baseline the convolution
 //    GFLOP/s are compared with.
 //  * BM_Conv3x3: one 3x3 leaky-ReLU convolution, forward + backward (weights
 //    and input gradient), at each size of the keypoint encoder, batch 16.
@@ -68,7 +68,7 @@ constexpr int kPeakLanes = 4;
 typedef float vpeak __attribute__((vector_size(4 * kPeakLanes)));
 
 #if KINEGRAD_NN_GEMM_DISPATCH
-// A build without AVX2 whose float GEMM dispatches (nn/gemm.hpp): the peak is the core's, at the
+// A build whose float GEMM dispatches (nn/gemm.hpp): the peak is the core's, at the
 // width the dispatched kernels run, not SSE2's.
 typedef float vpeak16 __attribute__((vector_size(64)));
 typedef float vpeak8 __attribute__((vector_size(32)));

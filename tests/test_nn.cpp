@@ -25,7 +25,7 @@ using namespace kgtest::nn_check;
 
 
 // The float product every layer uses, against a double reference, for each kernel this
-// machine can run: Eigen's, and (builds without AVX2 on a CPU that has it) the dispatched
+// machine can run: Eigen's, and (x86-64 GCC or Clang, on a CPU that has them) the packed
 // AVX2 + FMA and AVX-512 kernels, called directly so both are tested wherever the CPU allows.
 TEST_CASE("gemm: every float kernel matches a double reference, any op, edge and leading dimension", "[nn]") {
   using kinegrad::nn::Op;
@@ -46,9 +46,10 @@ TEST_CASE("gemm: every float kernel matches a double reference, any op, edge and
   struct Case {
     int m, n, k;
   };
-  // Tile edges (MR = 16 / 32 rows, NR = 6 / 12 columns), k past the 256 block, the layers' shapes.
-  const Case cases[] = {{1, 1, 1},   {3, 5, 7},     {31, 13, 300}, {32, 12, 256}, {33, 97, 513},
-                        {64, 200, 9}, {16, 6, 1},   {128, 75, 64}, {17, 1100, 3}, {5, 3, 1200}};
+  // Tile edges (MR = 16 / 32 rows, NR = 6 / 12 columns), k past the 256 block, n past the 576 / 1152
+  // column block (with op_b == N, B is read in place but for a partial last sliver), the layers' shapes.
+  const Case cases[] = {{1, 1, 1},     {3, 5, 7},     {31, 13, 300}, {32, 12, 256}, {33, 97, 513}, {64, 200, 9},
+                        {16, 6, 1},    {128, 75, 64}, {17, 1100, 3}, {5, 3, 1200},  {20, 1301, 300}};
   for (const Case& c : cases)
     for (const Op op_a : {Op::N, Op::T})
       for (const Op op_b : {Op::N, Op::T}) {

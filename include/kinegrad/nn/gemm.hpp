@@ -54,16 +54,20 @@ KINEGRAD_NOINLINE void gemmAccumulateEigen(Op op_a, Op op_b, std::ptrdiff_t m, s
 
 
 // ---------------------------------------------------------------------------------------------
-// Run-time ISA dispatch for float (x86-64, GCC or Clang). Eigen picks its GEMM kernel when the
-// program is compiled: a plain Release build (-O3, SSE2 only) gets 4-float vectors on a core
-// that has 16-float AVX-512 or 8-float AVX2 + FMA units. When the build has no AVX2, the float
-// products here check the CPU once and run a packed GEMM of their own compiled for AVX-512 or
-// AVX2 + FMA (a function-level target attribute; the rest of the program stays SSE2). Builds
-// with -mavx2 / -march=native keep Eigen's kernels, and double always does (the gradient checks).
-// KINEGRAD_NN_NO_DISPATCH turns it off; nn::gemmKernelName() says which kernel runs.
+// Run-time ISA dispatch for float (x86-64, GCC or Clang). The float products here check the CPU
+// once and run a packed GEMM of kinegrad's own, compiled for AVX-512 or AVX2 + FMA through a
+// function-level target attribute, whatever the flags of the build:
+//  - a plain Release build (-O3, SSE2 only) would otherwise get Eigen's 4-float kernel on a core
+//    with 16-float AVX-512 or 8-float AVX2 + FMA units; the rest of the program stays SSE2;
+//  - on a CPU with AVX-512, the packed kernel beat Eigen's own AVX-512 kernel (48 x 4
+//    micro-tiles in 12 accumulators, against 32 x 12 in 24) in a -march=native build: training
+//    10 % faster, inference 12 % (docs/benchmarks.md), so it runs in every build there;
+//  - a build with AVX2 on a CPU without AVX-512 keeps Eigen's AVX2 kernel, which tied with the
+//    packed AVX2 one (inference 5 % faster).
+// Double always uses Eigen's (the gradient checks); so does a CPU with neither ISA, and every
+// build with KINEGRAD_NN_NO_DISPATCH. nn::gemmKernelName() says which kernel runs.
 // ---------------------------------------------------------------------------------------------
-#if !defined(KINEGRAD_NN_NO_DISPATCH) && defined(__x86_64__) && (defined(__GNUC__) || defined(__clang__)) && \
-    !defined(__AVX2__)
+#if !defined(KINEGRAD_NN_NO_DISPATCH) && defined(__x86_64__) && (defined(__GNUC__) || defined(__clang__))
 #define KINEGRAD_NN_GEMM_DISPATCH 1
 #else
 #define KINEGRAD_NN_GEMM_DISPATCH 0
@@ -78,7 +82,9 @@ inline GemmKernel detectGemmKernel() {
   static const GemmKernel kernel = [] {
     __builtin_cpu_init();
     if (__builtin_cpu_supports("avx512f")) return GemmKernel::Avx512;
+#if !defined(__AVX2__)
     if (__builtin_cpu_supports("avx2") && __builtin_cpu_supports("fma")) return GemmKernel::Avx2;
+#endif
     return GemmKernel::Eigen;
   }();
   return kernel;
@@ -142,9 +148,39 @@ inline void gemmPackB(Op op_b, const float* B, std::ptrdiff_t ldb, std::ptrdiff_
   }
 }
 
+/// acc0/acc1[c] = sum_p a(p) b(p, c) over one micro-tile: a from the packed MR-row sliver `ap`
+/// (kc columns of MR floats), b from a packed NR-column sliver (kc rows of NR floats) or, Direct,
+/// straight from NR columns of a column-major B (element (p, c) at b[p + c ldb]). The direct read
+/// addresses the columns as three per base pointer (b + 3 q ldb, plus 0, 1 or 2 ldb), so that the
+/// compiler needs NR / 3 + 1 registers for them, not NR.
+template <class V, int W, int NR, bool Direct>
+KINEGRAD_ALWAYS_INLINE void gemmMicroTile(const float* ap, const float* b, std::ptrdiff_t ldb, std::ptrdiff_t kc,
+                                          V* acc0, V* acc1) {
+  constexpr int MR = 2 * W;
+  static_assert(NR % 3 == 0, "gemmMicroTile: NR must be a multiple of 3");
+#pragma GCC unroll 16
+  for (int c = 0; c < NR; ++c) acc0[c] = acc1[c] = V{};
+  const float* g[NR / 3];
+  for (int q = 0; q < NR / 3; ++q) g[q] = b + 3 * q * ldb;
+  for (std::ptrdiff_t p = 0; p < kc; ++p) {
+    V a0, a1;
+    std::memcpy(&a0, ap + p * MR, sizeof(V));
+    std::memcpy(&a1, ap + p * MR + W, sizeof(V));
+#pragma GCC unroll 16
+    for (int c = 0; c < NR; ++c) {
+      const float bv = Direct ? g[c / 3][p + (c % 3) * ldb] : b[p * NR + c];
+      acc0[c] += a0 * bv;
+      acc1[c] += a1 * bv;
+    }
+  }
+}
+
 /// The packed GEMM over vectors V of W floats: MR = 2W rows by NR columns per micro-tile, kept in
 /// 2·NR vector accumulators. Always inlined into the ISA-specific functions below, which compile
 /// it for their vector width. Summation order: over k in blocks of kKc, in order, per C element.
+/// B stored as k x n (op_b == N: the Winograd and im2col forward products) is read in place,
+/// except for a last partial sliver of columns: packing it was 16 % of the GEMM's time in a
+/// training step (a scalar transpose into slivers).
 template <class V, int W, int NR>
 KINEGRAD_ALWAYS_INLINE void gemmPacked(Op op_a, Op op_b, std::ptrdiff_t m, std::ptrdiff_t n, std::ptrdiff_t k,
                                        const float* A, std::ptrdiff_t lda, const float* B, std::ptrdiff_t ldb,
@@ -152,8 +188,9 @@ KINEGRAD_ALWAYS_INLINE void gemmPacked(Op op_a, Op op_b, std::ptrdiff_t m, std::
   constexpr int MR = 2 * W;
   constexpr std::ptrdiff_t kKc = 256, kMc = 8 * MR, kNc = 96 * NR;
   GemmPackBuffers& buf = gemmPackBuffers();
+  const bool direct_b = op_b == Op::N;
   const std::ptrdiff_t mc_max = std::min<std::ptrdiff_t>(kMc, (m + MR - 1) / MR * MR);
-  const std::ptrdiff_t nc_max = std::min<std::ptrdiff_t>(kNc, (n + NR - 1) / NR * NR);
+  const std::ptrdiff_t nc_max = direct_b ? NR : std::min<std::ptrdiff_t>(kNc, (n + NR - 1) / NR * NR);
   const std::ptrdiff_t kc_max = std::min<std::ptrdiff_t>(kKc, k);
   if (buf.a.size() < std::size_t(mc_max * kc_max)) buf.a.resize(std::size_t(mc_max * kc_max));
   if (buf.b.size() < std::size_t(nc_max * kc_max)) buf.b.resize(std::size_t(nc_max * kc_max));
@@ -163,30 +200,25 @@ KINEGRAD_ALWAYS_INLINE void gemmPacked(Op op_a, Op op_b, std::ptrdiff_t m, std::
     const std::ptrdiff_t nc = std::min(kNc, n - j0);
     for (std::ptrdiff_t p0 = 0; p0 < k; p0 += kKc) {
       const std::ptrdiff_t kc = std::min(kKc, k - p0);
-      gemmPackB<NR>(op_b, B, ldb, p0, kc, j0, nc, Bp);
+      const std::ptrdiff_t full_nc = nc / NR * NR;
+      if (!direct_b)
+        gemmPackB<NR>(op_b, B, ldb, p0, kc, j0, nc, Bp);
+      else if (full_nc < nc)  // the last, partial sliver: packed with zero columns
+        gemmPackB<NR>(op_b, B, ldb, p0, kc, j0 + full_nc, nc - full_nc, Bp);
       for (std::ptrdiff_t i0 = 0; i0 < m; i0 += kMc) {
         const std::ptrdiff_t mc = std::min(kMc, m - i0);
         gemmPackA<MR>(op_a, A, lda, i0, mc, p0, kc, Ap);
         for (std::ptrdiff_t js = 0; js < nc; js += NR) {
-          const float* bp = Bp + js * kc;
           const std::ptrdiff_t cols = std::min<std::ptrdiff_t>(NR, nc - js);
+          const bool direct = direct_b && cols == NR;
+          const float* bp = direct ? B + p0 + (j0 + js) * ldb : (direct_b ? Bp : Bp + js * kc);
           for (std::ptrdiff_t is = 0; is < mc; is += MR) {
             const float* ap = Ap + is * kc;
             V acc0[NR], acc1[NR];
-#pragma GCC unroll 16
-            for (int c = 0; c < NR; ++c) acc0[c] = acc1[c] = V{};
-            for (std::ptrdiff_t p = 0; p < kc; ++p) {
-              V a0, a1;
-              std::memcpy(&a0, ap + p * MR, sizeof(V));
-              std::memcpy(&a1, ap + p * MR + W, sizeof(V));
-              const float* bk = bp + p * NR;
-#pragma GCC unroll 16
-              for (int c = 0; c < NR; ++c) {
-                const float b = bk[c];
-                acc0[c] += a0 * b;
-                acc1[c] += a1 * b;
-              }
-            }
+            if (direct)
+              gemmMicroTile<V, W, NR, true>(ap, bp, ldb, kc, acc0, acc1);
+            else
+              gemmMicroTile<V, W, NR, false>(ap, bp, ldb, kc, acc0, acc1);
             float* Ct = C + (i0 + is) + (j0 + js) * ldc;
             const std::ptrdiff_t rows = std::min<std::ptrdiff_t>(MR, mc - is);
             if (rows == MR && cols == NR) {
@@ -238,7 +270,7 @@ __attribute__((target("avx2,fma"), noinline)) inline void gemmAvx2(Op op_a, Op o
 }  // namespace detail
 
 /// The kernel the float products run on this machine and build: "eigen", "avx2" or "avx512"
-/// (the last two only in builds without AVX2, see above).
+/// (see the dispatch rules above).
 inline const char* gemmKernelName() {
   switch (detail::detectGemmKernel()) {
     case detail::GemmKernel::Avx512: return "avx512";

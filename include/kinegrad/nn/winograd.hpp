@@ -126,11 +126,12 @@ template <class T>
 constexpr int kWinogradLanes = int(64 / sizeof(T));
 
 // ISA dispatch of the transform passes, as nn/gemm.hpp's for the products: in a float build
-// without AVX2 (a plain Release build), the 16-float chunks of the transforms would run as four
-// SSE2 vectors on a core with AVX-512 or AVX2. Each pass is a struct whose static `run` is always
-// inlined into its caller; winogradDispatch calls it from a function compiled for the kernel the
-// GEMM dispatches to, so the same code is vectorised for that width (a lambda would not inherit
-// the target, which is why the passes below spell their channel loops out).
+// without the CPU's widest vectors (a plain Release build: SSE2), the 16-float chunks of the
+// transforms would run as four SSE2 vectors on a core with AVX-512 or AVX2. Each pass is a struct
+// whose static `run` is always inlined into its caller; winogradDispatch calls it from a function
+// compiled for the kernel the GEMM dispatches to, so the same code is vectorised for that width (a
+// lambda would not inherit the target, which is why the passes below spell their channel loops
+// out). A build that already has that ISA runs the pass as compiled (measured the same).
 #if KINEGRAD_NN_GEMM_DISPATCH
 template <class Pass, class... A>
 __attribute__((target("avx512f,fma"), noinline)) void winogradPassAvx512(A... args) {
@@ -147,8 +148,12 @@ void winogradDispatch(A... args) {
 #if KINEGRAD_NN_GEMM_DISPATCH
   if constexpr (std::is_same<T, float>::value) {
     switch (detectGemmKernel()) {
+#if !defined(__AVX512F__)
       case GemmKernel::Avx512: winogradPassAvx512<Pass>(args...); return;
+#endif
+#if !defined(__AVX2__)
       case GemmKernel::Avx2: winogradPassAvx2<Pass>(args...); return;
+#endif
       default: break;
     }
   }
