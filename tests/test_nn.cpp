@@ -33,14 +33,27 @@ TEST_CASE("gemm: every float kernel matches a double reference, any op, edge and
   std::uniform_real_distribution<float> u(-1.0f, 1.0f);
   using Kernel = std::function<void(Op, Op, std::ptrdiff_t, std::ptrdiff_t, std::ptrdiff_t, const float*,
                                     std::ptrdiff_t, const float*, std::ptrdiff_t, float*, std::ptrdiff_t)>;
-  std::vector<std::pair<std::string, Kernel>> kernels;
-  kernels.emplace_back("gemmAccumulate", kinegrad::nn::gemmAccumulate<float>);
-  kernels.emplace_back("eigen", kinegrad::nn::gemmAccumulateEigen<float>);
+  struct Named {
+    std::string name;
+    Kernel kernel;
+    bool overwrite;  // C = op(A) op(B), C's old values unread (NaN here); else C += op(A) op(B)
+  };
+  std::vector<Named> kernels;
+  kernels.push_back({"gemmAccumulate", kinegrad::nn::gemmAccumulate<float>, false});
+  kernels.push_back({"gemm", kinegrad::nn::gemm<float>, true});
+  kernels.push_back({"eigen", kinegrad::nn::gemmAccumulateEigen<float>, false});
 #if KINEGRAD_NN_GEMM_DISPATCH
+  using namespace std::placeholders;
   __builtin_cpu_init();
   if (__builtin_cpu_supports("avx2") && __builtin_cpu_supports("fma"))
-    kernels.emplace_back("avx2", kinegrad::nn::detail::gemmAvx2);
-  if (__builtin_cpu_supports("avx512f")) kernels.emplace_back("avx512", kinegrad::nn::detail::gemmAvx512);
+    for (bool ow : {false, true})
+      kernels.push_back({ow ? "avx2, overwrite" : "avx2",
+                         std::bind(kinegrad::nn::detail::gemmAvx2, _1, _2, _3, _4, _5, _6, _7, _8, _9, _10, _11, ow), ow});
+  if (__builtin_cpu_supports("avx512f"))
+    for (bool ow : {false, true})
+      kernels.push_back({ow ? "avx512, overwrite" : "avx512",
+                         std::bind(kinegrad::nn::detail::gemmAvx512, _1, _2, _3, _4, _5, _6, _7, _8, _9, _10, _11, ow),
+                         ow});
 #endif
   INFO("dispatched kernel: " << kinegrad::nn::gemmKernelName());
   struct Case {
@@ -62,20 +75,24 @@ TEST_CASE("gemm: every float kernel matches a double reference, any op, edge and
         for (float& x : C0) x = u(rng);
         auto a = [&](int i, int p) { return double(op_a == Op::N ? A[i + p * lda] : A[p + i * lda]); };
         auto b = [&](int p, int j) { return double(op_b == Op::N ? B[p + j * ldb] : B[j + p * ldb]); };
-        for (const auto& kernel : kernels) {
+        for (const Named& kernel : kernels) {
           std::vector<float> C = C0;
-          kernel.second(op_a, op_b, c.m, c.n, c.k, A.data(), lda, B.data(), ldb, C.data(), ldc);
+          if (kernel.overwrite)
+            for (int j = 0; j < c.n; ++j)
+              for (int i = 0; i < c.m; ++i) C[std::size_t(i + j * ldc)] = std::numeric_limits<float>::quiet_NaN();
+          kernel.kernel(op_a, op_b, c.m, c.n, c.k, A.data(), lda, B.data(), ldb, C.data(), ldc);
           double worst = 0;
           for (int j = 0; j < c.n; ++j) {
             for (int i = 0; i < c.m; ++i) {
-              double ref = C0[std::size_t(i + j * ldc)];
+              double ref = kernel.overwrite ? 0.0 : C0[std::size_t(i + j * ldc)];
               for (int p = 0; p < c.k; ++p) ref += a(i, p) * b(p, j);
-              worst = std::max(worst, std::abs(double(C[std::size_t(i + j * ldc)]) - ref) / std::sqrt(double(c.k) + 1));
+              const double err = std::abs(double(C[std::size_t(i + j * ldc)]) - ref) / std::sqrt(double(c.k) + 1);
+              worst = std::isfinite(err) ? std::max(worst, err) : std::numeric_limits<double>::infinity();
             }
             for (std::ptrdiff_t i = c.m; i < ldc; ++i)  // the padding rows of C are untouched
               CHECK(C[std::size_t(i + j * ldc)] == C0[std::size_t(i + j * ldc)]);
           }
-          INFO(kernel.first << " m=" << c.m << " n=" << c.n << " k=" << c.k << " ops " << int(op_a) << int(op_b));
+          INFO(kernel.name << " m=" << c.m << " n=" << c.n << " k=" << c.k << " ops " << int(op_a) << int(op_b));
           CHECK(worst < 2e-6);
         }
       }

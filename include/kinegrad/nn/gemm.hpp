@@ -180,11 +180,12 @@ KINEGRAD_ALWAYS_INLINE void gemmMicroTile(const float* ap, const float* b, std::
 /// it for their vector width. Summation order: over k in blocks of kKc, in order, per C element.
 /// B stored as k x n (op_b == N: the Winograd and im2col forward products) is read in place,
 /// except for a last partial sliver of columns: packing it was 16 % of the GEMM's time in a
-/// training step (a scalar transpose into slivers).
+/// training step (a scalar transpose into slivers). `overwrite`: C = op(A) op(B) (the first
+/// k block stores instead of adding, so C is neither zeroed first nor read), else C += op(A) op(B).
 template <class V, int W, int NR>
 KINEGRAD_ALWAYS_INLINE void gemmPacked(Op op_a, Op op_b, std::ptrdiff_t m, std::ptrdiff_t n, std::ptrdiff_t k,
                                        const float* A, std::ptrdiff_t lda, const float* B, std::ptrdiff_t ldb,
-                                       float* C, std::ptrdiff_t ldc) {
+                                       float* C, std::ptrdiff_t ldc, bool overwrite) {
   constexpr int MR = 2 * W;
   constexpr std::ptrdiff_t kKc = 256, kMc = 8 * MR, kNc = 96 * NR;
   GemmPackBuffers& buf = gemmPackBuffers();
@@ -200,6 +201,7 @@ KINEGRAD_ALWAYS_INLINE void gemmPacked(Op op_a, Op op_b, std::ptrdiff_t m, std::
     const std::ptrdiff_t nc = std::min(kNc, n - j0);
     for (std::ptrdiff_t p0 = 0; p0 < k; p0 += kKc) {
       const std::ptrdiff_t kc = std::min(kKc, k - p0);
+      const bool store = overwrite && p0 == 0;
       const std::ptrdiff_t full_nc = nc / NR * NR;
       if (!direct_b)
         gemmPackB<NR>(op_b, B, ldb, p0, kc, j0, nc, Bp);
@@ -224,11 +226,14 @@ KINEGRAD_ALWAYS_INLINE void gemmPacked(Op op_a, Op op_b, std::ptrdiff_t m, std::
             if (rows == MR && cols == NR) {
 #pragma GCC unroll 16
               for (int c = 0; c < NR; ++c) {
-                V c0, c1;
-                std::memcpy(&c0, Ct + c * ldc, sizeof(V));
-                std::memcpy(&c1, Ct + c * ldc + W, sizeof(V));
-                c0 += acc0[c];
-                c1 += acc1[c];
+                V c0 = acc0[c], c1 = acc1[c];
+                if (!store) {
+                  V o0, o1;
+                  std::memcpy(&o0, Ct + c * ldc, sizeof(V));
+                  std::memcpy(&o1, Ct + c * ldc + W, sizeof(V));
+                  c0 += o0;
+                  c1 += o1;
+                }
                 std::memcpy(Ct + c * ldc, &c0, sizeof(V));
                 std::memcpy(Ct + c * ldc + W, &c1, sizeof(V));
               }
@@ -239,7 +244,8 @@ KINEGRAD_ALWAYS_INLINE void gemmPacked(Op op_a, Op op_b, std::ptrdiff_t m, std::
                 std::memcpy(tile + c * MR + W, &acc1[c], sizeof(V));
               }
               for (std::ptrdiff_t c = 0; c < cols; ++c)
-                for (std::ptrdiff_t r = 0; r < rows; ++r) Ct[r + c * ldc] += tile[r + c * MR];
+                for (std::ptrdiff_t r = 0; r < rows; ++r)
+                  Ct[r + c * ldc] = store ? tile[r + c * MR] : Ct[r + c * ldc] + tile[r + c * MR];
             }
           }
         }
@@ -255,15 +261,16 @@ __attribute__((target("avx512f,fma"), noinline)) inline void gemmAvx512(Op op_a,
                                                                       std::ptrdiff_t n, std::ptrdiff_t k,
                                                                       const float* A, std::ptrdiff_t lda,
                                                                       const float* B, std::ptrdiff_t ldb, float* C,
-                                                                      std::ptrdiff_t ldc) {
-  gemmPacked<GemmV16, 16, 12>(op_a, op_b, m, n, k, A, lda, B, ldb, C, ldc);
+                                                                      std::ptrdiff_t ldc, bool overwrite = false) {
+  gemmPacked<GemmV16, 16, 12>(op_a, op_b, m, n, k, A, lda, B, ldb, C, ldc, overwrite);
 }
 
 __attribute__((target("avx2,fma"), noinline)) inline void gemmAvx2(Op op_a, Op op_b, std::ptrdiff_t m,
                                                                  std::ptrdiff_t n, std::ptrdiff_t k, const float* A,
                                                                  std::ptrdiff_t lda, const float* B,
-                                                                 std::ptrdiff_t ldb, float* C, std::ptrdiff_t ldc) {
-  gemmPacked<GemmV8, 8, 6>(op_a, op_b, m, n, k, A, lda, B, ldb, C, ldc);
+                                                                 std::ptrdiff_t ldb, float* C, std::ptrdiff_t ldc,
+                                                                 bool overwrite = false) {
+  gemmPacked<GemmV8, 8, 6>(op_a, op_b, m, n, k, A, lda, B, ldb, C, ldc, overwrite);
 }
 #endif  // KINEGRAD_NN_GEMM_DISPATCH
 
@@ -279,6 +286,29 @@ inline const char* gemmKernelName() {
   }
 }
 
+namespace detail {
+/// The dispatched float kernel, if this build and CPU have one and the product is not empty:
+/// C += op(A) op(B), or C = op(A) op(B) with `overwrite`. False: nothing was done.
+template <class T>
+bool gemmDispatched(Op op_a, Op op_b, std::ptrdiff_t m, std::ptrdiff_t n, std::ptrdiff_t k, const T* A,
+                    std::ptrdiff_t lda, const T* B, std::ptrdiff_t ldb, T* C, std::ptrdiff_t ldc, bool overwrite) {
+#if KINEGRAD_NN_GEMM_DISPATCH
+  if constexpr (std::is_same<T, float>::value) {
+    if (m > 0 && n > 0 && k > 0) {
+      switch (detectGemmKernel()) {
+        case GemmKernel::Avx512: gemmAvx512(op_a, op_b, m, n, k, A, lda, B, ldb, C, ldc, overwrite); return true;
+        case GemmKernel::Avx2: gemmAvx2(op_a, op_b, m, n, k, A, lda, B, ldb, C, ldc, overwrite); return true;
+        default: break;
+      }
+    }
+  }
+#endif
+  (void)op_a, (void)op_b, (void)m, (void)n, (void)k, (void)A, (void)lda, (void)B, (void)ldb, (void)C, (void)ldc,
+      (void)overwrite;
+  return false;
+}
+}  // namespace detail
+
 /// C += op(A) op(B), where op(A) is m x k, op(B) is k x n and C is m x n. All three are
 /// column-major with leading dimensions lda, ldb, ldc (the stride between columns as
 /// stored: A is m x k stored when op_a == N and k x m stored when op_a == T). C must not
@@ -286,24 +316,16 @@ inline const char* gemmKernelName() {
 template <class T>
 void gemmAccumulate(Op op_a, Op op_b, std::ptrdiff_t m, std::ptrdiff_t n, std::ptrdiff_t k, const T* A,
                     std::ptrdiff_t lda, const T* B, std::ptrdiff_t ldb, T* C, std::ptrdiff_t ldc) {
-#if KINEGRAD_NN_GEMM_DISPATCH
-  if constexpr (std::is_same<T, float>::value) {
-    if (m > 0 && n > 0 && k > 0) {
-      switch (detail::detectGemmKernel()) {
-        case detail::GemmKernel::Avx512: detail::gemmAvx512(op_a, op_b, m, n, k, A, lda, B, ldb, C, ldc); return;
-        case detail::GemmKernel::Avx2: detail::gemmAvx2(op_a, op_b, m, n, k, A, lda, B, ldb, C, ldc); return;
-        default: break;
-      }
-    }
-  }
-#endif
+  if (detail::gemmDispatched(op_a, op_b, m, n, k, A, lda, B, ldb, C, ldc, false)) return;
   gemmAccumulateEigen(op_a, op_b, m, n, k, A, lda, B, ldb, C, ldc);
 }
 
-/// C = op(A) op(B): C is set to zero, then `gemmAccumulate`.
+/// C = op(A) op(B). The dispatched kernel writes C without reading it first; otherwise C is set
+/// to zero, then `gemmAccumulate`.
 template <class T>
 void gemm(Op op_a, Op op_b, std::ptrdiff_t m, std::ptrdiff_t n, std::ptrdiff_t k, const T* A, std::ptrdiff_t lda,
           const T* B, std::ptrdiff_t ldb, T* C, std::ptrdiff_t ldc) {
+  if (detail::gemmDispatched(op_a, op_b, m, n, k, A, lda, B, ldb, C, ldc, true)) return;
   if (ldc == m) {
     std::fill(C, C + m * n, T(0));  // one pass (column by column, m = 32 was a memset call per 128 bytes)
   } else {
