@@ -6,6 +6,8 @@
 //    GFLOP/s are compared with.
 //  * BM_Conv3x3: one 3x3 leaky-ReLU convolution, forward + backward (weights
 //    and input gradient), at each size of the keypoint encoder, batch 16.
+//  * BM_Conv3x3FirstLayer: the first layer (6 -> 32 channels) as training runs
+//    it, forward + weight gradient (no layer before it needs dL/dx).
 //  * BM_TrainStep: one full training step of the 64x64 RGB-D keypoint
 //    autoencoder (pair mode, K = 3, batch 16) at 1 and 2 threads, images/s.
 //  * BM_KeypointInference: keypoints of one image.
@@ -109,8 +111,10 @@ Tensor<float> randomImages(int n, int s, int c, std::uint64_t seed) {
   return t;
 }
 
-// args: input size, cin, cout, stride, threads, algorithm (0 Auto, 1 im2col, 2 Winograd F(2x2, 3x3), 3 F(4x4, 3x3))
-void BM_Conv3x3(benchmark::State& state) {
+// args: input size, cin, cout, stride, threads, algorithm (0 Auto, 1 im2col, 2 Winograd F(2x2, 3x3), 3 F(4x4, 3x3)).
+// input_gradient = false: the backward pass computes the weight gradient only, as training does for
+// the network's first layer (nothing upstream needs dL/dx).
+void convBenchmark(benchmark::State& state, bool input_gradient) {
   const int size = int(state.range(0)), cin = int(state.range(1)), cout = int(state.range(2));
   const int stride = int(state.range(3)), threads = int(state.range(4)), batch = 16;
   const auto algorithm = ConvAlgorithm(state.range(5));
@@ -132,11 +136,11 @@ void BM_Conv3x3(benchmark::State& state) {
     conv.forward(x, y, ws);
     dy.resize(y.shape());
     dy.array() = y.array() * 0.01f;
-    conv.backward(x, y, dy, &dx, ws);
-    benchmark::DoNotOptimize(dx.data());
+    conv.backward(x, y, dy, input_gradient ? &dx : nullptr, ws);
+    benchmark::DoNotOptimize(conv.weight.grad.data());
   }
-  // forward + weight gradient + input gradient: 3 GEMMs of 2 * MACs each.
-  const double flop = 3 * 2 * conv.macsPerImage(x.shape()) * batch;
+  // forward + weight gradient (+ input gradient): 2 (3) GEMMs of 2 * MACs each.
+  const double flop = (input_gradient ? 3 : 2) * 2 * conv.macsPerImage(x.shape()) * batch;
   const double cpu = threadCpuSeconds() - cpu0;
   const double gflop = flop * double(state.iterations()) / 1e9;
   state.counters["GFLOPs"] = benchmark::Counter(gflop, benchmark::Counter::kIsRate);
@@ -146,8 +150,10 @@ void BM_Conv3x3(benchmark::State& state) {
   state.counters["of_peak"] = gflopsCpu / (peakGflops() * threads);
   const char* names[] = {"auto", "im2col", "winograd2", "winograd4"};
   state.SetLabel(std::to_string(size) + "px " + std::to_string(cin) + "->" + std::to_string(cout) + " stride " +
-                 std::to_string(stride) + " " + names[int(algorithm)]);
+                 std::to_string(stride) + " " + names[int(algorithm)] + (input_gradient ? "" : ", no dL/dx"));
 }
+
+void BM_Conv3x3(benchmark::State& state) { convBenchmark(state, true); }
 // Every layer shape of the benchmarked autoencoder (F = 32), the stride-1 ones with each algorithm.
 BENCHMARK(BM_Conv3x3)
     ->Args({64, 6, 32, 1, 1, 1})
@@ -178,6 +184,10 @@ BENCHMARK(BM_Conv3x3)
     ->Args({16, 128, 128, 1, 2, 3})
     ->Unit(benchmark::kMillisecond)
     ->UseRealTime();
+
+// The first layer as training runs it: forward and weight gradient, no input gradient.
+void BM_Conv3x3FirstLayer(benchmark::State& state) { convBenchmark(state, false); }
+BENCHMARK(BM_Conv3x3FirstLayer)->Args({64, 6, 32, 1, 1, 0})->Args({64, 6, 32, 1, 2, 0})->Unit(benchmark::kMillisecond)->UseRealTime();
 
 KeypointAutoencoderOptions benchConfig() {
   KeypointAutoencoderOptions cfg;
