@@ -160,8 +160,9 @@ KINEGRAD_ALWAYS_INLINE void gemmMicroTile(const float* ap, const float* b, std::
   static_assert(NR % 3 == 0, "gemmMicroTile: NR must be a multiple of 3");
 #pragma GCC unroll 16
   for (int c = 0; c < NR; ++c) acc0[c] = acc1[c] = V{};
-  const float* g[NR / 3];
-  for (int q = 0; q < NR / 3; ++q) g[q] = b + 3 * q * ldb;
+  const float* g[NR / 3] = {};
+  if constexpr (Direct)  // (only then are the columns there: a packed sliver is NR floats wide)
+    for (int q = 0; q < NR / 3; ++q) g[q] = b + 3 * q * ldb;
   for (std::ptrdiff_t p = 0; p < kc; ++p) {
     V a0, a1;
     std::memcpy(&a0, ap + p * MR, sizeof(V));
