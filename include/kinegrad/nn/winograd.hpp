@@ -297,6 +297,23 @@ KINEGRAD_ALWAYS_INLINE void winogradGradChunk(const T* const* g, int co0, T* dm,
     for (int k = 0; k < CH; ++k) dm[e * ms + co0 + k] = out[e * CH + k];
 }
 
+// The tiles of tile rows [tr0, tr1) of `images` consecutive images, numbered t = 0 .. count - 1,
+// image by image, row by row: tile t covers the outputs from (oy, ox) = (m ty, m tx) of image img.
+template <int m>
+struct WinogradTileGrid {
+  int tw, rows, tr0;
+  std::ptrdiff_t count;
+  WinogradTileGrid(int W, int tr0_, int tr1, int images)
+      : tw((W + m - 1) / m), rows(tr1 - tr0_), tr0(tr0_), count(std::ptrdiff_t(images) * rows * tw) {}
+  struct Tile {
+    int img, ty, tx;
+  };
+  KINEGRAD_ALWAYS_INLINE Tile at(std::ptrdiff_t t) const {
+    const std::ptrdiff_t row = t / tw;
+    return {int(row / rows), tr0 + int(row % rows), int(t % tw)};
+  }
+};
+
 // The passes of the tile functions below, one struct each for winogradDispatch.
 template <int m>
 struct WinogradInputPass {
@@ -304,36 +321,34 @@ struct WinogradInputPass {
   static KINEGRAD_ALWAYS_INLINE void run(const T* x0_image, int H, int W, int cin, int tr0, int tr1, int images, T* V,
                                          T* tile) {
     constexpr int a = WinogradMatrices<m>::a, L = kWinogradLanes<T>;
-    const int tw = (W + m - 1) / m;
-    const std::ptrdiff_t nt = std::ptrdiff_t(images) * (tr1 - tr0) * tw, vs = std::ptrdiff_t(cin) * nt;
-    for (int img = 0; img < images; ++img)
-      for (int ty = tr0; ty < tr1; ++ty)
-        for (int tx = 0; tx < tw; ++tx) {
-          const T* x = x0_image + std::ptrdiff_t(img) * H * W * cin;
-          const std::ptrdiff_t t = (std::ptrdiff_t(img) * (tr1 - tr0) + ty - tr0) * tw + tx;
-          const int y0 = m * ty - 1, x0 = m * tx - 1;
-          const bool inside = y0 >= 0 && x0 >= 0 && y0 + a <= H && x0 + a <= W;
-          // A tile inside the image is read where it is; one on the border is gathered (zeros outside).
-          const T* src = inside ? x + (std::ptrdiff_t(y0) * W + x0) * cin : tile;
-          const std::ptrdiff_t row_stride = inside ? std::ptrdiff_t(W) * cin : std::ptrdiff_t(a) * cin;
-          if (!inside)
-            for (int r = 0; r < a; ++r) {
-              const int iy = y0 + r;
-              T* dst = tile + r * a * cin;
-              for (int c = 0; c < a; ++c) {
-                const int ix = x0 + c;
-                if (iy < 0 || iy >= H || ix < 0 || ix >= W)
-                  std::fill(dst + c * cin, dst + (c + 1) * cin, T(0));
-                else
-                  std::memcpy(dst + c * cin, x + (std::ptrdiff_t(iy) * W + ix) * cin, sizeof(T) * std::size_t(cin));
-              }
-            }
-          // B^T d over the rows, then (B^T d) B over the columns, L channels at a time.
-          T* v = V + t * cin;
-          int ch0 = 0;
-          for (; ch0 + L <= cin; ch0 += L) winogradInputChunk<m, L>(src, row_stride, cin, ch0, v, vs);
-          for (; ch0 < cin; ++ch0) winogradInputChunk<m, 1>(src, row_stride, cin, ch0, v, vs);
+    const WinogradTileGrid<m> grid(W, tr0, tr1, images);
+    const std::ptrdiff_t vs = std::ptrdiff_t(cin) * grid.count;
+    for (std::ptrdiff_t t = 0; t < grid.count; ++t) {
+      const auto [img, ty, tx] = grid.at(t);
+      const T* x = x0_image + std::ptrdiff_t(img) * H * W * cin;
+      const int y0 = m * ty - 1, x0 = m * tx - 1;
+      const bool inside = y0 >= 0 && x0 >= 0 && y0 + a <= H && x0 + a <= W;
+      // A tile inside the image is read where it is; one on the border is gathered (zeros outside).
+      const T* src = inside ? x + (std::ptrdiff_t(y0) * W + x0) * cin : tile;
+      const std::ptrdiff_t row_stride = inside ? std::ptrdiff_t(W) * cin : std::ptrdiff_t(a) * cin;
+      if (!inside)
+        for (int r = 0; r < a; ++r) {
+          const int iy = y0 + r;
+          T* dst = tile + r * a * cin;
+          for (int c = 0; c < a; ++c) {
+            const int ix = x0 + c;
+            if (iy < 0 || iy >= H || ix < 0 || ix >= W)
+              std::fill(dst + c * cin, dst + (c + 1) * cin, T(0));
+            else
+              std::memcpy(dst + c * cin, x + (std::ptrdiff_t(iy) * W + ix) * cin, sizeof(T) * std::size_t(cin));
+          }
         }
+      // B^T d over the rows, then (B^T d) B over the columns, L channels at a time.
+      T* v = V + t * cin;
+      int ch0 = 0;
+      for (; ch0 + L <= cin; ch0 += L) winogradInputChunk<m, L>(src, row_stride, cin, ch0, v, vs);
+      for (; ch0 < cin; ++ch0) winogradInputChunk<m, 1>(src, row_stride, cin, ch0, v, vs);
+    }
   }
 };
 
@@ -345,30 +360,28 @@ struct WinogradOutputPass {
   static KINEGRAD_ALWAYS_INLINE void run(const T* M, int H, int W, int cout, int tr0, int tr1, int images, T* tile,
                                          T* y0_image) {
     constexpr int L = kWinogradLanes<T>;
-    const int tw = (W + m - 1) / m;
-    const std::ptrdiff_t ms = std::ptrdiff_t(cout) * images * (tr1 - tr0) * tw;
-    for (int img = 0; img < images; ++img)
-      for (int ty = tr0; ty < tr1; ++ty)
-        for (int tx = 0; tx < tw; ++tx) {
-          T* y = y0_image + std::ptrdiff_t(img) * H * W * cout;
-          const std::ptrdiff_t t = (std::ptrdiff_t(img) * (tr1 - tr0) + ty - tr0) * tw + tx;
-          const T* mt = M + t * cout;
-          const int oy = m * ty, ox = m * tx;
-          const bool full = oy + m <= H && ox + m <= W;
-          T* out[m * m];
-          for (int r = 0; r < m; ++r)
-            for (int s = 0; s < m; ++s)
-              out[r * m + s] = full ? y + (std::ptrdiff_t(oy + r) * W + ox + s) * cout : tile + (r * m + s) * cout;
-          int co0 = 0;
-          for (; co0 + L <= cout; co0 += L) winogradOutputChunk<m, L>(mt, ms, co0, out);
-          for (; co0 < cout; ++co0) winogradOutputChunk<m, 1>(mt, ms, co0, out);
-          if (!full)
-            for (int r = 0; r < m; ++r)
-              for (int s = 0; s < m; ++s)
-                if (oy + r < H && ox + s < W)
-                  std::memcpy(y + (std::ptrdiff_t(oy + r) * W + ox + s) * cout, tile + (r * m + s) * cout,
-                              sizeof(T) * std::size_t(cout));
-        }
+    const WinogradTileGrid<m> grid(W, tr0, tr1, images);
+    const std::ptrdiff_t ms = std::ptrdiff_t(cout) * grid.count;
+    for (std::ptrdiff_t t = 0; t < grid.count; ++t) {
+      const auto [img, ty, tx] = grid.at(t);
+      T* y = y0_image + std::ptrdiff_t(img) * H * W * cout;
+      const T* mt = M + t * cout;
+      const int oy = m * ty, ox = m * tx;
+      const bool full = oy + m <= H && ox + m <= W;
+      T* out[m * m];
+      for (int r = 0; r < m; ++r)
+        for (int s = 0; s < m; ++s)
+          out[r * m + s] = full ? y + (std::ptrdiff_t(oy + r) * W + ox + s) * cout : tile + (r * m + s) * cout;
+      int co0 = 0;
+      for (; co0 + L <= cout; co0 += L) winogradOutputChunk<m, L>(mt, ms, co0, out);
+      for (; co0 < cout; ++co0) winogradOutputChunk<m, 1>(mt, ms, co0, out);
+      if (!full)
+        for (int r = 0; r < m; ++r)
+          for (int s = 0; s < m; ++s)
+            if (oy + r < H && ox + s < W)
+              std::memcpy(y + (std::ptrdiff_t(oy + r) * W + ox + s) * cout, tile + (r * m + s) * cout,
+                          sizeof(T) * std::size_t(cout));
+    }
   }
 };
 
@@ -379,23 +392,21 @@ struct WinogradGradPass {
   static KINEGRAD_ALWAYS_INLINE void run(const T* dz0_image, int H, int W, int cout, int tr0, int tr1, int images,
                                          const T* zero, T* dM) {
     constexpr int L = kWinogradLanes<T>;
-    const int tw = (W + m - 1) / m;
-    const std::ptrdiff_t ms = std::ptrdiff_t(cout) * images * (tr1 - tr0) * tw;
-    for (int img = 0; img < images; ++img)
-      for (int ty = tr0; ty < tr1; ++ty)
-        for (int tx = 0; tx < tw; ++tx) {
-          const T* dz = dz0_image + std::ptrdiff_t(img) * H * W * cout;
-          const std::ptrdiff_t t = (std::ptrdiff_t(img) * (tr1 - tr0) + ty - tr0) * tw + tx;
-          const int oy = m * ty, ox = m * tx;
-          const T* g[m * m];
-          for (int r = 0; r < m; ++r)
-            for (int c = 0; c < m; ++c)
-              g[r * m + c] = (oy + r < H && ox + c < W) ? dz + (std::ptrdiff_t(oy + r) * W + ox + c) * cout : zero;
-          T* mt = dM + t * cout;
-          int co0 = 0;
-          for (; co0 + L <= cout; co0 += L) winogradGradChunk<m, L>(g, co0, mt, ms);
-          for (; co0 < cout; ++co0) winogradGradChunk<m, 1>(g, co0, mt, ms);
-        }
+    const WinogradTileGrid<m> grid(W, tr0, tr1, images);
+    const std::ptrdiff_t ms = std::ptrdiff_t(cout) * grid.count;
+    for (std::ptrdiff_t t = 0; t < grid.count; ++t) {
+      const auto [img, ty, tx] = grid.at(t);
+      const T* dz = dz0_image + std::ptrdiff_t(img) * H * W * cout;
+      const int oy = m * ty, ox = m * tx;
+      const T* g[m * m];
+      for (int r = 0; r < m; ++r)
+        for (int c = 0; c < m; ++c)
+          g[r * m + c] = (oy + r < H && ox + c < W) ? dz + (std::ptrdiff_t(oy + r) * W + ox + c) * cout : zero;
+      T* mt = dM + t * cout;
+      int co0 = 0;
+      for (; co0 + L <= cout; co0 += L) winogradGradChunk<m, L>(g, co0, mt, ms);
+      for (; co0 < cout; ++co0) winogradGradChunk<m, 1>(g, co0, mt, ms);
+    }
   }
 };
 
