@@ -14,7 +14,8 @@ if(CMAKE_CXX_COMPILER_ID STREQUAL "GNU")
 endif()
 
 # The optional BLAS backend, measured beside the default build: bench_nn_blas is bench_nn with
-# EIGEN_USE_BLAS (Eigen's large float products go to sgemm) against OpenBLAS, built when Debian's
+# EIGEN_USE_BLAS (the float products stay Eigen's, which hands the large ones to sgemm, instead of
+# going to the packed kernel; nn/gemm.hpp) against OpenBLAS, built when Debian's
 # libopenblas-dev is installed. Run it with OPENBLAS_NUM_THREADS=1: the nn layers make their own
 # threads. Benchmarks only: the library itself stays Eigen-only (docs/benchmarks.md).
 set(BLA_VENDOR OpenBLAS)

@@ -111,7 +111,8 @@ Tensor<float> randomImages(int n, int s, int c, std::uint64_t seed) {
   return t;
 }
 
-// args: input size, cin, cout, stride, threads, algorithm (0 Auto, 1 im2col, 2 Winograd F(2x2, 3x3), 3 F(4x4, 3x3)).
+// args: input size, cin, cout, stride, threads, algorithm (0 Auto, 1 im2col, 2 Winograd F(2x2, 3x3), 3 F(4x4, 3x3),
+// 4 direct).
 // input_gradient = false: the backward pass computes the weight gradient only, as training does for
 // the network's first layer (nothing upstream needs dL/dx).
 void convBenchmark(benchmark::State& state, bool input_gradient) {
@@ -148,7 +149,7 @@ void convBenchmark(benchmark::State& state, bool input_gradient) {
   const double gflopsCpu = gflop / cpu * threads;
   state.counters["GFLOPs_cpu"] = gflopsCpu;
   state.counters["of_peak"] = gflopsCpu / (peakGflops() * threads);
-  const char* names[] = {"auto", "im2col", "winograd2", "winograd4"};
+  const char* names[] = {"auto", "im2col", "winograd2", "winograd4", "direct"};
   state.SetLabel(std::to_string(size) + "px " + std::to_string(cin) + "->" + std::to_string(cout) + " stride " +
                  std::to_string(stride) + " " + names[int(algorithm)] + (input_gradient ? "" : ", no dL/dx"));
 }
@@ -159,6 +160,7 @@ BENCHMARK(BM_Conv3x3)
     ->Args({64, 6, 32, 1, 1, 1})
     ->Args({64, 6, 32, 1, 1, 2})
     ->Args({64, 6, 32, 1, 1, 3})
+    ->Args({64, 6, 32, 1, 1, 4})
     ->Args({64, 32, 32, 1, 1, 1})
     ->Args({64, 32, 32, 1, 1, 2})
     ->Args({64, 32, 32, 1, 1, 3})
@@ -187,7 +189,13 @@ BENCHMARK(BM_Conv3x3)
 
 // The first layer as training runs it: forward and weight gradient, no input gradient.
 void BM_Conv3x3FirstLayer(benchmark::State& state) { convBenchmark(state, false); }
-BENCHMARK(BM_Conv3x3FirstLayer)->Args({64, 6, 32, 1, 1, 0})->Args({64, 6, 32, 1, 2, 0})->Unit(benchmark::kMillisecond)->UseRealTime();
+BENCHMARK(BM_Conv3x3FirstLayer)
+    ->Args({64, 6, 32, 1, 1, 0})
+    ->Args({64, 6, 32, 1, 2, 0})
+    ->Args({64, 6, 32, 1, 1, 1})
+    ->Args({64, 6, 32, 1, 1, 4})
+    ->Unit(benchmark::kMillisecond)
+    ->UseRealTime();
 
 KeypointAutoencoderOptions benchConfig() {
   KeypointAutoencoderOptions cfg;
@@ -200,7 +208,7 @@ KeypointAutoencoderOptions benchConfig() {
   return cfg;
 }
 
-// args: threads, convolution algorithm (0 Auto, 1 im2col, 2 Winograd F(2x2, 3x3), 3 F(4x4, 3x3))
+// args: threads, convolution algorithm (0 Auto, 1 im2col, 2 Winograd F(2x2, 3x3), 3 F(4x4, 3x3), 4 direct)
 void BM_TrainStep(benchmark::State& state) {
   const int threads = int(state.range(0)), batch = 16;
   KeypointAutoencoderOptions options = benchConfig();
@@ -223,7 +231,7 @@ void BM_TrainStep(benchmark::State& state) {
 }
 BENCHMARK(BM_TrainStep)->Args({1, 0})->Args({2, 0})->Args({1, 1})->Args({1, 2})->Args({1, 3})->Unit(benchmark::kMillisecond)->UseRealTime()->MinTime(3.0);
 
-// args: threads, convolution algorithm (0 Auto, 1 im2col, 2 Winograd F(2x2, 3x3), 3 F(4x4, 3x3))
+// args: threads, convolution algorithm (0 Auto, 1 im2col, 2 Winograd F(2x2, 3x3), 3 F(4x4, 3x3), 4 direct)
 void BM_KeypointInference(benchmark::State& state) {
   KeypointAutoencoderOptions options = benchConfig();
   options.num_threads = int(state.range(0));

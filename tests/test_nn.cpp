@@ -23,6 +23,18 @@ using namespace kinegrad::nn;
 
 using namespace kgtest::nn_check;
 
+// max |a - b| over max |b|, for a float result against a double reference (infinite if a has a NaN).
+double relativeMaxError(const std::vector<float>& a, const std::vector<double>& b) {
+  REQUIRE(a.size() == b.size());
+  double worst = 0, scale = 1e-30;
+  for (std::size_t i = 0; i < a.size(); ++i) {
+    const double e = std::abs(double(a[i]) - b[i]);
+    worst = std::isnan(e) ? std::numeric_limits<double>::infinity() : std::max(worst, e);
+    scale = std::max(scale, std::abs(b[i]));
+  }
+  return worst / scale;
+}
+
 
 // The float product every layer uses, against a double reference, for each kernel this
 // machine can run: Eigen's, and (x86-64 GCC or Clang, on a CPU that has them) the packed
@@ -234,6 +246,205 @@ TEST_CASE("conv2d: Winograd and im2col agree in float, per thread count", "[nn]"
   }
 }
 
+#if KINEGRAD_NN_GEMM_DISPATCH
+// The direct convolution's two passes (nn/direct_conv.hpp) on each ISA variant this CPU has, called
+// directly, against double loops: odd sizes, several kernel sizes and channel counts, 'same' and
+// 'valid', a whole image in one block and in blocks of two rows.
+TEST_CASE("direct conv: every ISA's forward and weight-gradient passes match a double loop", "[nn]") {
+  namespace d = kinegrad::nn::detail;
+  __builtin_cpu_init();
+  struct Variant {
+    const char* name;
+    bool available;
+    int mr;
+  };
+  const Variant variants[] = {
+      {"avx2", __builtin_cpu_supports("avx2") && __builtin_cpu_supports("fma"), 16},
+      {"avx512", bool(__builtin_cpu_supports("avx512f")), 32}};
+  if (__builtin_cpu_supports("avx2") && __builtin_cpu_supports("fma")) CHECK(d::directConvRows() > 0);
+  struct Case {
+    int C, k, cout, H, W;
+    Padding pad;
+    Activation act;
+  };
+  const Case cases[] = {{6, 3, 32, 9, 13, Padding::Same, Activation::LeakyRelu},
+                        {6, 3, 48, 5, 4, Padding::Same, Activation::Relu},
+                        {3, 5, 20, 7, 6, Padding::Same, Activation::None},
+                        {9, 3, 16, 6, 7, Padding::Valid, Activation::LeakyRelu},
+                        {3, 2, 32, 5, 5, Padding::Same, Activation::None},
+                        {1, 3, 64, 4, 3, Padding::Same, Activation::Relu}};
+  const float slope = 0.2f;
+  for (const Variant& v : variants) {
+    if (!v.available) continue;
+    for (const Case& cs : cases) {
+      const ConvGeometry g = convGeometry(cs.H, cs.W, cs.k, 1, cs.pad);
+      const int kd = cs.k * cs.k * cs.C, P = g.out_h * g.out_w, Wp = g.out_w + cs.k - 1;
+      std::mt19937 gen(std::uint32_t(cs.C * 100 + cs.k * 10 + cs.cout));
+      std::uniform_real_distribution<float> u(-1.0f, 1.0f);
+      std::vector<float> x(std::size_t(cs.H) * cs.W * cs.C), w(std::size_t(kd) * cs.cout), bias(std::size_t(cs.cout)),
+          G(std::size_t(P) * cs.cout);
+      for (auto* vec : {&x, &w, &bias, &G})
+        for (float& e : *vec) e = u(gen);
+      // Double references: y = f(W patches + b) and dW = G patches^T, HWIO kernel layout.
+      std::vector<double> y_ref(std::size_t(P) * cs.cout), gw_ref(w.size(), 0.0);
+      for (int oy = 0; oy < g.out_h; ++oy)
+        for (int ox = 0; ox < g.out_w; ++ox)
+          for (int co = 0; co < cs.cout; ++co) {
+            double s = bias[std::size_t(co)];
+            const std::size_t pix = std::size_t(oy * g.out_w + ox);
+            for (int ky = 0; ky < cs.k; ++ky)
+              for (int kx = 0; kx < cs.k; ++kx)
+                for (int ci = 0; ci < cs.C; ++ci) {
+                  const int iy = oy + ky - g.pad_top, ix = ox + kx - g.pad_left;
+                  if (iy < 0 || iy >= cs.H || ix < 0 || ix >= cs.W) continue;
+                  const std::size_t tap = std::size_t((ky * cs.k + kx) * cs.C + ci);
+                  const double xv = x[std::size_t((iy * cs.W + ix) * cs.C + ci)];
+                  s += double(w[tap * std::size_t(cs.cout) + std::size_t(co)]) * xv;
+                  gw_ref[tap * std::size_t(cs.cout) + std::size_t(co)] += double(G[pix * std::size_t(cs.cout) + std::size_t(co)]) * xv;
+                }
+            if (cs.act == Activation::Relu) s = std::max(s, 0.0);
+            if (cs.act == Activation::LeakyRelu) s = std::max(s, double(slope) * s);
+            y_ref[pix * std::size_t(cs.cout) + std::size_t(co)] = s;
+          }
+      std::vector<float> Ap(std::size_t((cs.cout + v.mr - 1) / v.mr * v.mr) * kd);
+      d::directPackKernels(w.data(), cs.cout, kd, v.mr, Ap.data());
+      for (int rb : {g.out_h, 2}) {
+        INFO(v.name << ": C " << cs.C << ", k " << cs.k << ", cout " << cs.cout << ", " << cs.H << "x" << cs.W
+                    << ", rows per block " << rb);
+        std::vector<float> y(y_ref.size(), std::numeric_limits<float>::quiet_NaN()), gw(w.size(), 0.0f);
+        std::vector<float> xp(std::size_t(rb + cs.k - 1) * Wp * cs.C + std::size_t(d::directConvSlack(cs.k, cs.C)));
+        const bool grad = cs.cout % v.mr == 0;
+        for (int oy0 = 0; oy0 < g.out_h; oy0 += rb) {
+          const int oy1 = std::min(g.out_h, oy0 + rb);
+          d::directPadRows(x.data(), cs.H, cs.W, cs.C, cs.k, g.pad_top, g.pad_left, g.out_w, oy0, oy1, xp.data());
+          const float* xpc = xp.data();
+          const float* apc = Ap.data();
+          const float* bc = bias.data();
+          float* yb = y.data() + std::ptrdiff_t(oy0) * g.out_w * cs.cout;
+          const float* Gb = G.data() + std::ptrdiff_t(oy0) * g.out_w * cs.cout;
+          const d::DirectActivation act = d::directActivation(cs.act);
+          if (v.mr == 16) {
+            d::directPassAvx2<d::DirectForwardPass>(xpc, cs.C, cs.k, oy1 - oy0, g.out_w, apc, cs.cout, bc, act, slope, yb);
+            if (grad) d::directPassAvx2<d::DirectWeightGradPass>(xpc, cs.C, cs.k, oy1 - oy0, g.out_w, Gb, cs.cout, gw.data());
+          } else {
+            d::directPassAvx512<d::DirectForwardPass>(xpc, cs.C, cs.k, oy1 - oy0, g.out_w, apc, cs.cout, bc, act, slope,
+                                                      yb);
+            if (grad)
+              d::directPassAvx512<d::DirectWeightGradPass>(xpc, cs.C, cs.k, oy1 - oy0, g.out_w, Gb, cs.cout, gw.data());
+          }
+        }
+        CHECK(relativeMaxError(y, y_ref) < 1e-5);  // (NaN where a pixel was not written fails)
+        if (grad) CHECK(relativeMaxError(gw, gw_ref) < 1e-5);
+      }
+    }
+  }
+}
+#endif
+
+#if KINEGRAD_NN_GEMM_DISPATCH
+// The fused activation-gradient and bias-sum pass of every layer's backward, on each ISA variant,
+// against activationBackward and a double sum: channel counts with and without a vector rest.
+TEST_CASE("bias-gradient pass: every ISA matches activationBackward and a double sum", "[nn]") {
+  namespace d = kinegrad::nn::detail;
+  __builtin_cpu_init();
+  const bool has[2] = {__builtin_cpu_supports("avx2") && __builtin_cpu_supports("fma"),
+                       bool(__builtin_cpu_supports("avx512f"))};
+  std::mt19937 gen(11);
+  std::uniform_real_distribution<float> u(-1.0f, 1.0f);
+  for (int variant = 0; variant < 2; ++variant) {
+    if (!has[variant]) continue;
+    for (int cout : {32, 20, 7, 48})
+      for (Activation act : {Activation::None, Activation::Relu, Activation::LeakyRelu}) {
+        const int pixels = 37;
+        std::vector<float> y(std::size_t(cout) * pixels), g(y.size());
+        for (float& e : y) e = u(gen);
+        for (float& e : g) e = u(gen);
+        y[0] = 0.0f;  // f'(0) is taken as the negative side's
+        y[1] = -0.0f;
+        Eigen::MatrixXf G = Eigen::Map<Eigen::MatrixXf>(g.data(), cout, pixels);
+        activationBackward(act, 0.2, Eigen::Map<const Eigen::MatrixXf>(y.data(), cout, pixels).array(), G.array());
+        const Eigen::VectorXd sum_ref = G.cast<double>().rowwise().sum();
+        std::vector<float> gb(std::size_t(cout), 0.5f);
+        const float* yc = y.data();
+        if (variant == 0)
+          d::directPassAvx2<d::BiasGradPass>(d::directActivation(act), 0.2f, yc, g.data(), cout, std::ptrdiff_t(pixels),
+                                             gb.data());
+        else
+          d::directPassAvx512<d::BiasGradPass>(d::directActivation(act), 0.2f, yc, g.data(), cout,
+                                               std::ptrdiff_t(pixels), gb.data());
+        INFO((variant ? "avx512" : "avx2") << ", cout " << cout << ", " << activationName(act));
+        CHECK((Eigen::Map<Eigen::MatrixXf>(g.data(), cout, pixels).array() == G.array()).all());
+        double worst = 0;
+        for (int c = 0; c < cout; ++c) worst = std::max(worst, std::abs(double(gb[std::size_t(c)]) - 0.5 - sum_ref[c]));
+        CHECK(worst < 1e-5);
+      }
+  }
+}
+#endif
+
+// The direct kernels inside Conv2d, against im2col in float: forward, all three gradients, one and
+// two threads, small blocks (several per image) and one image over two threads (the inference split).
+TEST_CASE("conv2d: the direct kernels and im2col agree in float, per thread count", "[nn]") {
+  struct Case {
+    int cin, cout, k, n, h, w;
+    Padding pad;
+    Activation act;
+  };
+  const Case cases[] = {{6, 32, 3, 3, 11, 9, Padding::Same, Activation::LeakyRelu},
+                        {3, 24, 5, 2, 7, 8, Padding::Same, Activation::Tanh},
+                        {9, 16, 3, 2, 6, 7, Padding::Valid, Activation::Relu},
+                        {6, 64, 3, 1, 12, 10, Padding::Same, Activation::LeakyRelu}};
+  for (const Case& cs : cases) {
+    Rng rng(kSeed + std::uint64_t(cs.cin * 7 + cs.cout));
+    Conv2dOptions o;
+    o.in_channels = cs.cin;
+    o.out_channels = cs.cout;
+    o.kernel = cs.k;
+    o.padding = cs.pad;
+    o.activation = cs.act;
+    Conv2d<float> conv("direct", o);
+    conv.initialize(rng);
+    for (Eigen::Index i = 0; i < conv.bias.value.size(); ++i) conv.bias.value[i] = float(rng.uniform(-0.5, 0.5));
+    const Tensor<float> x = randomTensor<float>({cs.n, cs.h, cs.w, cs.cin}, rng);
+    const Shape os = conv.outputShape(x.shape());
+    const Tensor<float> r = randomTensor<float>({os.n, os.h, os.w, os.c}, rng);
+    struct Result {
+      Tensor<float> y, dx;
+      Eigen::VectorXf g_w, g_b;
+    };
+    auto run = [&](ConvAlgorithm alg, int threads, std::ptrdiff_t block_scalars) {
+      ConvWorkspace<float> ws;
+      ws.algorithm = alg;
+      ws.num_threads = threads;
+      ws.block_scalars = block_scalars;
+      Result res;
+      Tensor<float> dy = r;
+      conv.forward(x, res.y, ws);
+      conv.weight.grad.setZero();
+      conv.bias.grad.setZero();
+      conv.backward(x, res.y, dy, &res.dx, ws);
+      res.g_w = conv.weight.grad;
+      res.g_b = conv.bias.grad;
+      return res;
+    };
+    const Result ref = run(ConvAlgorithm::Im2col, 1, ConvWorkspace<float>().block_scalars);
+    const float ynorm = ref.y.array().abs().maxCoeff(), dxnorm = ref.dx.array().abs().maxCoeff();
+    for (ConvAlgorithm alg : {ConvAlgorithm::Direct, ConvAlgorithm::Auto})
+      for (std::ptrdiff_t bs : {std::ptrdiff_t(256), ConvWorkspace<float>().block_scalars}) {
+        INFO("cin " << cs.cin << ", cout " << cs.cout << ", k " << cs.k << ", algorithm " << int(alg)
+                    << ", block_scalars " << bs);
+        const Result one = run(alg, 1, bs), two = run(alg, 2, bs), again = run(alg, 2, bs);
+        CHECK((one.y.array() - ref.y.array()).abs().maxCoeff() <= 1e-6f * ynorm);
+        CHECK((one.dx.array() - ref.dx.array()).abs().maxCoeff() <= 1e-6f * dxnorm);
+        CHECK((one.g_w - ref.g_w).norm() <= 1e-5f * ref.g_w.norm());
+        CHECK((one.g_b - ref.g_b).norm() <= 1e-5f * ref.g_b.norm());
+        CHECK((one.y.array() == two.y.array()).all());  // outputs are per row block: no reduction
+        CHECK((two.g_w.array() == again.g_w.array()).all());  // deterministic for a thread count
+        CHECK((two.g_w - one.g_w).norm() <= 1e-5f * ref.g_w.norm());
+      }
+  }
+}
+
 // One Winograd transform pass on one ISA variant: 0 the generic code, 1 and 2 (builds without
 // AVX2) the dispatched AVX2 + FMA and AVX-512 copies, called directly.
 template <class Pass, class... A>
@@ -246,16 +457,6 @@ void runWinogradPass(int variant, A... args) {
   Pass::run(args...);
 }
 
-// max |a - b| over max |b|.
-double relativeMaxError(const std::vector<float>& a, const std::vector<double>& b) {
-  REQUIRE(a.size() == b.size());
-  double worst = 0, scale = 1e-30;
-  for (std::size_t i = 0; i < a.size(); ++i) {
-    worst = std::max(worst, std::abs(double(a[i]) - b[i]));
-    scale = std::max(scale, std::abs(b[i]));
-  }
-  return worst / scale;
-}
 
 // Every transform pass of nn/winograd.hpp (input tiles, output tiles, dz tiles, kernels, kernel
 // gradient) in float on each variant this CPU runs, against the generic pass in double, with

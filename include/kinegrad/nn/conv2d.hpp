@@ -18,7 +18,9 @@
 // before and 1 after.
 //
 // Stride-1 3x3 'same' layers with enough channels use Winograd F(4x4, 3x3)
-// instead (nn/winograd.hpp; ConvWorkspace::algorithm chooses).
+// instead (nn/winograd.hpp), and in float on CPUs with AVX2 + FMA or AVX-512
+// the other stride-1 layers use direct kernels that read the patches in place
+// (nn/direct_conv.hpp; ConvWorkspace::algorithm chooses).
 //
 // Batches are split over threads (see parallel.hpp); each thread accumulates
 // its own weight gradient, summed in thread order.
@@ -28,10 +30,12 @@
 #include <algorithm>
 #include <cstring>
 #include <string>
+#include <type_traits>
 #include <vector>
 
 #include "kinegrad/errors.hpp"
 #include "kinegrad/nn/activations.hpp"
+#include "kinegrad/nn/direct_conv.hpp"
 #include "kinegrad/nn/gemm.hpp"
 #include "kinegrad/nn/parallel.hpp"
 #include "kinegrad/nn/parameter.hpp"
@@ -81,10 +85,11 @@ inline ConvGeometry convGeometry(int in_h, int in_w, int k, int stride, Padding 
 /// How a stride-1 3x3 'same' convolution computes its forward pass and both gradients.
 /// Results agree to rounding.
 enum class ConvAlgorithm {
-  Auto,       ///< Winograd where it was measured faster (docs/benchmarks.md), im2col elsewhere
+  Auto,       ///< Winograd or the direct kernels where measured faster (docs/benchmarks.md), else im2col
   Im2col,     ///< im2col + GEMM everywhere
   Winograd2,  ///< Winograd F(2x2, 3x3) (nn/winograd.hpp) wherever it applies
   Winograd4,  ///< Winograd F(4x4, 3x3) wherever it applies
+  Direct,     ///< the direct kernels (nn/direct_conv.hpp) for every stride-1 layer they take
 };
 
 /// Per-thread scratch shared by all convolutions of a network.
@@ -106,6 +111,8 @@ class ConvWorkspace {
   ConvAlgorithm algorithm = ConvAlgorithm::Auto;
   /// The transformed kernels of the current Winograd pass (shared by the threads).
   Scratch<T> winograd_kernels;
+  /// The packed kernels of the current direct forward pass (shared by the threads).
+  Scratch<T> direct_kernels;
   /// The forward pass's transformed kernels per layer, with the kernels they came from: reused
   /// while the kernels are bit-identical (inference), recomputed after every change (training).
   struct KernelCache {
@@ -236,6 +243,10 @@ class Conv2d {
       default:
         break;
     }
+    if (const int mr = directRows(ws)) {
+      forwardDirect(x, y, ws, mr);
+      return;
+    }
     const ConvGeometry g = convGeometry(x.h(), x.w(), opt_.kernel, opt_.stride, opt_.padding);
     const ConstMatrixMap<T> W(weight.value.data(), opt_.out_channels, kd());
     const int P = g.out_h * g.out_w;
@@ -297,6 +308,10 @@ class Conv2d {
     const ConstMatrixMap<T> W(weight.value.data(), cout, kd());
     const int P = g.out_h * g.out_w;
     const int pb = blockPixels(ws, g);
+    // The direct weight-gradient kernel takes whole MR-channel slivers of the output.
+    const int mr = directRows(ws);
+    const bool direct = mr > 0 && cout % mr == 0;
+    const int rb = direct ? directBlockRows(ws, g, 1, x.n()) : 0;
     parallelChunks(ws.num_threads, x.n(), work, [&](int t, int begin, int end) {
       auto& s = ws.thread(t);
       MatrixMap<T> g_w = s.grad_w.matrix(cout, kd());
@@ -305,8 +320,10 @@ class Conv2d {
       g_b.setZero();
       for (int i = begin; i < end; ++i) {
         MatrixMap<T> G = dy.imageMat(i);
-        activationBackward(opt_.activation, opt_.slope, y.imageMat(i).array(), G.array());
-        g_b.noalias() += G.rowwise().sum();
+        if (direct)  // (block by block, with the activation gradient: the block's dL/dz stays in cache)
+          directWeightGradient(x, y, i, G, g, rb, s.patches, g_w, g_b);
+        else
+          activationGradAndBias(y.image(i), G, g_b);
         if (pointwise()) {
           gemmAccumulate(Op::N, Op::T, cout, kd(), P, G.data(), cout, x.image(i), kd(), g_w.data(), cout);
           if (dx) gemm(Op::T, Op::N, kd(), P, cout, W.data(), cout, G.data(), cout, dx->image(i), kd());
@@ -314,11 +331,15 @@ class Conv2d {
         }
         for (int p0 = 0; p0 < P; p0 += pb) {
           const int p1 = std::min(P, p0 + pb);
-          MatrixMap<T> cols = s.patches.matrix(kd(), p1 - p0);
-          detail::im2col(x.image(i), cin, g, opt_.kernel, opt_.stride, p0, p1, cols.data());
           const int np = p1 - p0;
           const T* Gb = G.data() + std::ptrdiff_t(p0) * cout;
-          gemmAccumulate(Op::N, Op::T, cout, kd(), np, Gb, cout, cols.data(), kd(), g_w.data(), cout);
+          if (!direct) {
+            MatrixMap<T> cols = s.patches.matrix(kd(), np);
+            detail::im2col(x.image(i), cin, g, opt_.kernel, opt_.stride, p0, p1, cols.data());
+            gemmAccumulate(Op::N, Op::T, cout, kd(), np, Gb, cout, cols.data(), kd(), g_w.data(), cout);
+          } else if (!dx) {
+            break;
+          }
           if (dx) {
             MatrixMap<T> dcols = s.dpatches.matrix(kd(), np);
             gemm(Op::T, Op::N, kd(), np, cout, W.data(), cout, Gb, cout, dcols.data(), kd());
@@ -341,7 +362,102 @@ class Conv2d {
       bias.grad += ws.thread(t).grad_b.matrix(cout, 1);
     }
   }
+  // G <- G * f'(y) for one image (in place) and g_b += its column sums: fused and vectorised for
+  // the CPU (detail::BiasGradPass) in float with ReLU, leaky ReLU or none, where there is a kernel.
+  void activationGradAndBias(const T* y, MatrixMap<T>& G, MatrixMap<T>& g_b) const {
+    if constexpr (std::is_same<T, float>::value) {
+      const detail::DirectActivation act = detail::directActivation(opt_.activation);
+      if (detail::directConvRows() > 0 && act != detail::DirectActivation::Later) {
+        detail::vectorPassDispatch<detail::BiasGradPass>(act, float(opt_.slope), y, G.data(), int(G.rows()),
+                                                         std::ptrdiff_t(G.cols()), g_b.data());
+        return;
+      }
+    }
+    const ConstMatrixMap<T> Y(y, G.rows(), G.cols());
+    activationBackward(opt_.activation, opt_.slope, Y.array(), G.array());
+    g_b.noalias() += G.rowwise().sum();
+  }
   bool pointwise() const { return opt_.kernel == 1 && opt_.stride == 1; }
+  // MR of the direct kernels for this layer (0: not taken). They take stride-1 layers (not 1x1,
+  // which use x itself as the patches) with k * cin a multiple of 3, in float, on CPUs with AVX2 +
+  // FMA or AVX-512. Auto gives them the layers Winograd does not take with at most 256 taps (one
+  // k block of the GEMM, so the forward sums in im2col's order): measured on the first layer,
+  // bench_nn BM_Conv3x3FirstLayer (docs/benchmarks.md).
+  int directRows(const ConvWorkspace<T>& ws) const {
+    if constexpr (!std::is_same<T, float>::value) {
+      (void)ws;
+      return 0;
+    } else {
+      if (opt_.stride != 1 || opt_.kernel == 1 || (opt_.kernel * opt_.in_channels) % 3 != 0) return 0;
+      if (ws.algorithm == ConvAlgorithm::Auto) {
+        if (winogradTile(ws) != 0 || kd() > kDirectMaxTaps) return 0;
+      } else if (ws.algorithm != ConvAlgorithm::Direct) {
+        return 0;
+      }
+      return detail::directConvRows();
+    }
+  }
+  // Output rows per block of the direct kernels: the block's dL/dz (or output) about
+  // block_scalars, and at least `threads` blocks over n images.
+  int directBlockRows(const ConvWorkspace<T>& ws, const ConvGeometry& g, int threads, int n) const {
+    const std::ptrdiff_t per_row = std::ptrdiff_t(g.out_w) * std::max(opt_.out_channels, opt_.in_channels);
+    int rb = int(std::clamp<std::ptrdiff_t>(ws.block_scalars / std::max<std::ptrdiff_t>(1, per_row), 1, g.out_h));
+    if (n < threads) {
+      const int per_image = (threads + n - 1) / n;
+      rb = std::min(rb, std::max(1, (g.out_h + per_image - 1) / per_image));
+    }
+    return rb;
+  }
+  void forwardDirect(const Tensor<T>& x, Tensor<T>& y, ConvWorkspace<T>& ws, int mr) const {
+    if constexpr (std::is_same<T, float>::value) {
+      const ConvGeometry g = convGeometry(x.h(), x.w(), opt_.kernel, opt_.stride, opt_.padding);
+      const int cin = opt_.in_channels, cout = opt_.out_channels, k = opt_.kernel, Wp = g.out_w + k - 1;
+      float* Ap = ws.direct_kernels.get(std::ptrdiff_t((cout + mr - 1) / mr * mr) * kd());
+      detail::directPackKernels(weight.value.data(), cout, kd(), mr, Ap);
+      const double work = double(x.n()) * g.out_h * g.out_w * kd() * cout;
+      const int rb = directBlockRows(ws, g, chunkThreads(ws.num_threads, x.n() * g.out_h, work), x.n());
+      const int blocks = (g.out_h + rb - 1) / rb, items = x.n() * blocks;
+      const detail::DirectActivation act = detail::directActivation(opt_.activation);
+      ws.reserveThreads(chunkThreads(ws.num_threads, items, work));
+      parallelChunks(ws.num_threads, items, work, [&](int t, int begin, int end) {
+        float* xp = ws.thread(t).patches.get(std::ptrdiff_t(rb + k - 1) * Wp * cin + detail::directConvSlack(k, cin));
+        for (int item = begin; item < end; ++item) {
+          const int i = item / blocks, oy0 = (item % blocks) * rb, oy1 = std::min(g.out_h, oy0 + rb);
+          detail::directPadRows(x.image(i), x.h(), x.w(), cin, k, g.pad_top, g.pad_left, g.out_w, oy0, oy1, xp);
+          float* yb = y.image(i) + std::ptrdiff_t(oy0) * g.out_w * cout;
+          detail::vectorPassDispatch<detail::DirectForwardPass>(static_cast<const float*>(xp), cin, k, oy1 - oy0, g.out_w,
+                                                            static_cast<const float*>(Ap), cout, bias.value.data(),
+                                                            act, float(opt_.slope), yb);
+          if (act == detail::DirectActivation::Later)
+            activationForward(opt_.activation, opt_.slope,
+                              y.imageMat(i).middleCols(std::ptrdiff_t(oy0) * g.out_w, std::ptrdiff_t(oy1 - oy0) * g.out_w).array());
+        }
+      });
+    } else {
+      (void)x, (void)y, (void)ws, (void)mr;
+    }
+  }
+  // For image i, in blocks of rb output rows: G <- dL/dz (activationGradAndBias, g_b += its sums),
+  // then g_w += dL/dz times the patches by the direct kernel.
+  void directWeightGradient(const Tensor<T>& x, const Tensor<T>& y, int i, MatrixMap<T>& G, const ConvGeometry& g,
+                            int rb, Scratch<T>& scratch, MatrixMap<T>& g_w, MatrixMap<T>& g_b) const {
+    if constexpr (std::is_same<T, float>::value) {
+      const int cin = opt_.in_channels, cout = opt_.out_channels, k = opt_.kernel, Wp = g.out_w + k - 1;
+      float* xp = scratch.get(std::ptrdiff_t(rb + k - 1) * Wp * cin + detail::directConvSlack(k, cin));
+      for (int oy0 = 0; oy0 < g.out_h; oy0 += rb) {
+        const int oy1 = std::min(g.out_h, oy0 + rb);
+        const std::ptrdiff_t p0 = std::ptrdiff_t(oy0) * g.out_w, np = std::ptrdiff_t(oy1 - oy0) * g.out_w;
+        MatrixMap<T> Gb(G.data() + p0 * cout, cout, np);
+        activationGradAndBias(y.image(i) + p0 * cout, Gb, g_b);
+        detail::directPadRows(x.image(i), x.h(), x.w(), cin, k, g.pad_top, g.pad_left, g.out_w, oy0, oy1, xp);
+        detail::vectorPassDispatch<detail::DirectWeightGradPass>(static_cast<const float*>(xp), cin, k, oy1 - oy0,
+                                                                 g.out_w, static_cast<const float*>(Gb.data()), cout,
+                                                                 g_w.data());
+      }
+    } else {
+      (void)x, (void)y, (void)i, (void)G, (void)g, (void)rb, (void)scratch, (void)g_w, (void)g_b;
+    }
+  }
   bool winogradApplies() const { return opt_.kernel == 3 && opt_.stride == 1 && opt_.padding == Padding::Same; }
   // The Winograd tile size m of this layer (0: im2col). Auto, measured per layer (bench_nn,
   // docs/benchmarks.md): F(4x4, 3x3) for the layers with >= 16 input and output channels; im2col
@@ -350,6 +466,7 @@ class Conv2d {
     if (!winogradApplies()) return 0;
     switch (ws.algorithm) {
       case ConvAlgorithm::Im2col:
+      case ConvAlgorithm::Direct:
         return 0;
       case ConvAlgorithm::Winograd2:
         return 2;
@@ -488,8 +605,7 @@ class Conv2d {
       T* scratch = s.winograd.get(detail::winogradScratch<m>(cin, cout, tiles));
       for (int i = begin; i < end; ++i) {
         MatrixMap<T> G = dy.imageMat(i);
-        activationBackward(opt_.activation, opt_.slope, y.imageMat(i).array(), G.array());
-        g_b.noalias() += G.rowwise().sum();
+        activationGradAndBias(y.image(i), G, g_b);
       }
       if (group > 1) {
         for (int i0 = begin; i0 < end; i0 += group) {
@@ -525,6 +641,7 @@ class Conv2d {
 
   static constexpr int kWinogradMinChannels = 16;
   static constexpr int kAutoTile = 4;
+  static constexpr int kDirectMaxTaps = 256;
   static constexpr std::size_t kMaxCachedLayers = 256;
 
   std::string name_;

@@ -65,7 +65,8 @@ KINEGRAD_NOINLINE void gemmAccumulateEigen(Op op_a, Op op_b, std::ptrdiff_t m, s
 //  - a build with AVX2 on a CPU without AVX-512 keeps Eigen's AVX2 kernel, which tied with the
 //    packed AVX2 one (inference 5 % faster).
 // Double always uses Eigen's (the gradient checks); so does a CPU with neither ISA, and every
-// build with KINEGRAD_NN_NO_DISPATCH. nn::gemmKernelName() says which kernel runs.
+// build with KINEGRAD_NN_NO_DISPATCH, and every build with EIGEN_USE_BLAS (the optional backend:
+// Eigen's products then call the BLAS's sgemm). nn::gemmKernelName() says which kernel runs.
 // ---------------------------------------------------------------------------------------------
 #if !defined(KINEGRAD_NN_NO_DISPATCH) && defined(__x86_64__) && (defined(__GNUC__) || defined(__clang__))
 #define KINEGRAD_NN_GEMM_DISPATCH 1
@@ -78,7 +79,9 @@ namespace detail {
 enum class GemmKernel { Eigen, Avx2, Avx512 };
 
 inline GemmKernel detectGemmKernel() {
-#if KINEGRAD_NN_GEMM_DISPATCH
+#if KINEGRAD_NN_GEMM_DISPATCH && defined(EIGEN_USE_BLAS)
+  return GemmKernel::Eigen;  // the optional BLAS backend: Eigen's float products call sgemm
+#elif KINEGRAD_NN_GEMM_DISPATCH
   static const GemmKernel kernel = [] {
     __builtin_cpu_init();
     if (__builtin_cpu_supports("avx512f")) return GemmKernel::Avx512;
@@ -277,13 +280,17 @@ __attribute__((target("avx2,fma"), noinline)) inline void gemmAvx2(Op op_a, Op o
 
 }  // namespace detail
 
-/// The kernel the float products run on this machine and build: "eigen", "avx2" or "avx512"
-/// (see the dispatch rules above).
+/// The kernel the float products run on this machine and build: "eigen", "eigen (BLAS sgemm)", "avx2"
+/// or "avx512" (see the dispatch rules above).
 inline const char* gemmKernelName() {
   switch (detail::detectGemmKernel()) {
     case detail::GemmKernel::Avx512: return "avx512";
     case detail::GemmKernel::Avx2: return "avx2";
+#if defined(EIGEN_USE_BLAS)
+    default: return "eigen (BLAS sgemm)";
+#else
     default: return "eigen";
+#endif
   }
 }
 

@@ -8,6 +8,7 @@
 #include "kinegrad/nn/activations.hpp"
 #include "kinegrad/nn/adam.hpp"
 #include "kinegrad/nn/conv2d.hpp"
+#include "kinegrad/nn/direct_conv.hpp"
 #include "kinegrad/nn/dense.hpp"
 #include "kinegrad/nn/keypoint_autoencoder.hpp"
 #include "kinegrad/nn/keypoint_autoencoder_options.hpp"
