@@ -184,6 +184,11 @@ BENCHMARK(BM_Conv3x3)
     ->Args({16, 128, 128, 1, 2, 1})
     ->Args({16, 128, 128, 1, 2, 2})
     ->Args({16, 128, 128, 1, 2, 3})
+    // The phase-1 detector's first two layers (perception/, F = 8 filters).
+    ->Args({64, 6, 8, 1, 1, 1})
+    ->Args({64, 6, 8, 1, 1, 4})
+    ->Args({64, 8, 8, 1, 1, 1})
+    ->Args({64, 8, 8, 1, 1, 4})
     ->Unit(benchmark::kMillisecond)
     ->UseRealTime();
 

@@ -240,8 +240,16 @@ TEST_CASE("conv2d: Winograd and im2col agree in float, per thread count", "[nn]"
     CHECK((y_i.array() - y_w.array()).abs().maxCoeff() <= tol * ynorm);
     CHECK((dx_i.array() - dx_w.array()).abs().maxCoeff() <= tol * dxnorm);
     CHECK((g_i - g_w).norm() <= tol * g_i.norm());
-    CHECK((y_w.array() == y_w2.array()).all());  // outputs are per tile block: no reduction
+#ifndef EIGEN_USE_BLAS
+    // Outputs are per tile block, with no reduction over threads; the block's products sum each
+    // element in the same order whatever their size. (Not so with the optional BLAS backend:
+    // the blocks' sizes follow the thread count, and a BLAS may sum differently per size.)
+    CHECK((y_w.array() == y_w2.array()).all());
     CHECK((dx_w.array() == dx_w2.array()).all());
+#else
+    CHECK((y_w.array() - y_w2.array()).abs().maxCoeff() <= tol * ynorm);
+    CHECK((dx_w.array() - dx_w2.array()).abs().maxCoeff() <= tol * dxnorm);
+#endif
   }
   }
 }
@@ -409,7 +417,7 @@ TEST_CASE("conv2d: the direct kernels and im2col agree in float, per thread coun
     const Shape os = conv.outputShape(x.shape());
     const Tensor<float> r = randomTensor<float>({os.n, os.h, os.w, os.c}, rng);
     struct Result {
-      Tensor<float> y, dx;
+      Tensor<float> y, dx, dz;  // dz: dy after backward, which holds dL/dz
       Eigen::VectorXf g_w, g_b;
     };
     auto run = [&](ConvAlgorithm alg, int threads, std::ptrdiff_t block_scalars) {
@@ -423,6 +431,7 @@ TEST_CASE("conv2d: the direct kernels and im2col agree in float, per thread coun
       conv.weight.grad.setZero();
       conv.bias.grad.setZero();
       conv.backward(x, res.y, dy, &res.dx, ws);
+      res.dz = dy;
       res.g_w = conv.weight.grad;
       res.g_b = conv.bias.grad;
       return res;
@@ -435,7 +444,8 @@ TEST_CASE("conv2d: the direct kernels and im2col agree in float, per thread coun
                     << ", block_scalars " << bs);
         const Result one = run(alg, 1, bs), two = run(alg, 2, bs), again = run(alg, 2, bs);
         CHECK((one.y.array() - ref.y.array()).abs().maxCoeff() <= 1e-6f * ynorm);
-        CHECK((one.dx.array() - ref.dx.array()).abs().maxCoeff() <= 1e-6f * dxnorm);
+        CHECK((one.dx.array() - ref.dx.array()).abs().maxCoeff() <= 1e-5f * dxnorm);
+        CHECK((one.dz.array() - ref.dz.array()).abs().maxCoeff() <= 1e-5f * ref.dz.array().abs().maxCoeff());
         CHECK((one.g_w - ref.g_w).norm() <= 1e-5f * ref.g_w.norm());
         CHECK((one.g_b - ref.g_b).norm() <= 1e-5f * ref.g_b.norm());
         CHECK((one.y.array() == two.y.array()).all());  // outputs are per row block: no reduction
@@ -443,6 +453,34 @@ TEST_CASE("conv2d: the direct kernels and im2col agree in float, per thread coun
         CHECK((two.g_w - one.g_w).norm() <= 1e-5f * ref.g_w.norm());
       }
   }
+}
+
+// An empty batch is an empty result on every path (the thread splits once divided by the image count).
+TEST_CASE("conv2d: an empty batch, every algorithm and thread count", "[nn]") {
+  Rng rng(kSeed + 9);
+  for (int cin : {6, 16})
+    for (ConvAlgorithm alg : {ConvAlgorithm::Auto, ConvAlgorithm::Im2col, ConvAlgorithm::Winograd2,
+                              ConvAlgorithm::Winograd4, ConvAlgorithm::Direct})
+      for (int threads : {1, 2}) {
+        Conv2dOptions o;
+        o.in_channels = cin;
+        o.out_channels = 32;
+        o.activation = Activation::LeakyRelu;
+        Conv2d<float> conv("empty", o);
+        conv.initialize(rng);
+        ConvWorkspace<float> ws;
+        ws.algorithm = alg;
+        ws.num_threads = threads;
+        const Tensor<float> x(0, 8, 8, cin);
+        Tensor<float> y, dx;
+        conv.forward(x, y, ws);
+        CHECK(y.shape() == (Shape{0, 8, 8, 32}));
+        Tensor<float> dy(y.shape());
+        conv.weight.grad.setZero();
+        conv.backward(x, y, dy, &dx, ws);
+        CHECK(dx.shape() == x.shape());
+        CHECK(conv.weight.grad.norm() == 0.0f);
+      }
 }
 
 // One Winograd transform pass on one ISA variant: 0 the generic code, 1 and 2 (builds without

@@ -402,7 +402,7 @@ class Conv2d {
   int directBlockRows(const ConvWorkspace<T>& ws, const ConvGeometry& g, int threads, int n) const {
     const std::ptrdiff_t per_row = std::ptrdiff_t(g.out_w) * std::max(opt_.out_channels, opt_.in_channels);
     int rb = int(std::clamp<std::ptrdiff_t>(ws.block_scalars / std::max<std::ptrdiff_t>(1, per_row), 1, g.out_h));
-    if (n < threads) {
+    if (n > 0 && n < threads) {
       const int per_image = (threads + n - 1) / n;
       rb = std::min(rb, std::max(1, (g.out_h + per_image - 1) / per_image));
     }
@@ -509,7 +509,7 @@ class Conv2d {
     // Fewer images than threads (inference): split each image into a multiple of threads / n
     // blocks of equal size, so that the threads get the same work.
     const int threads = chunkThreads(ws.num_threads, x.n() * th, work);
-    if (x.n() < threads) {
+    if (x.n() > 0 && x.n() < threads) {
       const int per_image = (threads + x.n() - 1) / x.n();
       int nb = std::max((th + tr - 1) / tr, per_image);
       nb = (nb + per_image - 1) / per_image * per_image;

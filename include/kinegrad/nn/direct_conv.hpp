@@ -157,7 +157,9 @@ struct DirectForwardPass {
       // The epilogue's bias vectors and slope are loop invariants that GCC hoists out of the
       // whole nest, where they took the registers of an accumulator (spilled in the k loop: the
       // pass ran at half speed). Laundering them through an empty asm per tile keeps them local.
+#if KINEGRAD_NN_GEMM_DISPATCH  // (GCC or Clang on x86-64: the only builds that instantiate the pass)
       __asm__("" : "+r"(bias), "+m"(slope));
+#endif
       const float* b = xp + q0 * C;
       // Where the tile's pixels go in y, -1 for the wide pixels past a row's end and past Q.
       std::ptrdiff_t dst[NR];
