@@ -266,9 +266,9 @@ TEST_CASE("direct conv: every ISA's forward and weight-gradient passes match a d
     bool available;
     int mr;
   };
+  const bool avx2 = __builtin_cpu_supports("avx2") && __builtin_cpu_supports("fma");
   const Variant variants[] = {
-      {"avx2", __builtin_cpu_supports("avx2") && __builtin_cpu_supports("fma"), 16},
-      {"avx512", bool(__builtin_cpu_supports("avx512f")), 32}};
+      {"avx2", avx2, 16}, {"avx512", bool(__builtin_cpu_supports("avx512f")), 32}, {"narrow", avx2, 8}};
   if (__builtin_cpu_supports("avx2") && __builtin_cpu_supports("fma")) CHECK(d::directConvRows() > 0);
   struct Case {
     int C, k, cout, H, W;
@@ -280,7 +280,9 @@ TEST_CASE("direct conv: every ISA's forward and weight-gradient passes match a d
                         {3, 5, 20, 7, 6, Padding::Same, Activation::None},
                         {9, 3, 16, 6, 7, Padding::Valid, Activation::LeakyRelu},
                         {3, 2, 32, 5, 5, Padding::Same, Activation::None},
-                        {1, 3, 64, 4, 3, Padding::Same, Activation::Relu}};
+                        {1, 3, 64, 4, 3, Padding::Same, Activation::Relu},
+                        {6, 3, 8, 9, 13, Padding::Same, Activation::LeakyRelu},
+                        {8, 3, 5, 6, 5, Padding::Same, Activation::None}};
   const float slope = 0.2f;
   for (const Variant& v : variants) {
     if (!v.available) continue;
@@ -331,15 +333,11 @@ TEST_CASE("direct conv: every ISA's forward and weight-gradient passes match a d
           float* yb = y.data() + std::ptrdiff_t(oy0) * g.out_w * cs.cout;
           const float* Gb = G.data() + std::ptrdiff_t(oy0) * g.out_w * cs.cout;
           const d::DirectActivation act = d::directActivation(cs.act);
-          if (v.mr == 16) {
-            d::directPassAvx2<d::DirectForwardPass>(xpc, cs.C, cs.k, oy1 - oy0, g.out_w, apc, cs.cout, bc, act, slope, yb);
-            if (grad) d::directPassAvx2<d::DirectWeightGradPass>(xpc, cs.C, cs.k, oy1 - oy0, g.out_w, Gb, cs.cout, gw.data());
-          } else {
-            d::directPassAvx512<d::DirectForwardPass>(xpc, cs.C, cs.k, oy1 - oy0, g.out_w, apc, cs.cout, bc, act, slope,
-                                                      yb);
-            if (grad)
-              d::directPassAvx512<d::DirectWeightGradPass>(xpc, cs.C, cs.k, oy1 - oy0, g.out_w, Gb, cs.cout, gw.data());
-          }
+          d::directPassDispatch<d::DirectForwardPass>(v.mr, xpc, cs.C, cs.k, oy1 - oy0, g.out_w, apc, cs.cout, bc, act,
+                                                      slope, yb);
+          if (grad)
+            d::directPassDispatch<d::DirectWeightGradPass>(v.mr, xpc, cs.C, cs.k, oy1 - oy0, g.out_w, Gb, cs.cout,
+                                                           gw.data());
         }
         CHECK(relativeMaxError(y, y_ref) < 1e-5);  // (NaN where a pixel was not written fails)
         if (grad) CHECK(relativeMaxError(gw, gw_ref) < 1e-5);
@@ -374,12 +372,8 @@ TEST_CASE("bias-gradient pass: every ISA matches activationBackward and a double
         const Eigen::VectorXd sum_ref = G.cast<double>().rowwise().sum();
         std::vector<float> gb(std::size_t(cout), 0.5f);
         const float* yc = y.data();
-        if (variant == 0)
-          d::directPassAvx2<d::BiasGradPass>(d::directActivation(act), 0.2f, yc, g.data(), cout, std::ptrdiff_t(pixels),
-                                             gb.data());
-        else
-          d::directPassAvx512<d::BiasGradPass>(d::directActivation(act), 0.2f, yc, g.data(), cout,
-                                               std::ptrdiff_t(pixels), gb.data());
+        d::directPassDispatch<d::BiasGradPass>(variant == 0 ? 16 : 32, d::directActivation(act), 0.2f, yc, g.data(),
+                                               cout, std::ptrdiff_t(pixels), gb.data());
         INFO((variant ? "avx512" : "avx2") << ", cout " << cout << ", " << activationName(act));
         CHECK((Eigen::Map<Eigen::MatrixXf>(g.data(), cout, pixels).array() == G.array()).all());
         double worst = 0;
@@ -401,7 +395,9 @@ TEST_CASE("conv2d: the direct kernels and im2col agree in float, per thread coun
   const Case cases[] = {{6, 32, 3, 3, 11, 9, Padding::Same, Activation::LeakyRelu},
                         {3, 24, 5, 2, 7, 8, Padding::Same, Activation::Tanh},
                         {9, 16, 3, 2, 6, 7, Padding::Valid, Activation::Relu},
-                        {6, 64, 3, 1, 12, 10, Padding::Same, Activation::LeakyRelu}};
+                        {6, 64, 3, 1, 12, 10, Padding::Same, Activation::LeakyRelu},
+                        {8, 8, 3, 3, 13, 11, Padding::Same, Activation::LeakyRelu},   // the narrow kernel
+                        {6, 5, 3, 2, 9, 7, Padding::Same, Activation::Relu}};
   for (const Case& cs : cases) {
     Rng rng(kSeed + std::uint64_t(cs.cin * 7 + cs.cout));
     Conv2dOptions o;

@@ -321,7 +321,7 @@ class Conv2d {
       for (int i = begin; i < end; ++i) {
         MatrixMap<T> G = dy.imageMat(i);
         if (direct)  // (block by block, with the activation gradient: the block's dL/dz stays in cache)
-          directWeightGradient(x, y, i, G, g, rb, s.patches, g_w, g_b);
+          directWeightGradient(x, y, i, G, g, mr, rb, s.patches, g_w, g_b);
         else
           activationGradAndBias(y.image(i), G, g_b);
         if (pointwise()) {
@@ -394,7 +394,7 @@ class Conv2d {
       } else if (ws.algorithm != ConvAlgorithm::Direct) {
         return 0;
       }
-      return detail::directConvRows();
+      return detail::directConvRowsFor(opt_.out_channels);
     }
   }
   // Output rows per block of the direct kernels: the block's dL/dz (or output) about
@@ -425,7 +425,7 @@ class Conv2d {
           const int i = item / blocks, oy0 = (item % blocks) * rb, oy1 = std::min(g.out_h, oy0 + rb);
           detail::directPadRows(x.image(i), x.h(), x.w(), cin, k, g.pad_top, g.pad_left, g.out_w, oy0, oy1, xp);
           float* yb = y.image(i) + std::ptrdiff_t(oy0) * g.out_w * cout;
-          detail::vectorPassDispatch<detail::DirectForwardPass>(static_cast<const float*>(xp), cin, k, oy1 - oy0, g.out_w,
+          detail::directPassDispatch<detail::DirectForwardPass>(mr, static_cast<const float*>(xp), cin, k, oy1 - oy0, g.out_w,
                                                             static_cast<const float*>(Ap), cout, bias.value.data(),
                                                             act, float(opt_.slope), yb);
           if (act == detail::DirectActivation::Later)
@@ -440,7 +440,7 @@ class Conv2d {
   // For image i, in blocks of rb output rows: G <- dL/dz (activationGradAndBias, g_b += its sums),
   // then g_w += dL/dz times the patches by the direct kernel.
   void directWeightGradient(const Tensor<T>& x, const Tensor<T>& y, int i, MatrixMap<T>& G, const ConvGeometry& g,
-                            int rb, Scratch<T>& scratch, MatrixMap<T>& g_w, MatrixMap<T>& g_b) const {
+                            int mr, int rb, Scratch<T>& scratch, MatrixMap<T>& g_w, MatrixMap<T>& g_b) const {
     if constexpr (std::is_same<T, float>::value) {
       const int cin = opt_.in_channels, cout = opt_.out_channels, k = opt_.kernel, Wp = g.out_w + k - 1;
       float* xp = scratch.get(std::ptrdiff_t(rb + k - 1) * Wp * cin + detail::directConvSlack(k, cin));
@@ -450,12 +450,12 @@ class Conv2d {
         MatrixMap<T> Gb(G.data() + p0 * cout, cout, np);
         activationGradAndBias(y.image(i) + p0 * cout, Gb, g_b);
         detail::directPadRows(x.image(i), x.h(), x.w(), cin, k, g.pad_top, g.pad_left, g.out_w, oy0, oy1, xp);
-        detail::vectorPassDispatch<detail::DirectWeightGradPass>(static_cast<const float*>(xp), cin, k, oy1 - oy0,
+        detail::directPassDispatch<detail::DirectWeightGradPass>(mr, static_cast<const float*>(xp), cin, k, oy1 - oy0,
                                                                  g.out_w, static_cast<const float*>(Gb.data()), cout,
                                                                  g_w.data());
       }
     } else {
-      (void)x, (void)y, (void)i, (void)G, (void)g, (void)rb, (void)scratch, (void)g_w, (void)g_b;
+      (void)x, (void)y, (void)i, (void)G, (void)g, (void)mr, (void)rb, (void)scratch, (void)g_w, (void)g_b;
     }
   }
   bool winogradApplies() const { return opt_.kernel == 3 && opt_.stride == 1 && opt_.padding == Padding::Same; }

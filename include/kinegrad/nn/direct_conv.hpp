@@ -115,28 +115,29 @@ KINEGRAD_ALWAYS_INLINE void directActivate(V& v, DirectActivation act, float slo
   }
 }
 
-/// acc0/acc1[c] = sum over the k kernel rows and their k*C taps of the packed kernels (ap, MR
-/// floats per tap) times the patch of wide pixel c (b + c C, kernel row ky at + ky row_len): the
-/// GEMM's micro-tile (gemmMicroTile) in k segments. A function of its own so that the accumulators
-/// are all that is live across the loop (inlined into the pass, an accumulator was spilled).
-template <class V, int W, int NR>
+/// acc[r NR + c] = sum over the k kernel rows and their k*C taps of rows r W .. r W + W of the
+/// packed kernels (ap, MR = R W floats per tap) times the patch of wide pixel c (b + c C, kernel
+/// row ky at + ky row_len): the GEMM's micro-tile (gemmMicroTile) in k segments. A function of
+/// its own so that the accumulators are all that is live across the loop (inlined into the pass,
+/// an accumulator was spilled).
+template <class V, int W, int R, int NR>
 KINEGRAD_ALWAYS_INLINE void directForwardTile(const float* ap, const float* b, int C, std::ptrdiff_t row_len, int k,
-                                              int kc, V* acc0, V* acc1) {
-  constexpr int MR = 2 * W;
-#pragma GCC unroll 16
-  for (int c = 0; c < NR; ++c) acc0[c] = acc1[c] = V{};
+                                              int kc, V* acc) {
+  constexpr int MR = R * W;
+#pragma GCC unroll 32
+  for (int c = 0; c < R * NR; ++c) acc[c] = V{};
   for (int ky = 0; ky < k; ++ky, b += row_len) {
     const float* g[NR / 3];
     for (int q = 0; q < NR / 3; ++q) g[q] = b + 3 * q * C;
     for (int p = 0; p < kc; ++p, ap += MR) {
-      V a0, a1;
-      std::memcpy(&a0, ap, sizeof(V));
-      std::memcpy(&a1, ap + W, sizeof(V));
+      V a[R];
+#pragma GCC unroll 2
+      for (int r = 0; r < R; ++r) std::memcpy(&a[r], ap + r * W, sizeof(V));
 #pragma GCC unroll 16
       for (int c = 0; c < NR; ++c) {
         const float bv = g[c / 3][p + (c % 3) * C];
-        acc0[c] += a0 * bv;
-        acc1[c] += a1 * bv;
+#pragma GCC unroll 2
+        for (int r = 0; r < R; ++r) acc[r * NR + c] += a[r] * bv;
       }
     }
   }
@@ -145,11 +146,12 @@ KINEGRAD_ALWAYS_INLINE void directForwardTile(const float* ap, const float* b, i
 /// Forward over output rows [0, rows) of a block: y (NHWC, the block's first pixel) = f(W * patches
 /// + b). xp: the block's padded rows (directPadRows); Ap: the packed kernels (directPackKernels).
 struct DirectForwardPass {
-  template <class V, int W, int NR>
+  template <class V, int W, int R, int NR>
   KINEGRAD_ALWAYS_INLINE static void run(const float* xp, int C, int k, int rows, int out_w, const float* Ap,
                                          int cout, const float* bias, DirectActivation act, float slope, float* y) {
-    constexpr int MR = 2 * W;
+    constexpr int MR = R * W;
     static_assert(NR % 3 == 0, "DirectForwardPass: NR must be a multiple of 3");
+    static_assert(NR <= 18, "DirectForwardPass: directConvSlack covers NR <= 18");
     const int Wp = out_w + k - 1, kc = k * C, kd = k * kc;
     const std::ptrdiff_t Q = std::ptrdiff_t(rows) * Wp, row_len = std::ptrdiff_t(Wp) * C;
     std::ptrdiff_t oy = 0, ox = 0;  // of wide pixel q0
@@ -168,30 +170,25 @@ struct DirectForwardPass {
         if (++ox == Wp) ox = 0, ++oy;
       }
       for (int s = 0; s < cout; s += MR) {
-        V acc0[NR], acc1[NR];
-        directForwardTile<V, W, NR>(Ap + std::ptrdiff_t(s) * kd, b, C, row_len, k, kc, acc0, acc1);
+        V acc[R * NR];
+        directForwardTile<V, W, R, NR>(Ap + std::ptrdiff_t(s) * kd, b, C, row_len, k, kc, acc);
         const int nrows = std::min(MR, cout - s);
         float bias_tile[MR] = {};
         std::memcpy(bias_tile, bias + s, std::size_t(nrows) * sizeof(float));
-        V b0, b1;
-        std::memcpy(&b0, bias_tile, sizeof(V));
-        std::memcpy(&b1, bias_tile + W, sizeof(V));
+        V bv[R];
+        for (int r = 0; r < R; ++r) std::memcpy(&bv[r], bias_tile + r * W, sizeof(V));
 #pragma GCC unroll 16
         for (int c = 0; c < NR; ++c) {
           if (dst[c] < 0) continue;
-          V v0 = acc0[c] + b0, v1 = acc1[c] + b1;
-          directActivate(v0, act, slope);
-          directActivate(v1, act, slope);
           float* out = y + dst[c] + s;
-          if (nrows == MR) {
-            std::memcpy(out, &v0, sizeof(V));
-            std::memcpy(out + W, &v1, sizeof(V));
-          } else {
-            float tile[MR];
-            std::memcpy(tile, &v0, sizeof(V));
-            std::memcpy(tile + W, &v1, sizeof(V));
-            std::memcpy(out, tile, std::size_t(nrows) * sizeof(float));
+          float tile[MR];
+#pragma GCC unroll 2
+          for (int r = 0; r < R; ++r) {
+            V v = acc[r * NR + c] + bv[r];
+            directActivate(v, act, slope);
+            std::memcpy(nrows == MR ? out + r * W : tile + r * W, &v, sizeof(V));
           }
+          if (nrows < MR) std::memcpy(out, tile, std::size_t(nrows) * sizeof(float));
         }
       }
     }
@@ -201,10 +198,10 @@ struct DirectForwardPass {
 /// Weight gradient over output rows [0, rows) of a block: gw (cout x kd, column-major) += G
 /// patches^T, G the block's dL/dz (NHWC, cout a multiple of MR). xp: the block's padded rows.
 struct DirectWeightGradPass {
-  template <class V, int W, int NR>
+  template <class V, int W, int R, int NR>
   KINEGRAD_ALWAYS_INLINE static void run(const float* xp, int C, int k, int rows, int out_w, const float* G,
                                          int cout, float* gw) {
-    constexpr int MR = 2 * W;
+    constexpr int MR = R * W;
     static_assert(NR % 3 == 0, "DirectWeightGradPass: NR must be a multiple of 3");
     const int Wp = out_w + k - 1, kc = k * C, kd = k * kc;
     const std::ptrdiff_t row_len = std::ptrdiff_t(Wp) * C;
@@ -218,33 +215,33 @@ struct DirectWeightGradPass {
           const int tap = k0 + 3 * q;
           g[q] = 3 * q < cols ? xp + (tap / kc) * row_len + tap % kc : xp;
         }
-        V acc0[NR], acc1[NR];
-#pragma GCC unroll 16
-        for (int c = 0; c < NR; ++c) acc0[c] = acc1[c] = V{};
+        V acc[R * NR];
+#pragma GCC unroll 32
+        for (int c = 0; c < R * NR; ++c) acc[c] = V{};
         for (int oy = 0; oy < rows; ++oy) {
           const float* a = G + std::ptrdiff_t(oy) * out_w * cout + s;
           std::ptrdiff_t off = oy * row_len;
           for (int ox = 0; ox < out_w; ++ox, a += cout, off += C) {
-            V a0, a1;
-            std::memcpy(&a0, a, sizeof(V));
-            std::memcpy(&a1, a + W, sizeof(V));
+            V av[R];
+#pragma GCC unroll 2
+            for (int r = 0; r < R; ++r) std::memcpy(&av[r], a + r * W, sizeof(V));
 #pragma GCC unroll 16
             for (int c = 0; c < NR; ++c) {
               const float bv = g[c / 3][off + c % 3];
-              acc0[c] += a0 * bv;
-              acc1[c] += a1 * bv;
+#pragma GCC unroll 2
+              for (int r = 0; r < R; ++r) acc[r * NR + c] += av[r] * bv;
             }
           }
         }
         for (int c = 0; c < cols; ++c) {
           float* dst = gw + std::ptrdiff_t(k0 + c) * cout + s;
-          V d0, d1;
-          std::memcpy(&d0, dst, sizeof(V));
-          std::memcpy(&d1, dst + W, sizeof(V));
-          d0 += acc0[c];
-          d1 += acc1[c];
-          std::memcpy(dst, &d0, sizeof(V));
-          std::memcpy(dst + W, &d1, sizeof(V));
+#pragma GCC unroll 2
+          for (int r = 0; r < R; ++r) {
+            V d;
+            std::memcpy(&d, dst + r * W, sizeof(V));
+            d += acc[r * NR + c];
+            std::memcpy(dst + r * W, &d, sizeof(V));
+          }
         }
       }
     }
@@ -258,7 +255,7 @@ struct DirectWeightGradPass {
 /// plain -O3). Channels in vectors of W, one vector of channels per sweep (a cache line with
 /// AVX-512); the cout % W rest one at a time.
 struct BiasGradPass {
-  template <class V, int W, int NR>
+  template <class V, int W, int R, int NR>
   KINEGRAD_ALWAYS_INLINE static void run(DirectActivation act, float slope, const float* y, float* g, int cout,
                                          std::ptrdiff_t pixels, float* gb) {
     const int vec = cout / W * W;
@@ -293,29 +290,51 @@ struct BiasGradPass {
 };
 
 #if KINEGRAD_NN_GEMM_DISPATCH
+// The passes above for each kernel: 2 vectors of channel rows (32 with AVX-512, 16 with AVX2) by
+// 12 or 6 columns; Narrow, for layers with at most 8 output channels on either ISA, 1 vector of 8
+// rows by 12 columns (the wide tiles would multiply zero rows: 24 of 32 for the detector's F = 8).
 template <class Pass, class... A>
 __attribute__((target("avx512f,fma"), noinline)) void directPassAvx512(A... args) {
-  Pass::template run<GemmV16, 16, 12>(args...);
+  Pass::template run<GemmV16, 16, 2, 12>(args...);
 }
 template <class Pass, class... A>
 __attribute__((target("avx2,fma"), noinline)) void directPassAvx2(A... args) {
-  Pass::template run<GemmV8, 8, 6>(args...);
+  Pass::template run<GemmV8, 8, 2, 6>(args...);
+}
+template <class Pass, class... A>
+__attribute__((target("avx2,fma"), noinline)) void directPassNarrow(A... args) {
+  Pass::template run<GemmV8, 8, 1, 12>(args...);
 }
 #endif
 
-/// Runs one of the passes above compiled for the vector width of directConvRows(), which must be
-/// non-zero.
+/// The channel rows (MR) of the direct kernel for a layer with `cout` output channels on this CPU:
+/// directConvRows(), or 8 (the narrow kernel) for at most 8 channels; 0: no kernel.
+inline int directConvRowsFor(int cout) {
+  const int mr = directConvRows();
+  return mr > 0 && cout <= 8 ? 8 : mr;
+}
+
+/// Runs a direct pass on the kernel of `mr` channel rows (directConvRowsFor).
 template <class Pass, class... A>
-void vectorPassDispatch(A... args) {
+void directPassDispatch(int mr, A... args) {
 #if KINEGRAD_NN_GEMM_DISPATCH
-  switch (directConvRows()) {
+  switch (mr) {
     case 32: directPassAvx512<Pass>(args...); return;
     case 16: directPassAvx2<Pass>(args...); return;
+    case 8: directPassNarrow<Pass>(args...); return;
     default: break;
   }
 #endif
   ((void)args, ...);
-  KINEGRAD_CHECK(false, Error, "nn::detail::vectorPassDispatch: no direct convolution kernel on this CPU or build");
+  KINEGRAD_CHECK(false, Error, "nn::detail::directPassDispatch: no direct convolution kernel of ", mr,
+                 " rows on this CPU or build");
+}
+
+/// Runs a pass with no channel tiling (BiasGradPass) at the CPU's vector width (directConvRows()
+/// must be non-zero).
+template <class Pass, class... A>
+void vectorPassDispatch(A... args) {
+  directPassDispatch<Pass>(directConvRows(), args...);
 }
 
 }  // namespace detail
