@@ -310,7 +310,8 @@ TEST_CASE("direct conv: every ISA's forward and weight-gradient passes match a d
                   const std::size_t tap = std::size_t((ky * cs.k + kx) * cs.C + ci);
                   const double xv = x[std::size_t((iy * cs.W + ix) * cs.C + ci)];
                   s += double(w[tap * std::size_t(cs.cout) + std::size_t(co)]) * xv;
-                  gw_ref[tap * std::size_t(cs.cout) + std::size_t(co)] += double(G[pix * std::size_t(cs.cout) + std::size_t(co)]) * xv;
+                  const double gv = G[pix * std::size_t(cs.cout) + std::size_t(co)];
+                  gw_ref[tap * std::size_t(cs.cout) + std::size_t(co)] += gv * xv;
                 }
             if (cs.act == Activation::Relu) s = std::max(s, 0.0);
             if (cs.act == Activation::LeakyRelu) s = std::max(s, double(slope) * s);

@@ -425,12 +425,13 @@ class Conv2d {
           const int i = item / blocks, oy0 = (item % blocks) * rb, oy1 = std::min(g.out_h, oy0 + rb);
           detail::directPadRows(x.image(i), x.h(), x.w(), cin, k, g.pad_top, g.pad_left, g.out_w, oy0, oy1, xp);
           float* yb = y.image(i) + std::ptrdiff_t(oy0) * g.out_w * cout;
-          detail::directPassDispatch<detail::DirectForwardPass>(mr, static_cast<const float*>(xp), cin, k, oy1 - oy0, g.out_w,
-                                                            static_cast<const float*>(Ap), cout, bias.value.data(),
-                                                            act, float(opt_.slope), yb);
-          if (act == detail::DirectActivation::Later)
-            activationForward(opt_.activation, opt_.slope,
-                              y.imageMat(i).middleCols(std::ptrdiff_t(oy0) * g.out_w, std::ptrdiff_t(oy1 - oy0) * g.out_w).array());
+          detail::directPassDispatch<detail::DirectForwardPass>(mr, static_cast<const float*>(xp), cin, k, oy1 - oy0,
+                                                                g.out_w, static_cast<const float*>(Ap), cout,
+                                                                bias.value.data(), act, float(opt_.slope), yb);
+          if (act == detail::DirectActivation::Later) {
+            const std::ptrdiff_t p0 = std::ptrdiff_t(oy0) * g.out_w, np = std::ptrdiff_t(oy1 - oy0) * g.out_w;
+            activationForward(opt_.activation, opt_.slope, y.imageMat(i).middleCols(p0, np).array());
+          }
         }
       });
     } else {
@@ -450,9 +451,9 @@ class Conv2d {
         MatrixMap<T> Gb(G.data() + p0 * cout, cout, np);
         activationGradAndBias(y.image(i) + p0 * cout, Gb, g_b);
         detail::directPadRows(x.image(i), x.h(), x.w(), cin, k, g.pad_top, g.pad_left, g.out_w, oy0, oy1, xp);
-        detail::directPassDispatch<detail::DirectWeightGradPass>(mr, static_cast<const float*>(xp), cin, k, oy1 - oy0,
-                                                                 g.out_w, static_cast<const float*>(Gb.data()), cout,
-                                                                 g_w.data());
+        const float* dz = Gb.data();
+        detail::directPassDispatch<detail::DirectWeightGradPass>(mr, static_cast<const float*>(xp), cin, k,
+                                                                 oy1 - oy0, g.out_w, dz, cout, g_w.data());
       }
     } else {
       (void)x, (void)y, (void)i, (void)G, (void)g, (void)mr, (void)rb, (void)scratch, (void)g_w, (void)g_b;
