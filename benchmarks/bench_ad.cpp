@@ -325,6 +325,107 @@ void kinegradDual(const Config& q, Output& y, Jacobian& J) {
     }
 }
 
+// ---------------------------------------------------------------------------
+// The arithmetic floor. OpCount is a scalar that counts the operations a function performs
+// (each is what a forward-mode dual must carry through its lanes); opFloor turns the counts
+// into the fewest floating-point instructions any 8-lane dual (Dual<double, 7> padded, or 7
+// lanes as 3 SSE2 packets + 1 scalar, as Eigen 3.4 vectorises AutoDiffScalar) needs, and those
+// into a throughput floor in cycles for a core with two multiply/FMA and two add pipes as wide as
+// the registers (Zen 5, this machine; on Zen 4, whose 512-bit operations take a 256-bit pipe for
+// two cycles, the AVX-512 floor is the AVX2 one). libm's sincos is left out: the analytic
+// Jacobian calls it too (docs/benchmarks.md, "The floor").
+struct OpCounts {
+  long mul_dd = 0, mul_ds = 0, add_dd = 0, add_ds = 0, div = 0, neg = 0, trig = 0;
+};
+OpCounts g_ops;
+struct OpCount {
+  double a = 0;
+  OpCount() = default;
+  OpCount(double x) : a(x) {}  // NOLINT: implicit, as a dual's constant
+};
+inline OpCount operator*(OpCount x, OpCount y) { return ++g_ops.mul_dd, OpCount(x.a * y.a); }
+inline OpCount operator*(OpCount x, double y) { return ++g_ops.mul_ds, OpCount(x.a * y); }
+inline OpCount operator*(double y, OpCount x) { return ++g_ops.mul_ds, OpCount(x.a * y); }
+inline OpCount operator+(OpCount x, OpCount y) { return ++g_ops.add_dd, OpCount(x.a + y.a); }
+inline OpCount operator-(OpCount x, OpCount y) { return ++g_ops.add_dd, OpCount(x.a - y.a); }
+inline OpCount operator+(OpCount x, double y) { return ++g_ops.add_ds, OpCount(x.a + y); }
+inline OpCount operator+(double y, OpCount x) { return ++g_ops.add_ds, OpCount(x.a + y); }
+inline OpCount operator-(OpCount x, double y) { return ++g_ops.add_ds, OpCount(x.a - y); }
+inline OpCount operator-(double y, OpCount x) { return ++g_ops.neg, OpCount(y - x.a); }
+inline OpCount operator-(OpCount x) { return ++g_ops.neg, OpCount(-x.a); }
+inline OpCount operator/(OpCount x, OpCount y) { return ++g_ops.div, OpCount(x.a / y.a); }
+inline OpCount operator/(double y, OpCount x) { return ++g_ops.div, OpCount(y / x.a); }
+inline OpCount& operator+=(OpCount& x, OpCount y) { return ++g_ops.add_dd, x.a += y.a, x; }
+inline OpCount cos(OpCount x) { return ++g_ops.trig, OpCount(std::cos(x.a)); }
+inline OpCount sin(OpCount x) { return ++g_ops.trig, OpCount(std::sin(x.a)); }
+
+}  // namespace
+
+namespace Eigen {
+template <>
+struct NumTraits<OpCount> : NumTraits<double> {
+  using Real = OpCount;
+  using NonInteger = OpCount;
+  using Nested = OpCount;
+  enum { IsComplex = 0, RequireInitialization = 1, ReadCost = 1, AddCost = 1, MulCost = 3 };
+};
+template <typename Op>
+struct ScalarBinaryOpTraits<OpCount, double, Op> {
+  using ReturnType = OpCount;
+};
+template <typename Op>
+struct ScalarBinaryOpTraits<double, OpCount, Op> {
+  using ReturnType = OpCount;
+};
+}  // namespace Eigen
+
+namespace {
+
+template <class F>
+OpCounts countOps(F f) {
+  g_ops = OpCounts{};
+  f();
+  return g_ops;
+}
+
+// Floor in cycles of the lane work for 8 lanes in `bytes`-wide registers; fma: a*b + c in one.
+double laneFloorCycles(const OpCounts& c, int bytes, bool fma) {
+  const double n = 64.0 / bytes;  // register operations per 8-lane operation
+  // (x y)' = x' y + x y': two multiplies and an add, or a multiply and an FMA.
+  const double mul = n * (c.mul_dd * 2.0 + c.mul_ds + c.div * 2.0 + c.trig);
+  const double add = n * ((fma ? 0.0 : c.mul_dd + c.div) + c.add_dd + c.neg);
+  // The values: one scalar operation each (multiplies and adds on their pipes).
+  const double vmul = double(c.mul_dd + c.mul_ds + 2 * c.div), vadd = double(c.add_dd + c.add_ds + c.neg);
+  return std::max((mul + vmul) / 2.0, (add + vadd) / 2.0);
+}
+
+void printFloor() {
+  std::array<OpCount, 7> qc;  // the counts do not depend on q (the functions have no branches)
+  std::array<OpCount, 9> yc;
+  for (int i = 0; i < 7; ++i) qc[size_t(i)] = OpCount(0.1 * (i + 1));
+  struct Row {
+    const char* name;
+    OpCounts c;
+  };
+  const Row rows[] = {
+      {"eigen", countOps([&] {
+         Eigen::Matrix<OpCount, 7, 1> qe;
+         Eigen::Matrix<OpCount, 9, 1> ye;
+         for (int i = 0; i < 7; ++i) qe(i) = qc[size_t(i)];
+         projectFlangePoints(qe, ye);
+       })},
+      {"arrays", countOps([&] { projectScalarArrays(qc.data(), yc.data()); })},
+      {"mixed", countOps([&] { projectMixedConstants(qc.data(), yc.data()); })},
+  };
+  std::printf("\nOperations per Jacobian (each carried through every lane by a forward-mode dual), and the\n"
+              "floor in cycles of that lane work on two multiply/FMA + two add pipes (libm's sincos not included):\n");
+  for (const Row& r : rows)
+    std::printf("  %-7s dual*dual %3ld  dual*double %3ld  dual+-dual %3ld  dual+-double %3ld  neg %ld  div %ld  "
+                "sin/cos %ld   floor: SSE2 %4.0f, AVX2+FMA %4.0f, AVX-512 %4.0f cycles\n",
+                r.name, r.c.mul_dd, r.c.mul_ds, r.c.add_dd, r.c.add_ds, r.c.neg, r.c.div, r.c.trig,
+                laneFloorCycles(r.c, 16, false), laneFloorCycles(r.c, 32, true), laneFloorCycles(r.c, 64, true));
+}
+
 // Seeding and read-back for each AD type.
 template <typename S>
 struct AdTraits;
@@ -557,6 +658,7 @@ int main(int argc, char** argv) {
   SummaryReporter reporter;
   benchmark::RunSpecifiedBenchmarks(&reporter);
   reporter.printSummary();
+  printFloor();
   benchmark::Shutdown();
   return 0;
 }
