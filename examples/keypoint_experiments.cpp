@@ -83,6 +83,8 @@ struct Settings {
   double kinematic_anneal = perception::TrainDetectorOptions{}.kinematic_anneal;
   double kinematic_map_share = perception::TrainDetectorOptions{}.kinematic_map_share;
   double kinematic_map_warmup = perception::TrainDetectorOptions{}.kinematic_map_warmup;
+  double rigidity = perception::TrainDetectorOptions{}.rigidity_weight;
+  double rigidity_scale = perception::TrainDetectorOptions{}.rigidity_scale;
   bool arm_maps = perception::TrainDetectorOptions{}.arm_maps;
   int threads = 0;
   int train_sequences = 40;
@@ -171,6 +173,8 @@ perception::TrainDetectorOptions trainOptions(const Job& j, const Settings& st) 
   o.kinematic_anneal = st.kinematic_anneal;
   o.kinematic_map_share = st.kinematic_map_share;
   o.kinematic_map_warmup = st.kinematic_map_warmup;
+  o.rigidity_weight = j.multimodal ? st.rigidity : 0.0;
+  o.rigidity_scale = st.rigidity_scale;
   o.arm_maps = st.arm_maps && j.multimodal;
   o.network.fusion = j.fusion;
   o.multimodal = j.multimodal;
@@ -188,8 +192,8 @@ Json runJob(const Job& j, const Settings& st, const std::string& save_detector, 
   perception::TrainDetectorOptions o = trainOptions(j, st);
   if (verbose)
     o.progress = [](const perception::TrainProgress& p) {
-      std::fprintf(stderr, "\rstep %d/%d  loss %.4f (rec %.4f spa %.4f sep %.4f kin %.4f)  %.1f img/s  ETA %.0f s   ",
-                   p.step, p.steps, p.total, p.reconstruction, p.sparsity, p.separation, p.kinematic,
+      std::fprintf(stderr, "\rstep %d/%d  loss %.4f (rec %.4f spa %.4f sep %.4f kin %.4f rig %.4f)  %.1f img/s  ETA %.0f s   ",
+                   p.step, p.steps, p.total, p.reconstruction, p.sparsity, p.separation, p.kinematic, p.rigidity,
                    p.images_per_second, p.eta_seconds);
       if (p.step == p.steps) std::fprintf(stderr, "\n");
     };
@@ -217,7 +221,9 @@ Json runJob(const Job& j, const Settings& st, const std::string& save_detector, 
                              {"kinematic_radius", o.kinematic_radius},
                              {"kinematic_anneal", o.kinematic_anneal},
                              {"kinematic_map_share", o.kinematic_map_share},
-                             {"kinematic_map_warmup", o.kinematic_map_warmup}}},
+                             {"kinematic_map_warmup", o.kinematic_map_warmup},
+                             {"rigidity", o.rigidity_weight},
+                             {"rigidity_scale", o.rigidity_scale}}},
            {"arm_maps", o.arm_maps},
            {"batch_size", o.batch_size},
            {"train_frames", train.samples.size()},
@@ -264,6 +270,8 @@ Settings settings(const std::vector<std::string>& a) {
   st.kinematic_anneal = std::stod(arg(a, "--kin-anneal", std::to_string(st.kinematic_anneal)));
   st.kinematic_map_share = std::stod(arg(a, "--kin-map-share", std::to_string(st.kinematic_map_share)));
   st.kinematic_map_warmup = std::stod(arg(a, "--kin-map-warmup", std::to_string(st.kinematic_map_warmup)));
+  st.rigidity = std::stod(arg(a, "--rigidity", std::to_string(st.rigidity)));
+  st.rigidity_scale = std::stod(arg(a, "--rigidity-scale", std::to_string(st.rigidity_scale)));
   if (flag(a, "--arm-maps")) st.arm_maps = true;
   st.train_sequences = std::stoi(arg(a, "--train-sequences", std::to_string(st.train_sequences)));
   return st;

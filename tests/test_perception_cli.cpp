@@ -116,6 +116,7 @@ TEST_CASE("perception CLI: train-keypoints and keypoints, and their errors", "[p
   CHECK_FALSE(exists(never + ".tmp"));
   bad("train-keypoints " + dir, 2, "train-keypoints", "missing --out");
   bad("train-keypoints " + dir + " --out " + never + " --proprio-share 2 --multimodal", 2, "--proprio-share", "[0, 1]");
+  bad("train-keypoints " + dir + " --out " + never + " --rigidity -1 --multimodal", 2, "--rigidity", ">= 0");
 }
 
 #endif

@@ -7,6 +7,8 @@
 #include <cmath>
 #include <vector>
 
+#include <Eigen/Geometry>
+
 #include "kinegrad/perception/detector_network.hpp"
 #include "kinegrad/random.hpp"
 #include "support/gradient_check.hpp"
@@ -21,6 +23,29 @@ constexpr std::uint64_t kSeed = 20201106;
 
 nn::Tensor<double> randomTensor(nn::Shape s, Rng& rng, double lo, double hi) {
   return kgtest::nn_check::randomTensor<double>(s, rng, lo, hi);
+}
+
+// The gradient `grad` of a loss of keypoints [n, 1, K, 3] at `kp`, against central differences.
+template <class Loss>
+void requireKeypointGradient(const nn::Tensor<double>& kp, const nn::Tensor<double>& grad, Loss loss, double step,
+                             double abs_tol, double rel_tol) {
+  auto f = [&](const Eigen::VectorXd& x) {
+    nn::Tensor<double> k = kp;
+    for (std::ptrdiff_t j = 0; j < k.size(); ++j) k[j] = x[j];
+    return loss(k);
+  };
+  Eigen::VectorXd x(kp.size());
+  Eigen::MatrixXd J(1, kp.size());
+  for (std::ptrdiff_t j = 0; j < kp.size(); ++j) {
+    x[j] = kp[j];
+    J(0, j) = grad[j];
+  }
+  kgtest::GradientCheckOptions opt;
+  opt.step = step;
+  opt.order = 2;
+  opt.abs_tol = abs_tol;
+  opt.rel_tol = rel_tol;
+  KGTEST_REQUIRE_GRADIENT(kgtest::checkJacobian(f, x, J, opt));
 }
 
 }  // namespace
@@ -47,26 +72,12 @@ TEST_CASE("perception: L_kin gradient matches finite differences (position and d
   }
   for (bool second_absent : {false, true}) {
     targets[1].present = !second_absent;
-    auto f = [&](const Eigen::VectorXd& x) {
-      nn::Tensor<double> k = kp;
-      for (std::ptrdiff_t j = 0; j < k.size(); ++j) k[j] = x[j];
-      return kinematicConsistencyLoss(k, targets, depth, 0.7, 0.4);
-    };
     nn::Tensor<double> grad(kp.shape());
     grad.setZero();
     kinematicConsistencyLoss(kp, targets, depth, 0.7, 0.4, &grad);
-    Eigen::VectorXd x(kp.size());
-    Eigen::MatrixXd J(1, kp.size());
-    for (std::ptrdiff_t j = 0; j < kp.size(); ++j) {
-      x[j] = kp[j];
-      J(0, j) = grad[j];
-    }
-    kgtest::GradientCheckOptions opt;
-    opt.step = 1e-5;
-    opt.order = 2;
-    opt.abs_tol = 1e-7;
-    opt.rel_tol = 1e-5;
-    KGTEST_REQUIRE_GRADIENT(kgtest::checkJacobian(f, x, J, opt));
+    requireKeypointGradient(
+        kp, grad, [&](const nn::Tensor<double>& k) { return kinematicConsistencyLoss(k, targets, depth, 0.7, 0.4); },
+        1e-5, 1e-7, 1e-5);
     if (second_absent) {
       for (int k = 0; k < K; ++k) CHECK(grad(1, 0, k, 0) == 0.0);  // frames without joint angles: no L_kin
     }
@@ -106,24 +117,75 @@ TEST_CASE("perception: the hinged L_kin is zero inside its radius, (r - radius)^
   // d/dx of w (r - ρ)² = 2 w (r - ρ) rx / r (the flat depth adds nothing).
   CHECK(grad(0, 0, 0, 0) == Approx(2 * weight * (r0 - radius) * 0.3 / r0).epsilon(1e-12));
   CHECK(grad(0, 0, 0, 1) == Approx(2 * weight * (r0 - radius) * 0.4 / r0).epsilon(1e-12));
-  auto f = [&](const Eigen::VectorXd& x) {
-    nn::Tensor<double> k = kp;
-    for (std::ptrdiff_t j = 0; j < k.size(); ++j) k[j] = x[j];
-    return kinematicConsistencyLoss(k, targets, depth, weight, depth_scale, none, radius);
-  };
-  Eigen::VectorXd x(kp.size());
-  Eigen::MatrixXd J(1, kp.size());
-  for (std::ptrdiff_t j = 0; j < kp.size(); ++j) {
-    x[j] = kp[j];
-    J(0, j) = grad[j];
-  }
-  kgtest::GradientCheckOptions opt;
-  opt.step = 1e-6;
-  opt.order = 2;
-  opt.abs_tol = 1e-8;
-  opt.rel_tol = 1e-6;
-  KGTEST_REQUIRE_GRADIENT(kgtest::checkJacobian(f, x, J, opt));
+  requireKeypointGradient(
+      kp, grad,
+      [&](const nn::Tensor<double>& k) {
+        return kinematicConsistencyLoss(k, targets, depth, weight, depth_scale, none, radius);
+      },
+      1e-6, 1e-8, 1e-6);
   CHECK_THROWS_AS(kinematicConsistencyLoss(kp, targets, depth, weight, depth_scale, none, -1.0), ValueError);
+}
+
+TEST_CASE("perception: the rigidity loss is zero for one end-effector point seen in two frames, Cauchy when a "
+          "keypoint slides, and its gradient matches finite differences",
+          "[perception][grad]") {
+  // Two frames (target, reference) of a 16-pixel camera; the end-effector moved between them.
+  const int S = 16;
+  const double fx = 20, fy = 22, cx = 7.5, cy = 7.2;
+  const Eigen::Vector3d p_ee(0.03, -0.02, 0.15);  // a point of the held object, in the ee frame
+  std::vector<KinematicTarget> targets(2);
+  nn::Tensor<double> depth(2, S, S, 1), kp(2, 1, 2, 3);
+  kp.setZero();
+  for (int f = 0; f < 2; ++f) {
+    const Eigen::Matrix3d R =
+        (Eigen::AngleAxisd(0.3 + 0.4 * f, Eigen::Vector3d(0.2, 1.0, -0.3).normalized())).toRotationMatrix();
+    const Eigen::Vector3d t(0.05 * f - 0.02, 0.03 - 0.04 * f, 1.8 + 0.2 * f);  // camera_T_ee
+    const Eigen::Vector3d pc = R * p_ee + t;
+    targets[size_t(f)].present = true;
+    targets[size_t(f)].depth = t.z();  // the end-effector's depth
+    targets[size_t(f)].ee_R_camera = R.transpose();
+    targets[size_t(f)].ee_t_camera = -R.transpose() * t;
+    for (int r = 0; r < S; ++r)
+      for (int c = 0; c < S; ++c) depth(f, r, c, 0) = pc.z();  // flat: the loss holds depth constant
+    const double u = fx * pc.x() / pc.z() + cx, v = fy * pc.y() / pc.z() + cy;
+    for (int k = 0; k < 2; ++k) {
+      kp(f, 0, k, 0) = 2.0 * u / (S - 1) - 1.0;
+      kp(f, 0, k, 1) = 1.0 - 2.0 * v / (S - 1);
+    }
+  }
+  nn::Tensor<double>* none = nullptr;
+  CHECK(std::abs(rigidityLoss(kp, targets, depth, fx, fy, cx, cy, 0.8, 0.5, 0.04, none)) < 1e-20);
+  // Keypoint 1 of the reference slides by (0.1, -0.05) grid units: a positive loss, by hand.
+  kp(1, 0, 1, 0) += 0.1;
+  kp(1, 0, 1, 1) -= 0.05;
+  const double D1 = depth(1, 0, 0, 0), su = 0.5 * (S - 1);
+  const Eigen::Vector3d moved = targets[1].ee_R_camera * Eigen::Vector3d(0.1 * su / fx * D1, 0.05 * su / fy * D1, 0);
+  const double e = moved.squaredNorm() / (0.5 * 0.5), c2 = 0.04 * 0.04;
+  const double expected = 0.8 / 1 * c2 * std::log1p(e / c2);
+  CHECK(rigidityLoss(kp, targets, depth, fx, fy, cx, cy, 0.8, 0.5, 0.04, none) == Approx(expected).epsilon(1e-9));
+  nn::Tensor<double> grad(kp.shape());
+  grad.setZero();
+  rigidityLoss(kp, targets, depth, fx, fy, cx, cy, 0.8, 0.5, 0.04, &grad);
+  CHECK(grad(0, 0, 0, 0) == Approx(0.0).margin(1e-12));  // keypoint 0 agrees in both frames
+  CHECK(grad(1, 0, 1, 0) != 0.0);
+  requireKeypointGradient(
+      kp, grad,
+      [&](const nn::Tensor<double>& k) { return rigidityLoss(k, targets, depth, fx, fy, cx, cy, 0.8, 0.5, 0.04, none); },
+      1e-6, 1e-9, 1e-6);
+  // Cauchy: a keypoint far off the end-effector's body (here 0.6 grid units away) pulls less
+  // than one that slid a little.
+  nn::Tensor<double> kp_far = kp, g_far(kp.shape());
+  kp_far(1, 0, 1, 0) += 0.5;
+  g_far.setZero();
+  rigidityLoss(kp_far, targets, depth, fx, fy, cx, cy, 0.8, 0.5, 0.04, &g_far);
+  CHECK(std::abs(g_far(1, 0, 1, 0)) < std::abs(grad(1, 0, 1, 0)));
+  // A frame without joint angles leaves its pair out.
+  std::vector<KinematicTarget> absent = targets;
+  absent[0].present = false;
+  CHECK(rigidityLoss(kp, absent, depth, fx, fy, cx, cy, 0.8, 0.5, 0.04, none) == 0.0);
+  CHECK_THROWS_AS(rigidityLoss(kp, std::vector<KinematicTarget>(1), depth, fx, fy, cx, cy, 1.0, 1.0, 0.3, none),
+                  SizeError);
+  CHECK_THROWS_AS(rigidityLoss(kp, targets, depth, fx, fy, cx, cy, 1.0, 0.0, 0.3, none), ValueError);
 }
 
 TEST_CASE("perception: fused encoder parameter gradients match finite differences (both fusions)",

@@ -44,6 +44,8 @@ TrainDetectorOptions tinyTraining(int size, bool multimodal) {
   o.kinematic_weight = 10.0;
   o.kinematic_depth_scale = 1.0;
   o.kinematic_radius = 0.0;  // the paper's L_kin (the hinge has its own test in test_perception_gradients.cpp)
+  o.kinematic_map_share = 1.0;  // o_kin on every sample with joint angles (the library's default is 0.5)
+  o.rigidity_weight = 0.0;      // the paper's losses only (the rigidity loss is checked below)
   o.seed = kSeed;
   o.progress_every = 25;
   return o;
@@ -116,6 +118,21 @@ TEST_CASE("perception: the kinematic map and loss move keypoints onto the object
   bool differs = false;
   for (size_t k = 0; k < ka.size(); ++k) differs = differs || kc[k].u != ka[k].u;
   CHECK(differs);
+  // The rigidity loss (the library's default weight): reported, part of the total, and it
+  // changes the training; a vision-only training has none.
+  TrainDetectorOptions rig = tinyTraining(S, true);
+  rig.steps = 20;
+  rig.rigidity_weight = 2.0;
+  TrainDetectorResult r = trainDetector(train, rig, &robot);
+  REQUIRE(r.status != optim::Status::NonFiniteCost);
+  CHECK(r.history.front().rigidity > 0);
+  CHECK(r.history.back().total >= r.history.back().rigidity);
+  CHECK(r.history.back().reconstruction != a.history.back().reconstruction);
+  CHECK(a.history.front().rigidity == 0);
+  TrainDetectorOptions rig_vo = tinyTraining(S, false);
+  rig_vo.steps = 20;
+  rig_vo.rigidity_weight = 2.0;
+  CHECK(trainDetector(train, rig_vo, &robot).history.front().rigidity == 0);
 }
 
 TEST_CASE("perception: bad training inputs throw naming the problem", "[perception][train]") {

@@ -34,12 +34,13 @@ const char* trainHelp() {
          "options:\n"
          "  --multimodal          kinematic feature map + kinematic-consistency loss (needs the robot)\n"
          "  --proprio-share P     fraction of training frames with joint angles, 0..1 (default 1)\n"
+         "  --rigidity W          weight of the rigidity loss (with --multimodal; default 2, 0: off)\n"
          "  --keypoints K         number of keypoints (default 3)\n"
-         "  --steps N             Adam steps (default 1500)\n"
+         "  --steps N             Adam steps (default 6000)\n"
          "  --threads N           threads for the network (default: all)\n"
          "  --seed S              initialisation and sampling seed (default 1)\n"
          "  --fusion F            feature-add (default) or input-concat\n"
-         "  --filters F           encoder filters at full resolution (default 8)\n"
+         "  --filters F           encoder filters at full resolution (default 16)\n"
          "  --robot ROBOT.urdf    the robot for --multimodal (default: the built-in iiwa14 when the\n"
          "                        data set's robot is iiwa14)\n";
 }
@@ -65,6 +66,9 @@ int train(int argc, char** argv) {
     } else if (arg == "--proprio-share") {
       opt.proprio_share = numbers(next(), arg, 1)[0];
       if (opt.proprio_share < 0 || opt.proprio_share > 1) throw Usage("--proprio-share: expected a value in [0, 1]");
+    } else if (arg == "--rigidity") {
+      opt.rigidity_weight = numbers(next(), arg, 1)[0];
+      if (!(opt.rigidity_weight >= 0)) throw Usage("--rigidity: expected a weight >= 0");
     } else if (arg == "--keypoints") {
       opt.network.num_keypoints = positiveInt(next(), arg, 1, 64);
     } else if (arg == "--steps") {
@@ -119,8 +123,9 @@ int train(int argc, char** argv) {
   }
   const bool tty = isatty(fileno(stderr)) != 0;
   opt.progress = [tty](const perception::TrainProgress& p) {
-    std::fprintf(stderr, "%strain-keypoints: step %d/%d  loss %.4f (rec %.4f spa %.4f sep %.4f kin %.4f)  %.1f img/s  ETA %.0f s%s",
+    std::fprintf(stderr, "%strain-keypoints: step %d/%d  loss %.4f (rec %.4f spa %.4f sep %.4f kin %.4f rig %.4f)  %.1f img/s  ETA %.0f s%s",
                  tty ? "\r" : "", p.step, p.steps, p.total, p.reconstruction, p.sparsity, p.separation, p.kinematic,
+                 p.rigidity,
                  p.images_per_second, p.eta_seconds, tty && p.step < p.steps ? "   " : "\n");
     std::fflush(stderr);
   };

@@ -77,7 +77,9 @@ struct DetectorOptions {
   int image_size = 64;           ///< square input side (the training camera's width = height)
   int num_keypoints = 3;         ///< K
   bool use_depth = true;         ///< RGB-D input (4 channels); false: RGB only
-  int initial_filters = 8;       ///< F: encoder channels at full resolution (doubling per level)
+  /// F: encoder channels at full resolution (doubling per level). 16 since session 20 (8 before):
+  /// docs/experiments.md, "A wider encoder and the rigidity loss".
+  int initial_filters = 16;
   int feature_map_size = 16;     ///< heat-map side; image_size / feature_map_size a power of 2
   int layers_per_scale = 0;      ///< extra 3×3 convolutions per scale (0: the fast default, see docs/experiments.md)
   double keypoint_sigma = 1.5;   ///< decoder Gaussian-map width (feature-map pixels)
@@ -159,6 +161,7 @@ inline double lookupDepth(const DepthImage& depth, double u, double v, int radiu
 struct TrainProgress {
   int step = 0, steps = 0;
   double reconstruction = 0, sparsity = 0, separation = 0, kinematic = 0, total = 0;  ///< means since the last report
+  double rigidity = 0;  ///< the rigidity loss (included in total; 0 when off)
   double images_per_second = 0;  ///< training images (targets) per second, since the start
   double eta_seconds = 0;
 };
@@ -167,7 +170,7 @@ struct TrainDetectorOptions {
   DetectorOptions network;            ///< architecture and normalisation (kinematic_branch is set from `multimodal`)
   bool multimodal = false;            ///< o_kin + L_kin (needs the robot); false: the vision-only baseline
   double proprio_share = 1.0;         ///< fraction of training samples carrying joint angles (multimodal only)
-  int steps = 1500;                   ///< Adam steps (the loss plateaus by then at 64×64; 600–800 for a fast run)
+  int steps = 6000;                   ///< Adam steps (the loss plateaus by then at 64×64 with map share 0.5; 1500 is too few for it)
   int batch_size = 8;                 ///< (reference, target) pairs per step
   double learning_rate = 3e-3;        ///< Adam step size (cosine-decayed to 10 % over the run)
   double clip_norm = 1.0;             ///< per-tensor gradient-norm clip (0: off)
@@ -181,16 +184,22 @@ struct TrainDetectorOptions {
   double spatial_separation_sigma = 0.1;  ///< its length scale (grid units)
   double kinematic_weight = 0.5;      ///< λ_kin
   double kinematic_depth_scale = 0.5; ///< L_kin depth residual divided by this (metres per grid unit)
-  /// L_kin hinge radius (grid units, [-1, 1] across the image; 0.08 ≈ 2.5 px at 64×64): keypoints
+  /// L_kin hinge radius (grid units, [-1, 1] across the image; 0.15 ≈ 4.7 px at 64×64): keypoints
   /// within it of s_ee are not pulled further. 0: the paper's squared distance, which pulls every
   /// keypoint onto the end-effector (docs/experiments.md, "L_kin with a hinge").
-  double kinematic_radius = 0.08;
+  double kinematic_radius = 0.15;
+  /// λ_rig of the rigidity loss (perception::rigidityLoss; multimodal only): each keypoint,
+  /// back-projected with its depth into the end-effector frame, should be the same point in the
+  /// two frames of a pair. 0: off (the paper's losses only).
+  double rigidity_weight = 2.0;
+  double rigidity_scale = 1.0;        ///< metres per unit of its residual (≈ one grid unit at 2 m, 64 px)
+  double rigidity_robust = 0.05;      ///< its Cauchy scale, in units of rigidity_scale (0.05: 5 cm)
   double kinematic_anneal = 1.0;      ///< λ_kin held for this fraction of the steps, then decayed linearly to 0 (1: constant)
   /// Of the training samples that carry joint angles, the fraction (drawn per sample and step,
   /// seeded) that also get o_kin in the input; L_kin applies to all of them. Below 1, the
   /// encoder must place its keypoints from vision alone on the other samples under L_kin,
   /// which is the test-time condition (docs/experiments.md, "o_kin dropout").
-  double kinematic_map_share = 1.0;
+  double kinematic_map_share = 0.5;
   /// Fraction of the steps over which that share falls linearly from 1 to kinematic_map_share
   /// (0: constant from the start). o_kin first bootstraps the keypoints onto the end-effector.
   double kinematic_map_warmup = 0.0;
@@ -444,6 +453,7 @@ struct TrainingSet {
   int n = 0;
   nn::Tensor<float> inputs, depth_metres;          // [N, S, S, C], [N, S, S, 1]
   std::vector<EndEffectorPixel> ee;                // per frame (multimodal)
+  std::vector<RigidTransform<double>> ee_T_camera; // per frame carrying joint angles (rigidity loss)
   std::vector<char> proprio;                       // frame carries joint angles
   std::vector<std::vector<int>> sequences;         // frame indices per sequence (≥ 2 frames)
   int arm_points = 0;                              // links per frame in `arm` (arm_maps)
@@ -485,6 +495,8 @@ inline TrainingSet prepareTrainingSet(const Dataset& ds, const TrainDetectorOpti
   t.ee.resize(size_t(t.n));
   t.proprio.assign(size_t(t.n), 0);
   std::vector<std::vector<int>> seqs(size_t(std::max(1, ds.numSequences())));
+  std::unique_ptr<Data<double>> fk_data;  // FK workspace for the rigidity loss and the arm maps
+  if (robot && (opt.rigidity_weight > 0 || opt.arm_maps)) fk_data = std::make_unique<Data<double>>(*robot);
   for (int i = 0; i < t.n; ++i) {
     const Sample& s = ds.samples[size_t(i)];
     const std::string what = "trainDetector: sample " + std::to_string(i) + " (sequence " + std::to_string(s.sequence) +
@@ -498,15 +510,19 @@ inline TrainingSet prepareTrainingSet(const Dataset& ds, const TrainDetectorOpti
       KINEGRAD_CHECK(s.q.allFinite(), ValueError, what, ": joint angles are not finite");
       t.ee[size_t(i)] = endEffectorPixel(*robot, ee_link, camera, s.q);
       t.proprio[size_t(i)] = 1;
+      if (fk_data) forwardKinematics(*robot, *fk_data, s.q);  // one FK for both
+      const Data<double>* fk = fk_data.get();
+      if (opt.rigidity_weight > 0) {
+        if (t.ee_T_camera.empty()) t.ee_T_camera.resize(size_t(t.n));
+        t.ee_T_camera[size_t(i)] = fk->world_T_link[size_t(ee_link)].inverse() * camera.world_T_camera();
+      }
       if (opt.arm_maps) {
         if (t.arm_points == 0) {
           t.arm_points = robot->numLinks();
           t.arm.assign(size_t(t.n) * size_t(t.arm_points), EndEffectorPixel{0, 0, -1});
         }
-        Data<double> fk(*robot);
-        forwardKinematics(*robot, fk, s.q);
         for (int l = 0; l < t.arm_points; ++l) {
-          const Projection<double> p = camera.project(Eigen::Vector3d(fk.world_T_link[size_t(l)].t));
+          const Projection<double> p = camera.project(Eigen::Vector3d(fk->world_T_link[size_t(l)].t));
           if (p.in_front)
             t.arm[size_t(i) * size_t(t.arm_points) + size_t(l)] = EndEffectorPixel{p.uvd.x(), p.uvd.y(), p.uvd.z()};
         }
@@ -527,6 +543,10 @@ inline void checkTrainOptions(const TrainDetectorOptions& o) {
                  "trainDetector: proprio_share must be in [0, 1], got ", o.proprio_share);
   KINEGRAD_CHECK(std::isfinite(o.learning_rate) && o.learning_rate > 0, ValueError,
                  "trainDetector: learning_rate must be positive, got ", o.learning_rate);
+  KINEGRAD_CHECK(std::isfinite(o.rigidity_weight) && o.rigidity_weight >= 0 && std::isfinite(o.rigidity_scale) &&
+                     o.rigidity_scale > 0 && std::isfinite(o.rigidity_robust) && o.rigidity_robust > 0,
+                 ValueError, "trainDetector: rigidity_weight must be >= 0, rigidity_scale and rigidity_robust "
+                 "positive, got ", o.rigidity_weight, ", ", o.rigidity_scale, ", ", o.rigidity_robust);
   for (double w : {o.sparsity_weight, o.separation_weight, o.spatial_separation_weight, o.kinematic_weight,
                    o.weight_decay, o.clip_norm})
     KINEGRAD_CHECK(std::isfinite(w) && w >= 0, ValueError, "trainDetector: loss weights must be finite and >= 0");
@@ -635,7 +655,13 @@ inline TrainDetectorResult trainDetector(const Dataset& dataset, const TrainDete
         }
         if (m > 0) {
           const bool map = data.proprio[size_t(f)] && (map_share >= 1.0 || rng.uniform() < map_share);
-          if (data.proprio[size_t(f)]) targets[size_t(row)] = detail::kinematicTarget(data.ee[size_t(f)], S);
+          if (data.proprio[size_t(f)]) {
+            targets[size_t(row)] = detail::kinematicTarget(data.ee[size_t(f)], S);
+            if (!data.ee_T_camera.empty()) {
+              targets[size_t(row)].ee_R_camera = data.ee_T_camera[size_t(f)].R;
+              targets[size_t(row)].ee_t_camera = data.ee_T_camera[size_t(f)].t;
+            }
+          }
           if (map) {
             detail::fillKinematicMap(data.ee[size_t(f)], netopt, m, kin, row);
           } else {
@@ -692,7 +718,13 @@ inline TrainDetectorResult trainDetector(const Dataset& dataset, const TrainDete
                              ? kinematicConsistencyLoss(kp, targets, depth_pair, kin_weight,
                                                         options.kinematic_depth_scale, &d_kin, options.kinematic_radius)
                              : 0.0;
-    const double total = l_rec + l_spa + l_sep + l_spatial + l_wd + l_kin;
+    const Intrinsics& intr = dataset.intrinsics;
+    const double l_rig = m > 0 && options.rigidity_weight > 0
+                             ? rigidityLoss(kp, targets, depth_pair, intr.fx, intr.fy, intr.cx, intr.cy,
+                                            options.rigidity_weight, options.rigidity_scale,
+                                            options.rigidity_robust, &d_kin)
+                             : 0.0;
+    const double total = l_rec + l_spa + l_sep + l_spatial + l_wd + l_kin + l_rig;
     if (!std::isfinite(total)) {
       result.status = optim::Status::NonFiniteCost;
       result.message = "the loss became non-finite at step " + std::to_string(step) +
@@ -716,6 +748,7 @@ inline TrainDetectorResult trainDetector(const Dataset& dataset, const TrainDete
     acc.sparsity += l_spa;
     acc.separation += l_sep + l_spatial;
     acc.kinematic += l_kin;
+    acc.rigidity += l_rig;
     acc.total += total;
     ++acc_steps;
     if (step % options.progress_every == 0 || step == options.steps) {
@@ -726,6 +759,7 @@ inline TrainDetectorResult trainDetector(const Dataset& dataset, const TrainDete
       p.sparsity = acc.sparsity / acc_steps;
       p.separation = acc.separation / acc_steps;
       p.kinematic = acc.kinematic / acc_steps;
+      p.rigidity = acc.rigidity / acc_steps;
       p.total = acc.total / acc_steps;
       const double elapsed = std::chrono::duration<double>(Clock::now() - t0).count();
       p.images_per_second = double(step) * B / std::max(elapsed, 1e-9);

@@ -43,6 +43,9 @@ namespace perception {
 struct KinematicTarget {
   double x = 0, y = 0, depth = 0;
   bool present = false;
+  /// ee_T_camera of the frame (from FK and the camera's extrinsics), for the rigidity loss.
+  Eigen::Matrix3d ee_R_camera = Eigen::Matrix3d::Identity();
+  Eigen::Vector3d ee_t_camera = Eigen::Vector3d::Zero();
 };
 
 namespace detail {
@@ -135,6 +138,67 @@ T kinematicConsistencyLoss(const nn::Tensor<T>& keypoints, const std::vector<Kin
       if (grad) {
         (*grad)(i, 0, k, 0) += T(scale * 2 * (rx + rd * dD_du * su / depth_scale));
         (*grad)(i, 0, k, 1) += T(scale * 2 * (ry - rd * dD_dv * sv / depth_scale));
+      }
+    }
+  }
+  return T(loss);
+}
+
+/// L_rig, the rigidity loss on pairs of frames of one sequence (same grasp): a keypoint,
+/// back-projected with its depth and moved into the end-effector frame (ee_T_camera from FK),
+/// should be the same point of the end-effector's frame in both frames. With
+///   P = ee_R_camera · D(u, v) K⁻¹ (u, v, 1)ᵀ + ee_t_camera,   e = ‖P(target) − P(reference)‖² / s²,
+///   L_rig = λ (1/B) Σ_pairs Σ_k c² log(1 + e / c²)      (Cauchy; c = `robust`, in units of s),
+/// s in metres (1 m ≈ one grid unit, half the image, at 2 m from a 64-pixel camera). Rows
+/// 0..B−1 of `keypoints` are the targets and B..2B−1 their references; a pair counts where
+/// both frames carry joint angles. The depth is read bilinearly and held constant in the
+/// gradient: the loss moves keypoints in the image (a keypoint on a depth edge gets no
+/// gradient from the edge). A keypoint off the end-effector's rigid body (background, other
+/// links) has a large e and, through the Cauchy kernel, a small pull: the term asks what
+/// phase 2 needs (one fixed point per keypoint) without a hard gate that a keypoint could
+/// escape into. The paper's L_kin only pulls keypoints towards the end-effector.
+template <class T>
+T rigidityLoss(const nn::Tensor<T>& keypoints, const std::vector<KinematicTarget>& targets,
+               const nn::Tensor<T>& depth_metres, double fx, double fy, double cx, double cy, double weight,
+               double scale, double robust, nn::Tensor<T>* grad = nullptr) {
+  const int n = keypoints.n(), K = keypoints.w(), B = n / 2;
+  KINEGRAD_CHECK(n % 2 == 0, SizeError, "rigidityLoss: expected an even number of frames (target, reference), got ", n);
+  KINEGRAD_CHECK(int(targets.size()) == n, SizeError, "rigidityLoss: expected ", n, " kinematic targets, got ",
+                 targets.size());
+  nn::checkShape("rigidityLoss", "depth images", depth_metres.shape(),
+                 nn::Shape{n, depth_metres.h(), depth_metres.w(), 1});
+  KINEGRAD_CHECK(scale > 0 && robust > 0 && fx > 0 && fy > 0, ValueError,
+                 "rigidityLoss: scale, robust, fx and fy must be positive, got ", scale, ", ", robust, ", ", fx, ", ",
+                 fy);
+  if (grad) nn::checkShape("rigidityLoss", "gradient", grad->shape(), keypoints.shape());
+  const double su = 0.5 * (depth_metres.w() - 1), sv = 0.5 * (depth_metres.h() - 1);
+  const double w = weight / std::max(1, B), c2 = robust * robust;
+  double loss = 0;
+  for (int i = 0; i < B; ++i) {
+    const int rows[2] = {i, B + i};
+    if (!targets[size_t(rows[0])].present || !targets[size_t(rows[1])].present) continue;
+    for (int k = 0; k < K; ++k) {
+      Eigen::Vector3d P[2], dPx[2], dPy[2];
+      for (int h = 0; h < 2; ++h) {
+        const int f = rows[h];
+        const KinematicTarget& t = targets[size_t(f)];
+        const double x = double(keypoints(f, 0, k, 0)), y = double(keypoints(f, 0, k, 1));
+        const double u = (x + 1) * su, v = (1 - y) * sv;
+        const double D = double(detail::bilinear(depth_metres, f, u, v, nullptr, nullptr));
+        P[h] = t.ee_R_camera * Eigen::Vector3d((u - cx) / fx * D, (v - cy) / fy * D, D) + t.ee_t_camera;
+        dPx[h] = t.ee_R_camera.col(0) * (D * su / fx);
+        dPy[h] = t.ee_R_camera.col(1) * (-D * sv / fy);
+      }
+      const Eigen::Vector3d d = (P[0] - P[1]) / scale;
+      const double e = d.squaredNorm();
+      loss += w * c2 * std::log1p(e / c2);
+      if (grad) {
+        const double g = 2 * w / (1 + e / c2) / scale;  // d(c² log(1 + e/c²))/dP = 2 d / (1 + e/c²) / s
+        for (int h = 0; h < 2; ++h) {
+          const double sign = h == 0 ? 1.0 : -1.0;
+          (*grad)(rows[h], 0, k, 0) += T(sign * g * d.dot(dPx[h]));
+          (*grad)(rows[h], 0, k, 1) += T(sign * g * d.dot(dPy[h]));
+        }
       }
     }
   }
