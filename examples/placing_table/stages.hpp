@@ -60,7 +60,7 @@ struct RunOptions {
   int seeds = 1;
   std::vector<std::string> objects{"t"};
   int grasps = 1;
-  /// Adam steps of both detectors (0: perception::TrainDetectorOptions' default, 1500). 6000:
+  /// Adam steps of both detectors (0: perception::TrainDetectorOptions' default, 6000 since session 20). 6000:
   /// on the default job the multimodal detector's keypoints then sit further apart on the T
   /// (4.7 against 1.9–6.9 cm) and stay on it on the tasks' configurations, and ours placed to
   /// 4.6 / 6.8 / 2.7 px against 7.1 / 5.8 / 16.9 px at 1500 steps (both on the protocol's
