@@ -85,6 +85,8 @@ struct Settings {
   double kinematic_map_warmup = perception::TrainDetectorOptions{}.kinematic_map_warmup;
   double rigidity = perception::TrainDetectorOptions{}.rigidity_weight;
   double rigidity_scale = perception::TrainDetectorOptions{}.rigidity_scale;
+  double metric_separation = perception::TrainDetectorOptions{}.metric_separation_weight;
+  double metric_separation_distance = perception::TrainDetectorOptions{}.metric_separation_distance;
   bool arm_maps = perception::TrainDetectorOptions{}.arm_maps;
   int threads = 0;
   int train_sequences = 40;
@@ -175,6 +177,8 @@ perception::TrainDetectorOptions trainOptions(const Job& j, const Settings& st) 
   o.kinematic_map_warmup = st.kinematic_map_warmup;
   o.rigidity_weight = j.multimodal ? st.rigidity : 0.0;
   o.rigidity_scale = st.rigidity_scale;
+  o.metric_separation_weight = j.multimodal ? st.metric_separation : 0.0;
+  o.metric_separation_distance = st.metric_separation_distance;
   o.arm_maps = st.arm_maps && j.multimodal;
   o.network.fusion = j.fusion;
   o.multimodal = j.multimodal;
@@ -223,7 +227,9 @@ Json runJob(const Job& j, const Settings& st, const std::string& save_detector, 
                              {"kinematic_map_share", o.kinematic_map_share},
                              {"kinematic_map_warmup", o.kinematic_map_warmup},
                              {"rigidity", o.rigidity_weight},
-                             {"rigidity_scale", o.rigidity_scale}}},
+                             {"rigidity_scale", o.rigidity_scale},
+                             {"metric_separation", o.metric_separation_weight},
+                             {"metric_separation_distance", o.metric_separation_distance}}},
            {"arm_maps", o.arm_maps},
            {"batch_size", o.batch_size},
            {"train_frames", train.samples.size()},
@@ -272,6 +278,9 @@ Settings settings(const std::vector<std::string>& a) {
   st.kinematic_map_warmup = std::stod(arg(a, "--kin-map-warmup", std::to_string(st.kinematic_map_warmup)));
   st.rigidity = std::stod(arg(a, "--rigidity", std::to_string(st.rigidity)));
   st.rigidity_scale = std::stod(arg(a, "--rigidity-scale", std::to_string(st.rigidity_scale)));
+  st.metric_separation = std::stod(arg(a, "--metric-separation", std::to_string(st.metric_separation)));
+  st.metric_separation_distance =
+      std::stod(arg(a, "--metric-separation-distance", std::to_string(st.metric_separation_distance)));
   if (flag(a, "--arm-maps")) st.arm_maps = true;
   st.train_sequences = std::stoi(arg(a, "--train-sequences", std::to_string(st.train_sequences)));
   return st;

@@ -117,6 +117,8 @@ TEST_CASE("perception CLI: train-keypoints and keypoints, and their errors", "[p
   bad("train-keypoints " + dir, 2, "train-keypoints", "missing --out");
   bad("train-keypoints " + dir + " --out " + never + " --proprio-share 2 --multimodal", 2, "--proprio-share", "[0, 1]");
   bad("train-keypoints " + dir + " --out " + never + " --rigidity -1 --multimodal", 2, "--rigidity", ">= 0");
+  bad("train-keypoints " + dir + " --out " + never + " --metric-separation -0.5 --multimodal", 2,
+      "--metric-separation", ">= 0");
 }
 
 #endif

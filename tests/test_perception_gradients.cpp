@@ -188,6 +188,63 @@ TEST_CASE("perception: the rigidity loss is zero for one end-effector point seen
   CHECK_THROWS_AS(rigidityLoss(kp, targets, depth, fx, fy, cx, cy, 1.0, 0.0, 0.3, none), ValueError);
 }
 
+TEST_CASE("perception: the metric separation loss is (1 - r / d0)^2 for keypoints closer than d0 in metres, zero "
+          "beyond, and its gradient matches finite differences",
+          "[perception][grad]") {
+  const int S = 16;
+  const double fx = 20, fy = 22, cx = 7.5, cy = 7.2, su = 0.5 * (S - 1);
+  nn::Tensor<double> depth(2, S, S, 1), kp(2, 1, 3, 3);
+  depth.setConstant(1.6);  // flat: the loss holds the depth constant in its gradient
+  for (int r = 0; r < S; ++r)
+    for (int c = 0; c < S; ++c) depth(1, r, c, 0) = 2.1;
+  kp.setZero();
+  // Frame 0: keypoints 0 and 1 0.05 grid units apart in x (Δu = 0.05 su px, ΔX = Δu D / fx = 0.0298 m);
+  // keypoint 2 far from both.
+  kp(0, 0, 0, 0) = 0.10;
+  kp(0, 0, 0, 1) = 0.20;
+  kp(0, 0, 1, 0) = 0.15;
+  kp(0, 0, 1, 1) = 0.20;
+  kp(0, 0, 2, 0) = -0.6;
+  kp(0, 0, 2, 1) = -0.5;
+  // Frame 1: keypoints 0 and 2 close in y, keypoint 1 far.
+  kp(1, 0, 0, 0) = -0.2;
+  kp(1, 0, 0, 1) = 0.31;
+  kp(1, 0, 1, 0) = 0.7;
+  kp(1, 0, 1, 1) = -0.6;
+  kp(1, 0, 2, 0) = -0.2;
+  kp(1, 0, 2, 1) = 0.34;
+  const double d0 = 0.04, weight = 0.9;
+  const double r0 = 0.05 * su * 1.6 / fx, r1 = 0.03 * su * 2.1 / fy;
+  REQUIRE(r0 < d0);
+  REQUIRE(r1 < d0);
+  const double expected = weight / 2 * ((1 - r0 / d0) * (1 - r0 / d0) + (1 - r1 / d0) * (1 - r1 / d0));
+  nn::Tensor<double>* none = nullptr;
+  CHECK(metricSeparationLoss(kp, depth, fx, fy, cx, cy, weight, d0, none) == Approx(expected).epsilon(1e-9));
+  CHECK(metricSeparationLoss(kp, depth, fx, fy, cx, cy, weight, 0.01, none) == 0.0);  // all further than 1 cm
+  nn::Tensor<double> grad(kp.shape());
+  grad.setZero();
+  metricSeparationLoss(kp, depth, fx, fy, cx, cy, weight, d0, &grad);
+  CHECK(grad(0, 0, 0, 0) > 0);  // keypoint 0 is pushed to smaller x (away from keypoint 1)...
+  CHECK(grad(0, 0, 1, 0) < 0);  // ... and keypoint 1 to larger x
+  CHECK(grad(0, 0, 2, 0) == 0.0);
+  CHECK(grad(1, 0, 1, 1) == 0.0);
+  requireKeypointGradient(
+      kp, grad,
+      [&](const nn::Tensor<double>& k) { return metricSeparationLoss(k, depth, fx, fy, cx, cy, weight, d0, none); },
+      1e-6, 1e-9, 1e-6);
+  // Coincident keypoints: the loss is the weight, the gradient finite (no direction to push).
+  nn::Tensor<double> same = kp, g_same(kp.shape());
+  same(0, 0, 1, 0) = same(0, 0, 0, 0);
+  same(0, 0, 1, 1) = same(0, 0, 0, 1);
+  g_same.setZero();
+  CHECK(metricSeparationLoss(same, depth, fx, fy, cx, cy, weight, d0, &g_same) ==
+        Approx(weight / 2 * (1 + (1 - r1 / d0) * (1 - r1 / d0))).epsilon(1e-9));
+  CHECK(g_same.array().isFinite().all());
+  CHECK_THROWS_AS(metricSeparationLoss(kp, depth, fx, fy, cx, cy, weight, 0.0, none), ValueError);
+  CHECK_THROWS_AS(metricSeparationLoss(kp, nn::Tensor<double>(1, S, S, 1), fx, fy, cx, cy, weight, d0, none),
+                  SizeError);
+}
+
 TEST_CASE("perception: fused encoder parameter gradients match finite differences (both fusions)",
           "[perception][grad]") {
   for (bool feature_add : {true, false}) {

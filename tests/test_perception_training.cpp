@@ -133,6 +133,17 @@ TEST_CASE("perception: the kinematic map and loss move keypoints onto the object
   rig_vo.steps = 20;
   rig_vo.rigidity_weight = 2.0;
   CHECK(trainDetector(train, rig_vo, &robot).history.front().rigidity == 0);
+  // The metric separation loss (off by default): reported, part of the total, changes the training.
+  CHECK(a.history.front().metric_separation == 0);
+  TrainDetectorOptions msep = again;
+  msep.arm_maps = false;
+  msep.metric_separation_weight = 0.2;
+  msep.metric_separation_distance = 0.5;  // wider than the 16-pixel scene's keypoints can spread
+  TrainDetectorResult ms = trainDetector(train, msep, &robot);
+  REQUIRE(ms.status != optim::Status::NonFiniteCost);
+  CHECK(ms.history.front().metric_separation > 0);
+  CHECK(ms.history.back().total >= ms.history.back().metric_separation);
+  CHECK(ms.history.back().reconstruction != a.history.back().reconstruction);
 }
 
 TEST_CASE("perception: bad training inputs throw naming the problem", "[perception][train]") {
@@ -183,6 +194,9 @@ TEST_CASE("perception: bad training inputs throw naming the problem", "[percepti
   bad = o;
   bad.kinematic_map_warmup = 2;
   CHECK_THAT(message(ds, bad, &robot), Catch::Contains("got 0, 1, 1, 2"));
+  bad = o;
+  bad.metric_separation_distance = 0;
+  CHECK_THAT(message(ds, bad, &robot), Catch::Contains("metric_separation_distance positive"));
   bad = o;
   bad.network.image_size = 32;
   bad.network.feature_map_size = 8;

@@ -35,6 +35,7 @@ const char* trainHelp() {
          "  --multimodal          kinematic feature map + kinematic-consistency loss (needs the robot)\n"
          "  --proprio-share P     fraction of training frames with joint angles, 0..1 (default 1)\n"
          "  --rigidity W          weight of the rigidity loss (with --multimodal; default 2, 0: off)\n"
+         "  --metric-separation W weight of the metric separation loss (with --multimodal; default 0: off)\n"
          "  --keypoints K         number of keypoints (default 3)\n"
          "  --steps N             Adam steps (default 6000)\n"
          "  --threads N           threads for the network (default: all)\n"
@@ -69,6 +70,9 @@ int train(int argc, char** argv) {
     } else if (arg == "--rigidity") {
       opt.rigidity_weight = numbers(next(), arg, 1)[0];
       if (!(opt.rigidity_weight >= 0)) throw Usage("--rigidity: expected a weight >= 0");
+    } else if (arg == "--metric-separation") {
+      opt.metric_separation_weight = numbers(next(), arg, 1)[0];
+      if (!(opt.metric_separation_weight >= 0)) throw Usage("--metric-separation: expected a weight >= 0");
     } else if (arg == "--keypoints") {
       opt.network.num_keypoints = positiveInt(next(), arg, 1, 64);
     } else if (arg == "--steps") {

@@ -162,6 +162,7 @@ struct TrainProgress {
   int step = 0, steps = 0;
   double reconstruction = 0, sparsity = 0, separation = 0, kinematic = 0, total = 0;  ///< means since the last report
   double rigidity = 0;  ///< the rigidity loss (included in total; 0 when off)
+  double metric_separation = 0;  ///< the metric separation loss (included in total; 0 when off)
   double images_per_second = 0;  ///< training images (targets) per second, since the start
   double eta_seconds = 0;
 };
@@ -194,6 +195,10 @@ struct TrainDetectorOptions {
   double rigidity_weight = 2.0;
   double rigidity_scale = 1.0;        ///< metres per unit of its residual (≈ one grid unit at 2 m, 64 px)
   double rigidity_robust = 0.05;      ///< its Cauchy scale, in units of rigidity_scale (0.05: 5 cm)
+  /// λ_sep3 of the metric separation loss (perception::metricSeparationLoss; multimodal only):
+  /// keypoints back-projected with their depth at least `metric_separation_distance` apart.
+  double metric_separation_weight = 0.0;
+  double metric_separation_distance = 0.03;  ///< d₀ (metres; the distinct goal of docs/experiments.md)
   double kinematic_anneal = 1.0;      ///< λ_kin held for this fraction of the steps, then decayed linearly to 0 (1: constant)
   /// Of the training samples that carry joint angles, the fraction (drawn per sample and step,
   /// seeded) that also get o_kin in the input; L_kin applies to all of them. Below 1, the
@@ -547,6 +552,10 @@ inline void checkTrainOptions(const TrainDetectorOptions& o) {
                      o.rigidity_scale > 0 && std::isfinite(o.rigidity_robust) && o.rigidity_robust > 0,
                  ValueError, "trainDetector: rigidity_weight must be >= 0, rigidity_scale and rigidity_robust "
                  "positive, got ", o.rigidity_weight, ", ", o.rigidity_scale, ", ", o.rigidity_robust);
+  KINEGRAD_CHECK(std::isfinite(o.metric_separation_weight) && o.metric_separation_weight >= 0 &&
+                     std::isfinite(o.metric_separation_distance) && o.metric_separation_distance > 0,
+                 ValueError, "trainDetector: metric_separation_weight must be >= 0 and metric_separation_distance "
+                 "positive, got ", o.metric_separation_weight, ", ", o.metric_separation_distance);
   for (double w : {o.sparsity_weight, o.separation_weight, o.spatial_separation_weight, o.kinematic_weight,
                    o.weight_decay, o.clip_norm})
     KINEGRAD_CHECK(std::isfinite(w) && w >= 0, ValueError, "trainDetector: loss weights must be finite and >= 0");
@@ -724,7 +733,12 @@ inline TrainDetectorResult trainDetector(const Dataset& dataset, const TrainDete
                                             options.rigidity_weight, options.rigidity_scale,
                                             options.rigidity_robust, &d_kin)
                              : 0.0;
-    const double total = l_rec + l_spa + l_sep + l_spatial + l_wd + l_kin + l_rig;
+    const double l_msep = m > 0 && options.metric_separation_weight > 0
+                              ? metricSeparationLoss(kp, depth_pair, intr.fx, intr.fy, intr.cx, intr.cy,
+                                                     options.metric_separation_weight,
+                                                     options.metric_separation_distance, &d_kin)
+                              : 0.0;
+    const double total = l_rec + l_spa + l_sep + l_spatial + l_wd + l_kin + l_rig + l_msep;
     if (!std::isfinite(total)) {
       result.status = optim::Status::NonFiniteCost;
       result.message = "the loss became non-finite at step " + std::to_string(step) +
@@ -749,6 +763,7 @@ inline TrainDetectorResult trainDetector(const Dataset& dataset, const TrainDete
     acc.separation += l_sep + l_spatial;
     acc.kinematic += l_kin;
     acc.rigidity += l_rig;
+    acc.metric_separation += l_msep;
     acc.total += total;
     ++acc_steps;
     if (step % options.progress_every == 0 || step == options.steps) {
@@ -760,6 +775,7 @@ inline TrainDetectorResult trainDetector(const Dataset& dataset, const TrainDete
       p.separation = acc.separation / acc_steps;
       p.kinematic = acc.kinematic / acc_steps;
       p.rigidity = acc.rigidity / acc_steps;
+      p.metric_separation = acc.metric_separation / acc_steps;
       p.total = acc.total / acc_steps;
       const double elapsed = std::chrono::duration<double>(Clock::now() - t0).count();
       p.images_per_second = double(step) * B / std::max(elapsed, 1e-9);

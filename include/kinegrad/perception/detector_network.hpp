@@ -19,6 +19,10 @@
 // the keypoint (so its depth term has a gradient: ∂D/∂x = ∂D/∂u (S − 1)/2,
 // ∂D/∂y = −∂D/∂v (S − 1)/2), d_ee the end-effector's depth, s the depth scale
 // (metres per grid unit) and m_i = 1 for frames that carry joint angles.
+// Beyond the paper, two losses on the keypoints back-projected with their depth
+// (defined at their functions): rigidityLoss (one fixed point of the
+// end-effector's frame per keypoint, on pairs of frames) and
+// metricSeparationLoss (keypoints at least d₀ apart in metres).
 
 #include <algorithm>
 #include <cmath>
@@ -201,6 +205,54 @@ T rigidityLoss(const nn::Tensor<T>& keypoints, const std::vector<KinematicTarget
         }
       }
     }
+  }
+  return T(loss);
+}
+
+/// L_sep3, a separation loss in metres: each keypoint, back-projected with its depth, should be
+/// at least d₀ from every other keypoint of the same frame,
+///   L_sep3 = λ (1/n) Σ_frames Σ_{k<l} max(0, 1 − ‖P_k − P_l‖ / d₀)²,   P = D(u, v) K⁻¹ (u, v, 1)ᵀ.
+/// Distances are the same in the camera and the end-effector frame, so a detector whose
+/// keypoints satisfy it on every frame has fixed points (phase 2's virtual links) at least d₀
+/// apart: it targets the collapse of several keypoints onto one spot of a small object, which
+/// Minderer's image-plane separation (λ_sep) leaves alone once the keypoints move together.
+/// As in L_rig, the depth is read bilinearly and held constant in the gradient. `keypoints` is
+/// [n, 1, K, 3] in grid units; every frame counts (it needs no joint angles).
+template <class T>
+T metricSeparationLoss(const nn::Tensor<T>& keypoints, const nn::Tensor<T>& depth_metres, double fx, double fy,
+                       double cx, double cy, double weight, double min_distance, nn::Tensor<T>* grad = nullptr) {
+  const int n = keypoints.n(), K = keypoints.w();
+  nn::checkShape("metricSeparationLoss", "depth images", depth_metres.shape(),
+                 nn::Shape{n, depth_metres.h(), depth_metres.w(), 1});
+  KINEGRAD_CHECK(std::isfinite(min_distance) && min_distance > 0 && fx > 0 && fy > 0, ValueError,
+                 "metricSeparationLoss: min_distance, fx and fy must be positive, got ", min_distance, ", ", fx,
+                 ", ", fy);
+  if (grad) nn::checkShape("metricSeparationLoss", "gradient", grad->shape(), keypoints.shape());
+  const double su = 0.5 * (depth_metres.w() - 1), sv = 0.5 * (depth_metres.h() - 1);
+  const double w = weight / std::max(1, n);
+  double loss = 0;
+  std::vector<Eigen::Vector3d> P(size_t(std::max(K, 0)));
+  std::vector<double> D(size_t(std::max(K, 0)));
+  for (int i = 0; i < n; ++i) {
+    for (int k = 0; k < K; ++k) {
+      const double u = (double(keypoints(i, 0, k, 0)) + 1) * su, v = (1 - double(keypoints(i, 0, k, 1))) * sv;
+      D[size_t(k)] = double(detail::bilinear(depth_metres, i, u, v, nullptr, nullptr));
+      P[size_t(k)] = D[size_t(k)] * Eigen::Vector3d((u - cx) / fx, (v - cy) / fy, 1.0);
+    }
+    for (int k = 0; k < K; ++k)
+      for (int l = k + 1; l < K; ++l) {
+        const Eigen::Vector3d d = P[size_t(k)] - P[size_t(l)];
+        const double r = d.norm(), h = 1 - r / min_distance;
+        if (h <= 0) continue;
+        loss += w * h * h;
+        if (!grad || r <= 0) continue;  // coincident points: no direction to push along
+        // dL/dP_k = −2 w h / (d₀ r) · d = −dL/dP_l; dP/dx = (D su / fx, 0, 0), dP/dy = (0, −D sv / fy, 0).
+        const double g = -2 * w * h / (min_distance * r);
+        (*grad)(i, 0, k, 0) += T(g * d.x() * D[size_t(k)] * su / fx);
+        (*grad)(i, 0, k, 1) += T(-g * d.y() * D[size_t(k)] * sv / fy);
+        (*grad)(i, 0, l, 0) -= T(g * d.x() * D[size_t(l)] * su / fx);
+        (*grad)(i, 0, l, 1) -= T(-g * d.y() * D[size_t(l)] * sv / fy);
+      }
   }
   return T(loss);
 }
