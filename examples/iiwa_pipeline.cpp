@@ -62,6 +62,7 @@ struct Args {
   std::uint64_t seed = 1;
   bool ground_truth = true;  // --detector switches to the trained detector
   int detector_steps = 6000;  // as placing_table's (examples/placing_table/stages.hpp); 0: the library's default
+  int detector_feature_map = 0;  // heat-map side of the detector; 0: the library's default (16)
 };
 
 Args parseArgs(int argc, char** argv) {
@@ -75,8 +76,11 @@ Args parseArgs(int argc, char** argv) {
       a.ground_truth = false;
     } else if (s == "--detector-steps" && i + 1 < argc) {
       a.detector_steps = std::atoi(argv[++i]);
+    } else if (s == "--detector-feature-map" && i + 1 < argc) {
+      a.detector_feature_map = std::atoi(argv[++i]);
     } else if (s == "--help" || s == "-h") {
-      std::printf("usage: iiwa_pipeline [OUT_DIR] [SEED] [--detector [--detector-steps N]] [--ground-truth-keypoints]\n");
+      std::printf("usage: iiwa_pipeline [OUT_DIR] [SEED] [--detector [--detector-steps N] [--detector-feature-map N]] "
+                  "[--ground-truth-keypoints]\n");
       std::exit(0);
     } else if (!s.empty() && s[0] == '-') {
       std::fprintf(stderr, "iiwa_pipeline: unknown option '%s'\n", s.c_str());
@@ -136,7 +140,8 @@ int main(int argc, char** argv) {
     std::shared_ptr<perception::KeypointDetector> detector;
     if (!args.ground_truth) {
       std::string summary;
-      detector = trainPipelineDetector(ds, sc, seed, args.detector_steps, out + "/detector.kgw", summary);
+      detector = trainPipelineDetector(ds, sc, seed, args.detector_steps, args.detector_feature_map,
+                                       out + "/detector.kgw", summary);
       row("detector training", "%s", summary.c_str());
     }
     KeypointSource source(detector, seed);

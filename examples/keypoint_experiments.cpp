@@ -8,7 +8,8 @@
 //                               [--steps N] [--filters F] [--seed S] [--threads N] [--save FILE]
 //                               [--kin-radius R] [--kin-anneal A] [--kin-map-share S] [--kin-map-warmup W]
 //                               [--spatial-separation L] [--spatial-sigma S] [--sparsity L] [--arm-maps]
-//                               [--json FILE]
+//                               [--rigidity W] [--rigidity-scale S] [--metric-separation W]
+//                               [--metric-separation-distance D] [--feature-map N] [--layers L] [--json FILE]
 //   keypoint_experiments run --out DIR [--full] [--shard i/N] [--steps N] [--threads N]
 //   keypoint_experiments summarise --out DIR [--markdown FILE] [--figures DIR]
 //   keypoint_experiments sheet --out DIR [--object t] [--figures DIR]
@@ -72,6 +73,7 @@ struct Settings {
   int steps = perception::TrainDetectorOptions{}.steps;
   int filters = perception::DetectorOptions{}.initial_filters;
   int layers_per_scale = perception::DetectorOptions{}.layers_per_scale;
+  int feature_map_size = perception::DetectorOptions{}.feature_map_size;
   int batch_size = perception::TrainDetectorOptions{}.batch_size;
   double learning_rate = perception::TrainDetectorOptions{}.learning_rate;
   double sparsity = perception::TrainDetectorOptions{}.sparsity_weight;
@@ -164,6 +166,7 @@ perception::TrainDetectorOptions trainOptions(const Job& j, const Settings& st) 
   o.network.num_keypoints = j.keypoints;
   o.network.initial_filters = st.filters;
   o.network.layers_per_scale = st.layers_per_scale;
+  o.network.feature_map_size = st.feature_map_size;
   o.batch_size = st.batch_size;
   o.learning_rate = st.learning_rate;
   o.sparsity_weight = st.sparsity;
@@ -217,6 +220,7 @@ Json runJob(const Job& j, const Settings& st, const std::string& save_detector, 
            {"steps", o.steps},
            {"filters", o.network.initial_filters},
            {"layers_per_scale", o.network.layers_per_scale},
+           {"feature_map_size", o.network.feature_map_size},
            {"learning_rate", o.learning_rate},
            {"loss_weights", {{"sparsity", o.sparsity_weight}, {"separation", o.separation_weight},
                               {"spatial_separation", o.spatial_separation_weight},
@@ -265,6 +269,7 @@ Settings settings(const std::vector<std::string>& a) {
   st.filters = std::stoi(arg(a, "--filters", std::to_string(st.filters)));
   st.threads = std::stoi(arg(a, "--threads", "0"));
   st.layers_per_scale = std::stoi(arg(a, "--layers", std::to_string(st.layers_per_scale)));
+  st.feature_map_size = std::stoi(arg(a, "--feature-map", std::to_string(st.feature_map_size)));
   st.batch_size = std::stoi(arg(a, "--batch", std::to_string(st.batch_size)));
   st.learning_rate = std::stod(arg(a, "--lr", std::to_string(st.learning_rate)));
   st.sparsity = std::stod(arg(a, "--sparsity", std::to_string(st.sparsity)));

@@ -35,6 +35,7 @@ inline const scene::Rgb kBadColour{255, 40, 40};       // outlier-flagged detect
 /// overrides the step count), progress on stderr; saved to `save_path`. `summary` gets the table row.
 std::shared_ptr<perception::KeypointDetector> trainPipelineDetector(const Dataset& ds, const scene::Scene& sc,
                                                                     std::uint64_t seed, int steps,
+                                                                    int feature_map_size,
                                                                     const std::string& save_path,
                                                                     std::string& summary);
 

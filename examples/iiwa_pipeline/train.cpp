@@ -10,12 +10,14 @@ namespace kinegrad_examples::pipeline {
 
 std::shared_ptr<perception::KeypointDetector> trainPipelineDetector(const Dataset& ds, const scene::Scene& sc,
                                                                     std::uint64_t seed, int steps,
+                                                                    int feature_map_size,
                                                                     const std::string& save_path,
                                                                     std::string& summary) {
   perception::TrainDetectorOptions to;
   to.multimodal = true;
   to.seed = seed;
   if (steps > 0) to.steps = steps;
+  if (feature_map_size > 0) to.network.feature_map_size = feature_map_size;
   to.progress = [](const perception::TrainProgress& p) {
     std::fprintf(stderr, "\r  detector step %d/%d loss %.4f (rec %.4f, kin %.4f) %.0f img/s ETA %.0f s   ", p.step,
                  p.steps, p.total, p.reconstruction, p.kinematic, p.images_per_second, p.eta_seconds);
