@@ -35,6 +35,7 @@
 
 #include <Eigen/Core>
 #include <algorithm>
+#include <cerrno>
 #include <cstdio>
 #include <cstdlib>
 #include <cstring>
@@ -65,6 +66,18 @@ struct Args {
   int detector_feature_map = 0;  // heat-map side of the detector; 0: the library's default (16)
 };
 
+/// A whole non-negative decimal integer, or exit 2 naming the option (no silent 0 from atoi).
+int parseCount(const char* option, const char* text, int max) {
+  char* end = nullptr;
+  errno = 0;
+  const long v = std::strtol(text, &end, 10);
+  if (end == text || *end != '\0' || errno != 0 || v < 0 || v > max) {
+    std::fprintf(stderr, "iiwa_pipeline: %s expects an integer in 0..%d, got '%s'\n", option, max, text);
+    std::exit(2);
+  }
+  return int(v);
+}
+
 Args parseArgs(int argc, char** argv) {
   Args a;
   int positional = 0;
@@ -75,9 +88,18 @@ Args parseArgs(int argc, char** argv) {
     } else if (s == "--detector") {
       a.ground_truth = false;
     } else if (s == "--detector-steps" && i + 1 < argc) {
-      a.detector_steps = std::atoi(argv[++i]);
+      a.detector_steps = parseCount("--detector-steps", argv[++i], 10000000);
     } else if (s == "--detector-feature-map" && i + 1 < argc) {
-      a.detector_feature_map = std::atoi(argv[++i]);
+      a.detector_feature_map = parseCount("--detector-feature-map", argv[++i], kImageSize);
+      // Checked here, before the data collection, rather than when the detector is built.
+      const int fm = a.detector_feature_map;
+      if (fm != 0 && (fm < 2 || (kImageSize % fm) != 0 || ((kImageSize / fm) & (kImageSize / fm - 1)) != 0)) {
+        std::fprintf(stderr,
+                     "iiwa_pipeline: --detector-feature-map: %d x %d images need a side %d / 2^n >= 2 (e.g. 16, 32), "
+                     "or 0 for the library's default; got %d\n",
+                     kImageSize, kImageSize, kImageSize, fm);
+        std::exit(2);
+      }
     } else if (s == "--help" || s == "-h") {
       std::printf("usage: iiwa_pipeline [OUT_DIR] [SEED] [--detector [--detector-steps N] [--detector-feature-map N]] "
                   "[--ground-truth-keypoints]\n");

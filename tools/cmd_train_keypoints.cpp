@@ -127,10 +127,12 @@ int train(int argc, char** argv) {
   }
   const bool tty = isatty(fileno(stderr)) != 0;
   opt.progress = [tty](const perception::TrainProgress& p) {
-    std::fprintf(stderr, "%strain-keypoints: step %d/%d  loss %.4f (rec %.4f spa %.4f sep %.4f kin %.4f rig %.4f)  %.1f img/s  ETA %.0f s%s",
+    std::fprintf(stderr,
+                 "%strain-keypoints: step %d/%d  loss %.4f (rec %.4f spa %.4f sep %.4f kin %.4f rig %.4f msep %.4f)  "
+                 "%.1f img/s  ETA %.0f s%s",
                  tty ? "\r" : "", p.step, p.steps, p.total, p.reconstruction, p.sparsity, p.separation, p.kinematic,
-                 p.rigidity,
-                 p.images_per_second, p.eta_seconds, tty && p.step < p.steps ? "   " : "\n");
+                 p.rigidity, p.metric_separation, p.images_per_second, p.eta_seconds,
+                 tty && p.step < p.steps ? "   " : "\n");
     std::fflush(stderr);
   };
   const kinegrad_cli::TrainedDetectorSummary r = kinegrad_cli::trainAndSaveDetector(ds, opt, robot_ptr, out);

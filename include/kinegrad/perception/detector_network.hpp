@@ -148,6 +148,28 @@ T kinematicConsistencyLoss(const nn::Tensor<T>& keypoints, const std::vector<Kin
   return T(loss);
 }
 
+namespace detail {
+/// Keypoint k of frame f back-projected into the camera frame with the depth read (bilinearly)
+/// at it, and the derivatives of that point with respect to the keypoint's grid coordinates
+/// x, y ∈ [−1, 1] with the depth held constant (what L_rig and L_sep3 differentiate).
+struct BackProjectedKeypoint {
+  Eigen::Vector3d point, d_dx, d_dy;
+  double depth = 0;
+};
+template <class T>
+BackProjectedKeypoint backProjectKeypoint(const nn::Tensor<T>& keypoints, const nn::Tensor<T>& depth_metres, int f,
+                                          int k, double fx, double fy, double cx, double cy) {
+  const double su = 0.5 * (depth_metres.w() - 1), sv = 0.5 * (depth_metres.h() - 1);
+  const double u = (double(keypoints(f, 0, k, 0)) + 1) * su, v = (1 - double(keypoints(f, 0, k, 1))) * sv;
+  BackProjectedKeypoint b;
+  b.depth = double(bilinear(depth_metres, f, u, v, nullptr, nullptr));
+  b.point = Eigen::Vector3d((u - cx) / fx * b.depth, (v - cy) / fy * b.depth, b.depth);
+  b.d_dx = Eigen::Vector3d(b.depth * su / fx, 0, 0);
+  b.d_dy = Eigen::Vector3d(0, -b.depth * sv / fy, 0);
+  return b;
+}
+}  // namespace detail
+
 /// L_rig, the rigidity loss on pairs of frames of one sequence (same grasp): a keypoint,
 /// back-projected with its depth and moved into the end-effector frame (ee_T_camera from FK),
 /// should be the same point of the end-effector's frame in both frames. With
@@ -175,7 +197,6 @@ T rigidityLoss(const nn::Tensor<T>& keypoints, const std::vector<KinematicTarget
                  "rigidityLoss: scale, robust, fx and fy must be positive, got ", scale, ", ", robust, ", ", fx, ", ",
                  fy);
   if (grad) nn::checkShape("rigidityLoss", "gradient", grad->shape(), keypoints.shape());
-  const double su = 0.5 * (depth_metres.w() - 1), sv = 0.5 * (depth_metres.h() - 1);
   const double w = weight / std::max(1, B), c2 = robust * robust;
   double loss = 0;
   for (int i = 0; i < B; ++i) {
@@ -184,14 +205,12 @@ T rigidityLoss(const nn::Tensor<T>& keypoints, const std::vector<KinematicTarget
     for (int k = 0; k < K; ++k) {
       Eigen::Vector3d P[2], dPx[2], dPy[2];
       for (int h = 0; h < 2; ++h) {
-        const int f = rows[h];
-        const KinematicTarget& t = targets[size_t(f)];
-        const double x = double(keypoints(f, 0, k, 0)), y = double(keypoints(f, 0, k, 1));
-        const double u = (x + 1) * su, v = (1 - y) * sv;
-        const double D = double(detail::bilinear(depth_metres, f, u, v, nullptr, nullptr));
-        P[h] = t.ee_R_camera * Eigen::Vector3d((u - cx) / fx * D, (v - cy) / fy * D, D) + t.ee_t_camera;
-        dPx[h] = t.ee_R_camera.col(0) * (D * su / fx);
-        dPy[h] = t.ee_R_camera.col(1) * (-D * sv / fy);
+        const KinematicTarget& t = targets[size_t(rows[h])];
+        const detail::BackProjectedKeypoint b =
+            detail::backProjectKeypoint(keypoints, depth_metres, rows[h], k, fx, fy, cx, cy);
+        P[h] = t.ee_R_camera * b.point + t.ee_t_camera;
+        dPx[h] = t.ee_R_camera * b.d_dx;
+        dPy[h] = t.ee_R_camera * b.d_dy;
       }
       const Eigen::Vector3d d = (P[0] - P[1]) / scale;
       const double e = d.squaredNorm();
@@ -228,30 +247,26 @@ T metricSeparationLoss(const nn::Tensor<T>& keypoints, const nn::Tensor<T>& dept
                  "metricSeparationLoss: min_distance, fx and fy must be positive, got ", min_distance, ", ", fx,
                  ", ", fy);
   if (grad) nn::checkShape("metricSeparationLoss", "gradient", grad->shape(), keypoints.shape());
-  const double su = 0.5 * (depth_metres.w() - 1), sv = 0.5 * (depth_metres.h() - 1);
   const double w = weight / std::max(1, n);
   double loss = 0;
-  std::vector<Eigen::Vector3d> P(size_t(std::max(K, 0)));
-  std::vector<double> D(size_t(std::max(K, 0)));
+  std::vector<detail::BackProjectedKeypoint> P(size_t(std::max(K, 0)));
   for (int i = 0; i < n; ++i) {
-    for (int k = 0; k < K; ++k) {
-      const double u = (double(keypoints(i, 0, k, 0)) + 1) * su, v = (1 - double(keypoints(i, 0, k, 1))) * sv;
-      D[size_t(k)] = double(detail::bilinear(depth_metres, i, u, v, nullptr, nullptr));
-      P[size_t(k)] = D[size_t(k)] * Eigen::Vector3d((u - cx) / fx, (v - cy) / fy, 1.0);
-    }
+    for (int k = 0; k < K; ++k)
+      P[size_t(k)] = detail::backProjectKeypoint(keypoints, depth_metres, i, k, fx, fy, cx, cy);
     for (int k = 0; k < K; ++k)
       for (int l = k + 1; l < K; ++l) {
-        const Eigen::Vector3d d = P[size_t(k)] - P[size_t(l)];
+        const detail::BackProjectedKeypoint &a = P[size_t(k)], &b = P[size_t(l)];
+        const Eigen::Vector3d d = a.point - b.point;
         const double r = d.norm(), h = 1 - r / min_distance;
         if (h <= 0) continue;
         loss += w * h * h;
         if (!grad || r <= 0) continue;  // coincident points: no direction to push along
-        // dL/dP_k = −2 w h / (d₀ r) · d = −dL/dP_l; dP/dx = (D su / fx, 0, 0), dP/dy = (0, −D sv / fy, 0).
+        // dL/dP_k = −2 w h / (d₀ r) · d = −dL/dP_l, chained through each point's dP/dx and dP/dy.
         const double g = -2 * w * h / (min_distance * r);
-        (*grad)(i, 0, k, 0) += T(g * d.x() * D[size_t(k)] * su / fx);
-        (*grad)(i, 0, k, 1) += T(-g * d.y() * D[size_t(k)] * sv / fy);
-        (*grad)(i, 0, l, 0) -= T(g * d.x() * D[size_t(l)] * su / fx);
-        (*grad)(i, 0, l, 1) -= T(-g * d.y() * D[size_t(l)] * sv / fy);
+        (*grad)(i, 0, k, 0) += T(g * d.dot(a.d_dx));
+        (*grad)(i, 0, k, 1) += T(g * d.dot(a.d_dy));
+        (*grad)(i, 0, l, 0) -= T(g * d.dot(b.d_dx));
+        (*grad)(i, 0, l, 1) -= T(g * d.dot(b.d_dy));
       }
   }
   return T(loss);
