@@ -10,13 +10,16 @@
 //                               [--spatial-separation L] [--spatial-sigma S] [--sparsity L] [--arm-maps]
 //                               [--rigidity W] [--rigidity-scale S] [--metric-separation W]
 //                               [--metric-separation-distance D] [--feature-map N] [--layers L] [--json FILE]
-//   keypoint_experiments run --out DIR [--full] [--shard i/N] [--steps N] [--threads N]
+//   keypoint_experiments run --out DIR [--full] [--only A,B,...] [--shard i/N] [--steps N] [--threads N]
 //   keypoint_experiments summarise --out DIR [--markdown FILE] [--figures DIR]
 //   keypoint_experiments sheet --out DIR [--object t] [--figures DIR]
 //
-// `run` without --full is the reduced sweep (12 jobs, K = 3, one seed); --full is
+// `run` without --full is the reduced sweep (11 jobs, K = 3, one seed); --full is
 // K = 2, 3, 4 × T, mug, box × 5 seeds × {vision, multimodal} plus the fusion and
-// proprioception-share jobs. --shard i/N runs jobs j with j mod N = i (0-based), e.g.
+// proprioception-share jobs. --only A,B keeps the jobs whose id contains every one of
+// the substrings (ids look like proprio_helps_t_K3_mm_feature-add_p100_s2), e.g.
+// --full --only proprio_helps,_K3_ is the goal's K = 3 study over 5 seeds.
+// --shard i/N then runs the kept jobs j with j mod N = i (0-based), e.g.
 //   parallel keypoint_experiments run --out res --full --shard {}/4 ::: 0 1 2 3
 // Jobs whose result file exists are skipped, so an interrupted sweep resumes.
 
@@ -243,6 +246,13 @@ Json runJob(const Job& j, const Settings& st, const std::string& save_detector, 
            {"converged", r.converged()},
            {"message", r.message}};
   res["test_vision"] = scoresJson(perception::scoreDetections(perception::detectOnSamples(r.detector, test, all), cam));
+  // The same scores on every 4th training frame. Of them, rigid and distinct need no labels
+  // (joint angles, depth and the detections only): a user without ground truth can compute
+  // them, e.g. to choose between detectors trained from several seeds.
+  std::vector<int> some;
+  for (size_t i = 0; i < train.samples.size(); i += 4) some.push_back(int(i));
+  res["train_vision"] =
+      scoresJson(perception::scoreDetections(perception::detectOnSamples(r.detector, train, some), train.camera()));
   if (j.multimodal)
     res["test_with_kinematics"] =
         scoresJson(perception::scoreDetections(perception::detectOnSamples(r.detector, test, all, true), cam));
@@ -331,7 +341,23 @@ int cmdRun(const std::vector<std::string>& a) {
   const Settings st = settings(a);
   fs::create_directories(fs::path(out) / "results");
   fs::create_directories(fs::path(out) / "detectors");
-  const std::vector<Job> jobs = jobList(flag(a, "--full"));
+  std::vector<Job> jobs = jobList(flag(a, "--full"));
+  const std::string only = arg(a, "--only");
+  if (!only.empty()) {
+    std::vector<std::string> parts;
+    std::stringstream ss(only);
+    for (std::string p; std::getline(ss, p, ',');)
+      if (!p.empty()) parts.push_back(p);
+    jobs.erase(std::remove_if(jobs.begin(), jobs.end(),
+                              [&](const Job& j) {
+                                const std::string id = j.id();
+                                for (const auto& p : parts)
+                                  if (id.find(p) == std::string::npos) return true;
+                                return false;
+                              }),
+               jobs.end());
+    if (jobs.empty()) throw std::runtime_error("run: --only '" + only + "' matches no job of this sweep");
+  }
   for (size_t i = size_t(shard); i < jobs.size(); i += size_t(shards)) {
     const Job& j = jobs[i];
     const fs::path file = fs::path(out) / "results" / (j.id() + ".json");
@@ -498,6 +524,52 @@ int cmdSummarise(const std::vector<std::string>& a) {
                << stat(onk).sd << " " << stat(cl).mean << " " << stat(cl).sd << " " << stat(clk).mean << " "
                << stat(clk).sd << "\n";
   }
+
+  // Table 4: choosing among seeds without labels. Of m detectors trained from different seeds,
+  // keep the one whose keypoints are most rigid on (every 4th) training frame: rigid needs the
+  // joint angles, the depth and the detections, no labels. Expected held-out scores of that
+  // choice, averaged over every m-subset of the seeds run (m = 1: the plain mean over seeds).
+  std::ostringstream sel;
+  for (const std::string obj : {"t", "mug", "box"})
+    for (int K : {2, 3, 4})
+      for (bool mm : {false, true}) {
+        std::vector<const Json*> g;
+        for (const Json& r : rs)
+          if (r["experiment"] == "proprio_helps" && r["object"] == obj && r["keypoints"] == K &&
+              r["multimodal"] == mm && r.contains("train_vision"))
+            g.push_back(&r);
+        const int n = int(g.size());
+        if (n < 2) continue;
+        for (int m = 1; m <= std::min(n, 3); ++m) {
+          Metrics v;
+          std::vector<int> idx(static_cast<size_t>(m));
+          for (int i = 0; i < m; ++i) idx[size_t(i)] = i;
+          while (true) {  // every m-subset of the n seeds, in lexicographic order
+            const Json* best = g[size_t(idx[0])];
+            for (int i : idx)
+              if ((*g[size_t(i)])["train_vision"]["rigid_rms_px"].get<double>() <
+                  (*best)["train_vision"]["rigid_rms_px"].get<double>())
+                best = g[size_t(i)];
+            v.add((*best)["test_vision"]);
+            int i = m - 1;
+            while (i >= 0 && idx[size_t(i)] == n - m + i) --i;
+            if (i < 0) break;
+            ++idx[size_t(i)];
+            for (int j = i + 1; j < m; ++j) idx[size_t(j)] = idx[size_t(j - 1)] + 1;
+          }
+          sel << "| " << obj << " | " << K << " | " << (mm ? "multimodal" : "vision-only") << " | " << n << " | "
+              << (m == 1 ? std::string("1 (no choice)") : std::to_string(m)) << " | " << v.on.size() << " | "
+              << v.cells() << " |\n";
+        }
+      }
+  if (!sel.str().empty())
+    md << "\n### Choosing among seeds without labels (keep the detector most rigid on training frames)\n\n"
+          "Of m detectors trained from different seeds, the one with the lowest rigid score on every 4th training "
+          "frame is kept (no labels needed). Held-out scores of that choice, mean ± sd over every m-subset of the "
+          "seeds run.\n\n"
+          "| object | K | detector | seeds run | m | subsets | on object (%) | rigid (px) | distinct (cm) | "
+          "centre line (px) |\n|---|---|---|---|---|---|---|---|---|---|\n"
+       << sel.str();
 
   // Plots (gnuplot pngcairo).
   const std::string bars_file = (fs::path(figures) / "detector_bars.dat").string();

@@ -16,6 +16,19 @@ test -s '${_kg_smoke}/detector/table.md' && \
 test $(ls '${_kg_smoke}/detector/results' | wc -l) -eq 11 && \
 grep -q 'multimodal' '${_kg_smoke}/detector/table.md'")
   set_tests_properties(keypoint_experiments_smoke PROPERTIES FAIL_REGULAR_EXPRESSION "FAIL:")
+  # --only: the full sweep cut to the mug's K = 2 multimodal jobs (5 seeds; 2 of them on
+  # shard 1/2), summarised with the choice among seeds (one 2-subset of the 2 seeds run);
+  # a filter that matches nothing is an error, not an empty success.
+  add_test(NAME keypoint_experiments_only
+    COMMAND sh -c "rm -rf '${_kg_smoke}/only' && \
+'$<TARGET_FILE:keypoint_experiments>' run --out '${_kg_smoke}/only' --full --only proprio_helps_mug_K2_mm \
+--shard 1/2 --steps 10 --threads 1 && \
+test $(ls '${_kg_smoke}/only/results' | wc -l) -eq 2 && \
+ls '${_kg_smoke}/only/results' | grep -q 'proprio_helps_mug_K2_mm_feature-add_p100_s2.json' && \
+'$<TARGET_FILE:keypoint_experiments>' summarise --out '${_kg_smoke}/only' --markdown '${_kg_smoke}/only/t.md' \
+--figures '${_kg_smoke}/only/fig' > /dev/null && grep -q '| mug | 2 | multimodal | 2 | 2 | 1 |' '${_kg_smoke}/only/t.md' && \
+! '$<TARGET_FILE:keypoint_experiments>' run --out '${_kg_smoke}/only' --only _K7_ --steps 10 \
+2> '${_kg_smoke}/only/err.txt' && grep -q 'matches no job' '${_kg_smoke}/only/err.txt'")
   # The placing table: the tasks, one job (20-step detectors, 5-epoch networks), the summary.
   add_test(NAME placing_table_smoke
     COMMAND sh -c "rm -rf '${_kg_smoke}/placing' && \
