@@ -32,6 +32,7 @@
 #include <fstream>
 #include <iostream>
 #include <map>
+#include <set>
 #include <sstream>
 #include <string>
 #include <vector>
@@ -484,6 +485,19 @@ int cmdSummarise(const std::vector<std::string>& a) {
                  << (row[1].empty() ? kMissing : row[1]) << "\n";
     }
 
+  // Tables 2 and 3 compare like with like: the multimodal proprio_helps jobs stand in for the
+  // feature-add fusion and the 100 % share only on the seeds the fusion and share jobs were run with.
+  auto seedsOf = [&](const std::string& experiment) {
+    std::set<int> seeds;
+    for (const Json& r : rs)
+      if (r["experiment"] == experiment) seeds.insert(r["seed"].get<int>());
+    return seeds;
+  };
+  const std::set<int> fusion_seeds = seedsOf("fusion"), share_seeds = seedsOf("proprio_share");
+  auto pairedWith = [](const Json& r, const std::set<int>& seeds) {
+    return r["experiment"] != "proprio_helps" || seeds.empty() || seeds.count(r["seed"].get<int>()) > 0;
+  };
+
   // Table 2: fusion variants (multimodal, T, K = 3).
   md << "\n### Fusion of o_kin: feature-map addition vs input concatenation (T, K = 3, multimodal)\n\n"
         "| fusion | seeds | on object (%) | rigid (px) | distinct (cm) | centre line (px) | on object with o_kin (%) |\n"
@@ -493,7 +507,7 @@ int cmdSummarise(const std::vector<std::string>& a) {
     std::vector<double> onk;
     for (const Json& r : rs) {
       if (!r["multimodal"].get<bool>() || r["object"] != "t" || r["keypoints"] != 3 || r["fusion"] != fu ||
-          r["proprio_share"].get<double>() != 1.0)
+          r["proprio_share"].get<double>() != 1.0 || !pairedWith(r, fusion_seeds))
         continue;
       v.add(r["test_vision"]);
       onk.push_back(100 * r["test_with_kinematics"]["on_object"].get<double>());
@@ -511,7 +525,7 @@ int cmdSummarise(const std::vector<std::string>& a) {
     Metrics v, k;
     for (const Json& r : rs) {
       if (!r["multimodal"].get<bool>() || r["object"] != "t" || r["keypoints"] != 3 || r["fusion"] != "feature-add" ||
-          std::abs(r["proprio_share"].get<double>() - p) > 1e-9)
+          std::abs(r["proprio_share"].get<double>() - p) > 1e-9 || !pairedWith(r, share_seeds))
         continue;
       v.add(r["test_vision"]);
       k.add(r["test_with_kinematics"]);
