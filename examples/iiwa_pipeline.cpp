@@ -111,7 +111,13 @@ Args parseArgs(int argc, char** argv) {
       a.out = s;
       ++positional;
     } else if (positional == 1) {
-      a.seed = std::strtoull(s.c_str(), nullptr, 10);
+      char* end = nullptr;
+      errno = 0;
+      a.seed = std::strtoull(s.c_str(), &end, 10);
+      if (end == s.c_str() || *end != '\0' || errno != 0 || s[0] == '-') {
+        std::fprintf(stderr, "iiwa_pipeline: SEED expects a non-negative whole number, got '%s'\n", s.c_str());
+        std::exit(2);
+      }
       ++positional;
     } else {
       std::fprintf(stderr, "iiwa_pipeline: unexpected argument '%s'\n", s.c_str());
