@@ -91,14 +91,14 @@ Args parseArgs(int argc, char** argv) {
       a.detector_steps = parseCount("--detector-steps", argv[++i], 10000000);
     } else if (s == "--detector-feature-map" && i + 1 < argc) {
       a.detector_feature_map = parseCount("--detector-feature-map", argv[++i], kImageSize);
-      // Checked here, before the data collection, rather than when the detector is built.
-      const int fm = a.detector_feature_map;
-      if (fm != 0 && (fm < 2 || (kImageSize % fm) != 0 || ((kImageSize / fm) & (kImageSize / fm - 1)) != 0)) {
-        std::fprintf(stderr,
-                     "iiwa_pipeline: --detector-feature-map: %d x %d images need a side %d / 2^n >= 2 (e.g. 16, 32), "
-                     "or 0 for the library's default; got %d\n",
-                     kImageSize, kImageSize, kImageSize, fm);
-        std::exit(2);
+      // Checked here, before the data collection, by the detector's own rule (DetectorOptions::validate).
+      if (a.detector_feature_map != 0) {
+        const std::string err = detectorFeatureMapError(kImageSize, a.detector_feature_map);
+        if (!err.empty()) {
+          std::fprintf(stderr, "iiwa_pipeline: --detector-feature-map %d: %s (0: the library's default)\n",
+                       a.detector_feature_map, err.c_str());
+          std::exit(2);
+        }
       }
     } else if (s == "--help" || s == "-h") {
       std::printf("usage: iiwa_pipeline [OUT_DIR] [SEED] [--detector [--detector-steps N] [--detector-feature-map N]] "

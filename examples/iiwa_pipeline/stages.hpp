@@ -39,6 +39,10 @@ std::shared_ptr<perception::KeypointDetector> trainPipelineDetector(const Datase
                                                                     const std::string& save_path,
                                                                     std::string& summary);
 
+/// The detector's own option check (perception::DetectorOptions::validate) for a heat-map side
+/// `feature_map_size` (> 0) at `image_size`, run before any work: the error message, or "" when valid.
+std::string detectorFeatureMapError(int image_size, int feature_map_size);
+
 /// Where keypoints come from (source.cpp): the trained detector, or (ground-truth mode) the scene's truth.
 class KeypointSource {
  public:

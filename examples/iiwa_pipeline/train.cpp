@@ -8,6 +8,18 @@
 
 namespace kinegrad_examples::pipeline {
 
+std::string detectorFeatureMapError(int image_size, int feature_map_size) {
+  perception::DetectorOptions o;
+  o.image_size = image_size;
+  o.feature_map_size = feature_map_size;
+  try {
+    o.validate();
+  } catch (const ValueError& e) {
+    return e.what();
+  }
+  return {};
+}
+
 std::shared_ptr<perception::KeypointDetector> trainPipelineDetector(const Dataset& ds, const scene::Scene& sc,
                                                                     std::uint64_t seed, int steps,
                                                                     int feature_map_size,
