@@ -64,6 +64,7 @@ struct Args {
   bool ground_truth = true;  // --detector switches to the trained detector
   int detector_steps = 6000;  // as placing_table's (examples/placing_table/stages.hpp); 0: the library's default
   int detector_feature_map = 0;  // heat-map side of the detector; 0: the library's default (16)
+  int detector_trainings = 3;    // at most, while the detector's self-check fails (perception::trainDetectorWithRestarts)
 };
 
 /// A whole non-negative decimal integer, or exit 2 naming the option (no silent 0 from atoi).
@@ -100,8 +101,15 @@ Args parseArgs(int argc, char** argv) {
           std::exit(2);
         }
       }
+    } else if (s == "--detector-trainings" && i + 1 < argc) {
+      a.detector_trainings = parseCount("--detector-trainings", argv[++i], 100);
+      if (a.detector_trainings < 1) {
+        std::fprintf(stderr, "iiwa_pipeline: --detector-trainings expects an integer in 1..100, got 0\n");
+        std::exit(2);
+      }
     } else if (s == "--help" || s == "-h") {
-      std::printf("usage: iiwa_pipeline [OUT_DIR] [SEED] [--detector [--detector-steps N] [--detector-feature-map N]] "
+      std::printf("usage: iiwa_pipeline [OUT_DIR] [SEED] [--detector [--detector-steps N] [--detector-feature-map N] "
+                  "[--detector-trainings N]] "
                   "[--ground-truth-keypoints]\n");
       std::exit(0);
     } else if (!s.empty() && s[0] == '-') {
@@ -169,7 +177,7 @@ int main(int argc, char** argv) {
     if (!args.ground_truth) {
       std::string summary;
       detector = trainPipelineDetector(ds, sc, seed, args.detector_steps, args.detector_feature_map,
-                                       out + "/detector.kgw", summary);
+                                       args.detector_trainings, out + "/detector.kgw", summary);
       row("detector training", "%s", summary.c_str());
     }
     KeypointSource source(detector, seed);

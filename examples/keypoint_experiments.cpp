@@ -11,6 +11,7 @@
 //                               [--rigidity W] [--rigidity-scale S] [--metric-separation W]
 //                               [--metric-separation-distance D] [--feature-map N] [--layers L] [--json FILE]
 //   keypoint_experiments run --out DIR [--full] [--only A,B,...] [--shard i/N] [--steps N] [--threads N]
+//                            [--trainings N]
 //   keypoint_experiments summarise --out DIR [--markdown FILE] [--figures DIR]
 //   keypoint_experiments sheet --out DIR [--object t] [--figures DIR]
 //
@@ -22,6 +23,10 @@
 // --shard i/N then runs the kept jobs j with j mod N = i (0-based), e.g.
 //   parallel keypoint_experiments run --out res --full --shard {}/4 ::: 0 1 2 3
 // Jobs whose result file exists are skipped, so an interrupted sweep resumes.
+// Every job self-checks its detector on its training frames without labels
+// (perception::selfCheck: a keypoint on the robot, drifting, or without depth fails);
+// --trainings N retrains a failed multimodal one from seed + 1000, seed + 2000, ... (N
+// trainings at most; the vision-only baseline has no robot model, so it is trained once).
 
 #include <algorithm>
 #include <chrono>
@@ -44,8 +49,11 @@
 #include "kinegrad/io/detector_file.hpp"
 #include "kinegrad/perception/detector.hpp"
 #include "kinegrad/perception/scoring.hpp"
+#include "kinegrad/perception/self_check.hpp"
+#include "kinegrad/perception/train_with_restarts.hpp"
 #include "kinegrad/scene/data_collection.hpp"
 #include "kinegrad/scene/default_scene.hpp"
+#include "kinegrad/scene/self_render.hpp"
 #include "kinegrad/scene/draw.hpp"
 #include "kinegrad/robots/iiwa14.hpp"
 
@@ -95,6 +103,9 @@ struct Settings {
   double metric_separation_distance = perception::TrainDetectorOptions{}.metric_separation_distance;
   bool arm_maps = perception::TrainDetectorOptions{}.arm_maps;
   int threads = 0;
+  /// Trainings per job at most (--trainings): > 1 retrains from seed + 1000 a while the detector fails its
+  /// self-check on the training frames (perception::trainDetectorWithRestarts). 1: train once.
+  int trainings = 1;
   int train_sequences = 40;
   int test_sequences = 10;  // 10 × 25 = 250 held-out frames
 };
@@ -208,7 +219,22 @@ Json runJob(const Job& j, const Settings& st, const std::string& save_detector, 
                    p.images_per_second, p.eta_seconds);
       if (p.step == p.steps) std::fprintf(stderr, "\n");
     };
-  perception::TrainDetectorResult r = perception::trainDetector(train, o, &robot);
+  const scene::Scene sc = objectScene(j.object);
+  const perception::SelfRenderer self_render =
+      scene::selfRenderer(sc.robot, sc.geometry, train.ee_link, train.camera(), train.far_plane);
+  // Restarts for the multimodal detector only: the check uses the robot's model and visuals,
+  // which the vision-only baseline (Minderer et al.) does not have. Its check is recorded.
+  perception::RestartOptions ro;
+  ro.max_attempts = j.multimodal ? st.trainings : 1;
+  ro.on_check = [&](int a, std::uint64_t seed, const perception::SelfCheckReport& rep) {
+    if (verbose || ro.max_attempts > 1)
+      std::fprintf(stderr, "%s: attempt %d (seed %llu): self-check %s\n", j.id().c_str(), a + 1,
+                   static_cast<unsigned long long>(seed), rep.summary().c_str());
+  };
+  perception::RestartResult rr = perception::trainDetectorWithRestarts(train, o, robot, self_render, ro);
+  perception::TrainDetectorResult& r = rr.training;
+  double seconds = 0;
+  for (double t : rr.seconds) seconds += t;
   if (!save_detector.empty()) io::saveDetector(save_detector, r.detector);
   std::vector<int> all(test.samples.size());
   for (size_t i = 0; i < all.size(); ++i) all[i] = int(i);
@@ -242,7 +268,7 @@ Json runJob(const Job& j, const Settings& st, const std::string& save_detector, 
            {"batch_size", o.batch_size},
            {"train_frames", train.samples.size()},
            {"test_frames", test.samples.size()},
-           {"seconds", r.seconds},
+           {"seconds", seconds},
            {"status", optim::toString(r.status)},
            {"converged", r.converged()},
            {"message", r.message}};
@@ -254,6 +280,22 @@ Json runJob(const Job& j, const Settings& st, const std::string& save_detector, 
   for (size_t i = 0; i < train.samples.size(); i += 4) some.push_back(int(i));
   res["train_vision"] =
       scoresJson(perception::scoreDetections(perception::detectOnSamples(r.detector, train, some), train.camera()));
+  // The label-free self-check of every attempt (the last one chosen unless none passed).
+  Json attempts = Json::array();
+  for (size_t a = 0; a < rr.checks.size(); ++a) {
+    const perception::SelfCheckReport& c = rr.checks[a];
+    Json on = Json::array(), rig = Json::array(), phi = Json::array();
+    for (const auto& k : c.keypoints) {
+      on.push_back(k.on_robot_fraction);
+      rig.push_back(k.rigid_rms_px);
+      phi.push_back({k.fixed_point_in_ee.x(), k.fixed_point_in_ee.y(), k.fixed_point_in_ee.z()});
+    }
+    attempts.push_back({{"seed", rr.seeds[a]}, {"seconds", rr.seconds[a]}, {"passed", c.passed()},
+                        {"summary", c.summary()}, {"on_robot_fraction", on}, {"rigid_rms_px", rig},
+                        {"fixed_points_in_ee", phi}});
+  }
+  res["self_check"] = {{"max_attempts", ro.max_attempts}, {"chosen", rr.chosen}, {"passed", rr.passed()},
+                       {"attempts", attempts}};
   if (j.multimodal)
     res["test_with_kinematics"] =
         scoresJson(perception::scoreDetections(perception::detectOnSamples(r.detector, test, all, true), cam));
@@ -298,6 +340,8 @@ Settings settings(const std::vector<std::string>& a) {
   st.metric_separation_distance =
       std::stod(arg(a, "--metric-separation-distance", std::to_string(st.metric_separation_distance)));
   if (flag(a, "--arm-maps")) st.arm_maps = true;
+  st.trainings = std::stoi(arg(a, "--trainings", std::to_string(st.trainings)));
+  if (st.trainings < 1) throw std::runtime_error("--trainings must be >= 1, got " + std::to_string(st.trainings));
   st.train_sequences = std::stoi(arg(a, "--train-sequences", std::to_string(st.train_sequences)));
   return st;
 }
@@ -584,6 +628,55 @@ int cmdSummarise(const std::vector<std::string>& a) {
           "| object | K | detector | seeds run | m | subsets | on object (%) | rigid (px) | distinct (cm) | "
           "centre line (px) |\n|---|---|---|---|---|---|---|---|---|---|\n"
        << sel.str();
+
+  // Table 5: the label-free self-check (perception::selfCheck on the training frames) and, with
+  // --trainings N, how many trainings it took.
+  std::ostringstream chk;
+  for (const std::string obj : {"t", "mug", "box"})
+    for (int K : {2, 3, 4})
+      for (bool mm : {false, true}) {
+        int jobs = 0, first_passed = 0, chosen_passed = 0, trainings = 0, on_robot = 0, drifting = 0, no_depth = 0;
+        int max_attempts = 1;
+        for (const Json& r : rs) {
+          if (r["experiment"] != "proprio_helps" || r["object"] != obj || r["keypoints"] != K ||
+              r["multimodal"] != mm || !r.contains("self_check"))
+            continue;
+          const Json& c = r["self_check"];
+          ++jobs;
+          max_attempts = std::max(max_attempts, c["max_attempts"].get<int>());
+          first_passed += c["attempts"][0]["passed"].get<bool>() ? 1 : 0;
+          chosen_passed += c["passed"].get<bool>() ? 1 : 0;
+          trainings += int(c["attempts"].size());
+          // SelfCheckReport::summary() names each failing keypoint once per reason.
+          auto count = [](const std::string& text, const std::string& what) {
+            int n = 0;
+            for (size_t at = text.find(what); at != std::string::npos; at = text.find(what, at + 1)) ++n;
+            return n;
+          };
+          for (const Json& a : c["attempts"]) {
+            const std::string sm = a["summary"].get<std::string>();
+            on_robot += count(sm, "on the robot");
+            drifting += count(sm, "not rigid");
+            no_depth += count(sm, "without depth");
+          }
+        }
+        if (jobs == 0) continue;
+        chk << "| " << obj << " | " << K << " | " << (mm ? "multimodal" : "vision-only") << " | " << jobs << " | "
+            << max_attempts << " | " << first_passed << " / " << jobs << " | " << trainings << " | "
+            << chosen_passed << " / " << jobs << " | " << on_robot << " / " << drifting << " / " << no_depth
+            << " |\n";
+      }
+  if (!chk.str().empty())
+    md << "\n### The self-check on the training frames (no labels), and restarts\n\n"
+          "perception::selfCheck on every 4th training frame: a keypoint fails when its pixel shows the robot "
+          "itself (its self-rendering at the frame's joint angles) on most frames, when it is not rigid to the "
+          "end-effector, or when it has no depth. With --trainings N a failed multimodal detector is retrained "
+          "from seed + 1000, + 2000, ... (N trainings at most); the held-out tables above score the detector "
+          "kept.\n\n"
+          "| object | K | detector | jobs | trainings allowed | first training passed | trainings run | kept "
+          "detector passed | failing keypoints seen: on the robot / drifting / no depth |\n"
+          "|---|---|---|---|---|---|---|---|---|\n"
+       << chk.str();
 
   // Plots (gnuplot pngcairo).
   const std::string bars_file = (fs::path(figures) / "detector_bars.dat").string();

@@ -9,7 +9,7 @@
 //
 //   placing_table tasks --out DIR                     draw the three tasks (DIR/placing_tasks.png)
 //   placing_table run --out DIR [--shard i/N] [--full] [--seeds N] [--objects t,mug,box]
-//                 [--grasps N] [--detector-steps N] [--max-epochs N] [--multimodal-detector FILE]
+//                 [--grasps N] [--detector-steps N] [--detector-trainings N] [--max-epochs N] [--multimodal-detector FILE]
 //   placing_table summarise --out DIR                 DIR/placing_table.md, DIR/long_horizon.png
 //
 // A job is (object, grasp, seed): collect the protocol's data with that object and grasp,
@@ -228,7 +228,7 @@ int summarise(const std::string& out) {
   std::fprintf(stderr,
                "usage: placing_table tasks --out DIR\n"
                "       placing_table run --out DIR [--shard i/N] [--full] [--seeds N] [--objects t,mug,box] "
-               "[--grasps N] [--detector-steps N] [--max-epochs N] [--multimodal-detector FILE]\n"
+               "[--grasps N] [--detector-steps N] [--detector-trainings N] [--max-epochs N] [--multimodal-detector FILE]\n"
                "       placing_table summarise --out DIR\n");
   std::exit(2);
 }
@@ -270,6 +270,8 @@ int main(int argc, char** argv) {
       }
     } else if (a == "--detector-steps") {
       ro.detector_steps = std::atoi(value().c_str());
+    } else if (a == "--detector-trainings") {
+      ro.detector_trainings = std::max(1, std::atoi(value().c_str()));
     } else if (a == "--multimodal-detector") {
       ro.multimodal_detector = value();
     } else if (a == "--max-epochs") {

@@ -17,25 +17,30 @@ test $(ls '${_kg_smoke}/detector/results' | wc -l) -eq 11 && \
 grep -q 'multimodal' '${_kg_smoke}/detector/table.md'")
   set_tests_properties(keypoint_experiments_smoke PROPERTIES FAIL_REGULAR_EXPRESSION "FAIL:")
   # --only: the full sweep cut to the mug's K = 2 multimodal jobs (5 seeds; 2 of them on
-  # shard 1/2), summarised with the choice among seeds (one 2-subset of the 2 seeds run);
+  # shard 1/2), summarised with the choice among seeds (one 2-subset of the 2 seeds run) and
+  # the self-check table (--trainings 2: up to two trainings per job, every attempt recorded);
   # a filter that matches nothing is an error, not an empty success.
   add_test(NAME keypoint_experiments_only
     COMMAND sh -c "rm -rf '${_kg_smoke}/only' && \
 '$<TARGET_FILE:keypoint_experiments>' run --out '${_kg_smoke}/only' --full --only proprio_helps_mug_K2_mm \
---shard 1/2 --steps 10 --threads 1 && \
+--shard 1/2 --steps 10 --threads 1 --trainings 2 && \
 test $(ls '${_kg_smoke}/only/results' | wc -l) -eq 2 && \
+grep -q 'max_attempts' '${_kg_smoke}/only/results/proprio_helps_mug_K2_mm_feature-add_p100_s2.json' && \
 ls '${_kg_smoke}/only/results' | grep -q 'proprio_helps_mug_K2_mm_feature-add_p100_s2.json' && \
 '$<TARGET_FILE:keypoint_experiments>' summarise --out '${_kg_smoke}/only' --markdown '${_kg_smoke}/only/t.md' \
 --figures '${_kg_smoke}/only/fig' > /dev/null && grep -q '| mug | 2 | multimodal | 2 | 2 | 1 |' '${_kg_smoke}/only/t.md' && \
+grep -q 'The self-check on the training frames' '${_kg_smoke}/only/t.md' && \
 ! '$<TARGET_FILE:keypoint_experiments>' run --out '${_kg_smoke}/only' --only _K7_ --steps 10 \
 2> '${_kg_smoke}/only/err.txt' && grep -q 'matches no job' '${_kg_smoke}/only/err.txt'")
-  # The placing table: the tasks, one job (20-step detectors, 5-epoch networks), the summary.
+  # The placing table: the tasks, one job (20-step detectors, the multimodal one self-checked
+  # with up to two trainings, 5-epoch networks), the summary.
   add_test(NAME placing_table_smoke
     COMMAND sh -c "rm -rf '${_kg_smoke}/placing' && \
 '$<TARGET_FILE:placing_table>' tasks --out '${_kg_smoke}/placing' && \
-'$<TARGET_FILE:placing_table>' run --out '${_kg_smoke}/placing' --detector-steps 20 --max-epochs 5 && \
+'$<TARGET_FILE:placing_table>' run --out '${_kg_smoke}/placing' --detector-steps 20 --detector-trainings 2 --max-epochs 5 && \
 '$<TARGET_FILE:placing_table>' summarise --out '${_kg_smoke}/placing' && \
 test -s '${_kg_smoke}/placing/placing_tasks.png' && test -s '${_kg_smoke}/placing/jobs/t_g0_s0.json' && \
+grep -q 'self_check' '${_kg_smoke}/placing/jobs/t_g0_s0.json' && \
 grep -q 'Placing table (1 job' '${_kg_smoke}/placing/placing_table.md' && \
 grep -q 'ours (schema)' '${_kg_smoke}/placing/placing_table.md'")
   set_tests_properties(placing_table_smoke PROPERTIES FAIL_REGULAR_EXPRESSION "FAIL:")

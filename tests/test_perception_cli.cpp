@@ -50,6 +50,12 @@ TEST_CASE("perception CLI: train-keypoints and keypoints, and their errors", "[p
   const auto summary = nlohmann::json::parse(r.out);
   CHECK(summary["keypoints"] == 2);
   CHECK(summary["multimodal"] == true);
+  // A multimodal training is self-checked; 4 steps cannot pass it, and one training is the default.
+  REQUIRE(summary.contains("self_check"));
+  CHECK(summary["self_check"]["trainings"] == 1);
+  CHECK(summary["self_check"]["kept"] == 1);
+  CHECK(summary["self_check"]["seed"] == 3);
+  CHECK(summary["self_check"]["summary"].get<std::string>().size() > 0);
   REQUIRE(exists(det));
 
   const std::string rgb = tempPath("rgb.png"), depth = tempPath("depth.png"), depth_pfm = tempPath("depth.pfm");
@@ -117,6 +123,8 @@ TEST_CASE("perception CLI: train-keypoints and keypoints, and their errors", "[p
   bad("train-keypoints " + dir, 2, "train-keypoints", "missing --out");
   bad("train-keypoints " + dir + " --out " + never + " --proprio-share 2 --multimodal", 2, "--proprio-share", "[0, 1]");
   bad("train-keypoints " + dir + " --out " + never + " --rigidity -1 --multimodal", 2, "--rigidity", ">= 0");
+  bad("train-keypoints " + dir + " --out " + never + " --trainings 2", 2, "--trainings", "--multimodal");
+  bad("train-keypoints " + dir + " --out " + never + " --trainings 0 --multimodal", 2, "--trainings", "[1, 100]");
   bad("train-keypoints " + dir + " --out " + never + " --metric-separation -0.5 --multimodal", 2,
       "--metric-separation", ">= 0");
 }

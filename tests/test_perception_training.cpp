@@ -13,12 +13,19 @@
 
 #include <cmath>
 #include <cstdint>
+#include <algorithm>
 #include <string>
+#include <tuple>
+#include <utility>
 #include <vector>
 
 #include "kinegrad/perception/detector.hpp"
 #include "kinegrad/perception/scoring.hpp"
+#include "kinegrad/perception/self_check.hpp"
+#include "kinegrad/perception/train_with_restarts.hpp"
+#include "kinegrad/random.hpp"
 #include "kinegrad/robots/iiwa14.hpp"
+#include "kinegrad/scene/self_render.hpp"
 #include "support/scene_dataset.hpp"
 
 using namespace kinegrad;
@@ -201,6 +208,176 @@ TEST_CASE("perception: bad training inputs throw naming the problem", "[percepti
   bad.network.image_size = 32;
   bad.network.feature_map_size = 8;
   CHECK_THAT(message(ds, bad, &robot), Catch::Contains("the detector's image_size is 32"));
+}
+
+
+TEST_CASE("perception: the self-check tells keypoints on the object from ones on the robot and drifting ones",
+          "[perception][self_check]") {
+  // Detections made from the scene's truth: keypoint 0 is the object's first true keypoint
+  // (rigid to the end-effector), keypoint 1 the robot pixel nearest the end-effector (the
+  // wrist: what a detector that missed the object finds), keypoint 2 a table pixel drawn at
+  // random in each frame. The check sees only joint angles, depth, the robot's model and
+  // visuals, and the camera.
+  const int S = 64;
+  const Dataset ds = kgtest::smallSceneDataset(S, 6, 7);
+  const Model<double> robot = robots::iiwa14();
+  const GeometryModel geometry = robots::iiwa14Geometry();
+  Rng rng(kSeed);
+  std::vector<SelfCheckFrame> frames;
+  for (const Sample& s : ds.samples) {
+    SelfCheckFrame f;
+    f.q = s.q;
+    f.depth = &s.depth;
+    auto at = [&](int x, int y) {
+      DetectedKeypoint k;
+      k.u = x;
+      k.v = y;
+      k.depth = s.depth(x, y);
+      k.valid = true;
+      k.intensity = 1;
+      return k;
+    };
+    const Eigen::Vector3d kp = s.ground_truth.keypoints_uvd[0];
+    DetectedKeypoint k0 = at(int(std::lround(kp.x())), int(std::lround(kp.y())));
+    k0.u = kp.x();
+    k0.v = kp.y();
+    k0.depth = kp.z();
+    f.keypoints.push_back(k0);
+    const Eigen::Vector3d ee = s.ground_truth.ee_uvd;
+    int bx = -1, by = -1, tx = -1, ty = -1;
+    double best = 1e30;
+    std::vector<std::pair<int, int>> table;
+    for (int y = 0; y < S; ++y)
+      for (int x = 0; x < S; ++x) {
+        const auto label = s.labels(x, y);
+        if (scene::isRobotLabel(label)) {
+          const double d = std::hypot(x - ee.x(), y - ee.y());
+          if (d < best) best = d, bx = x, by = y;
+        } else if (label == scene::kLabelTable) {
+          table.emplace_back(x, y);
+        }
+      }
+    REQUIRE(bx >= 0);
+    REQUIRE(!table.empty());
+    f.keypoints.push_back(at(bx, by));
+    std::tie(tx, ty) = table[std::min(table.size() - 1, size_t(rng.uniform() * double(table.size())))];
+    f.keypoints.push_back(at(tx, ty));
+    frames.push_back(std::move(f));
+  }
+  const SelfRenderer self = scene::selfRenderer(robot, geometry, ds.ee_link, ds.camera(), ds.far_plane);
+  const SelfCheckReport r = selfCheckDetections(frames, robot, ds.ee_link, ds.camera(), ds.far_plane, self);
+  REQUIRE(r.keypoints.size() == 3);
+  CHECK(r.frames == int(ds.samples.size()));
+  CHECK(r.keypoints[0].passed());
+  CHECK(r.keypoints[0].on_robot_fraction < 0.2);
+  CHECK(r.keypoints[0].rigid_rms_px < 1.0);
+  CHECK((r.keypoints[0].fixed_point_in_ee - ds.keypoints_in_ee[0]).norm() < 0.01);
+  CHECK(r.keypoints[1].on_robot);
+  CHECK(r.keypoints[1].on_robot_fraction > 0.9);
+  CHECK(!r.keypoints[2].on_robot);
+  CHECK(r.keypoints[2].on_robot_fraction < 0.1);
+  CHECK(r.keypoints[2].drifting);
+  CHECK(r.keypoints[2].rigid_rms_px > 10.0);
+  CHECK(r.failures() == 2);
+  CHECK(!r.passed());
+  CHECK_THAT(r.summary(), Catch::Contains("keypoint 1 on the robot") && Catch::Contains("keypoint 2 not rigid"));
+  // Only the object's keypoint: passes.
+  std::vector<SelfCheckFrame> only0 = frames;
+  for (auto& f : only0) f.keypoints.resize(1);
+  CHECK(selfCheckDetections(only0, robot, ds.ee_link, ds.camera(), ds.far_plane, self).passed());
+  CHECK(selfCheckDetections(only0, robot, ds.ee_link, ds.camera(), ds.far_plane, self).summary() == "passed");
+  CHECK(r.frames_showing_robot == r.frames);
+  // A robot described by meshes alone has no self-rendering: the wrist keypoint then passes
+  // (on the robot in no frame) and the report says why.
+  GeometryModel meshes = geometry;
+  for (auto& v : meshes.visuals) v.shape = Visual::Shape::Mesh;
+  const SelfRenderer mesh_self = scene::selfRenderer(robot, meshes, ds.ee_link, ds.camera(), ds.far_plane);
+  const SelfCheckReport m = selfCheckDetections(frames, robot, ds.ee_link, ds.camera(), ds.far_plane, mesh_self);
+  CHECK(m.frames_showing_robot == 0);
+  CHECK(m.keypoints[1].on_robot_fraction == 0.0);
+  CHECK_THAT(selfCheckDetections(only0, robot, ds.ee_link, ds.camera(), ds.far_plane, mesh_self).summary(),
+             Catch::Contains("passed (the robot's self-rendering is empty"));
+
+  // Bad input names the problem.
+  auto message = [&](const std::vector<SelfCheckFrame>& fr, const SelfCheckOptions& o = {}) {
+    try {
+      selfCheckDetections(fr, robot, ds.ee_link, ds.camera(), ds.far_plane, self, o);
+    } catch (const Error& e) {
+      return std::string(e.what());
+    }
+    return std::string("no error");
+  };
+  CHECK_THAT(message({}), Catch::Contains("no frames"));
+  std::vector<SelfCheckFrame> bad = frames;
+  bad[3].keypoints.pop_back();
+  CHECK_THAT(message(bad), Catch::Contains("frame 3: expected 3 keypoints, got 2"));
+  bad = frames;
+  bad[2].q.resize(3);
+  CHECK_THAT(message(bad), Catch::Contains("frame 2: expected 7 joint angles, got 3"));
+  bad = frames;
+  bad[1].q[0] = std::nan("");
+  CHECK_THAT(message(bad), Catch::Contains("frame 1: joint angles are not finite"));
+  bad = frames;
+  bad[0].depth = nullptr;
+  CHECK_THAT(message(bad), Catch::Contains("frame 0 has no depth image"));
+  SelfCheckOptions o;
+  o.max_on_robot_fraction = 1.5;
+  CHECK_THAT(message(frames, o), Catch::Contains("max_on_robot_fraction must be in [0, 1]"));
+  CHECK_THROWS_AS(selfCheckDetections(frames, robot, "no_such_link", ds.camera(), ds.far_plane, self), LookupError);
+  CHECK_THAT(message(frames, SelfCheckOptions{}) , Catch::Contains("no error"));
+  CHECK_THROWS_AS(selfCheckDetections(frames, robot, ds.ee_link, ds.camera(), ds.far_plane, SelfRenderer{}), ValueError);
+  // A self-rendering of the wrong size is named.
+  const SelfRenderer small = scene::selfRenderer(robot, geometry, ds.ee_link, scene::withImageSize(ds.camera(), 32, 32),
+                                                 ds.far_plane);
+  CHECK_THROWS_AS(selfCheckDetections(frames, robot, ds.ee_link, ds.camera(), ds.far_plane, small), SizeError);
+}
+
+TEST_CASE("perception: training with restarts retrains from the next seed while the self-check fails",
+          "[perception][train][self_check]") {
+  const int S = 32;
+  const Dataset train = kgtest::smallSceneDataset(S, 6, 11);
+  const Model<double> robot = robots::iiwa14();
+  const SelfRenderer self =
+      scene::selfRenderer(robot, robots::iiwa14Geometry(), train.ee_link, train.camera(), train.far_plane);
+  TrainDetectorOptions o = tinyTraining(S, true);
+  o.steps = 40;
+  RestartOptions never;  // a check no detector passes: every attempt runs
+  never.max_attempts = 2;
+  never.check.max_rigid_px = 1e-9;
+  std::vector<std::uint64_t> reported;
+  never.on_check = [&](int, std::uint64_t seed, const SelfCheckReport& r) {
+    reported.push_back(seed);
+    CHECK(!r.passed());
+  };
+  const RestartResult a = trainDetectorWithRestarts(train, o, robot, self, never);
+  REQUIRE(a.checks.size() == 2);
+  CHECK(a.seeds == std::vector<std::uint64_t>{kSeed, kSeed + 1000});
+  CHECK(reported == a.seeds);
+  CHECK(!a.passed());
+  // The chosen attempt is the one with fewer failing keypoints, then the lower rigid RMS.
+  const SelfCheckReport& c = a.checks[size_t(a.chosen)];
+  const SelfCheckReport& other = a.checks[size_t(1 - a.chosen)];
+  CHECK((c.failures() < other.failures() ||
+         (c.failures() == other.failures() && c.rigid_rms_px <= other.rigid_rms_px)));
+  // Attempt 0 is exactly trainDetector with the given seed; a lenient check stops after it.
+  RestartOptions lenient;
+  lenient.check.max_rigid_px = 1e9;
+  lenient.check.max_on_robot_fraction = 1.0;
+  lenient.check.min_valid_fraction = 0.0;
+  RestartResult b = trainDetectorWithRestarts(train, o, robot, self, lenient);
+  CHECK(b.checks.size() == 1);
+  CHECK(b.passed());
+  TrainDetectorResult plain = trainDetector(train, o, &robot);
+  const auto& s0 = train.samples[0];
+  const auto d1 = b.training.detector.detect(s0.rgb, s0.depth), d2 = plain.detector.detect(s0.rgb, s0.depth);
+  for (size_t k = 0; k < d1.size(); ++k) {
+    CHECK(d1[k].u == d2[k].u);
+    CHECK(d1[k].v == d2[k].v);
+  }
+  RestartOptions zero;
+  zero.max_attempts = 0;
+  CHECK_THROWS_AS(trainDetectorWithRestarts(train, o, robot, self, zero), ValueError);
+  CHECK_THROWS_AS(trainDetectorWithRestarts(train, o, robot, SelfRenderer{}, lenient), ValueError);
 }
 
 #endif

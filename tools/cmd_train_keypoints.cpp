@@ -43,12 +43,16 @@ const char* trainHelp() {
          "  --fusion F            feature-add (default) or input-concat\n"
          "  --filters F           encoder filters at full resolution (default 16)\n"
          "  --robot ROBOT.urdf    the robot for --multimodal (default: the built-in iiwa14 when the\n"
-         "                        data set's robot is iiwa14)\n";
+         "                        data set's robot is iiwa14)\n"
+         "  --trainings N         with --multimodal: train again from seed + 1000, + 2000, ... while the\n"
+         "                        detector fails its self-check (a keypoint on the robot, drifting, or\n"
+         "                        without depth), N trainings at most (default 1: train once, check)\n";
 }
 
 int train(int argc, char** argv) {
   using namespace kinegrad;
   std::string dataset_dir, out, robot_arg;
+  int trainings = 1;
   perception::TrainDetectorOptions opt;
   const std::vector<std::string> args = splitArgs(argc, argv);
   for (size_t i = 0; i < args.size(); ++i) {
@@ -93,6 +97,8 @@ int train(int argc, char** argv) {
         throw Usage("--fusion: expected feature-add or input-concat, got '" + f + "'");
     } else if (arg == "--robot") {
       robot_arg = next();
+    } else if (arg == "--trainings") {
+      trainings = positiveInt(next(), arg, 1, 100);
     } else if (!arg.empty() && arg[0] == '-') {
       throw Usage("unknown option '" + arg + "' (see kinegrad train-keypoints --help)");
     } else if (dataset_dir.empty()) {
@@ -104,6 +110,7 @@ int train(int argc, char** argv) {
   if (dataset_dir.empty()) throw Usage("missing DATASET_DIR; see kinegrad train-keypoints --help");
   if (out.empty()) throw Usage("missing --out DETECTOR.kgw");
   if (opt.proprio_share != 1.0 && !opt.multimodal) throw Usage("--proprio-share needs --multimodal");
+  if (trainings != 1 && !opt.multimodal) throw Usage("--trainings needs --multimodal");
 
   const Dataset ds = io::readDataset(dataset_dir);
   KINEGRAD_CHECK(!ds.samples.empty(), FileError, dataset_dir, ": the data set has no frames");
@@ -112,7 +119,7 @@ int train(int argc, char** argv) {
                  ds.intrinsics.width, "x", ds.intrinsics.height, ", the detector needs square images");
   opt.network.image_size = ds.intrinsics.width;
   opt.network.feature_map_size = std::max(2, ds.intrinsics.width / 4);
-  Model<double> robot;
+  UrdfModel robot;
   const Model<double>* robot_ptr = nullptr;
   if (opt.multimodal) {
     if (robot_arg.empty()) {
@@ -120,10 +127,12 @@ int train(int argc, char** argv) {
         throw Usage("--multimodal: the data set's robot is '" + ds.robot_name + "'; give it with --robot ROBOT.urdf");
       robot_arg = "iiwa14";
     }
-    robot = robot_arg == "iiwa14" ? robots::iiwa14() : kinegrad::loadUrdf(robot_arg);
-    if (robot.findLink(ds.ee_link) < 0)
-      throw Usage("--robot: robot '" + robot.name() + "' has no link '" + ds.ee_link + "' (the data set's ee_link)");
-    robot_ptr = &robot;
+    robot = robot_arg == "iiwa14" ? UrdfModel{robots::iiwa14(), robots::iiwa14Geometry(), {}}
+                                  : kinegrad::loadUrdfWithGeometry(robot_arg);
+    if (robot.model.findLink(ds.ee_link) < 0)
+      throw Usage("--robot: robot '" + robot.model.name() + "' has no link '" + ds.ee_link +
+                  "' (the data set's ee_link)");
+    robot_ptr = &robot.model;
   }
   const bool tty = isatty(fileno(stderr)) != 0;
   opt.progress = [tty](const perception::TrainProgress& p) {
@@ -135,7 +144,8 @@ int train(int argc, char** argv) {
                  tty && p.step < p.steps ? "   " : "\n");
     std::fflush(stderr);
   };
-  const kinegrad_cli::TrainedDetectorSummary r = kinegrad_cli::trainAndSaveDetector(ds, opt, robot_ptr, out);
+  const kinegrad_cli::TrainedDetectorSummary r =
+      kinegrad_cli::trainAndSaveDetector(ds, opt, robot_ptr, robot_ptr ? &robot.geometry : nullptr, trainings, out);
   nlohmann::ordered_json j{{"detector", out},
                            {"keypoints", opt.network.num_keypoints},
                            {"multimodal", opt.multimodal},
@@ -147,6 +157,9 @@ int train(int argc, char** argv) {
                            {"converged", r.converged},
                            {"message", r.message},
                            {"final_loss", r.final_loss}};
+  if (r.self_checked)
+    j["self_check"] = {{"passed", r.self_check_passed}, {"summary", r.self_check}, {"trainings", r.trainings},
+                       {"kept", r.kept}, {"seed", r.seed}};
   std::cout << j.dump(2) << "\n";
   return 0;
 }

@@ -32,10 +32,11 @@ inline const scene::Rgb kAchievedColour{0, 255, 255};  // detected / achieved ke
 inline const scene::Rgb kBadColour{255, 40, 40};       // outlier-flagged detections: red square
 
 /// Step 2 (train.cpp): the multimodal detector with the TrainDetectorOptions defaults (`steps` > 0
-/// overrides the step count), progress on stderr; saved to `save_path`. `summary` gets the table row.
+/// overrides the step count), retrained from another seed while its self-check fails (at most
+/// `max_trainings` trainings), progress on stderr; saved to `save_path`. `summary` gets the table row.
 std::shared_ptr<perception::KeypointDetector> trainPipelineDetector(const Dataset& ds, const scene::Scene& sc,
                                                                     std::uint64_t seed, int steps,
-                                                                    int feature_map_size,
+                                                                    int feature_map_size, int max_trainings,
                                                                     const std::string& save_path,
                                                                     std::string& summary);
 

@@ -4,6 +4,8 @@
 
 #include "kinegrad/io/detector_file.hpp"
 #include "kinegrad/perception/detector.hpp"
+#include "kinegrad/perception/train_with_restarts.hpp"
+#include "kinegrad/scene/self_render.hpp"
 #include "kinegrad/scene/data_collection.hpp"
 #include "kinegrad/scene/renderer.hpp"
 #include "placing_table/stages.hpp"
@@ -12,14 +14,28 @@ namespace kinegrad_examples::placing {
 
 std::shared_ptr<perception::KeypointDetector> trainJobDetector(const Dataset& ds, const scene::Scene& sc,
                                                                bool multimodal, std::uint64_t seed, int steps,
-                                                               Json& info) {
+                                                               int max_trainings, Json& info) {
   perception::TrainDetectorOptions to;
   to.multimodal = multimodal;
   to.seed = seed;
   if (steps > 0) to.steps = steps;
-  perception::TrainDetectorResult tr = perception::trainDetector(ds, to, &sc.robot);
-  info = {{"seconds", tr.seconds}, {"status", optim::toString(tr.status)}, {"steps", to.steps}};
-  return std::make_shared<perception::KeypointDetector>(std::move(tr.detector));
+  // The multimodal detector (ours) is retrained from another seed while its label-free
+  // self-check fails; the vision-only baselines are trained once, as Minderer et al.'s.
+  perception::RestartOptions ro;
+  ro.max_attempts = multimodal ? max_trainings : 1;
+  perception::RestartResult rr = perception::trainDetectorWithRestarts(
+      ds, to, sc.robot, scene::selfRenderer(sc.robot, sc.geometry, ds.ee_link, ds.camera(), ds.far_plane), ro);
+  double seconds = 0;
+  Json checks = Json::array();
+  for (size_t a = 0; a < rr.checks.size(); ++a) {
+    seconds += rr.seconds[a];
+    checks.push_back({{"seed", rr.seeds[a]}, {"passed", rr.checks[a].passed()}, {"summary", rr.checks[a].summary()}});
+  }
+  info = {{"seconds", seconds},
+          {"status", optim::toString(rr.training.status)},
+          {"steps", to.steps},
+          {"self_check", {{"max_trainings", ro.max_attempts}, {"chosen", rr.chosen}, {"attempts", checks}}}};
+  return std::make_shared<perception::KeypointDetector>(std::move(rr.training.detector));
 }
 
 std::shared_ptr<perception::KeypointDetector> loadJobDetector(const std::string& path) {

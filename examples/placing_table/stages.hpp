@@ -66,6 +66,8 @@ struct RunOptions {
   /// 4.6 / 6.8 / 2.7 px against 7.1 / 5.8 / 16.9 px at 1500 steps (both on the protocol's
   /// 5 cm data, before the job collected down to 0.5 cm; docs/experiments.md).
   int detector_steps = 6000;
+  /// Trainings of the multimodal detector at most, while its self-check fails (perception::trainDetectorWithRestarts).
+  int detector_trainings = 3;
   int max_epochs = 1500;
   std::string multimodal_detector;  ///< load this multimodal detector instead of training one (object t, grasp 0 only)
 };
@@ -76,10 +78,11 @@ Json runJob(const JobSpec& job, const RunOptions& ro, const std::vector<PlacingT
 // ---- detectors.cpp ------------------------------------------------------------------------
 
 /// A detector trained on `ds` (the TrainDetectorOptions defaults; `steps` > 0 overrides the
-/// step count); `info` gets its seconds, status and steps.
+/// step count), the multimodal one retrained while its self-check fails (`max_trainings` at
+/// most); `info` gets its seconds (all trainings), status, steps and the self-checks.
 std::shared_ptr<perception::KeypointDetector> trainJobDetector(const Dataset& ds, const scene::Scene& sc,
                                                                bool multimodal, std::uint64_t seed, int steps,
-                                                               Json& info);
+                                                               int max_trainings, Json& info);
 std::shared_ptr<perception::KeypointDetector> loadJobDetector(const std::string& path);
 
 /// A transition with the keypoints one detector found on its two rendered frames.
