@@ -37,6 +37,7 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
+#include <cerrno>
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
@@ -235,6 +236,20 @@ int summarise(const std::string& out) {
 
 }  // namespace
 
+namespace {
+/// A whole decimal integer in [lo, hi], or exit 2 naming the option (atoi read "6k" as 6 and "x" as 0).
+int countOption(const char* option, const std::string& text, int lo, int hi) {
+  char* end = nullptr;
+  errno = 0;
+  const long v = std::strtol(text.c_str(), &end, 10);
+  if (text.empty() || end == text.c_str() || *end != '\0' || errno != 0 || v < lo || v > hi) {
+    std::fprintf(stderr, "placing_table: %s expects an integer in %d..%d, got '%s'\n", option, lo, hi, text.c_str());
+    std::exit(2);
+  }
+  return int(v);
+}
+}  // namespace
+
 int main(int argc, char** argv) {
   if (argc < 2) usage();
   const std::string cmd = argv[1];
@@ -257,9 +272,9 @@ int main(int argc, char** argv) {
     } else if (a == "--full") {
       ro.full = true;
     } else if (a == "--seeds") {
-      ro.seeds = std::max(1, std::atoi(value().c_str()));
+      ro.seeds = countOption("--seeds", value(), 1, 1000);
     } else if (a == "--grasps") {
-      ro.grasps = std::clamp(std::atoi(value().c_str()), 1, 4);
+      ro.grasps = countOption("--grasps", value(), 1, 4);
     } else if (a == "--objects") {
       ro.objects.clear();
       std::string v = value();
@@ -269,13 +284,13 @@ int main(int argc, char** argv) {
         ro.objects.push_back(v.substr(s, c - s));
       }
     } else if (a == "--detector-steps") {
-      ro.detector_steps = std::atoi(value().c_str());
+      ro.detector_steps = countOption("--detector-steps", value(), 0, 10000000);
     } else if (a == "--detector-trainings") {
-      ro.detector_trainings = std::max(1, std::atoi(value().c_str()));
+      ro.detector_trainings = countOption("--detector-trainings", value(), 1, 100);
     } else if (a == "--multimodal-detector") {
       ro.multimodal_detector = value();
     } else if (a == "--max-epochs") {
-      ro.max_epochs = std::max(1, std::atoi(value().c_str()));
+      ro.max_epochs = countOption("--max-epochs", value(), 1, 100000000);
     } else {
       usage();
     }

@@ -44,6 +44,14 @@ grep -q 'self_check' '${_kg_smoke}/placing/jobs/t_g0_s0.json' && \
 grep -q 'Placing table (1 job' '${_kg_smoke}/placing/placing_table.md' && \
 grep -q 'ours (schema)' '${_kg_smoke}/placing/placing_table.md'")
   set_tests_properties(placing_table_smoke PROPERTIES FAIL_REGULAR_EXPRESSION "FAIL:")
+  # Its counts are whole numbers in range, or exit 2 naming the option before any work.
+  add_test(NAME placing_table_bad_options
+    COMMAND sh -c "d=$(mktemp -d) && \
+'$<TARGET_FILE:placing_table>' run --out \"$d\" --detector-steps 6k 2> \"$d/e1\"; r1=$?; \
+'$<TARGET_FILE:placing_table>' run --out \"$d\" --grasps 5 2> \"$d/e2\"; r2=$?; \
+'$<TARGET_FILE:placing_table>' run --out \"$d\" --detector-trainings 0 2> \"$d/e3\"; r3=$?; \
+test $r1 -eq 2 && grep -q 'detector-steps' \"$d/e1\" && test $r2 -eq 2 && grep -q 'grasps' \"$d/e2\" && \
+test $r3 -eq 2 && grep -q 'detector-trainings' \"$d/e3\" && test ! -e \"$d/jobs\" && rm -rf \"$d\"")
 endif()
 # The main job's options are checked before any work: a feature map the 64x64 input cannot have,
 # or a count or seed that is not a whole number, exits 2 naming the option (it used to read as 0, "the
