@@ -284,15 +284,16 @@ Json runJob(const Job& j, const Settings& st, const std::string& save_detector, 
   Json attempts = Json::array();
   for (size_t a = 0; a < rr.checks.size(); ++a) {
     const perception::SelfCheckReport& c = rr.checks[a];
-    Json on = Json::array(), rig = Json::array(), phi = Json::array();
+    Json on = Json::array(), rig = Json::array(), phi = Json::array(), failed = Json::array();
     for (const auto& k : c.keypoints) {
+      failed.push_back({{"on_robot", k.on_robot}, {"drifting", k.drifting}, {"no_depth", k.no_depth}});
       on.push_back(k.on_robot_fraction);
       rig.push_back(k.rigid_rms_px);
       phi.push_back({k.fixed_point_in_ee.x(), k.fixed_point_in_ee.y(), k.fixed_point_in_ee.z()});
     }
     attempts.push_back({{"seed", rr.seeds[a]}, {"seconds", rr.seconds[a]}, {"passed", c.passed()},
                         {"summary", c.summary()}, {"on_robot_fraction", on}, {"rigid_rms_px", rig},
-                        {"fixed_points_in_ee", phi}});
+                        {"fixed_points_in_ee", phi}, {"failed", failed}});
   }
   res["self_check"] = {{"max_attempts", ro.max_attempts}, {"chosen", rr.chosen}, {"passed", rr.passed()},
                        {"attempts", attempts}};
@@ -647,13 +648,22 @@ int cmdSummarise(const std::vector<std::string>& a) {
           first_passed += c["attempts"][0]["passed"].get<bool>() ? 1 : 0;
           chosen_passed += c["passed"].get<bool>() ? 1 : 0;
           trainings += int(c["attempts"].size());
-          // SelfCheckReport::summary() names each failing keypoint once per reason.
-          auto count = [](const std::string& text, const std::string& what) {
-            int n = 0;
-            for (size_t at = text.find(what); at != std::string::npos; at = text.find(what, at + 1)) ++n;
-            return n;
-          };
           for (const Json& a : c["attempts"]) {
+            if (a.contains("failed")) {  // per keypoint: on_robot, drifting, no_depth
+              for (const Json& k : a["failed"]) {
+                on_robot += k["on_robot"].get<bool>() ? 1 : 0;
+                drifting += k["drifting"].get<bool>() ? 1 : 0;
+                no_depth += k["no_depth"].get<bool>() ? 1 : 0;
+              }
+              continue;
+            }
+            // Result files of session 23 have only SelfCheckReport::summary(), which names each
+            // failing keypoint once per reason.
+            auto count = [](const std::string& text, const std::string& what) {
+              int n = 0;
+              for (size_t at = text.find(what); at != std::string::npos; at = text.find(what, at + 1)) ++n;
+              return n;
+            };
             const std::string sm = a["summary"].get<std::string>();
             on_robot += count(sm, "on the robot");
             drifting += count(sm, "not rigid");

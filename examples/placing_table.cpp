@@ -123,14 +123,20 @@ int summarise(const std::string& out) {
     std::fprintf(stderr, "summarise: no result files in %s/jobs\n", out.c_str());
     return 1;
   }
-  std::map<std::string, Stat> paper, truth, own, nmse, epochs;
+  std::map<std::string, Stat> paper, truth, own, nmse, nmse_kp, epochs, schema_nmse, schema_nmse_kp;
   std::map<std::string, std::vector<Stat>> lh_place, lh_random;
   int ntasks = 0;
   for (const Json& r : results) {
     for (const auto& [key, n] : r["networks"].items()) {
       nmse[key].v.push_back(n["nmse"].get<double>());
+      if (n.contains("nmse_keypoints")) nmse_kp[key].v.push_back(n["nmse_keypoints"].get<double>());
       epochs[key].v.push_back(n["epochs"].get<double>());
     }
+    for (const char* key : {"held_out_nmse_2d", "held_out_nmse_3d"})  // since session 24
+      if (r.contains("schema") && r["schema"].contains(key)) {
+        schema_nmse[key].v.push_back(r["schema"][key]["nmse"].get<double>());
+        schema_nmse_kp[key].v.push_back(r["schema"][key]["nmse_keypoints"].get<double>());
+      }
     int ti = 0;
     for (const Json& t : r["tasks"]) {
       for (const char* m : kMethods) {
@@ -176,10 +182,23 @@ int summarise(const std::string& out) {
   }
   md += "| paper (simulation), ours | paper's |";
   for (int t = 0; t < ntasks && t < 3; ++t) md += " " + std::to_string(kPaperOurs[t]).substr(0, 4) + " |";
-  md += "\n\nNetwork baselines, held-out NMSE at the end of training (mean over jobs) and epochs:";
+  md += "\n\nNetwork baselines, held-out NMSE at the end of training (mean over jobs; in brackets the keypoint "
+        "coordinates' alone, and the epochs):";
   for (const auto& [k, s] : nmse) {
-    char b[96];
-    std::snprintf(b, sizeof b, " %s %.3f (%.0f epochs);", k.c_str(), s.mean(), epochs[k].mean());
+    char b[128];
+    std::snprintf(b, sizeof b, " %s %.3f (%.3f; %.0f epochs);", k.c_str(), s.mean(), nmse_kp[k].mean(),
+                  epochs[k].mean());
+    md += b;
+  }
+  if (!schema_nmse.empty()) {
+    const Stat& s2 = schema_nmse["held_out_nmse_2d"];
+    const Stat& s3 = schema_nmse["held_out_nmse_3d"];
+    char b[256];
+    std::snprintf(b, sizeof b,
+                  "\n\nOurs (the schema), one-step NMSE by the same formula on the held-out transitions of c and d "
+                  "(%zu job(s)): 2-D %.3f (keypoints %.3f), 3-D %.3f (keypoints %.3f).",
+                  s2.v.size(), s2.mean(), schema_nmse_kp["held_out_nmse_2d"].mean(), s3.mean(),
+                  schema_nmse_kp["held_out_nmse_3d"].mean());
     md += b;
   }
   md += "\n";

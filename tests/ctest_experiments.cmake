@@ -26,6 +26,7 @@ grep -q 'multimodal' '${_kg_smoke}/detector/table.md'")
 --shard 1/2 --steps 10 --threads 1 --trainings 2 && \
 test $(ls '${_kg_smoke}/only/results' | wc -l) -eq 2 && \
 grep -q 'max_attempts' '${_kg_smoke}/only/results/proprio_helps_mug_K2_mm_feature-add_p100_s2.json' && \
+grep -q 'no_depth' '${_kg_smoke}/only/results/proprio_helps_mug_K2_mm_feature-add_p100_s2.json' && \
 ls '${_kg_smoke}/only/results' | grep -q 'proprio_helps_mug_K2_mm_feature-add_p100_s2.json' && \
 '$<TARGET_FILE:keypoint_experiments>' summarise --out '${_kg_smoke}/only' --markdown '${_kg_smoke}/only/t.md' \
 --figures '${_kg_smoke}/only/fig' > /dev/null && grep -q '| mug | 2 | multimodal | 2 | 2 | 1 |' '${_kg_smoke}/only/t.md' && \
@@ -33,7 +34,7 @@ grep -q 'The self-check on the training frames' '${_kg_smoke}/only/t.md' && \
 ! '$<TARGET_FILE:keypoint_experiments>' run --out '${_kg_smoke}/only' --only _K7_ --steps 10 \
 2> '${_kg_smoke}/only/err.txt' && grep -q 'matches no job' '${_kg_smoke}/only/err.txt'")
   # The placing table: the tasks, one job (20-step detectors, the multimodal one self-checked
-  # with up to two trainings, 5-epoch networks), the summary.
+  # with up to two trainings, 5-epoch networks, the schema's NMSE beside the networks'), the summary.
   add_test(NAME placing_table_smoke
     COMMAND sh -c "rm -rf '${_kg_smoke}/placing' && \
 '$<TARGET_FILE:placing_table>' tasks --out '${_kg_smoke}/placing' && \
@@ -41,6 +42,8 @@ grep -q 'The self-check on the training frames' '${_kg_smoke}/only/t.md' && \
 '$<TARGET_FILE:placing_table>' summarise --out '${_kg_smoke}/placing' && \
 test -s '${_kg_smoke}/placing/placing_tasks.png' && test -s '${_kg_smoke}/placing/jobs/t_g0_s0.json' && \
 grep -q 'self_check' '${_kg_smoke}/placing/jobs/t_g0_s0.json' && \
+grep -q 'held_out_nmse_3d' '${_kg_smoke}/placing/jobs/t_g0_s0.json' && \
+grep -q 'Ours (the schema), one-step NMSE' '${_kg_smoke}/placing/placing_table.md' && \
 grep -q 'Placing table (1 job' '${_kg_smoke}/placing/placing_table.md' && \
 grep -q 'ours (schema)' '${_kg_smoke}/placing/placing_table.md'")
   set_tests_properties(placing_table_smoke PROPERTIES FAIL_REGULAR_EXPRESSION "FAIL:")

@@ -190,6 +190,36 @@ TEST_CASE("network dynamics: training reaches held-out NMSE < 0.1 on a small syn
   }
 }
 
+TEST_CASE("network dynamics: the normalised MSE by hand, and for 'nothing moves' and a perfect model",
+          "[dynamics]") {
+  // Two coordinates (row 0 a joint angle, row 1 a keypoint coordinate), three transitions.
+  Eigen::MatrixXd S(2, 3), S_next(2, 3);
+  S << 0, 1, 2,  //
+      5, 5, 5;
+  S_next << 1, 1, 5,  // Δ = 1, 0, 3: mean 4/3, Σ (Δ − mean)² = 1/9 + 16/9 + 25/9 = 42/9
+      6, 7, 5;        // Δ = 1, 2, 0: mean 1, Σ = 2
+  Eigen::MatrixXd pred = S_next;
+  pred(0, 2) += 1.0;  // squared error 1 on row 0
+  pred(1, 0) -= 2.0;  // squared error 4 on row 1
+  const NmseResult r = normalisedMse(S, S_next, pred, 1);
+  CHECK(r.all == Approx((1.0 / (42.0 / 9.0) + 4.0 / 2.0) / 2.0));
+  CHECK(r.keypoints == Approx(2.0));
+  CHECK(normalisedMse(S, S_next, S_next, 1).all == 0.0);
+  // Predicting "nothing moves" scores Σ Δ² / Σ (Δ − mean)² per coordinate.
+  CHECK(normalisedMse(S, S_next, S, 1).all == Approx((10.0 / (42.0 / 9.0) + 5.0 / 2.0) / 2.0));
+  // A coordinate that does not change is left out; if none changes the NMSE is undefined.
+  Eigen::MatrixXd S_const = S;
+  S_const.row(1) = S_next.row(1) - Eigen::RowVector3d::Constant(1.0);
+  CHECK(normalisedMse(S_const, S_next, pred, 1).keypoints == 0.0);
+  CHECK(normalisedMse(S_const, S_next, pred, 1).all == Approx(1.0 / (42.0 / 9.0)));
+  CHECK_THROWS_AS(normalisedMse(S_next, S_next, pred, 1), ValueError);
+  CHECK_THROWS_AS(normalisedMse(S, S_next, pred.leftCols(2), 1), SizeError);
+  CHECK_THROWS_AS(normalisedMse(S.leftCols(1), S_next.leftCols(1), pred.leftCols(1), 1), SizeError);
+  CHECK_THROWS_AS(normalisedMse(S, S_next, pred, 3), SizeError);
+  pred(1, 1) = std::nan("");
+  CHECK_THROWS_AS(normalisedMse(S, S_next, pred, 1), ValueError);
+}
+
 TEST_CASE("network dynamics: without the target, training returns the weights of the best held-out NMSE",
           "[dynamics]") {
   const std::uint64_t seed = 5;
@@ -246,6 +276,8 @@ TEST_CASE("network dynamics: bad input is a kinegrad error", "[dynamics]") {
   const KeypointTransitions good = planarTransitions(10, 1);
   CHECK_THROWS_AS(trainNetworkDynamics(net, {}, good), SizeError);
   CHECK_THROWS_AS(trainNetworkDynamics(net, good, {}), SizeError);
+  CHECK_THROWS_AS(trainNetworkDynamics(net, good, KeypointTransitions(good.begin(), good.begin() + 1)),
+                  SizeError);  // one held-out transition has no variance to normalise by
   KeypointTransitions wrong = good;
   wrong[3].u = Eigen::Vector3d::Zero();
   CHECK_THROWS_AS(trainNetworkDynamics(net, wrong, good), SizeError);

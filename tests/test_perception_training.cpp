@@ -377,6 +377,9 @@ TEST_CASE("perception: training with restarts retrains from the next seed while 
   RestartOptions zero;
   zero.max_attempts = 0;
   CHECK_THROWS_AS(trainDetectorWithRestarts(train, o, robot, self, zero), ValueError);
+  RestartOptions same_seed;  // every attempt would train from the same seed
+  same_seed.seed_stride = 0;
+  CHECK_THROWS_AS(trainDetectorWithRestarts(train, o, robot, self, same_seed), ValueError);
   CHECK_THROWS_AS(trainDetectorWithRestarts(train, o, robot, SelfRenderer{}, lenient), ValueError);
 }
 

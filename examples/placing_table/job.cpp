@@ -2,6 +2,7 @@
 
 #include <cstdio>
 
+#include "kinegrad/dynamics/training.hpp"
 #include "kinegrad/random.hpp"
 #include "kinegrad/scene/data_collection.hpp"
 #include "kinegrad/scene/default_scene.hpp"
@@ -92,6 +93,41 @@ Json runJob(const JobSpec& job, const RunOptions& ro, const std::vector<PlacingT
                                  ro.max_epochs, train_set, held, info);
     std::printf("  %s: network %s: %s (%.0f s)\n", job.id().c_str(), me.key.c_str(),
                 info["message"].get<std::string>().c_str(), info["seconds"].get<double>());
+    std::fflush(stdout);
+  }
+
+  // The schema's one-step NMSE on the multimodal held-out transitions (networks c's and d's), by
+  // the networks' formula (dynamics::normalisedMse), so the networks' NMSE can be read against
+  // that of a model of the right structure fitted to the same detector. Where a detection has no
+  // depth its target is the clamp kMissingDepth, and the schema's predicted depth is set to the
+  // clamp too (it cannot know that the detector missed).
+  {
+    const std::vector<DetectedTransition> held(tr_mm.begin() + 2000, tr_mm.end());
+    const int nq = sc.robot.nq(), K = numKeypoints(*mm);
+    for (int dims : {2, 3}) {
+      const Eigen::Index rows = nq + K * dims, n = static_cast<Eigen::Index>(held.size());
+      Eigen::MatrixXd S(rows, n), S_next(rows, n), pred(rows, n);
+      for (Eigen::Index i = 0; i < n; ++i) {
+        const DetectedTransition& t = held[static_cast<size_t>(i)];
+        const Eigen::Matrix3Xd h = methods[0].model->predict({t.theta, t.theta_next}, t.z, t.theta_next - t.theta)[0];
+        S.col(i).head(nq) = t.theta;
+        S_next.col(i).head(nq) = t.theta_next;
+        pred.col(i).head(nq) = t.theta_next;
+        for (int k = 0; k < K; ++k)
+          for (int d = 0; d < dims; ++d) {
+            const Eigen::Index row = nq + k * dims + d;
+            S(row, i) = t.z(d, k);
+            S_next(row, i) = t.z_next(d, k);
+            pred(row, i) = (d == 2 && t.z_next(2, k) == kMissingDepth) ? kMissingDepth : h(d, k);
+          }
+      }
+      const dynamics::NmseResult r = dynamics::normalisedMse(S, S_next, pred, nq);
+      result["schema"][dims == 2 ? "held_out_nmse_2d" : "held_out_nmse_3d"] = {{"nmse", r.all},
+                                                                              {"nmse_keypoints", r.keypoints}};
+    }
+    std::printf("  %s: the schema's held-out NMSE (networks c, d's transitions): 2-D %.3f, 3-D %.3f\n",
+                job.id().c_str(), result["schema"]["held_out_nmse_2d"]["nmse"].get<double>(),
+                result["schema"]["held_out_nmse_3d"]["nmse"].get<double>());
     std::fflush(stdout);
   }
 

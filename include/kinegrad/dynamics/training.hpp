@@ -83,27 +83,45 @@ struct NmseResult {
   double keypoints = 0;  ///< over the keypoint coordinates only
 };
 
-/// Held-out normalised MSE of the one-step prediction (see the file comment).
-inline NmseResult heldOutNmse(const NetworkDynamics& net, NetworkDynamics::Workspace& ws,
-                              const TransitionMatrices& m) {
-  const Eigen::MatrixXd pred = net.predict(ws, m.S, m.U);
-  const Eigen::MatrixXd delta = m.S_next - m.S;
+/// Normalised MSE (see the file comment) of the predictions `pred` of `S_next` from `S` (one column
+/// per transition); rows from `first_keypoint_row` on are keypoint coordinates. Any model's one-step
+/// predictions can be scored by it, so a network and the schema are judged by one formula.
+inline NmseResult normalisedMse(const Eigen::MatrixXd& S, const Eigen::MatrixXd& S_next, const Eigen::MatrixXd& pred,
+                                Eigen::Index first_keypoint_row) {
+  KINEGRAD_CHECK(S.rows() == S_next.rows() && S.cols() == S_next.cols() && pred.rows() == S.rows() &&
+                     pred.cols() == S.cols(),
+                 SizeError, "normalisedMse: S, S_next and pred must have the same size, got ", S.rows(), "x", S.cols(),
+                 ", ", S_next.rows(), "x", S_next.cols(), " and ", pred.rows(), "x", pred.cols());
+  KINEGRAD_CHECK(S.cols() >= 2, SizeError, "normalisedMse: expected at least 2 transitions, got ", S.cols());
+  KINEGRAD_CHECK(first_keypoint_row >= 0 && first_keypoint_row <= S.rows(), SizeError,
+                 "normalisedMse: first_keypoint_row ", first_keypoint_row, " is outside [0, ", S.rows(), "]");
+  KINEGRAD_CHECK(S.allFinite() && S_next.allFinite() && pred.allFinite(), ValueError,
+                 "normalisedMse: a state or prediction is NaN or infinite");
+  const Eigen::MatrixXd delta = S_next - S;
   NmseResult r;
   int n_all = 0, n_kp = 0;
   for (Eigen::Index d = 0; d < delta.rows(); ++d) {
     const double var = (delta.row(d).array() - delta.row(d).mean()).square().sum();
     if (!(var > 1e-18)) continue;
-    const double e = (pred.row(d) - m.S_next.row(d)).squaredNorm() / var;
+    const double e = (pred.row(d) - S_next.row(d)).squaredNorm() / var;
     r.all += e;
     ++n_all;
-    if (d >= net.nq()) {
+    if (d >= first_keypoint_row) {
       r.keypoints += e;
       ++n_kp;
     }
   }
-  r.all = n_all ? r.all / n_all : 0.0;
+  KINEGRAD_CHECK(n_all > 0, ValueError,
+                 "normalisedMse: no state coordinate changes over the transitions, so the NMSE is undefined");
+  r.all /= n_all;
   r.keypoints = n_kp ? r.keypoints / n_kp : 0.0;
   return r;
+}
+
+/// Held-out normalised MSE of the network's one-step prediction (see the file comment).
+inline NmseResult heldOutNmse(const NetworkDynamics& net, NetworkDynamics::Workspace& ws,
+                              const TransitionMatrices& m) {
+  return normalisedMse(m.S, m.S_next, net.predict(ws, m.S, m.U), net.nq());
 }
 
 struct NetworkTrainingOptions {
@@ -148,6 +166,9 @@ inline NetworkTrainingResult trainNetworkDynamics(NetworkDynamics& net, const Ke
   const char* fn = "trainNetworkDynamics";
   checkTransitions(net, train, fn);
   checkTransitions(net, held_out, fn);
+  KINEGRAD_CHECK(held_out.size() >= 2, SizeError, fn,
+                 ": expected at least 2 held-out transitions (the NMSE divides by their variance), got ",
+                 held_out.size());
   KINEGRAD_CHECK(options.max_epochs >= 1 && options.batch_size >= 1 && options.eval_every >= 1, ValueError, fn,
                  ": max_epochs, batch_size and eval_every must be >= 1");
   KINEGRAD_CHECK(options.learning_rate > 0 && options.final_learning_rate > 0 && std::isfinite(options.target_nmse),

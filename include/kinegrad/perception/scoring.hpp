@@ -18,6 +18,7 @@
 #include <algorithm>
 #include <array>
 #include <cmath>
+#include <functional>
 #include <limits>
 #include <vector>
 
@@ -185,39 +186,61 @@ inline DetectorScores scoreDetections(const std::vector<ScoringFrame>& frames, c
   return s;
 }
 
-inline std::vector<ScoringFrame> detectOnSamples(KeypointDetector& detector, const Dataset& dataset,
-                                                 const std::vector<int>& samples, bool with_kinematics) {
-  const PinholeCamera camera = dataset.camera();
-  std::vector<ScoringFrame> out;
-  out.reserve(samples.size());
-  const size_t chunk = 32;
+namespace detail {
+
+using EndEffectorPixelOf = std::function<EndEffectorPixel(const Sample&)>;
+
+/// Detects on the data set's samples `samples` (indices checked by the caller) in batches of 32 and
+/// calls emit(sample, its detections) in order. With `ee_of` the detector gets the kinematic
+/// feature map at the pixel it gives each sample; nullptr: vision alone.
+template <class Emit>
+inline void detectInChunks(KeypointDetector& detector, const Dataset& dataset, const std::vector<int>& samples,
+                           const EndEffectorPixelOf* ee_of, Emit&& emit) {
+  constexpr size_t chunk = 32;
   for (size_t b = 0; b < samples.size(); b += chunk) {
+    const size_t e = std::min(samples.size(), b + chunk);
     std::vector<const RgbImage*> rgb;
     std::vector<const DepthImage*> depth;
     std::vector<EndEffectorPixel> ee;
-    for (size_t j = b; j < std::min(samples.size(), b + chunk); ++j) {
-      const int i = samples[j];
-      KINEGRAD_CHECK(i >= 0 && i < int(dataset.samples.size()), LookupError, "detectOnSamples: sample ", i,
-                     " out of range [0, ", dataset.samples.size(), ")");
-      const Sample& s = dataset.samples[size_t(i)];
-      KINEGRAD_CHECK(s.has_ground_truth, ValueError, "detectOnSamples: sample ", i, " has no ground truth");
+    for (size_t j = b; j < e; ++j) {
+      const Sample& s = dataset.samples[size_t(samples[j])];
       rgb.push_back(&s.rgb);
       depth.push_back(&s.depth);
-      const Projection<double> p = camera.project(Eigen::Vector3d(s.ground_truth.world_T_ee.t));
-      ee.push_back(EndEffectorPixel{p.uvd.x(), p.uvd.y(), p.uvd.z()});
+      if (ee_of) ee.push_back((*ee_of)(s));
     }
-    auto dets = detector.detectBatch(rgb, depth, with_kinematics ? &ee : nullptr);
-    for (size_t j = b; j < std::min(samples.size(), b + chunk); ++j) {
-      const Sample& s = dataset.samples[size_t(samples[j])];
-      ScoringFrame f;
-      f.keypoints = std::move(dets[j - b]);
-      f.labels = s.labels.empty() ? nullptr : &s.labels;
-      f.world_T_ee = s.ground_truth.world_T_ee;
-      f.has_centre_line = dataset.has_object;
-      for (int e = 0; e < 2; ++e) f.centre_line_uv[size_t(e)] = s.ground_truth.centre_line_uvd[size_t(e)].head<2>();
-      out.push_back(std::move(f));
-    }
+    auto dets = detector.detectBatch(rgb, depth, ee_of ? &ee : nullptr);
+    for (size_t j = b; j < e; ++j) emit(dataset.samples[size_t(samples[j])], std::move(dets[j - b]));
   }
+}
+
+}  // namespace detail
+
+inline std::vector<ScoringFrame> detectOnSamples(KeypointDetector& detector, const Dataset& dataset,
+                                                 const std::vector<int>& samples, bool with_kinematics) {
+  for (const int i : samples) {
+    KINEGRAD_CHECK(i >= 0 && i < int(dataset.samples.size()), LookupError, "detectOnSamples: sample ", i,
+                   " out of range [0, ", dataset.samples.size(), ")");
+    KINEGRAD_CHECK(dataset.samples[size_t(i)].has_ground_truth, ValueError, "detectOnSamples: sample ", i,
+                   " has no ground truth");
+  }
+  const PinholeCamera camera = dataset.camera();
+  const detail::EndEffectorPixelOf ee_pixel = [&camera](const Sample& s) {
+    const Projection<double> p = camera.project(Eigen::Vector3d(s.ground_truth.world_T_ee.t));
+    return EndEffectorPixel{p.uvd.x(), p.uvd.y(), p.uvd.z()};
+  };
+  std::vector<ScoringFrame> out;
+  out.reserve(samples.size());
+  detail::detectInChunks(detector, dataset, samples, with_kinematics ? &ee_pixel : nullptr,
+                         [&](const Sample& s, std::vector<DetectedKeypoint> dets) {
+                           ScoringFrame f;
+                           f.keypoints = std::move(dets);
+                           f.labels = s.labels.empty() ? nullptr : &s.labels;
+                           f.world_T_ee = s.ground_truth.world_T_ee;
+                           f.has_centre_line = dataset.has_object;
+                           for (int e = 0; e < 2; ++e)
+                             f.centre_line_uv[size_t(e)] = s.ground_truth.centre_line_uvd[size_t(e)].head<2>();
+                           out.push_back(std::move(f));
+                         });
   return out;
 }
 

@@ -233,21 +233,10 @@ inline SelfCheckReport selfCheck(KeypointDetector& detector, const Dataset& data
   KINEGRAD_CHECK(!chosen.empty(), ValueError, "selfCheck: no samples to check");
   std::vector<SelfCheckFrame> frames;
   frames.reserve(chosen.size());
-  const size_t chunk = 32;
-  for (size_t b = 0; b < chosen.size(); b += chunk) {
-    std::vector<const RgbImage*> rgb;
-    std::vector<const DepthImage*> depth;
-    for (size_t j = b; j < std::min(chosen.size(), b + chunk); ++j) {
-      const Sample& s = dataset.samples[size_t(chosen[j])];
-      rgb.push_back(&s.rgb);
-      depth.push_back(&s.depth);
-    }
-    auto dets = detector.detectBatch(rgb, depth);
-    for (size_t j = b; j < std::min(chosen.size(), b + chunk); ++j) {
-      const Sample& s = dataset.samples[size_t(chosen[j])];
-      frames.push_back(SelfCheckFrame{std::move(dets[j - b]), s.q, &s.depth});
-    }
-  }
+  detail::detectInChunks(detector, dataset, chosen, /*ee_of=*/nullptr,  // vision alone, as at test time
+                         [&frames](const Sample& s, std::vector<DetectedKeypoint> dets) {
+                           frames.push_back(SelfCheckFrame{std::move(dets), s.q, &s.depth});
+                         });
   return selfCheckDetections(frames, robot, dataset.ee_link, dataset.camera(), dataset.far_plane, self_render, options);
 }
 

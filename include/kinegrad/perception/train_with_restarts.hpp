@@ -23,7 +23,7 @@ namespace perception {
 
 struct RestartOptions {
   int max_attempts = 3;            ///< trainings at most (1: train and check once)
-  std::uint64_t seed_stride = 1000;
+  std::uint64_t seed_stride = 1000;  ///< seed step between attempts; not 0 when max_attempts > 1
   SelfCheckOptions check;          ///< on every check.frame_stride-th training frame
   /// Called after each attempt's check with (attempt, its seed, the report).
   std::function<void(int, std::uint64_t, const SelfCheckReport&)> on_check;
@@ -42,12 +42,16 @@ struct RestartResult {
 /// ee link is dataset.ee_link) and `self_render` its self-rendering for the data set's camera
 /// (e.g. scene::selfRenderer(robot, geometry, dataset.ee_link, dataset.camera(),
 /// dataset.far_plane)). Throws as trainDetector and selfCheck do, and ValueError for
-/// max_attempts < 1 or an empty `self_render`, before any training.
+/// max_attempts < 1, seed_stride 0 with more than one attempt or an empty `self_render`, before
+/// any training.
 inline RestartResult trainDetectorWithRestarts(const Dataset& dataset, const TrainDetectorOptions& options,
                                                const Model<double>& robot, const SelfRenderer& self_render,
                                                const RestartOptions& restarts = {}) {
   KINEGRAD_CHECK(restarts.max_attempts >= 1, ValueError, "trainDetectorWithRestarts: max_attempts must be >= 1, got ",
                  restarts.max_attempts);
+  KINEGRAD_CHECK(restarts.max_attempts == 1 || restarts.seed_stride != 0, ValueError,
+                 "trainDetectorWithRestarts: seed_stride 0 would train every one of the ", restarts.max_attempts,
+                 " attempts from the same seed");
   KINEGRAD_CHECK(static_cast<bool>(self_render), ValueError, "trainDetectorWithRestarts: no self-rendering function");
   restarts.check.validate();
   std::vector<int> all(dataset.samples.size());
