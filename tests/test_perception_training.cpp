@@ -332,6 +332,38 @@ TEST_CASE("perception: the self-check tells keypoints on the object from ones on
   CHECK_THROWS_AS(selfCheckDetections(frames, robot, ds.ee_link, ds.camera(), ds.far_plane, small), SizeError);
 }
 
+TEST_CASE("perception: detectOnSamples detects in batches exactly as frame by frame, in the order asked",
+          "[perception][scoring]") {
+  const int S = 32;
+  const Dataset ds = kgtest::smallSceneDataset(S, 5, 7);  // 50 frames: batches of 32 and 18
+  DetectorOptions o = tinyTraining(S, true).network;
+  o.kinematic_branch = true;
+  KeypointDetector det(o, ds.camera(), kSeed);
+  std::vector<int> idx;
+  for (int i = int(ds.samples.size()) - 1; i >= 0; i -= 1) idx.push_back(i);  // reversed
+  REQUIRE(idx.size() > 32);
+  const PinholeCamera cam = ds.camera();
+  for (bool with_kinematics : {false, true}) {
+    INFO("with o_kin " << with_kinematics);
+    const std::vector<ScoringFrame> frames = detectOnSamples(det, ds, idx, with_kinematics);
+    REQUIRE(frames.size() == idx.size());
+    for (size_t j = 0; j < idx.size(); ++j) {
+      const Sample& s = ds.samples[size_t(idx[j])];
+      const Projection<double> p = cam.project(Eigen::Vector3d(s.ground_truth.world_T_ee.t));
+      const EndEffectorPixel ee{p.uvd.x(), p.uvd.y(), p.uvd.z()};
+      const auto one = det.detect(s.rgb, s.depth, with_kinematics ? &ee : nullptr);
+      REQUIRE(frames[j].keypoints.size() == one.size());
+      CHECK(frames[j].world_T_ee.t.isApprox(s.ground_truth.world_T_ee.t));
+      for (size_t k = 0; k < one.size(); ++k) {
+        CHECK(frames[j].keypoints[k].u == Approx(one[k].u).margin(1e-4));
+        CHECK(frames[j].keypoints[k].v == Approx(one[k].v).margin(1e-4));
+      }
+    }
+  }
+  CHECK_THROWS_AS(detectOnSamples(det, ds, {0, int(ds.samples.size())}, false), LookupError);
+  CHECK_THROWS_AS(detectOnSamples(det, ds, {-1}, false), LookupError);
+}
+
 TEST_CASE("perception: training with restarts retrains from the next seed while the self-check fails",
           "[perception][train][self_check]") {
   const int S = 32;
