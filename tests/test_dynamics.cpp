@@ -278,6 +278,12 @@ TEST_CASE("network dynamics: bad input is a kinegrad error", "[dynamics]") {
   CHECK_THROWS_AS(trainNetworkDynamics(net, good, {}), SizeError);
   CHECK_THROWS_AS(trainNetworkDynamics(net, good, KeypointTransitions(good.begin(), good.begin() + 1)),
                   SizeError);  // one held-out transition has no variance to normalise by
+  KeypointTransitions frozen = good;  // nothing changes over the held-out transitions: the NMSE is undefined
+  for (KeypointTransition& t : frozen) {
+    t.theta_next = t.theta;
+    t.z_next = t.z;
+  }
+  CHECK_THROWS_AS(trainNetworkDynamics(net, good, frozen), ValueError);
   KeypointTransitions wrong = good;
   wrong[3].u = Eigen::Vector3d::Zero();
   CHECK_THROWS_AS(trainNetworkDynamics(net, wrong, good), SizeError);

@@ -160,6 +160,8 @@ struct NetworkTrainingResult {
 };
 
 /// Sets the normalisation from `train` and trains `net` with Adam; evaluates on `held_out`.
+/// Throws before training for bad transitions, fewer than 2 held-out ones (SizeError) or
+/// held-out ones over which no state coordinate changes (ValueError: the NMSE is undefined).
 inline NetworkTrainingResult trainNetworkDynamics(NetworkDynamics& net, const KeypointTransitions& train,
                                                   const KeypointTransitions& held_out,
                                                   const NetworkTrainingOptions& options = {}) {
@@ -175,6 +177,7 @@ inline NetworkTrainingResult trainNetworkDynamics(NetworkDynamics& net, const Ke
                  ValueError, fn, ": learning rates must be positive and target_nmse finite");
   const auto t0 = std::chrono::steady_clock::now();
   const TransitionMatrices tr = toMatrices(net, train), ho = toMatrices(net, held_out);
+  normalisedMse(ho.S, ho.S_next, ho.S, net.nq());  // throws now, not after eval_every epochs, if no coordinate changes
   net.setNormalization(Normalization::fromSamples(tr.S), Normalization::fromSamples(tr.U),
                        Normalization::fromSamples(tr.S_next - tr.S));
   const Normalization& dn = net.deltaNormalization();
@@ -235,7 +238,11 @@ inline NetworkTrainingResult trainNetworkDynamics(NetworkDynamics& net, const Ke
       TrainingCurvePoint p;
       p.epoch = epoch;
       p.train_loss = loss_sum / double(std::max<Eigen::Index>(1, seen));
-      p.held_out = heldOutNmse(net, ws, ho);
+      const Eigen::MatrixXd pred = net.predict(ws, ho.S, ho.U);
+      if (!pred.allFinite())
+        return finish(optim::Status::NonFiniteCost,
+                      "the held-out prediction is not finite at epoch " + std::to_string(epoch));
+      p.held_out = normalisedMse(ho.S, ho.S_next, pred, net.nq());
       res.curve.push_back(p);
       res.final_nmse = p.held_out;
       if (options.keep_best && (best_epoch == 0 || p.held_out.all < best_nmse.all)) {
