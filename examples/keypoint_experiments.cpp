@@ -29,6 +29,7 @@
 // trainings at most; the vision-only baseline has no robot model, so it is trained once).
 
 #include <algorithm>
+#include <cerrno>
 #include <chrono>
 #include <cmath>
 #include <cstdio>
@@ -308,6 +309,71 @@ Json runJob(const Job& j, const Settings& st, const std::string& save_detector, 
   return res;
 }
 
+// Command-line parsing (--help prints kUsage). Every command checks its arguments before any work (checkOptions): an
+// option it does not know, a missing value or a stray word is a usage error (exit 2) naming it, so a
+// misspelt option cannot silently run a 5-minute job with the default. Numbers must be the whole
+// token ("6k" is not 6) and finite.
+const char* const kUsage =
+    "usage:\n"
+    "  keypoint_experiments single [--object t|mug|box] [--keypoints K] [--multimodal]\n"
+    "      [--fusion feature-add|input-concat] [--proprio-share P] [--seed S] [--save FILE] [--json FILE] [SETTINGS]\n"
+    "  keypoint_experiments run --out DIR [--full] [--only A,B,...] [--shard i/N] [SETTINGS]\n"
+    "  keypoint_experiments summarise --out DIR [--markdown FILE] [--figures DIR]\n"
+    "  keypoint_experiments sheet --out DIR [--object t|mug|box] [--figures DIR]\n"
+    "SETTINGS (the library's defaults otherwise): --steps N --filters F --threads N --layers L --feature-map N\n"
+    "  --batch B --lr X --sparsity X --separation X --spatial-separation X --spatial-sigma X --kin-weight X\n"
+    "  --kin-radius R --kin-anneal A --kin-map-share S --kin-map-warmup W --rigidity W --rigidity-scale S\n"
+    "  --metric-separation W --metric-separation-distance D --arm-maps --trainings N --train-sequences N\n"
+    "Exit status: 0 ok, 1 a failed job or bad input, 2 bad usage (checked before any work).\n";
+
+struct UsageError : std::runtime_error {
+  using std::runtime_error::runtime_error;
+};
+
+// The options of each command: name, and whether it takes a value.
+const std::vector<std::pair<std::string, bool>>& knownOptions(const std::string& cmd) {
+  static const std::vector<std::pair<std::string, bool>> settings = {
+      {"--steps", true},         {"--filters", true},        {"--threads", true},
+      {"--layers", true},        {"--feature-map", true},    {"--batch", true},
+      {"--lr", true},            {"--sparsity", true},       {"--separation", true},
+      {"--spatial-separation", true}, {"--spatial-sigma", true}, {"--kin-weight", true},
+      {"--kin-radius", true},    {"--kin-anneal", true},     {"--kin-map-share", true},
+      {"--kin-map-warmup", true}, {"--rigidity", true},      {"--rigidity-scale", true},
+      {"--metric-separation", true}, {"--metric-separation-distance", true}, {"--arm-maps", false},
+      {"--trainings", true},     {"--train-sequences", true}};
+  static const auto with = [](std::vector<std::pair<std::string, bool>> extra) {
+    extra.insert(extra.end(), settings.begin(), settings.end());
+    return extra;
+  };
+  static const std::map<std::string, std::vector<std::pair<std::string, bool>>> table = {
+      {"single", with({{"--object", true},
+                       {"--keypoints", true},
+                       {"--multimodal", false},
+                       {"--fusion", true},
+                       {"--proprio-share", true},
+                       {"--seed", true},
+                       {"--save", true},
+                       {"--json", true}})},
+      {"run", with({{"--out", true}, {"--full", false}, {"--only", true}, {"--shard", true}})},
+      {"summarise", {{"--out", true}, {"--markdown", true}, {"--figures", true}}},
+      {"sheet", {{"--out", true}, {"--object", true}, {"--figures", true}}}};
+  return table.at(cmd);
+}
+
+void checkOptions(const std::vector<std::string>& a) {
+  const auto& known = knownOptions(a[0]);
+  for (size_t i = 1; i < a.size(); ++i) {
+    const auto it = std::find_if(known.begin(), known.end(), [&](const auto& o) { return o.first == a[i]; });
+    if (it == known.end())
+      throw UsageError(a[i].rfind("--", 0) == 0 ? a[0] + ": unknown option " + a[i]
+                                               : a[0] + ": unexpected argument '" + a[i] + "'");
+    if (it->second) {
+      if (i + 1 >= a.size()) throw UsageError(a[0] + ": " + a[i] + " needs a value");
+      ++i;
+    }
+  }
+}
+
 std::string arg(const std::vector<std::string>& a, const std::string& name, const std::string& def = "") {
   for (size_t i = 0; i + 1 < a.size(); ++i)
     if (a[i] == name) return a[i + 1];
@@ -316,34 +382,60 @@ std::string arg(const std::vector<std::string>& a, const std::string& name, cons
 bool flag(const std::vector<std::string>& a, const std::string& name) {
   return std::find(a.begin(), a.end(), name) != a.end();
 }
+double realArg(const std::vector<std::string>& a, const std::string& name, double def) {
+  for (size_t i = 0; i + 1 < a.size(); ++i)
+    if (a[i] == name) {
+      const std::string& s = a[i + 1];
+      char* end = nullptr;
+      errno = 0;
+      const double x = std::strtod(s.c_str(), &end);
+      if (s.empty() || end != s.c_str() + s.size() || !std::isfinite(x) || errno == ERANGE)
+        throw UsageError(name + ": '" + s + "' is not a finite number");
+      return x;
+    }
+  return def;
+}
+int intArg(const std::vector<std::string>& a, const std::string& name, int def) {
+  for (size_t i = 0; i + 1 < a.size(); ++i)
+    if (a[i] == name) {
+      const std::string& s = a[i + 1];
+      char* end = nullptr;
+      errno = 0;
+      const long x = std::strtol(s.c_str(), &end, 10);
+      if (s.empty() || end != s.c_str() + s.size() || errno == ERANGE || x < -1000000000L || x > 1000000000L)
+        throw UsageError(name + ": '" + s + "' is not a whole number");
+      return static_cast<int>(x);
+    }
+  return def;
+}
 
 Settings settings(const std::vector<std::string>& a) {
   Settings st;
-  st.steps = std::stoi(arg(a, "--steps", std::to_string(st.steps)));
-  st.filters = std::stoi(arg(a, "--filters", std::to_string(st.filters)));
-  st.threads = std::stoi(arg(a, "--threads", "0"));
-  st.layers_per_scale = std::stoi(arg(a, "--layers", std::to_string(st.layers_per_scale)));
-  st.feature_map_size = std::stoi(arg(a, "--feature-map", std::to_string(st.feature_map_size)));
-  st.batch_size = std::stoi(arg(a, "--batch", std::to_string(st.batch_size)));
-  st.learning_rate = std::stod(arg(a, "--lr", std::to_string(st.learning_rate)));
-  st.sparsity = std::stod(arg(a, "--sparsity", std::to_string(st.sparsity)));
-  st.separation = std::stod(arg(a, "--separation", std::to_string(st.separation)));
-  st.spatial_separation = std::stod(arg(a, "--spatial-separation", std::to_string(st.spatial_separation)));
-  st.spatial_sigma = std::stod(arg(a, "--spatial-sigma", std::to_string(st.spatial_sigma)));
-  st.kinematic = std::stod(arg(a, "--kin-weight", std::to_string(st.kinematic)));
-  st.kinematic_radius = std::stod(arg(a, "--kin-radius", std::to_string(st.kinematic_radius)));
-  st.kinematic_anneal = std::stod(arg(a, "--kin-anneal", std::to_string(st.kinematic_anneal)));
-  st.kinematic_map_share = std::stod(arg(a, "--kin-map-share", std::to_string(st.kinematic_map_share)));
-  st.kinematic_map_warmup = std::stod(arg(a, "--kin-map-warmup", std::to_string(st.kinematic_map_warmup)));
-  st.rigidity = std::stod(arg(a, "--rigidity", std::to_string(st.rigidity)));
-  st.rigidity_scale = std::stod(arg(a, "--rigidity-scale", std::to_string(st.rigidity_scale)));
-  st.metric_separation = std::stod(arg(a, "--metric-separation", std::to_string(st.metric_separation)));
+  st.steps = intArg(a, "--steps", st.steps);
+  st.filters = intArg(a, "--filters", st.filters);
+  st.threads = intArg(a, "--threads", 0);
+  st.layers_per_scale = intArg(a, "--layers", st.layers_per_scale);
+  st.feature_map_size = intArg(a, "--feature-map", st.feature_map_size);
+  st.batch_size = intArg(a, "--batch", st.batch_size);
+  st.learning_rate = realArg(a, "--lr", st.learning_rate);
+  st.sparsity = realArg(a, "--sparsity", st.sparsity);
+  st.separation = realArg(a, "--separation", st.separation);
+  st.spatial_separation = realArg(a, "--spatial-separation", st.spatial_separation);
+  st.spatial_sigma = realArg(a, "--spatial-sigma", st.spatial_sigma);
+  st.kinematic = realArg(a, "--kin-weight", st.kinematic);
+  st.kinematic_radius = realArg(a, "--kin-radius", st.kinematic_radius);
+  st.kinematic_anneal = realArg(a, "--kin-anneal", st.kinematic_anneal);
+  st.kinematic_map_share = realArg(a, "--kin-map-share", st.kinematic_map_share);
+  st.kinematic_map_warmup = realArg(a, "--kin-map-warmup", st.kinematic_map_warmup);
+  st.rigidity = realArg(a, "--rigidity", st.rigidity);
+  st.rigidity_scale = realArg(a, "--rigidity-scale", st.rigidity_scale);
+  st.metric_separation = realArg(a, "--metric-separation", st.metric_separation);
   st.metric_separation_distance =
-      std::stod(arg(a, "--metric-separation-distance", std::to_string(st.metric_separation_distance)));
+      realArg(a, "--metric-separation-distance", st.metric_separation_distance);
   if (flag(a, "--arm-maps")) st.arm_maps = true;
-  st.trainings = std::stoi(arg(a, "--trainings", std::to_string(st.trainings)));
-  if (st.trainings < 1) throw std::runtime_error("--trainings must be >= 1, got " + std::to_string(st.trainings));
-  st.train_sequences = std::stoi(arg(a, "--train-sequences", std::to_string(st.train_sequences)));
+  st.trainings = intArg(a, "--trainings", st.trainings);
+  if (st.trainings < 1) throw UsageError("--trainings must be >= 1, got " + std::to_string(st.trainings));
+  st.train_sequences = intArg(a, "--train-sequences", st.train_sequences);
   return st;
 }
 
@@ -358,12 +450,14 @@ int cmdSingle(const std::vector<std::string>& a) {
   Job j;
   j.experiment = "single";
   j.object = arg(a, "--object", "t");
-  j.keypoints = std::stoi(arg(a, "--keypoints", "3"));
+  j.keypoints = intArg(a, "--keypoints", 3);
   j.multimodal = flag(a, "--multimodal");
-  j.fusion = arg(a, "--fusion", "feature-add") == "input-concat" ? perception::FusionVariant::InputConcat
-                                                                 : perception::FusionVariant::FeatureAdd;
-  j.proprio_share = std::stod(arg(a, "--proprio-share", "1"));
-  j.seed = std::stoi(arg(a, "--seed", "1"));
+  const std::string fusion = arg(a, "--fusion", "feature-add");
+  if (fusion != "feature-add" && fusion != "input-concat")
+    throw UsageError("single: --fusion: expected feature-add or input-concat, got '" + fusion + "'");
+  j.fusion = fusion == "input-concat" ? perception::FusionVariant::InputConcat : perception::FusionVariant::FeatureAdd;
+  j.proprio_share = realArg(a, "--proprio-share", 1.0);
+  j.seed = intArg(a, "--seed", 1);
   const Settings st = settings(a);
   const auto t0 = std::chrono::steady_clock::now();
   datasets(j.object, st);
@@ -379,11 +473,13 @@ int cmdSingle(const std::vector<std::string>& a) {
 
 int cmdRun(const std::vector<std::string>& a) {
   const std::string out = arg(a, "--out");
-  if (out.empty()) throw std::runtime_error("run: --out DIR is required");
+  if (out.empty()) throw UsageError("run: --out DIR is required");
   int shard = 0, shards = 1;
   const std::string sh = arg(a, "--shard", "0/1");
-  if (std::sscanf(sh.c_str(), "%d/%d", &shard, &shards) != 2 || shards < 1 || shard < 0 || shard >= shards)
-    throw std::runtime_error("run: --shard expects i/N with 0 <= i < N, got '" + sh + "'");
+  int used = 0;
+  if (std::sscanf(sh.c_str(), "%d/%d%n", &shard, &shards, &used) != 2 || used != int(sh.size()) || shards < 1 ||
+      shard < 0 || shard >= shards)
+    throw UsageError("run: --shard expects i/N with 0 <= i < N, got '" + sh + "'");
   const Settings st = settings(a);
   fs::create_directories(fs::path(out) / "results");
   fs::create_directories(fs::path(out) / "detectors");
@@ -402,7 +498,7 @@ int cmdRun(const std::vector<std::string>& a) {
                                 return false;
                               }),
                jobs.end());
-    if (jobs.empty()) throw std::runtime_error("run: --only '" + only + "' matches no job of this sweep");
+    if (jobs.empty()) throw UsageError("run: --only '" + only + "' matches no job of this sweep");
   }
   for (size_t i = size_t(shard); i < jobs.size(); i += size_t(shards)) {
     const Job& j = jobs[i];
@@ -489,7 +585,7 @@ bool runGnuplot(const std::string& script) {
 
 int cmdSummarise(const std::vector<std::string>& a) {
   const std::string out = arg(a, "--out");
-  if (out.empty()) throw std::runtime_error("summarise: --out DIR is required");
+  if (out.empty()) throw UsageError("summarise: --out DIR is required");
   const std::string markdown = arg(a, "--markdown", (fs::path(out) / "experiments_detector.md").string());
   const std::string figures = arg(a, "--figures", (fs::path(out) / "figures").string());
   fs::create_directories(figures);
@@ -769,7 +865,7 @@ RgbImage drawDetections(const Sample& s, const std::vector<perception::DetectedK
 
 int cmdSheet(const std::vector<std::string>& a) {
   const std::string out = arg(a, "--out");
-  if (out.empty()) throw std::runtime_error("sheet: --out DIR is required");
+  if (out.empty()) throw UsageError("sheet: --out DIR is required");
   const std::string object = arg(a, "--object", "t");
   const std::string figures = arg(a, "--figures", (fs::path(out) / "figures").string());
   fs::create_directories(figures);
@@ -803,15 +899,23 @@ int cmdSheet(const std::vector<std::string>& a) {
 int main(int argc, char** argv) {
   const std::vector<std::string> a(argv + 1, argv + argc);
   const std::string cmd = a.empty() ? "" : a[0];
+  const bool help = std::find(a.begin(), a.end(), "--help") != a.end() || std::find(a.begin(), a.end(), "-h") != a.end();
+  const bool known = cmd == "single" || cmd == "run" || cmd == "summarise" || cmd == "sheet";
+  if (help || !known) {
+    std::fprintf(help ? stdout : stderr, "%s", kUsage);
+    return help ? 0 : 2;
+  }
   try {
+    checkOptions(a);
     if (cmd == "single") return cmdSingle(a);
     if (cmd == "run") return cmdRun(a);
     if (cmd == "summarise") return cmdSummarise(a);
-    if (cmd == "sheet") return cmdSheet(a);
+    return cmdSheet(a);
+  } catch (const UsageError& e) {
+    std::fprintf(stderr, "keypoint_experiments %s\n", e.what());
+    return 2;
   } catch (const std::exception& e) {
     std::fprintf(stderr, "keypoint_experiments: %s\n", e.what());
     return 1;
   }
-  std::fprintf(stderr, "usage: keypoint_experiments single|run|summarise|sheet [options] (see the source's header)\n");
-  return 2;
 }

@@ -123,7 +123,7 @@ int summarise(const std::string& out) {
     std::fprintf(stderr, "summarise: no result files in %s/jobs\n", out.c_str());
     return 1;
   }
-  std::map<std::string, Stat> paper, truth, own, nmse, nmse_kp, epochs, schema_nmse, schema_nmse_kp;
+  std::map<std::string, Stat> paper, truth, own, nmse, nmse_kp, epochs, best_epochs, schema_nmse, schema_nmse_kp;
   std::map<std::string, std::vector<Stat>> lh_place, lh_random;
   int ntasks = 0;
   for (const Json& r : results) {
@@ -131,6 +131,7 @@ int summarise(const std::string& out) {
       nmse[key].v.push_back(n["nmse"].get<double>());
       if (n.contains("nmse_keypoints")) nmse_kp[key].v.push_back(n["nmse_keypoints"].get<double>());
       epochs[key].v.push_back(n["epochs"].get<double>());
+      if (n.contains("best_epoch")) best_epochs[key].v.push_back(n["best_epoch"].get<double>());
     }
     for (const char* key : {"held_out_nmse_2d", "held_out_nmse_3d"})  // since session 24
       if (r.contains("schema") && r["schema"].contains(key)) {
@@ -182,12 +183,16 @@ int summarise(const std::string& out) {
   }
   md += "| paper (simulation), ours | paper's |";
   for (int t = 0; t < ntasks && t < 3; ++t) md += " " + std::to_string(kPaperOurs[t]).substr(0, 4) + " |";
-  md += "\n\nNetwork baselines, held-out NMSE at the end of training (mean over jobs; in brackets the keypoint "
-        "coordinates' alone, and the epochs):";
+  // The networks are planned with the weights of their lowest held-out evaluation (keep_best), so the NMSE
+  // is that evaluation's, not the last epoch's.
+  md += "\n\nNetwork baselines, held-out NMSE of the weights used for planning (those of the lowest held-out "
+        "evaluation; mean over jobs; in brackets the keypoint coordinates' alone, the epoch of those weights and "
+        "the epochs trained):";
   for (const auto& [k, s] : nmse) {
-    char b[128];
-    std::snprintf(b, sizeof b, " %s %.3f (%.3f; %.0f epochs);", k.c_str(), s.mean(), nmse_kp[k].mean(),
-                  epochs[k].mean());
+    char b[160];
+    const auto be = best_epochs.find(k);
+    std::snprintf(b, sizeof b, " %s %.3f (%.3f; epoch %.0f of %.0f);", k.c_str(), s.mean(), nmse_kp[k].mean(),
+                  be == best_epochs.end() ? epochs[k].mean() : be->second.mean(), epochs[k].mean());
     md += b;
   }
   if (!schema_nmse.empty()) {

@@ -44,9 +44,21 @@ test -s '${_kg_smoke}/placing/placing_tasks.png' && test -s '${_kg_smoke}/placin
 grep -q 'self_check' '${_kg_smoke}/placing/jobs/t_g0_s0.json' && \
 grep -q 'held_out_nmse_3d' '${_kg_smoke}/placing/jobs/t_g0_s0.json' && \
 grep -q 'Ours (the schema), one-step NMSE' '${_kg_smoke}/placing/placing_table.md' && \
+grep -q 'NMSE of the weights used for planning' '${_kg_smoke}/placing/placing_table.md' && \
 grep -q 'Placing table (1 job' '${_kg_smoke}/placing/placing_table.md' && \
 grep -q 'ours (schema)' '${_kg_smoke}/placing/placing_table.md'")
   set_tests_properties(placing_table_smoke PROPERTIES FAIL_REGULAR_EXPRESSION "FAIL:")
+  # keypoint_experiments checks its arguments before any work: --help prints the usage (it used
+  # to run a 4-minute training), a misspelt option or a malformed number exits 2 naming it.
+  add_test(NAME keypoint_experiments_bad_options
+    COMMAND sh -c "d=$(mktemp -d) && \
+'$<TARGET_FILE:keypoint_experiments>' single --help > \"$d/h\"; rh=$?; \
+'$<TARGET_FILE:keypoint_experiments>' single --rigidty 8 2> \"$d/e1\"; r1=$?; \
+'$<TARGET_FILE:keypoint_experiments>' single --steps 6k 2> \"$d/e2\"; r2=$?; \
+'$<TARGET_FILE:keypoint_experiments>' run --out \"$d/o\" --shard 1/2x 2> \"$d/e3\"; r3=$?; \
+'$<TARGET_FILE:keypoint_experiments>' single --fusion concat 2> \"$d/e4\"; r4=$?; \
+test $rh -eq 0 && grep -q 'usage:' \"$d/h\" && test $r1 -eq 2 && grep -q 'unknown option --rigidty' \"$d/e1\" && test $r2 -eq 2 && grep -q \"'6k' is not a whole number\" \"$d/e2\" && \
+test $r3 -eq 2 && grep -q 'shard' \"$d/e3\" && test $r4 -eq 2 && grep -q 'fusion' \"$d/e4\" && test ! -e \"$d/o\" && rm -rf \"$d\"")
   # Its counts are whole numbers in range, or exit 2 naming the option before any work.
   add_test(NAME placing_table_bad_options
     COMMAND sh -c "d=$(mktemp -d) && \
