@@ -271,6 +271,27 @@ TEST_CASE("kinegrad argument handling: number spellings, counts, files that are 
         "panda_leftfinger", kinegrad::linkJacobian(m, d, m.findLink("panda_leftfinger")));
   }
 
+  {
+    // An underflowing value is a number that rounds to zero, not "not a finite number".
+    const CliResult r = kgtest::runCli("fk " + panda + " --q 1e-330,0,0,0,0,0,0,0");
+    REQUIRE(r.code == 0);
+    const CliResult zero = kgtest::runCli("fk " + panda + " --q 0,0,0,0,0,0,0,0");
+    CHECK(r.out == zero.out);
+  }
+  // A finite q whose pose is not finite (a mimic joint 10 x 1e308; two slides along x adding up
+  // past the range of double) is bad usage naming the link, never "null" in the JSON with exit 0.
+  const std::string overflow = kgtest::scratchPath("test_cli_overflow.urdf");
+  {
+    std::ofstream f(overflow);
+    f << "<robot name=\"o\"><link name=\"a\"/><link name=\"b\"/><link name=\"c\"/><link name=\"m\"/>"
+         "<joint name=\"s1\" type=\"prismatic\"><parent link=\"a\"/><child link=\"b\"/><axis xyz=\"1 0 0\"/>"
+         "<limit lower=\"-1\" upper=\"1\" effort=\"1\" velocity=\"1\"/></joint>"
+         "<joint name=\"s2\" type=\"prismatic\"><parent link=\"b\"/><child link=\"c\"/><axis xyz=\"1 0 0\"/>"
+         "<limit lower=\"-1\" upper=\"1\" effort=\"1\" velocity=\"1\"/></joint>"
+         "<joint name=\"r\" type=\"revolute\"><parent link=\"a\"/><child link=\"m\"/><axis xyz=\"0 0 1\"/>"
+         "<limit lower=\"-1\" upper=\"1\" effort=\"1\" velocity=\"1\"/><mimic joint=\"s1\" multiplier=\"10\"/>"
+         "</joint></robot>";
+  }
   const std::string dir = std::string(KINEGRAD_BINARY_DIR);
   const std::string empty = kgtest::scratchPath("test_cli_real_empty.urdf");
   { std::ofstream(empty).flush(); }
@@ -290,11 +311,16 @@ TEST_CASE("kinegrad argument handling: number spellings, counts, files that are 
       {"info " + empty, 1, "empty"},
       {"info " + empty + " --json", 1, "test_cli_real_empty.urdf"},
       {"", 2, "kinegrad"},
+      {"jacobian " + panda + " --frame panda_hnd --q 0,0,0,0,0,0,0,0", 2, "did you mean 'panda_hand'"},
+      {"fk " + overflow + " --q 1e308,0", 2, "link 'm' is not finite"},
+      {"fk " + overflow + " --q 1e308,1e308", 2, "link 'c' is not finite"},
+      {"jacobian " + overflow + " --frame m --q 1e308,0", 2, "is not finite"},
   };
   for (const ErrorCase& c : cases) {
     INFO("kinegrad " << c.args);
     checkCliError(kgtest::runCli(c.args), c.code, c.word);
   }
+  std::remove(overflow.c_str());
   for (const std::string& sub : {std::string("info"), std::string("fk"), std::string("jacobian")}) {
     for (const std::string& extra : {std::string(""), std::string(" " + panda), std::string(" -h")}) {
       INFO("kinegrad " << sub << " --help" << extra);
@@ -472,6 +498,10 @@ TEST_CASE("kinegrad render: bad usage exits 2, bad files exit 1, one stderr line
       {"render iiwa14 --size 8 --out " + f.rgb + " --depth-out /nonexistent_dir/depth.png", 1, "/nonexistent_dir/depth.png"},
       {"render iiwa14 --size 8 --out " + f.rgb + " --depth-out " + f.depth_pfm + " --labels-out /nonexistent_dir/l.png", 1,
        "/nonexistent_dir/l.png"},
+      {"render iiwa14" + out + " --q 10,0,0,0,0,0,0", 2, "outside the limits"},
+      {"render iiwa14 --out " + f.rgb + " --depth-out " + f.rgb, 2, "name the same file"},
+      {"render iiwa14 --out " + f.rgb + ".jpg", 2, "expected a .png file name"},
+      {"render iiwa14 --out " + f.rgb + " --labels-out " + f.labels + ".tif", 2, "--labels-out"},
   };
   for (const ErrorCase& c : cases) {
     INFO("kinegrad " << c.args);
@@ -479,7 +509,38 @@ TEST_CASE("kinegrad render: bad usage exits 2, bad files exit 1, one stderr line
     CHECK_FALSE(f.anyExists());
     f.removeAll();
   }
+  // Files already there survive a render that fails on one of its outputs: nothing is renamed into
+  // place until every output is written.
+  {
+    kgtest::writeFile(f.rgb, "earlier rgb");
+    kgtest::writeFile(f.depth_png, "earlier depth");
+    checkCliError(kgtest::runCli("render iiwa14 --size 8 --out " + f.rgb + " --depth-out " + f.depth_png +
+                                 " --labels-out /nonexistent_dir/l.png"),
+                  1, "/nonexistent_dir/l.png");
+    CHECK(kgtest::readFile(f.rgb) == "earlier rgb");
+    CHECK(kgtest::readFile(f.depth_png) == "earlier depth");
+    f.removeAll();
+  }
   std::remove(bad.c_str());
+}
+
+TEST_CASE("kinegrad: the built-in iiwa14 everywhere, devices refused, a lost stdout is a failure", "[cli]") {
+  const CliResult info = kgtest::runCli("info iiwa14 --json");
+  REQUIRE(info.code == 0);
+  CHECK(nlohmann::json::parse(info.out)["joints"].size() == 7);
+  CHECK(kgtest::runCli("fk iiwa14 --q 0,0,0,0,0,0,0").code == 0);
+  CHECK(kgtest::runCli("jacobian iiwa14 --frame iiwa_link_ee --q 0,0,0,0,0,0,0").code == 0);
+  // A device would be read without end (/dev/zero) or never return (a FIFO): refused by name.
+  if (kgtest::fileExists("/dev/zero")) checkCliError(kgtest::runCli("info /dev/zero"), 1, "not a regular file");
+  // Output that cannot be written is exit 1 with a message, not exit 0 with the result lost.
+  if (kgtest::fileExists("/dev/full")) {
+    const std::string err = kgtest::scratchPath("test_cli_full.err");
+    const int status = std::system(("'" + kgtest::cliPath() + "' info iiwa14 --json >/dev/full 2>'" + err + "'").c_str());
+    CHECK(WIFEXITED(status));
+    CHECK(WEXITSTATUS(status) == 1);
+    CHECK(kgtest::readFile(err).find("cannot write the output to stdout") != std::string::npos);
+    std::remove(err.c_str());
+  }
 }
 
 #else

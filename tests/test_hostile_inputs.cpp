@@ -180,6 +180,18 @@ TEST_CASE("URDF numbers are bounded in magnitude: no overflow to a silently wron
   // At the bound a number is still accepted, and an unnormalised axis is normalised.
   const Model<double> m = loadUrdfString(oneJoint("<axis xyz=\"0 3e11 4e11\"/>" + kLimit), "ok");
   CHECK(m.joint(0).axis.isApprox(Eigen::Vector3d(0, 0.6, 0.8), 1e-15));
+  // The effort and velocity limits never enter the kinematics: robot files that write 1e15 or 1e30
+  // for "unlimited" load, with the value kept; an overflow is still an error.
+  const Model<double> big = loadUrdfString(
+      oneJoint("<limit lower=\"-1\" upper=\"1\" effort=\"1e15\" velocity=\"1e30\"/>"), "unlimited");
+  CHECK(big.joint(0).effort_limit == 1e15);
+  CHECK(big.joint(0).velocity_limit == 1e30);
+  requireError(
+      [] { loadUrdfString(oneJoint("<limit lower=\"-1\" upper=\"1\" effort=\"1e999\" velocity=\"1\"/>"), "e"); },
+      {"<limit>", "effort", "out of the range of double"});
+  // An underflow is a number that rounds to zero (or a subnormal), not an error.
+  const Model<double> tiny = loadUrdfString(oneJoint("<origin xyz=\"1e-400 0 0\"/>" + kLimit), "tiny");
+  CHECK(tiny.joint(0).parent_T_joint.t.x() == 0.0);
 }
 
 TEST_CASE("deeply nested URDF elements are refused before TinyXML recurses", "[hostile][urdf]") {
@@ -280,6 +292,32 @@ TEST_CASE("virtual-link sizes are checked against the text before allocating", "
   requireError([&] { io::virtualLinksFromString(dup, "dup"); }, {"dup", "line 50003", "duplicate point name 'p7'"});
 }
 
+TEST_CASE("virtual links: coordinates in range, a covariance that is one, binary text escaped", "[hostile][schema]") {
+  const std::string head = "kinegrad_virtual_links 1\nparent_link ee\npoints 1\n";
+  // 1e308 m reads as a number but overflows every projection (planning then had a NaN cost).
+  requireError([&] { io::virtualLinksFromString(head + "p 1e308 0 0\ncovariance 0\nend\n", "huge"); },
+               {"huge", "line 4", "at most 1e6 m"});
+  const std::string pt = head + "p 0.1 0 0\ncovariance 3\n";
+  requireError([&] { io::virtualLinksFromString(pt + "1 0 0\n0 -1 0\n0 0 1\nend\n", "neg"); },
+               {"neg", "negative variance at (1, 1)"});
+  requireError([&] { io::virtualLinksFromString(pt + "1 0.5 0\n0 1 0\n0 0 1\nend\n", "asym"); },
+               {"asym", "not symmetric", "(0, 1) and (1, 0)"});
+  CHECK(io::virtualLinksFromString(pt + "1 0.5 0\n0.5 1 0\n0 0 1\nend\n", "ok").covariance(0, 1) == 0.5);
+  // A binary file: its bytes are escaped, and the message is not cut at the NUL.
+  try {
+    io::virtualLinksFromString(std::string("KGWEIGHT\x01\0\0\0rest", 16), "binary");
+    FAIL("a binary file loaded");
+  } catch (const FileError& e) {
+    const std::string what = e.what();
+    CHECK(what.find("KGWEIGHT\\x01\\x00") != std::string::npos);
+    CHECK(what.find("rest") != std::string::npos);
+  }
+  schema::VirtualLinks far;
+  far.parent_link = "ee";
+  far.phi = Eigen::Matrix3Xd::Constant(3, 1, 2e6);
+  CHECK_THROWS_WITH(far.validate("t"), Catch::Contains("at most 1e6 m"));
+}
+
 // ---------------------------------------------------------------------------------------------
 // Data sets and images
 // ---------------------------------------------------------------------------------------------
@@ -339,6 +377,43 @@ std::vector<std::uint8_t> png16(int w, int h) {
 void putBe32(std::vector<std::uint8_t>& b, size_t at, std::uint32_t v) {
   for (int i = 0; i < 4; ++i) b[at + i] = static_cast<std::uint8_t>(v >> (24 - 8 * i));
 }
+/// Recomputes the CRC of the chunk starting at `at` (its length field), as a forger would.
+void fixCrc(std::vector<std::uint8_t>& b, size_t at) {
+  const std::uint32_t len = io::detail::getBe32(&b[at]);
+  putBe32(b, at + 8 + len, io::detail::crc32Table(&b[at + 4], len + 4));
+}
+/// A PNG: signature, IHDR (w x h, `depth`-bit, colour type `colour`), one IDAT of `idat`, IEND.
+std::vector<std::uint8_t> pngWith(int w, int h, int depth, int colour, const std::vector<std::uint8_t>& idat) {
+  std::vector<std::uint8_t> b = {0x89, 'P', 'N', 'G', '\r', '\n', 0x1a, '\n'};
+  auto chunk = [&](const char* type, const std::vector<std::uint8_t>& data) {
+    const size_t at = b.size();
+    b.resize(at + 12 + data.size());
+    putBe32(b, at, static_cast<std::uint32_t>(data.size()));
+    std::memcpy(&b[at + 4], type, 4);
+    if (!data.empty()) std::memcpy(&b[at + 8], data.data(), data.size());
+    fixCrc(b, at);
+  };
+  std::vector<std::uint8_t> ihdr(13, 0);
+  for (int i = 0; i < 4; ++i) {
+    ihdr[i] = static_cast<std::uint8_t>(std::uint32_t(w) >> (24 - 8 * i));
+    ihdr[4 + i] = static_cast<std::uint8_t>(std::uint32_t(h) >> (24 - 8 * i));
+  }
+  ihdr[8] = static_cast<std::uint8_t>(depth);
+  ihdr[9] = static_cast<std::uint8_t>(colour);
+  chunk("IHDR", ihdr);
+  chunk("IDAT", idat);
+  chunk("IEND", {});
+  return b;
+}
+/// zlib of `raw` by stb's compressor.
+std::vector<std::uint8_t> zlibOf(const std::vector<std::uint8_t>& raw) {
+  int n = 0;
+  unsigned char* z = stbi_zlib_compress(const_cast<unsigned char*>(raw.data()), static_cast<int>(raw.size()), &n, 6);
+  REQUIRE(z != nullptr);
+  std::vector<std::uint8_t> out(z, z + n);
+  STBIW_FREE(z);
+  return out;
+}
 
 }  // namespace
 
@@ -388,12 +463,14 @@ TEST_CASE("PNG headers and chunk lengths are checked before stb allocates", "[ho
     std::vector<std::uint8_t> b = good;
     putBe32(b, 16, 65535);
     putBe32(b, 20, 65535);
+    fixCrc(b, 8);
     requireError([&] { io::decodePng16(b, "huge.png"); }, {"huge.png", "65535x65535", "more than"});
   }
   {
     std::vector<std::uint8_t> b = good;
     putBe32(b, 16, 4000);
     putBe32(b, 20, 4000);  // 16 M pixels from a ~20-byte IDAT: impossible for deflate
+    fixCrc(b, 8);
     requireError([&] { io::decodePng16(b, "ratio.png"); }, {"ratio.png", "cannot hold"});
   }
   {
@@ -413,6 +490,7 @@ TEST_CASE("PNG headers and chunk lengths are checked before stb allocates", "[ho
     // Valid structure, garbage compressed data: stb's reason (or "unknown reason") is in the message.
     std::vector<std::uint8_t> b = good;
     for (size_t i = 41; i < 45; ++i) b[i] = 0xff;
+    fixCrc(b, 33);
     try {
       io::decodePng16(b, "garbage.png");
       FAIL("garbage IDAT decoded");
@@ -423,6 +501,46 @@ TEST_CASE("PNG headers and chunk lengths are checked before stb allocates", "[ho
       CHECK(what.find("()") == std::string::npos);
       CHECK(what.back() == ')');
     }
+  }
+  {
+    // A byte of a chunk changed and its CRC left stale: corrupt (stb never checks CRCs).
+    std::vector<std::uint8_t> b = good;
+    b[41] ^= 0x01;
+    requireError([&] { io::decodePng16(b, "stale.png"); }, {"stale.png", "CRC of chunk 'IDAT'"});
+  }
+  {
+    // The pixels changed and the chunk's CRC recomputed, the zlib stream's Adler-32 left stale.
+    const int w = 4, h = 3;
+    std::vector<std::uint8_t> raw(static_cast<size_t>(h) * (1 + 3 * w), 7);
+    for (int y = 0; y < h; ++y) raw[static_cast<size_t>(y) * (1 + 3 * w)] = 0;  // filter bytes: none
+    std::vector<std::uint8_t> z = zlibOf(raw);
+    CHECK(io::decodePng(pngWith(w, h, 8, 2, z), "ok.png").pixels[0] == 7);
+    raw[1] = 9;
+    std::vector<std::uint8_t> z2 = zlibOf(raw);
+    std::copy(z.end() - 4, z.end(), z2.end() - 4);  // the old checksum
+    requireError([&] { io::decodePng(pngWith(w, h, 8, 2, z2), "adler.png"); }, {"adler.png", "Adler-32"});
+    // Image data beyond what the header declares, and too little of it.
+    raw.resize(raw.size() + 1 + 3 * w, 0);
+    requireError([&] { io::decodePng(pngWith(w, h, 8, 2, zlibOf(raw)), "extra.png"); },
+                 {"extra.png", "does not inflate to the 39 bytes"});
+    raw.resize(20);
+    requireError([&] { io::decodePng(pngWith(w, h, 8, 2, zlibOf(raw)), "short.png"); },
+                 {"short.png", "inflates to 20 bytes, the header declares 39"});
+    // Bit depth 4 is not a depth RGB may have.
+    requireError([&] { io::decodePng(pngWith(w, h, 4, 2, z), "bd4.png"); }, {"bd4.png", "bit depth 4", "colour type 2"});
+    // No IEND: truncated.
+    std::vector<std::uint8_t> b = pngWith(w, h, 8, 2, z);
+    b.resize(b.size() - 12);
+    requireError([&] { io::decodePng(b, "noiend.png"); }, {"noiend.png", "no IEND"});
+  }
+  {
+    // A decompression bomb: 64 MB of zeros (about 64 KB compressed) declared as a 64 x 64 RGB
+    // image. It is refused at the declared size; stb alone grew its buffer to the whole 64 MB.
+    std::vector<std::uint8_t> zeros(std::size_t(64) << 20, 0);
+    const std::vector<std::uint8_t> z = zlibOf(zeros);
+    zeros = {};
+    requireError([&] { io::decodePng(pngWith(64, 64, 8, 2, z), "bomb.png"); },
+                 {"bomb.png", "does not inflate to the 12352 bytes the header declares"});
   }
   requireError([&] { io::decodeDepthPfm({'P', 'f', '\n', '9', '9', '9', '9', '9', ' ', '9', '9', '9', '9', '9', '\n',
                                          '-', '1', '\n'}, "big.pfm"); },

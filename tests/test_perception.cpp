@@ -238,8 +238,27 @@ TEST_CASE("perception: detector save/load round trip is bit-identical, corrupt f
     const std::uint64_t h2 = io::fnv1a64(b.data(), b.size() - 8);
     for (int i = 0; i < 8; ++i) b[b.size() - 8 + size_t(i)] = (unsigned char)(h2 >> (8 * i));
     CHECK_THAT(loadMessage(b), Catch::Contains("num_keypoints must be an integer"));
+    // A flag (use_depth, value 3) of 2, and a reserved value (35) that is not 0.
+    std::vector<unsigned char> c = good;
+    const float two = 2.0f;
+    auto resum = [&] {
+      const std::uint64_t hc = io::fnv1a64(c.data(), c.size() - 8);
+      for (int i = 0; i < 8; ++i) c[c.size() - 8 + size_t(i)] = (unsigned char)(hc >> (8 * i));
+    };
+    std::memcpy(&c[values + 3 * 8], &two, 4);
+    resum();
+    CHECK_THAT(loadMessage(c), Catch::Contains("use_depth must be 0 or 1, got 2"));
+    c = good;
+    std::memcpy(&c[values + 35 * 8], &two, 4);
+    resum();
+    CHECK_THAT(loadMessage(c), Catch::Contains("configuration value 35 is reserved"));
   }
   CHECK_THROWS_AS(io::loadDetector(tempPath("does_not_exist.kgw")), FileError);
+  // A device or a folder is not read (/dev/zero would be read without end).
+  if (std::filesystem::exists("/dev/zero"))
+    CHECK_THROWS_WITH(io::loadDetector("/dev/zero"), Catch::Contains("/dev/zero") && Catch::Contains("not a regular file"));
+  CHECK_THROWS_WITH(io::loadDetector(std::filesystem::temp_directory_path().string()),
+                    Catch::Contains("not a regular file (a directory)"));
 }
 
 // ---------------------------------------------------------------------------

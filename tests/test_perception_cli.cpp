@@ -127,6 +127,14 @@ TEST_CASE("perception CLI: train-keypoints and keypoints, and their errors", "[p
   bad("train-keypoints " + dir + " --out " + never + " --trainings 0 --multimodal", 2, "--trainings", "[1, 100]");
   bad("train-keypoints " + dir + " --out " + never + " --metric-separation -0.5 --multimodal", 2,
       "--metric-separation", ">= 0");
+  // The output cannot be one of the data set's own files, and an unwritable folder is reported
+  // before training (the index is untouched either way).
+  const std::string index_before = kgtest::readFile(dir + "/index.json");
+  bad("train-keypoints " + dir + " --out " + dir + "/index.json --steps 2", 2, "--out", "expected a .kgw file name");
+  CHECK(kgtest::readFile(dir + "/index.json") == index_before);
+  bad("train-keypoints " + dir + " --out " + tempPath("no_such_folder") + "/d.kgw --steps 100000", 1, "no_such_folder",
+      "cannot open temporary file");
+  CHECK_FALSE(exists(never));
 }
 
 #endif

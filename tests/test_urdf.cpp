@@ -165,7 +165,7 @@ TEST_CASE("bad URDF input raises FileError naming the file and the problem", "[u
   const std::vector<Case> cases{
       {"empty", "", {"empty"}},
       {"blank", "  \n ", {"empty"}},
-      {"not XML", "this is not xml", {"not valid XML"}},
+      {"not XML", "this is not xml { \"a\": 1 }", {"not XML", "has no element"}},
       {"truncated XML", "<robot name=\"r\"><link name=\"a\">", {"not valid XML"}},
       {"wrong root", "<model name=\"r\"/>", {"<model>", "expected <robot>"}},
       {"no robot name", "<robot><link name=\"a\"/></robot>", {"no name"}},

@@ -154,6 +154,9 @@ int run(int argc, char** argv) {
       if (i + 2 >= argc) throw Usage("--goal takes two files: --goal GOAL.png GOAL_DEPTH.png");
       goal_rgb = argv[++i];
       goal_depth = argv[++i];
+      for (const std::string& g : {goal_rgb, goal_depth})
+        if (g.rfind("--", 0) == 0)
+          throw Usage("--goal takes two files: --goal GOAL.png GOAL_DEPTH.png (got the option '" + g + "' for a file)");
     } else if (arg == "--q0") {
       q0_text = next("--q0");
     } else if (arg == "--horizon") {
@@ -224,6 +227,12 @@ int run(int argc, char** argv) {
   const Eigen::VectorXd& final_q = plan.final_q;
   const Eigen::Matrix3Xd& predicted = plan.predicted;
   const int restarts = plan.restarts;
+  // A plan whose cost is not finite is no plan (a schema that does not fit this robot and camera):
+  // an error, not exit 0 with null predictions.
+  if (plan.status == "NonFiniteCost" || !predicted.allFinite() || !final_q.allFinite() || !plan.actions.allFinite())
+    throw kinegrad::ValueError("the plan from --q0 has a non-finite cost (planner status " + plan.status +
+                               "): the schema " + schema_path +
+                               " predicts keypoints that are not finite numbers; is it the schema of this robot?");
   if (json) {
     nlohmann::ordered_json j;
     j["status"] = plan.status;

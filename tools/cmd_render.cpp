@@ -7,9 +7,11 @@
 #include <cstdint>
 #include <cstdio>
 #include <cstdlib>
+#include <filesystem>
 #include <iostream>
 #include <stdexcept>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include <nlohmann/json.hpp>
@@ -31,8 +33,8 @@ const char* renderHelp() {
          "Renders the robot holding an object above a table and prints the ground truth as JSON\n"
          "({\"ee_uvd\": [u, v, depth], \"keypoints_uvd\": [...], \"centre_line_uvd\": [...], ...}).\n"
          "options:\n"
-         "  --q v1,v2,...         joint values in configuration order (default: zeros; for iiwa14 a\n"
-         "                        pose that shows the object)\n"
+         "  --q v1,v2,...         joint values in configuration order, within the joint limits (default: zeros; for\n"
+         "                        iiwa14 a pose that shows the object)\n"
          "  --out FILE.png        RGB image (required)\n"
          "  --depth-out FILE      depth: .png = 16-bit millimetres, .pfm = float32 metres\n"
          "  --labels-out FILE.png 16-bit instance labels (0 background, 1 table, 2 object, 16+i link i)\n"
@@ -136,6 +138,23 @@ int run(int argc, char** argv) {
   if (rgb_noise < 0 || depth_noise < 0) throw Usage("noise sigmas must be non-negative");
   if (!depth_out.empty() && !endsWith(depth_out, ".png") && !endsWith(depth_out, ".pfm"))
     throw Usage("--depth-out: expected a .png (16-bit mm) or .pfm (float metres) file name");
+  if (!endsWith(out, ".png")) throw Usage("--out: expected a .png file name (the RGB image is a PNG), got '" + out + "'");
+  if (!labels_out.empty() && !endsWith(labels_out, ".png"))
+    throw Usage("--labels-out: expected a .png file name (16-bit labels), got '" + labels_out + "'");
+  {
+    // Two outputs under one name would leave only the last one written.
+    namespace fs = std::filesystem;
+    const std::vector<std::pair<std::string, std::string>> named{
+        {"--out", out}, {"--depth-out", depth_out}, {"--labels-out", labels_out}};
+    for (size_t i = 0; i < named.size(); ++i)
+      for (size_t k = i + 1; k < named.size(); ++k) {
+        if (named[i].second.empty() || named[k].second.empty()) continue;
+        std::error_code e1, e2;
+        const fs::path p1 = fs::weakly_canonical(named[i].second, e1), p2 = fs::weakly_canonical(named[k].second, e2);
+        if (named[i].second == named[k].second || (!e1 && !e2 && p1 == p2))
+          throw Usage(named[i].first + " and " + named[k].first + " name the same file '" + named[k].second + "'");
+      }
+  }
 
   const bool builtin = robot_arg == "iiwa14";
   UrdfModel robot = builtin ? UrdfModel{robots::iiwa14(), robots::iiwa14Geometry(), {}}
@@ -148,7 +167,14 @@ int run(int argc, char** argv) {
     const auto v = numbers(q_text, "--q");
     if (static_cast<int>(v.size()) != model.nq())
       throw Usage("--q: expected " + std::to_string(model.nq()) + " values, got " + std::to_string(v.size()));
-    for (int i = 0; i < model.nq(); ++i) q[i] = v[static_cast<size_t>(i)];
+    for (int i = 0; i < model.nq(); ++i) {
+      q[i] = v[static_cast<size_t>(i)];
+      // As `kinegrad place --q0`: a configuration the robot cannot reach is not rendered silently.
+      if (q[i] < model.lowerLimits()[i] || q[i] > model.upperLimits()[i])
+        throw Usage("--q: value " + std::to_string(i) + " (joint '" + model.coordinateName(i) + "') = " +
+                    std::to_string(q[i]) + " is outside the limits [" + std::to_string(model.lowerLimits()[i]) +
+                    ", " + std::to_string(model.upperLimits()[i]) + "]");
+    }
   } else if (builtin) {
     q = scene::defaultIiwaConfiguration();
   }
@@ -178,23 +204,18 @@ int run(int argc, char** argv) {
     for (const auto& k : gt.keypoints_uvd) scene::drawMarker(img, k.x(), k.y(), m, {255, 230, 0});
     scene::drawBox(img, gt.ee_uvd.x(), gt.ee_uvd.y(), m + 1, {0, 255, 255});
   }
-  // All or nothing: when one output cannot be written, the ones already written are removed.
-  std::vector<std::string> written;
-  try {
-    io::writePng(out, img);
-    written.push_back(out);
-    if (!depth_out.empty()) {
-      if (endsWith(depth_out, ".pfm"))
-        io::writeDepthPfm(depth_out, r.depth);
-      else
-        io::writeDepthPng16(depth_out, r.depth);
-      written.push_back(depth_out);
-    }
-    if (!labels_out.empty()) io::writePng16(labels_out, r.labels);
-  } catch (...) {
-    for (const std::string& path : written) std::remove(path.c_str());
-    throw;
-  }
+  // All or nothing: every output is written to a temporary first and renamed into place only when
+  // all of them are written, so a failed render leaves existing files under those names untouched.
+  auto bytesOf = [](const std::vector<std::uint8_t>& v) { return std::string(v.begin(), v.end()); };
+  std::vector<std::pair<std::string, std::string>> files{{out, bytesOf(io::detail::encodePng(img))}};
+  if (!depth_out.empty())
+    files.emplace_back(depth_out, endsWith(depth_out, ".pfm")
+                                      ? io::detail::encodeDepthPfm(r.depth)
+                                      : bytesOf(io::detail::encodePng16(io::detail::depthToMillimetreImage(r.depth).pixels.data(),
+                                                                        r.depth.width, r.depth.height)));
+  if (!labels_out.empty())
+    files.emplace_back(labels_out, bytesOf(io::detail::encodePng16(r.labels.pixels.data(), r.labels.width, r.labels.height)));
+  kinegrad::detail::writeFilesAtomic(files);
 
   nlohmann::ordered_json j;
   j["robot"] = sc.robot.name();

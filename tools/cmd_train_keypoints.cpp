@@ -52,6 +52,7 @@ const char* trainHelp() {
 int train(int argc, char** argv) {
   using namespace kinegrad;
   std::string dataset_dir, out, robot_arg;
+  bool rigidity_given = false;
   int trainings = 1;
   perception::TrainDetectorOptions opt;
   const std::vector<std::string> args = splitArgs(argc, argv);
@@ -72,6 +73,7 @@ int train(int argc, char** argv) {
       opt.proprio_share = numbers(next(), arg, 1)[0];
       if (opt.proprio_share < 0 || opt.proprio_share > 1) throw Usage("--proprio-share: expected a value in [0, 1]");
     } else if (arg == "--rigidity") {
+      rigidity_given = true;
       opt.rigidity_weight = numbers(next(), arg, 1)[0];
       if (!(opt.rigidity_weight >= 0)) throw Usage("--rigidity: expected a weight >= 0");
     } else if (arg == "--metric-separation") {
@@ -111,6 +113,14 @@ int train(int argc, char** argv) {
   if (out.empty()) throw Usage("missing --out DETECTOR.kgw");
   if (opt.proprio_share != 1.0 && !opt.multimodal) throw Usage("--proprio-share needs --multimodal");
   if (trainings != 1 && !opt.multimodal) throw Usage("--trainings needs --multimodal");
+  // The rigidity and metric separation losses use the joint angles: a vision-only detector has none.
+  if (rigidity_given && !opt.multimodal) throw Usage("--rigidity needs --multimodal");
+  if (opt.metric_separation_weight != 0 && !opt.multimodal) throw Usage("--metric-separation needs --multimodal");
+
+  // The detector file: a .kgw name (so it cannot be the data set's index.json or one of its
+  // PNGs), in a folder that can be written to, checked now rather than after minutes of training.
+  if (!kinegrad_cli::endsWith(out, ".kgw")) throw Usage("--out: expected a .kgw file name (the detector file), got '" + out + "'");
+  std::remove(kinegrad::detail::writeTemporary(out, "", 0, "--out " + out).c_str());
 
   const Dataset ds = io::readDataset(dataset_dir);
   KINEGRAD_CHECK(!ds.samples.empty(), FileError, dataset_dir, ": the data set has no frames");
@@ -144,8 +154,18 @@ int train(int argc, char** argv) {
                  tty && p.step < p.steps ? "   " : "\n");
     std::fflush(stderr);
   };
-  const kinegrad_cli::TrainedDetectorSummary r =
-      kinegrad_cli::trainAndSaveDetector(ds, opt, robot_ptr, robot_ptr ? &robot.geometry : nullptr, trainings, out);
+  kinegrad_cli::TrainedDetectorSummary r;
+  try {
+    r = kinegrad_cli::trainAndSaveDetector(ds, opt, robot_ptr, robot_ptr ? &robot.geometry : nullptr, trainings, out);
+  } catch (const kinegrad::IoError&) {
+    throw;
+  } catch (const kinegrad::Error& e) {
+    // What trainDetector finds wrong with the frames ("sample 0 ...: no image", "no sequence has two
+    // frames") is a fault of the data set: name it.
+    const std::string what = e.what();
+    if (what.rfind("trainDetector", 0) == 0) throw kinegrad::FileError(dataset_dir + ": " + what);
+    throw;
+  }
   nlohmann::ordered_json j{{"detector", out},
                            {"keypoints", opt.network.num_keypoints},
                            {"multimodal", opt.multimodal},

@@ -27,6 +27,7 @@
 #include "kinegrad/kinematics/data.hpp"
 #include "kinegrad/kinematics/forward_kinematics.hpp"
 #include "kinegrad/kinematics/jacobian.hpp"
+#include "kinegrad/robots/iiwa14.hpp"
 
 // `kinegrad render` and `kinegrad place`, in their own translation units (tools/cmd_render.cpp, cmd_place.cpp).
 int kinegrad_cmd_render(int argc, char** argv);
@@ -57,6 +58,7 @@ const char* kMainHelp =
     "  place ROBOT --schema F --detector F --goal RGB DEPTH --q0 v1,...\n"
     "                                                 plan a placing motion to a goal image (see kinegrad place --help)\n"
     "\n"
+    "ROBOT.urdf may be `iiwa14`, the built-in KUKA LBR iiwa 14, in every command.\n"
     "q lists the independent joints in configuration order (the order of `kinegrad info --json`).\n"
     "Run `kinegrad <command> --help` for details. Exit codes: 0 ok, 1 bad robot file, 2 bad usage.\n";
 
@@ -77,12 +79,23 @@ const char* kJacobianHelp =
     "Prints {\"frame\": LINK, \"jacobian\": [6 rows of n]}: rows (vx, vy, vz, wx, wy, wz) in world axes,\n"
     "reference point at the link origin, one column per configuration coordinate (mimic joints folded in).\n";
 
+/// A URDF file, or `iiwa14` for the built-in KUKA LBR iiwa 14 (as render and place take it).
+kinegrad::Model<double> loadRobot(const std::string& robot) {
+  return robot == "iiwa14" ? kinegrad::robots::iiwa14() : kinegrad::loadUrdf(robot);
+}
+
 /// A whole token that is a decimal number (optional sign), e.g. "-0.5", "1e-3", "+.5".
 bool parseNumber(const std::string& token, double& v) {
   const char* first = token.c_str();
   if (*first == '+' && first[1] != '-') ++first;
   const char* last = token.c_str() + token.size();
   const auto res = std::from_chars(first, last, v);
+  if (!token.empty() && res.ec == std::errc::result_out_of_range && res.ptr == last) {
+    // Out of range: an overflow ("1e999") is rejected by the caller's finiteness check; an
+    // underflow ("1e-330") is a valid number that rounds to zero or a subnormal, so take strtod's value.
+    v = std::strtod(token.c_str(), nullptr);
+    return std::isfinite(v) && std::fabs(v) < 1.0;
+  }
   return !token.empty() && res.ec == std::errc() && res.ptr == last;
 }
 
@@ -305,7 +318,7 @@ int cmdInfo(int argc, char** argv) {
     std::cout << kInfoHelp;
     return 0;
   }
-  const kinegrad::Model<double> m = kinegrad::loadUrdf(a.robot);
+  const kinegrad::Model<double> m = loadRobot(a.robot);
   if (a.json) {
     std::cout << infoJson(m).dump(2, ' ', false, Json::error_handler_t::replace) << "\n";
   } else {
@@ -314,16 +327,29 @@ int cmdInfo(int argc, char** argv) {
   return 0;
 }
 
+// Finite q can still give a non-finite pose: a mimic joint multiplies its leader (10 x 1e308 = inf),
+// and two prismatic joints along one axis add up past the range of double. JSON has no inf or NaN,
+// so such a pose is bad usage, named, not "null" in the output with exit 0.
+void requireFinitePoses(const kinegrad::Model<double>& m, const kinegrad::Data<double>& d) {
+  for (int i = 0; i < m.numLinks(); ++i) {
+    const auto& T = d.world_T_link[i];
+    if (!T.t.allFinite() || !T.R.allFinite())
+      throw UsageError("--q: the pose of link '" + m.link(i).name +
+                       "' is not finite (a joint value, or a mimic joint's multiple of it, is too large)");
+  }
+}
+
 int cmdFk(int argc, char** argv) {
   const Args a = parseArgs(argc, argv, true, false, false);
   if (a.help) {
     std::cout << kFkHelp;
     return 0;
   }
-  const kinegrad::Model<double> m = kinegrad::loadUrdf(a.robot);
+  const kinegrad::Model<double> m = loadRobot(a.robot);
   const Eigen::VectorXd q = configuration(m, a);
   kinegrad::Data<double> d(m);
   kinegrad::forwardKinematics(m, d, q);
+  requireFinitePoses(m, d);
   Json links = Json::object();
   for (int i = 0; i < m.numLinks(); ++i) {
     const auto& T = d.world_T_link[i];
@@ -340,13 +366,20 @@ int cmdJacobian(int argc, char** argv) {
     return 0;
   }
   if (!a.have_frame) throw UsageError("--frame LINK is required");
-  const kinegrad::Model<double> m = kinegrad::loadUrdf(a.robot);
+  const kinegrad::Model<double> m = loadRobot(a.robot);
   const int link = m.findLink(a.frame);
-  if (link < 0) throw UsageError("--frame: robot '" + m.name() + "' has no link named '" + a.frame + "'");
+  if (link < 0) {
+    std::vector<std::string> names;
+    for (int i = 0; i < m.numLinks(); ++i) names.push_back(m.link(i).name);
+    throw UsageError("--frame: robot '" + m.name() + "' has no link named '" + a.frame + "'" +
+                     kinegrad::detail::didYouMean(a.frame, names));
+  }
   const Eigen::VectorXd q = configuration(m, a);
   kinegrad::Data<double> d(m);
   kinegrad::forwardKinematics(m, d, q);
+  requireFinitePoses(m, d);
   const kinegrad::Matrix6X<double> J = kinegrad::linkJacobian(m, d, link, kinegrad::ReferenceFrame::WorldAligned);
+  if (!J.allFinite()) throw UsageError("--q: the Jacobian of '" + a.frame + "' is not finite (a joint value is too large)");
   Json rows = Json::array();
   for (int r = 0; r < 6; ++r) {
     Json row = Json::array();
@@ -365,8 +398,23 @@ std::string oneLine(std::string s) {
 
 }  // namespace
 
+// Runs the command; a result that could not be written to stdout (a full disk, a closed pipe,
+// /dev/full) is a failure, not exit 0 with the output lost.
+int runCommand(int argc, char** argv, const std::string& command);
+
 int main(int argc, char** argv) {
   const std::string command = argc > 1 ? argv[1] : "";
+  const std::string prefix = command.empty() ? std::string("kinegrad") : "kinegrad " + command;
+  const int code = runCommand(argc, argv, command);
+  std::cout.flush();
+  if (!std::cout.good() || std::fflush(stdout) != 0 || std::ferror(stdout)) {
+    std::cerr << prefix << ": error: cannot write the output to stdout (disk full or pipe closed?)\n";
+    return code == 0 ? 1 : code;
+  }
+  return code;
+}
+
+int runCommand(int argc, char** argv, const std::string& command) {
   const std::string prefix = command.empty() ? std::string("kinegrad") : "kinegrad " + command;
   try {
     if (command.empty()) throw UsageError("missing command (try kinegrad --help)");

@@ -82,7 +82,8 @@ class PinholeCamera {
     }
     const double orth = (world_T_camera.R.transpose() * world_T_camera.R - Eigen::Matrix3d::Identity()).norm();
     KINEGRAD_CHECK(orth < 1e-6 && world_T_camera.R.determinant() > 0, ValueError,
-                   "PinholeCamera: extrinsics rotation is not a proper rotation (|RᵀR − I| = ", orth, ")");
+                   "PinholeCamera: extrinsics rotation is not a proper rotation (|RᵀR − I| = ", orth, ", det R = ",
+                   world_T_camera.R.determinant(), "; a rotation has |RᵀR − I| < 1e-6 and det R = 1)");
   }
 
   /// A camera at `eye` looking at `target`; `up` gives the image's up direction

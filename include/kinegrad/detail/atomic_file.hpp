@@ -26,6 +26,7 @@
 #include <string>
 #include <vector>
 #include <system_error>
+#include <utility>
 
 #include "kinegrad/errors.hpp"
 
@@ -148,8 +149,9 @@ class FileLock {
 
 inline std::string errnoMessage(int err) { return std::error_code(err, std::generic_category()).message(); }
 
-/// Writes `size` bytes atomically to `path` (see the file comment). Throws IoError.
-inline void writeFileAtomic(const std::string& path, const void* data, std::size_t size, const std::string& who = "") {
+/// Writes `size` bytes to a new temporary file next to `path`, flushed to disk, and returns its
+/// name; commitTemporary then renames it over `path`. Throws IoError (the temporary removed).
+inline std::string writeTemporary(const std::string& path, const void* data, std::size_t size, const std::string& who = "") {
   const std::string prefix = who.empty() ? path : who;
   const std::string tmp = uniqueTemporaryPath(path);
   const char* bytes = static_cast<const char*>(data);
@@ -193,11 +195,47 @@ inline void writeFileAtomic(const std::string& path, const void* data, std::size
     std::remove(tmp.c_str());
     KINEGRAD_THROW(IoError, prefix, ": writing '", tmp, "' failed: ", reason);
   }
+  return tmp;
+}
+
+/// Renames the temporary `tmp` (from writeTemporary) over `path`. Throws IoError (tmp removed).
+inline void commitTemporary(const std::string& tmp, const std::string& path, const std::string& who = "") {
   if (std::rename(tmp.c_str(), path.c_str()) != 0) {
     const int err = errno;
     std::remove(tmp.c_str());
-    KINEGRAD_THROW(IoError, prefix, ": cannot rename the temporary file '", tmp, "' to '", path,
+    KINEGRAD_THROW(IoError, who.empty() ? path : who, ": cannot rename the temporary file '", tmp, "' to '", path,
                    "': ", errnoMessage(err));
+  }
+}
+
+/// Writes `size` bytes atomically to `path` (see the file comment). Throws IoError.
+inline void writeFileAtomic(const std::string& path, const void* data, std::size_t size, const std::string& who = "") {
+  commitTemporary(writeTemporary(path, data, size, who), path, who);
+}
+
+/// Writes several files as one: every file goes to its temporary first, and only when all of
+/// them are written and flushed are they renamed into place. If one cannot be written, no file
+/// is touched (the temporaries are removed), so existing files under those names survive a
+/// failed write. (A rename failing after the first one succeeded, e.g. a file system going
+/// read-only between the renames, leaves the earlier files replaced.) Throws IoError.
+inline void writeFilesAtomic(const std::vector<std::pair<std::string, std::string>>& files) {
+  std::vector<std::string> tmps;
+  try {
+    for (const auto& [path, bytes] : files) {
+      removeStaleTemporaries(path);  // left by a killed earlier write
+      tmps.push_back(writeTemporary(path, bytes.data(), bytes.size()));
+    }
+  } catch (...) {
+    for (const std::string& t : tmps) std::remove(t.c_str());
+    throw;
+  }
+  for (std::size_t i = 0; i < files.size(); ++i) {
+    try {
+      commitTemporary(tmps[i], files[i].first);
+    } catch (...) {
+      for (std::size_t k = i + 1; k < tmps.size(); ++k) std::remove(tmps[k].c_str());
+      throw;
+    }
   }
 }
 

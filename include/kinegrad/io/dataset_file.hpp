@@ -60,6 +60,19 @@ constexpr const char* kDatasetFormatName = "kinegrad-rgbd-dataset";
 constexpr int kDatasetFormatVersion = 1;
 
 namespace detail {
+/// nlohmann's message without its "[json.exception.parse_error.101] parse error at line 1, column 2: "
+/// prefix (the caller names the file, line and column itself).
+inline std::string jsonReason(const std::exception& e) {
+  std::string w = e.what();
+  if (w.rfind("[json.exception.", 0) == 0) {
+    const size_t close = w.find("] ");
+    if (close != std::string::npos) w = w.substr(close + 2);
+    const size_t at = w.find(" at line ");
+    const size_t colon = w.find(": ", at == std::string::npos ? 0 : at);
+    if (at != std::string::npos && colon != std::string::npos) w = w.substr(colon + 2);
+  }
+  return w;
+}
 
 using nlohmann::json;
 
@@ -323,9 +336,9 @@ inline kinegrad::Dataset readDatasetIndex(const std::string& folder, const std::
         ++col;
       }
     }
-    KINEGRAD_THROW(FileError, index_path, ":", line, ":", col, ": corrupt JSON: ", e.what());
+    KINEGRAD_THROW(FileError, index_path, ":", line, ":", col, ": corrupt JSON: ", detail::jsonReason(e));
   } catch (const json::exception& e) {  // e.g. out_of_range for 1e400
-    KINEGRAD_THROW(FileError, index_path, ": corrupt JSON: ", e.what());
+    KINEGRAD_THROW(FileError, index_path, ": corrupt JSON: ", detail::jsonReason(e));
   }
   try {
   const detail::Reader rd{index_path};

@@ -109,18 +109,23 @@ inline int configInteger(const std::string& path, double v, const char* what) {
   return int(v);
 }
 
+inline bool configBool(const std::string& path, double v, const char* what) {
+  KINEGRAD_CHECK(v == 0 || v == 1, FileError, path, ": configuration: ", what, " must be 0 or 1, got ", v);
+  return v == 1;
+}
+
 inline void decodeConfig(const std::string& path, const std::vector<double>& v, perception::DetectorOptions& o, Intrinsics& k,
                          RigidTransform<double>& T) {
   KINEGRAD_CHECK(v[0] == kDetectorFileVersion, FileError, path, ": unsupported detector file version ", v[0],
                  " (expected ", kDetectorFileVersion, ")");
   o.image_size = configInteger(path, v[1], "image_size");
   o.num_keypoints = configInteger(path, v[2], "num_keypoints");
-  o.use_depth = configInteger(path, v[3], "use_depth") != 0;
+  o.use_depth = configBool(path, v[3], "use_depth");
   o.initial_filters = configInteger(path, v[4], "initial_filters");
   o.feature_map_size = configInteger(path, v[5], "feature_map_size");
   o.layers_per_scale = configInteger(path, v[6], "layers_per_scale");
   o.keypoint_sigma = v[7];
-  o.kinematic_branch = configInteger(path, v[8], "kinematic_branch") != 0;
+  o.kinematic_branch = configBool(path, v[8], "kinematic_branch");
   const int fusion = configInteger(path, v[9], "fusion");
   KINEGRAD_CHECK(fusion == 0 || fusion == 1, FileError, path, ": configuration: unknown fusion variant ", fusion);
   o.fusion = fusion == 0 ? perception::FusionVariant::FeatureAdd : perception::FusionVariant::InputConcat;
@@ -138,6 +143,8 @@ inline void decodeConfig(const std::string& path, const std::vector<double>& v, 
   for (int r = 0; r < 3; ++r)
     for (int c = 0; c < 3; ++c) T.R(r, c) = v[size_t(21 + 3 * r + c)];
   for (int r = 0; r < 3; ++r) T.t[r] = v[size_t(30 + r)];
+  for (size_t i = 33; i < v.size(); ++i)
+    KINEGRAD_CHECK(v[i] == 0, FileError, path, ": configuration value ", i, " is reserved and must be 0, got ", v[i]);
   // Rotations lose ~1e-15 in the float pair; re-orthonormalise so the camera check passes exactly.
   Eigen::JacobiSVD<Eigen::Matrix3d> svd(T.R, Eigen::ComputeFullU | Eigen::ComputeFullV);
   T.R = svd.matrixU() * svd.matrixV().transpose();

@@ -15,6 +15,7 @@
 // millimetres, clamped to [0, 65535]; reading gives value / 1000 m. Pixels that
 // are NaN or ≤ 0 are stored as 0 ("no measurement") and read back as 0.
 
+#include <array>
 #include <cctype>
 #include <cerrno>
 #include <cmath>
@@ -153,17 +154,54 @@ inline const char* stbReason() {
   return r ? r : "unknown reason";
 }
 
-/// Checks a PNG's structure before stb sees it, so that no declared size is trusted: the
-/// signature, an IHDR of 13 bytes first, 0 < width, height and width x height <= kMaxImagePixels,
-/// every chunk's declared length inside the file, at least one IDAT, no empty IDAT (stb would
-/// memcpy from NULL), and a decompressed size that deflate could produce from the IDAT bytes
-/// (at most 1032:1). Throws FileError naming the file.
+/// CRC-32 of the PNG spec by a 256-entry table (crc32 above is bitwise, for the writer's few chunks).
+inline std::uint32_t crc32Table(const std::uint8_t* p, size_t n) {
+  static const auto table = [] {
+    std::array<std::uint32_t, 256> t{};
+    for (std::uint32_t i = 0; i < 256; ++i) {
+      std::uint32_t c = i;
+      for (int k = 0; k < 8; ++k) c = (c >> 1) ^ (0xEDB88320u & (0u - (c & 1u)));
+      t[i] = c;
+    }
+    return t;
+  }();
+  std::uint32_t crc = 0xffffffffu;
+  for (size_t i = 0; i < n; ++i) crc = table[(crc ^ p[i]) & 0xffu] ^ (crc >> 8);
+  return ~crc;
+}
+
+inline std::uint32_t adler32(const std::uint8_t* p, size_t n) {
+  std::uint32_t a = 1, b = 0;
+  while (n > 0) {
+    const size_t block = n < 5552 ? n : 5552;  // the largest run before b can overflow 32 bits
+    for (size_t i = 0; i < block; ++i) {
+      a += p[i];
+      b += a;
+    }
+    a %= 65521u;
+    b %= 65521u;
+    p += block;
+    n -= block;
+  }
+  return (b << 16) | a;
+}
+
+/// Checks a PNG before stb sees it, so that no declared size is trusted and no corruption passes
+/// (stb checks neither CRCs nor Adler-32): the signature, an IHDR of 13 bytes first, 0 < width,
+/// height and width x height <= kMaxImagePixels, every chunk's declared length inside the file and
+/// its CRC, an IEND, at least one IDAT and no empty one (stb would memcpy from NULL), a
+/// decompressed size that deflate could produce from the IDAT bytes (at most 1032:1), and the image
+/// data inflating to exactly the bytes the header declares (interlaced or not) with a matching
+/// Adler-32. It is inflated into a buffer of the declared size, so a "decompression bomb" (a few MB
+/// that inflate to GB) fails at that size instead of growing stb's buffer. Throws FileError naming
+/// the file.
 inline void checkPngStructure(const std::string& path, const std::vector<std::uint8_t>& b) {
   static const std::uint8_t sig[8] = {0x89, 'P', 'N', 'G', '\r', '\n', 0x1a, '\n'};
   KINEGRAD_CHECK(b.size() >= 8 && std::memcmp(b.data(), sig, 8) == 0, FileError, path,
                  ": not a readable PNG (no PNG signature)");
   size_t pos = 8;
-  std::uint64_t idat_bytes = 0, raw_bytes = 0;
+  std::uint64_t raw_bytes = 0;
+  std::vector<std::uint8_t> idat;
   bool first = true, end = false;
   while (!end) {
     KINEGRAD_CHECK(b.size() - pos >= 12, FileError, path, ": not a readable PNG (truncated at byte ", pos, ")");
@@ -172,28 +210,59 @@ inline void checkPngStructure(const std::string& path, const std::vector<std::ui
     KINEGRAD_CHECK(len <= b.size() - pos - 12, FileError, path, ": not a readable PNG (chunk '", type,
                    "' declares ", len, " bytes, but only ", b.size() - pos - 12, " remain)");
     const std::uint8_t* data = &b[pos + 8];
+    KINEGRAD_CHECK(crc32Table(&b[pos + 4], static_cast<size_t>(len) + 4) == getBe32(data + len), FileError, path,
+                   ": corrupt PNG (the CRC of chunk '", type, "' at byte ", pos, " does not match its data)");
     if (first) {
       KINEGRAD_CHECK(type == "IHDR" && len == 13, FileError, path, ": not a readable PNG (no IHDR chunk first)");
       const std::uint64_t w = getBe32(data), h = getBe32(data + 4);
-      const unsigned depth = data[8], colour = data[9];
+      const unsigned depth = data[8], colour = data[9], interlace = data[12];
       KINEGRAD_CHECK(w > 0 && h > 0 && w * h <= kMaxImagePixels, FileError, path, ": PNG is ", w, "x", h,
                      ": empty or more than ", kMaxImagePixels, " pixels");
+      KINEGRAD_CHECK(interlace <= 1, FileError, path, ": not a readable PNG (unknown interlace method ", interlace, ")");
+      const bool depth_ok = colour == 0   ? (depth == 1 || depth == 2 || depth == 4 || depth == 8 || depth == 16)
+                            : colour == 3 ? (depth == 1 || depth == 2 || depth == 4 || depth == 8)
+                            : (colour == 2 || colour == 4 || colour == 6) && (depth == 8 || depth == 16);
+      KINEGRAD_CHECK(depth_ok, FileError, path, ": not a readable PNG (bit depth ", depth, " with colour type ", colour,
+                     " is not a combination PNG allows)");
       const unsigned channels = colour == 0 ? 1 : colour == 2 ? 3 : colour == 3 ? 1 : colour == 4 ? 2 : 4;
-      const std::uint64_t row_bits = w * channels * (depth ? depth : 1);
-      raw_bytes = h * (1 + (row_bits + 7) / 8);
+      const std::uint64_t bits = std::uint64_t(channels) * (depth ? depth : 1);
+      auto passBytes = [&](std::uint64_t pw, std::uint64_t ph) {
+        return pw == 0 || ph == 0 ? std::uint64_t(0) : ph * (1 + (pw * bits + 7) / 8);
+      };
+      if (interlace == 0) {
+        raw_bytes = passBytes(w, h);
+      } else {  // Adam7: seven sub-images, each row with its own filter byte
+        static const int x0[7] = {0, 4, 0, 2, 0, 1, 0}, y0[7] = {0, 0, 4, 0, 2, 0, 1};
+        static const int dx[7] = {8, 8, 4, 4, 2, 2, 1}, dy[7] = {8, 8, 8, 4, 4, 2, 2};
+        for (int p = 0; p < 7; ++p)
+          raw_bytes += passBytes(w > std::uint64_t(x0[p]) ? (w - x0[p] + dx[p] - 1) / dx[p] : 0,
+                                 h > std::uint64_t(y0[p]) ? (h - y0[p] + dy[p] - 1) / dy[p] : 0);
+      }
       first = false;
     } else if (type == "IDAT") {
       KINEGRAD_CHECK(len > 0, FileError, path, ": not a readable PNG (empty IDAT chunk)");
-      idat_bytes += len;
+      idat.insert(idat.end(), data, data + len);
     } else if (type == "IEND") {
       end = true;
     }
     pos += 12 + static_cast<size_t>(len);
-    if (pos == b.size()) end = true;
+    KINEGRAD_CHECK(end || pos < b.size(), FileError, path, ": not a readable PNG (truncated: no IEND chunk)");
   }
-  KINEGRAD_CHECK(idat_bytes > 0, FileError, path, ": not a readable PNG (no image data)");
-  KINEGRAD_CHECK(raw_bytes <= 1032 * idat_bytes + 1024, FileError, path, ": not a readable PNG (", idat_bytes,
-                 " compressed bytes cannot hold the ", raw_bytes, " bytes the header declares)");
+  KINEGRAD_CHECK(!idat.empty(), FileError, path, ": not a readable PNG (no image data)");
+  KINEGRAD_CHECK(raw_bytes <= 1032 * std::uint64_t(idat.size()) + 1024, FileError, path, ": not a readable PNG (",
+                 idat.size(), " compressed bytes cannot hold the ", raw_bytes, " bytes the header declares)");
+  KINEGRAD_CHECK(idat.size() >= 6 && idat.size() <= 0x7fffffff, FileError, path,
+                 ": not a readable PNG (the image data is not a zlib stream)");
+  // One byte more than declared, so that data beyond the declared image is seen, not ignored.
+  std::vector<std::uint8_t> raw(static_cast<size_t>(raw_bytes) + 1);
+  const int got = stbi_zlib_decode_buffer(reinterpret_cast<char*>(raw.data()), static_cast<int>(raw.size()),
+                                          reinterpret_cast<const char*>(idat.data()), static_cast<int>(idat.size()));
+  KINEGRAD_CHECK(got >= 0, FileError, path, ": corrupt PNG (the image data does not inflate to the ", raw_bytes,
+                 " bytes the header declares: ", stbReason(), ")");
+  KINEGRAD_CHECK(std::uint64_t(got) == raw_bytes, FileError, path, ": corrupt PNG (the image data inflates to ", got,
+                 std::uint64_t(got) > raw_bytes ? " or more" : "", " bytes, the header declares ", raw_bytes, ")");
+  KINEGRAD_CHECK(adler32(raw.data(), static_cast<size_t>(raw_bytes)) == getBe32(&idat[idat.size() - 4]), FileError,
+                 path, ": corrupt PNG (the Adler-32 checksum of the image data does not match)");
 }
 
 /// An 8-bit PNG (1, 3 or 4 channels), encoded by stb.

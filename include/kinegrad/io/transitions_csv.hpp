@@ -9,6 +9,7 @@
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
+#include <filesystem>
 #include <fstream>
 #include <sstream>
 #include <string>
@@ -61,6 +62,12 @@ inline void writeTransitionsCsv(const std::string& path, const std::vector<Trans
 /// Reads a transitions CSV; FileError naming the line for a wrong column count or a bad/NaN number.
 inline std::vector<Transition> readTransitionsCsv(const std::string& path,
                                                           std::vector<std::string>* joint_names = nullptr) {
+  {
+    std::error_code ec;
+    const std::filesystem::file_status st = std::filesystem::status(path, ec);
+    KINEGRAD_CHECK(!std::filesystem::exists(st) || std::filesystem::is_regular_file(st), IoError, path,
+                   ": cannot read: not a regular file (a directory, device, socket or pipe)");
+  }
   std::ifstream in(path);
   KINEGRAD_CHECK(in.good(), IoError, path, ": cannot open file for reading (missing?)");
   std::string line;

@@ -30,7 +30,8 @@
 //    the root (a cycle cut off from the root is refused here, before urdfdom);
 //  - hostile input: the raw text is scanned first (no NUL byte, elements nested at
 //    most kMaxNestingDepth deep, since TinyXML recurses), TinyXML gets a NUL-padded
-//    copy, every number is at most kMaxMagnitude (1e12) in magnitude, and no check
+//    copy, every number is at most kMaxMagnitude (1e12) in magnitude (the effort and
+//    velocity limits: any finite value; an underflow such as 1e-400 reads as 0), and no check
 //    recurses on the input's depth.
 // urdfdom then parses a lightly normalised copy, where it is stricter than the
 // spec: whitespace in numeric attributes collapsed to single spaces, `<axis/>`
@@ -50,6 +51,7 @@
 #include <cctype>
 #include <charconv>
 #include <cmath>
+#include <cstdlib>
 #include <cstring>
 #include <filesystem>
 #include <fstream>
@@ -195,17 +197,29 @@ class Validator {
       if (*first == '+') ++first;
       const char* last = token.c_str() + token.size();
       double v = 0.0;
-      const auto res = std::from_chars(first, last, v);
-      if (res.ec == std::errc::result_out_of_range)
-        failAt(e, "<", e->Value(), "> attribute ", attribute, "=\"", s, "\": number '", token,
-               "' is out of the range of double");
+      auto res = std::from_chars(first, last, v);
+      if (res.ec == std::errc::result_out_of_range && res.ptr == last) {
+        // An underflow ("1e-400") is a valid number that rounds to zero or a subnormal: take it.
+        // An overflow ("1e999") is out of the range of double.
+        const double rounded = std::strtod(first, nullptr);
+        if (!std::isfinite(rounded) || std::abs(rounded) >= 1.0)
+          failAt(e, "<", e->Value(), "> attribute ", attribute, "=\"", s, "\": number '", token,
+                 "' is out of the range of double");
+        v = rounded;
+        res.ec = std::errc();
+      }
       if (res.ec != std::errc() || res.ptr != last || first == last)
         failAt(e, "<", e->Value(), "> attribute ", attribute, "=\"", s, "\": '", token, "' is not a number");
       if (!std::isfinite(v))
         failAt(e, "<", e->Value(), "> attribute ", attribute, "=\"", s, "\": '", token, "' is not finite");
-      if (std::abs(v) > kMaxMagnitude)
+      // Effort and velocity limits take no part in kinematics (they are only compared against):
+      // any finite value is accepted, as robot files write 1e15 or 1e30 for "unlimited".
+      const bool uncapped = std::strcmp(e->Value(), "limit") == 0 &&
+                            (std::strcmp(attribute, "effort") == 0 || std::strcmp(attribute, "velocity") == 0);
+      if (!uncapped && std::abs(v) > kMaxMagnitude)
         failAt(e, "<", e->Value(), "> attribute ", attribute, "=\"", s, "\": '", token,
-               "' is too large (kinegrad accepts URDF numbers up to 1e12 in magnitude)");
+               "' is too large (kinegrad accepts URDF numbers up to 1e12 in magnitude; the effort and velocity "
+               "limits any finite value)");
       out.push_back(v);
       i = j;
     }
@@ -364,7 +378,8 @@ class Validator {
       for (const TiXmlElement* a = j->FirstChildElement("axis"); a; a = a->NextSiblingElement("axis")) {
         const std::vector<double> xyz = numbers(a, "xyz", 3);
         if (moving && !xyz.empty() && std::hypot(xyz[0], xyz[1], xyz[2]) <= 1e-12)
-          failAt(a, "joint '", name, "' has a zero axis");
+          failAt(a, "joint '", name, "' has a zero axis (its length is at most 1e-12; the axis is normalised, so "
+                 "any longer one is accepted)");
       }
       const TiXmlElement* limit = j->FirstChildElement("limit");
       if (limit) {
@@ -539,6 +554,9 @@ inline UrdfModel loadValidated(const std::string& xml, const std::string& contex
   // TinyXML may step up to 3 bytes past a truncated UTF-8 sequence at the very end before it
   // sees a NUL: give it a padded copy (the text itself has no NUL, prescanXml checked).
   const std::string padded = xml + std::string(8, '\0');
+  // Text with no '<' at all is not XML; TinyXML would call it "document empty".
+  KINEGRAD_CHECK(xml.find('<') != std::string::npos, FileError, context,
+                 ": not XML: the text has no element (a URDF starts with <robot ...>)");
   TiXmlDocument doc;
   doc.Parse(padded.c_str());
   KINEGRAD_CHECK(!doc.Error(), FileError, context, ": not valid XML: ", doc.ErrorDesc(), " (line ", doc.ErrorRow(),
@@ -655,8 +673,18 @@ inline UrdfModel loadUrdfStringWithGeometry(const std::string& xml, const std::s
 /// Loads a URDF file with its visuals. Throws IoError (message starting with the
 /// path) when the file cannot be read, FileError when its content is invalid.
 inline UrdfModel loadUrdfWithGeometry(const std::string& path) {
+  namespace fs = std::filesystem;
   std::error_code ec;
-  KINEGRAD_CHECK(!std::filesystem::is_directory(path, ec), IoError, path, ": is a directory, not a URDF file");
+  const fs::file_status st = fs::status(path, ec);
+  KINEGRAD_CHECK(!std::filesystem::is_directory(st), IoError, path, ": is a directory, not a URDF file");
+  // A device (/dev/zero) or a FIFO would be read without end.
+  KINEGRAD_CHECK(!fs::exists(st) || fs::is_regular_file(st), IoError, path,
+                 ": not a regular file (a device, socket or pipe), not a URDF file");
+  if (fs::exists(st)) {
+    const std::uintmax_t size = fs::file_size(path, ec);
+    KINEGRAD_CHECK(!ec && size <= (std::uintmax_t(1) << 30), IoError, path, ": ",
+                   ec ? "cannot determine the file size" : "file is larger than 1 GiB, not a URDF file");
+  }
   std::ifstream in(path, std::ios::binary);
   KINEGRAD_CHECK(in.good(), IoError, path, ": cannot open the file for reading");
   std::ostringstream ss;

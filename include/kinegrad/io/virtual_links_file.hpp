@@ -65,7 +65,20 @@ inline schema::VirtualLinks virtualLinksFromString(const std::string& text, cons
   std::string line;
   int line_no = 0;
   auto fail = [&](const std::string& what) {
-    KINEGRAD_THROW(FileError, "virtual links file '", source, "', line ", line_no, ": ", what);
+    // Text quoted from a binary file may hold NUL and control bytes: escape them, so that the
+    // message is one printable line and not cut at the first NUL.
+    std::string clean;
+    for (const char ch : what) {
+      const auto u = static_cast<unsigned char>(ch);
+      if (u < 0x20 || u == 0x7f) {
+        char buf[8];
+        std::snprintf(buf, sizeof buf, "\\x%02x", u);
+        clean += buf;
+      } else {
+        clean += ch;
+      }
+    }
+    KINEGRAD_THROW(FileError, "virtual links file '", source, "', line ", line_no, ": ", clean);
   };
   auto next = [&](const char* expecting) -> std::istringstream {
     if (!std::getline(in, line)) {
@@ -143,7 +156,14 @@ inline schema::VirtualLinks virtualLinksFromString(const std::string& text, cons
     if (name.empty()) fail("expected a point line '<name> x y z'");
     if (!names.insert(name).second) fail("duplicate point name '" + name + "'");
     links.names.push_back(name);
-    for (int c = 0; c < 3; ++c) links.phi(c, k) = number(ls, "point coordinate");
+    for (int c = 0; c < 3; ++c) {
+      links.phi(c, k) = number(ls, "point coordinate");
+      if (std::abs(links.phi(c, k)) > 1e6) {
+        char buf[32];
+        std::snprintf(buf, sizeof buf, "%.6g", links.phi(c, k));
+        fail("point '" + name + "' has a coordinate of " + buf + " m; at most 1e6 m is accepted");
+      }
+    }
     noTrailing(ls);
   }
   {
@@ -164,6 +184,16 @@ inline schema::VirtualLinks virtualLinksFromString(const std::string& text, cons
       auto row = next("a covariance row");
       for (int c = 0; c < n; ++c) links.covariance(r, c) = number(row, "covariance entry");
       noTrailing(row);
+    }
+    // A covariance is symmetric with non-negative variances (to rounding of the 17 digits written).
+    const double scale = n > 0 ? links.covariance.cwiseAbs().maxCoeff() : 0.0;
+    for (int r = 0; r < n; ++r) {
+      if (links.covariance(r, r) < 0)
+        fail("the covariance has a negative variance at (" + std::to_string(r) + ", " + std::to_string(r) + ")");
+      for (int c = r + 1; c < n; ++c)
+        if (std::abs(links.covariance(r, c) - links.covariance(c, r)) > 1e-9 * scale)
+          fail("the covariance is not symmetric: entries (" + std::to_string(r) + ", " + std::to_string(c) + ") and (" +
+               std::to_string(c) + ", " + std::to_string(r) + ") differ");
     }
   }
   {

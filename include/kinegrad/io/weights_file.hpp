@@ -25,6 +25,7 @@
 
 #include <cstdint>
 #include <cstdio>
+#include <filesystem>
 #include <cstring>
 #include <map>
 #include <string>
@@ -212,7 +213,20 @@ void decodeWeights(const std::string& path, const std::vector<unsigned char>& by
 }
 
 /// The bytes of a weight file (IoError "<who>(<path>): cannot open file" / "read error").
+/// Only regular files of at most 1 GiB are read: a device (/dev/zero), a FIFO or a folder is an
+/// IoError naming it, not an allocation without end or a read that never returns.
 inline std::vector<unsigned char> readWeightFileBytes(const std::string& path, const char* who) {
+  {
+    namespace fs = std::filesystem;
+    std::error_code ec;
+    const fs::file_status st = fs::status(path, ec);
+    KINEGRAD_CHECK(!ec && fs::exists(st), IoError, who, "(", path, "): cannot open file (missing?)");
+    KINEGRAD_CHECK(fs::is_regular_file(st), IoError, who, "(", path, "): not a regular file (",
+                   fs::is_directory(st) ? "a directory" : "a device, socket or pipe", ")");
+    const std::uintmax_t size = fs::file_size(path, ec);
+    KINEGRAD_CHECK(!ec && size <= (std::uintmax_t(1) << 30), IoError, who, "(", path, "): ",
+                   ec ? "cannot determine the file size" : "file is larger than 1 GiB");
+  }
   std::FILE* f = std::fopen(path.c_str(), "rb");
   KINEGRAD_CHECK(f != nullptr, IoError, who, "(", path, "): cannot open file");
   std::vector<unsigned char> bytes;

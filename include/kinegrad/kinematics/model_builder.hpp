@@ -183,7 +183,7 @@ class ModelBuilder {
         // Overflow-safe: hypot scales, so an axis of 1e200 normalises to a unit axis
         // instead of squaring to infinity.
         const double n = std::hypot(value(s.axis.x()), value(s.axis.y()), value(s.axis.z()));
-        check(n > 1e-12 && std::isfinite(n), "joint '", s.name, "' has a zero axis");
+        check(n > 1e-12 && std::isfinite(n), "joint '", s.name, "' has a zero axis (length at most 1e-12) or a non-finite one");
         j.axis = s.axis / S(n);
         j.axis_kind = axisKind(j.axis);
       } else {

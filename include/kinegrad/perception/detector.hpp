@@ -434,6 +434,11 @@ inline std::vector<std::vector<DetectedKeypoint>> KeypointDetector::detectBatch(
       d.u = (double(kp(i, 0, k, 0)) + 1.0) * 0.5 * (S - 1);
       d.v = (1.0 - double(kp(i, 0, k, 1))) * 0.5 * (S - 1);
       d.intensity = double(kp(i, 0, k, 2));
+      // A healthy network maps any valid frame to finite keypoints; a non-finite one means its
+      // weights overflow (a checksum-valid file with absurd weights), so say so, not NaN pixels.
+      KINEGRAD_CHECK(std::isfinite(d.u) && std::isfinite(d.v) && std::isfinite(d.intensity), ValueError,
+                     "KeypointDetector::detect: frame ", i, ": keypoint ", k,
+                     " is not finite: the network's output overflowed (are the detector's weights broken?)");
       d.depth = lookupDepth(*depth[size_t(i)], d.u, d.v, options_.depth_window_radius, options_.far_plane);
       d.valid = std::isfinite(d.depth);
     }

@@ -48,6 +48,9 @@ struct VirtualLinks {
     KINEGRAD_CHECK(!parent_link.empty(), ValueError, fn, ": parent_link is empty");
     KINEGRAD_CHECK(phi.cols() > 0, SizeError, fn, ": phi: expected at least 1 point, got 0");
     KINEGRAD_CHECK(phi.allFinite(), ValueError, fn, ": phi contains NaN or infinite values");
+    // A point 1000 km from its link is no grasped object; such numbers overflow the projection.
+    KINEGRAD_CHECK(phi.cwiseAbs().maxCoeff() <= 1e6, ValueError, fn,
+                   ": phi has a coordinate of ", phi.cwiseAbs().maxCoeff(), " m; at most 1e6 m is accepted");
     KINEGRAD_CHECK(names.empty() || static_cast<Eigen::Index>(names.size()) == phi.cols(), SizeError, fn,
                    ": names: expected ", phi.cols(), " (or none), got ", names.size());
     KINEGRAD_CHECK(covariance.size() == 0 || (covariance.rows() == 3 * phi.cols() && covariance.cols() == 3 * phi.cols()),
