@@ -9,6 +9,7 @@
 #if defined(KINEGRAD_TEST_HAVE_IO) && defined(KINEGRAD_TEST_HAVE_URDF) && defined(KINEGRAD_TEST_CLI)
 
 #include <algorithm>
+#include <cmath>
 #include <cstdio>
 #include <string>
 #include <vector>
@@ -18,7 +19,10 @@
 #include "kinegrad/io/dataset_file.hpp"
 #include "kinegrad/io/detector_file.hpp"
 #include "kinegrad/io/image.hpp"
+#include "kinegrad/io/virtual_links_file.hpp"
+#include "kinegrad/kinematics/forward_kinematics.hpp"
 #include "kinegrad/perception/detector.hpp"
+#include "kinegrad/robots/iiwa14.hpp"
 #include "support/cli.hpp"
 #include "support/files.hpp"
 #include "support/scene_dataset.hpp"
@@ -135,6 +139,75 @@ TEST_CASE("perception CLI: train-keypoints and keypoints, and their errors", "[p
   bad("train-keypoints " + dir + " --out " + tempPath("no_such_folder") + "/d.kgw --steps 100000", 1, "no_such_folder",
       "cannot open temporary file");
   CHECK_FALSE(exists(never));
+
+  // kinegrad place: detects the goal image's keypoints and plans from --q0 with the schema file.
+  // Its output is checked against the library: the goal keypoints are the detector's on the goal
+  // image, final_q is q0 plus the actions within the limits, and the predicted keypoints are
+  // h_phi(final_q) through the detector's camera.
+  {
+    const std::string schema_file = tempPath("links.txt");
+    schema::VirtualLinks vl;
+    vl.parent_link = ds.ee_link;
+    vl.phi = Eigen::Matrix3Xd(3, 2);
+    vl.phi << 0.0, 0.05, 0.0, 0.0, 0.1, 0.1;
+    io::saveVirtualLinks(schema_file, vl);
+    const Model<double> iiwa = robots::iiwa14();
+    const Eigen::VectorXd q0 = ds.samples[3].q;
+    std::string q0_text;
+    for (Eigen::Index i = 0; i < q0.size(); ++i) q0_text += (i ? "," : "") + kgtest::joined(q0.segment(i, 1));
+    const std::string place = "place iiwa14 --schema " + schema_file + " --detector " + det + " --goal " + rgb + " " +
+                              depth + " --q0 " + q0_text;
+    const kgtest::CliResult p = kgtest::runCli(place + " --horizon 4 --json");
+    INFO(p.err);
+    REQUIRE(p.code == 0);
+    const auto pj = nlohmann::json::parse(p.out);
+    REQUIRE(pj["actions"].size() == 4);
+    REQUIRE(pj["goal_keypoints_uvd"].size() == 2);
+    REQUIRE(pj["predicted_keypoints_uvd"].size() == 2);
+    Eigen::VectorXd sum = q0, final_q(q0.size());
+    for (const auto& a : pj["actions"]) {
+      REQUIRE(a.size() == size_t(q0.size()));
+      for (Eigen::Index i = 0; i < q0.size(); ++i) sum[i] += a[size_t(i)].get<double>();
+    }
+    for (Eigen::Index i = 0; i < q0.size(); ++i) {
+      final_q[i] = pj["final_q"][size_t(i)].get<double>();
+      CHECK(final_q[i] == Approx(sum[i]).margin(1e-9));
+      CHECK(final_q[i] >= iiwa.lowerLimits()[i]);
+      CHECK(final_q[i] <= iiwa.upperLimits()[i]);
+    }
+    const auto goal_kps = loaded.detect(ds.samples[0].rgb, io::readDepthPng16(depth));
+    Data<double> d(iiwa);
+    forwardKinematics(iiwa, d, final_q);
+    double worst = 0;
+    for (size_t k = 0; k < 2; ++k) {
+      CHECK(pj["goal_keypoints_uvd"][k][0].get<double>() == Approx(goal_kps[k].u).epsilon(1e-12));
+      CHECK(pj["goal_keypoints_uvd"][k][1].get<double>() == Approx(goal_kps[k].v).epsilon(1e-12));
+      const Eigen::Vector3d pw = d.world_T_link[size_t(iiwa.linkIndex(ds.ee_link))] * Eigen::Vector3d(vl.phi.col(Eigen::Index(k)));
+      const Eigen::Vector3d uvd = loaded.camera().projectOrThrow(pw);
+      for (int c = 0; c < 3; ++c)
+        CHECK(pj["predicted_keypoints_uvd"][k][size_t(c)].get<double>() == Approx(uvd[c]).margin(1e-6));
+      worst = std::max(worst, std::hypot(uvd[0] - goal_kps[k].u, uvd[1] - goal_kps[k].v));
+    }
+    CHECK(pj["predicted_max_error_px"].get<double>() == Approx(worst).margin(1e-6));
+    // The table form prints the same plan.
+    const kgtest::CliResult t = kgtest::runCli(place + " --horizon 4");
+    REQUIRE(t.code == 0);
+    CHECK_THAT(t.out, Catch::Contains("final_q:") && Catch::Contains("keypoint 1: goal"));
+    // Bad usage and bad files: one line, nothing on stdout.
+    bad(place + " --horizon 0", 2, "--horizon", "");
+    bad("place iiwa14 --schema " + schema_file + " --detector " + det + " --goal " + rgb + " " + depth + " --q0 0,0", 2,
+        "--q0", "expected 7 values");
+    bad("place iiwa14 --schema " + schema_file + " --detector " + det + " --goal " + rgb + " " + depth +
+            " --q0 9,0,0,0,0,0,0", 2, "--q0", "outside the limits");
+    bad(place + " --schema " + tempPath("no_such_links.txt"), 1, "no_such_links.txt", "");
+    bad("place iiwa14 --schema " + schema_file + " --detector " + det + " --goal " + tempPath("big.png") + " " + depth +
+            " --q0 " + q0_text, 1, "big.png", "");
+    schema::VirtualLinks three = vl;
+    three.phi = Eigen::Matrix3Xd::Zero(3, 3);
+    io::saveVirtualLinks(tempPath("links3.txt"), three);
+    bad("place iiwa14 --schema " + tempPath("links3.txt") + " --detector " + det + " --goal " + rgb + " " + depth +
+            " --q0 " + q0_text, 1, "links3.txt", "");
+  }
 }
 
 #endif

@@ -221,6 +221,10 @@ int run(int argc, char** argv) {
                             : perception::lookupDepth(depth, u, v, detector.options().depth_window_radius * f,
                                                       detector.options().far_plane);
     goal.col(static_cast<Eigen::Index>(k)) << u, v, d;
+    // A keypoint over the background or a hole: the goal image may not show the object at all.
+    if (!std::isfinite(d))
+      std::cerr << "kinegrad place: warning: goal keypoint " << k << " at (" << u << ", " << v
+                << ") has no valid depth in " << goal_depth << " (is the object in the goal image?)\n";
   }
   const PinholeCamera camera = scene::withImageSize(detector.camera(), rgb.width, rgb.height);
   const kinegrad_cli::PlacePlan plan = kinegrad_cli::planPlace(model, camera, links, q0, goal, horizon);
