@@ -9,6 +9,7 @@
 // Writes OUT_DIR/contact_sheet.png, contact_sheet_depth.png, contact_sheet_starts.png,
 // and the data set itself in OUT_DIR/dataset/ (see docs/dataset_format.md).
 
+#include <cstdlib>
 #include <iostream>
 #include <string>
 
@@ -37,8 +38,26 @@ kinegrad::RgbImage annotate(const kinegrad::Sample& s, int f) {
 }  // namespace
 
 int main(int argc, char** argv) {
+  const char* usage = "usage: contact_sheet [OUT_DIR] [IMAGE_SIZE] [OBJECT]   (defaults: . 64 t; OBJECT t, mug, box or cylinder)\n";
+  if (argc > 4 || (argc > 1 && argv[1][0] == '-')) {
+    // "--help" used to be taken for the output folder.
+    const bool help = argc == 2 && (std::string(argv[1]) == "--help" || std::string(argv[1]) == "-h");
+    std::cerr << (help ? "" : "contact_sheet: unexpected arguments\n");
+    (help ? std::cout : std::cerr) << usage;
+    return help ? 0 : 2;
+  }
   const std::string out = argc > 1 ? argv[1] : ".";
-  const int size = argc > 2 ? std::stoi(argv[2]) : 64;
+  int size = 64;
+  if (argc > 2) {
+    const std::string s = argv[2];
+    char* end = nullptr;
+    const long v = std::strtol(s.c_str(), &end, 10);
+    if (s.empty() || *end != '\0' || v < 8 || v > 1024) {
+      std::cerr << "contact_sheet: IMAGE_SIZE: expected a whole number in [8, 1024], got '" << s << "'\n" << usage;
+      return 2;
+    }
+    size = static_cast<int>(v);
+  }
   const std::string object = argc > 3 ? argv[3] : "t";
   try {
     const scene::Scene sc = scene::defaultIiwaScene(size, scene::makeObject(object));

@@ -20,7 +20,21 @@
 using namespace kinegrad;
 
 int main(int argc, char** argv) {
-  const unsigned seed = argc > 1 ? static_cast<unsigned>(std::strtoul(argv[1], nullptr, 10)) : 1u;
+  unsigned seed = 1u;
+  if (argc > 2 || (argc == 2 && (std::string(argv[1]) == "--help" || std::string(argv[1]) == "-h"))) {
+    std::fprintf(argc > 2 ? stderr : stdout, "usage: fit_and_place [SEED]   (a whole number, default 1)\n");
+    return argc > 2 ? 2 : 0;
+  }
+  if (argc == 2) {
+    // The whole token is the seed ("abc" or "3x" used to run seed 0 or 3 without a word).
+    char* end = nullptr;
+    const unsigned long v = std::strtoul(argv[1], &end, 10);
+    if (end == argv[1] || *end != '\0' || argv[1][0] == '-' || v > 0xffffffffUL) {
+      std::fprintf(stderr, "fit_and_place: SEED: '%s' is not a whole number\n", argv[1]);
+      return 2;
+    }
+    seed = static_cast<unsigned>(v);
+  }
   std::printf("fit_and_place: seed %u\n", seed);
   std::mt19937 rng(seed);
   std::normal_distribution<double> n01;

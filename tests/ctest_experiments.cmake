@@ -81,3 +81,23 @@ test $r1 -eq 2 && grep -q 'detector-feature-map' \"$d/e1\" && \
 test $r2 -eq 2 && grep -q 'detector-steps' \"$d/e2\" && test $r3 -eq 2 && grep -q 'SEED' \"$d/e3\" && \
 test ! -e \"$d/dataset\" && rm -rf \"$d\"")
 endif()
+# The small example programs run, and check their own results: fit_and_place exits non-zero when
+# the fit or the placing fails, placing_goals when the default planner reaches fewer than 98 % of
+# its goals; contact_sheet writes its three sheets and a data set that reads back. Bad arguments
+# exit 2 ("--help" was taken for contact_sheet's output folder, "3x" for fit_and_place's seed 3).
+if(TARGET fit_and_place AND TARGET placing_goals AND TARGET contact_sheet)
+  add_test(NAME small_examples_run
+    COMMAND sh -c "d=$(mktemp -d) && \
+'$<TARGET_FILE:fit_and_place>' 3 > \"$d/fp\" && grep -q '^OK' \"$d/fp\" && \
+'$<TARGET_FILE:placing_goals>' --goals 5 > \"$d/pg\" && grep -q '^OK' \"$d/pg\" && \
+'$<TARGET_FILE:contact_sheet>' \"$d/cs\" 16 mug > /dev/null && test -s \"$d/cs/contact_sheet.png\" && \
+test -s \"$d/cs/contact_sheet_depth.png\" && test -s \"$d/cs/contact_sheet_starts.png\" && \
+test -s \"$d/cs/dataset/index.json\" && \
+'$<TARGET_FILE:fit_and_place>' 3x 2> \"$d/e1\"; r1=$?; \
+'$<TARGET_FILE:contact_sheet>' --help > \"$d/h\"; rh=$?; \
+'$<TARGET_FILE:contact_sheet>' \"$d/cs2\" 64x 2> \"$d/e2\"; r2=$?; \
+'$<TARGET_FILE:contact_sheet>' \"$d/cs3\" 16 banana 2> \"$d/e3\"; r3=$?; \
+test $r1 -eq 2 && grep -q 'SEED' \"$d/e1\" && test $rh -eq 0 && grep -q 'usage:' \"$d/h\" && test ! -e ./--help && \
+test $r2 -eq 2 && grep -q 'IMAGE_SIZE' \"$d/e2\" && test $r3 -eq 1 && grep -q 'banana' \"$d/e3\" && \
+test ! -e \"$d/cs2\" && rm -rf \"$d\"")
+endif()

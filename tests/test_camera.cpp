@@ -261,3 +261,23 @@ TEST_CASE("projecting arm points chains onto the point-set Jacobian", "[camera]"
   const Eigen::MatrixXd Jn = kinegrad::centralDifferenceJacobian(uvd, q, 1e-4, 4);
   CHECK_THAT(J_uvd_q, kgtest::isApprox(Jn, 1e-5, 1e-7));
 }
+
+TEST_CASE("non-finite points are not in front and their error says so; a tiny sigma is refused", "[camera]") {
+  const PinholeCamera cam = PinholeCamera::lookAt(testIntrinsics(), {2, 0.5, 1}, {0, 0, 0.5});
+  const double inf = std::numeric_limits<double>::infinity(), nan = std::numeric_limits<double>::quiet_NaN();
+  // A point at infinity gave in_front = true and NaN pixels (0 * inf in the rotation).
+  for (const Eigen::Vector3d& p : {Eigen::Vector3d(0.1, 0.2, inf), Eigen::Vector3d(inf, inf, 0),
+                                   Eigen::Vector3d(nan, 0.2, 1), Eigen::Vector3d(-inf, 0, 0.5)}) {
+    INFO(p.transpose());
+    CHECK_FALSE(cam.project(p).in_front);
+    CHECK_THROWS_WITH(cam.projectOrThrow(p), Catch::Contains("is not finite"));
+  }
+  CHECK(cam.project(Eigen::Vector3d(0, 0, 0.5)).in_front);
+  CHECK_THROWS_WITH(PinholeCamera::lookAt(testIntrinsics(), {nan, 0, 1}, {0, 0, 0.5}), Catch::Contains("finite"));
+  // 2 sigma^2 underflowing to 0 made the centre pixel exp(-0/0) = NaN.
+  HeatMap<double> h;
+  CHECK_THROWS_WITH(kinegrad::renderGaussianHeatmap(Eigen::Vector2d(3, 3), 1e-200, 8, 8, h),
+                    Catch::Contains("kernel width"));
+  kinegrad::renderGaussianHeatmap(Eigen::Vector2d(3, 3), 1e-10, 8, 8, h);
+  CHECK(h(3, 3) == 1.0);
+}

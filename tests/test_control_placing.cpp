@@ -258,3 +258,105 @@ TEST_CASE("MPC with a shrinking horizon reaches the goal at step T under exact e
   CHECK(fixed.steps == 4);
   CHECK(fixed.max_pixel_error > 4 * mo.tolerance_px);
 }
+
+namespace {
+
+/// A UR-like arm whose four joints are all continuous (no limits), a tool link, and a mimic joint
+/// on the last one: `mimic_multiplier` 2 keeps a whole turn of the wrist a whole turn of the mimic.
+Model<double> continuousArm(double mimic_multiplier) {
+  using T = RigidTransform<double>;
+  ModelBuilder b("continuous_arm");
+  for (const char* l : {"base", "l1", "l2", "l3", "l4", "tool", "fin"}) b.addLink(l);
+  b.addJoint("j1", JointType::Continuous, "base", "l1", T::fromTranslation({0, 0, 0.1}), Eigen::Vector3d::UnitZ());
+  b.addJoint("j2", JointType::Continuous, "l1", "l2", T::fromTranslation({0, 0, 0.1}), Eigen::Vector3d::UnitY());
+  b.addJoint("j3", JointType::Continuous, "l2", "l3", T::fromTranslation({0.4, 0, 0}), Eigen::Vector3d::UnitY());
+  b.addJoint("j4", JointType::Continuous, "l3", "l4", T::fromTranslation({0.35, 0, 0}), Eigen::Vector3d::UnitX());
+  b.addJoint("jt", JointType::Fixed, "l4", "tool", T::fromTranslation({0.08, 0, 0}));
+  JointSpec<double> m;
+  m.name = "jm";
+  m.type = JointType::Continuous;
+  m.parent = "l4";
+  m.child = "fin";
+  m.axis = Eigen::Vector3d::UnitX();
+  m.mimic_of = "j4";
+  m.multiplier = mimic_multiplier;
+  b.addJoint(m);
+  return b.build();
+}
+
+}  // namespace
+
+TEST_CASE("placing on continuous joints ends at most half a turn from the start on each", "[control]") {
+  const Model<double> arm = continuousArm(2.0);
+  schema::VirtualLinks vl;
+  vl.parent_link = "tool";
+  vl.phi = Eigen::Matrix3Xd(3, 3);
+  vl.phi << 0.05, -0.08, 0.02, 0.10, 0.03, -0.12, 0.06, 0.15, 0.09;
+  const KeypointModel km(arm, PinholeCamera::lookAt(Intrinsics::fromFieldOfView(1.0, 640, 480), {1.8, 1.2, 1.0},
+                                                    {0, 0, 0.3}, Eigen::Vector3d::UnitZ()),
+                         vl);
+  auto ws = km.makeWorkspace();
+  constexpr double kPi = 3.14159265358979323846;
+  int reached = 0;
+  for (unsigned seed = 1; seed <= 12; ++seed) {
+    KGTEST_SEEDED_RNG_FROM(rng, seed);
+    std::uniform_real_distribution<double> angle(-kPi, kPi);
+    Eigen::VectorXd theta0(4), theta_goal(4);
+    for (int i = 0; i < 4; ++i) {
+      theta0[i] = angle(rng);
+      theta_goal[i] = theta0[i] + 0.8 * angle(rng);
+    }
+    bool in_front = true;
+    const Eigen::Matrix3Xd goal = km.keypoints(ws, theta_goal, nullptr, &in_front);
+    km.keypoints(ws, theta0, nullptr, &in_front);
+    if (!in_front) continue;
+    for (PlacingPlanner planner : {PlacingPlanner::LevenbergMarquardt, PlacingPlanner::GaussNewton}) {
+      PlacingOptions po;
+      po.planner = planner;
+      const ActionResult plan = placeObject(km, theta0, goal, po);
+      INFO("seed " << seed << ", " << (planner == PlacingPlanner::GaussNewton ? "GN" : "LM") << ": " << plan.message);
+      const Eigen::VectorXd total = plan.actions.rowwise().sum();
+      for (int i = 0; i < 4; ++i) CHECK(std::abs(total[i]) <= kPi + 1e-9);
+      // The reported error is that of the plan as returned (the wrapped one).
+      const Eigen::Matrix3Xd z = km.keypoints(ws, theta0 + total);
+      double worst = 0;
+      for (int k = 0; k < 3; ++k) worst = std::max(worst, (z.col(k).head<2>() - goal.col(k).head<2>()).norm());
+      CHECK(worst == Approx(plan.max_pixel_error).margin(1e-6));
+      reached += plan.converged();
+    }
+  }
+  CHECK(reached >= 12);
+}
+
+TEST_CASE("wrapping whole turns: only coordinates whose every joint is continuous with whole multipliers", "[control]") {
+  constexpr double kTwoPi = 6.283185307179586476925286766559;
+  Eigen::VectorXd theta0 = Eigen::VectorXd::Constant(4, 0.3), theta_T(4);
+  theta_T << 0.3 + 3 * kTwoPi + 0.2, 0.3 - 2 * kTwoPi - 0.1, 0.3 + 0.5, 0.3 + 5 * kTwoPi;
+  Eigen::VectorXd wrapped = theta_T;
+  REQUIRE(control::detail::wrapContinuousTurns(continuousArm(2.0), theta0, wrapped));
+  CHECK(wrapped[0] == Approx(0.5).margin(1e-12));
+  CHECK(wrapped[1] == Approx(0.2).margin(1e-12));
+  CHECK(wrapped[2] == theta_T[2]);  // already within half a turn
+  CHECK(wrapped[3] == Approx(0.3).margin(1e-12));
+  // A mimic joint at 0.5 x the wrist: a wrist turn is half a turn of it, so the wrist keeps its turns.
+  wrapped = theta_T;
+  control::detail::wrapContinuousTurns(continuousArm(0.5), theta0, wrapped);
+  CHECK(wrapped[3] == theta_T[3]);
+  CHECK(wrapped[0] == Approx(0.5).margin(1e-12));
+  // Revolute joints (the iiwa) are never wrapped.
+  Eigen::VectorXd q0 = Eigen::VectorXd::Zero(7), qT = Eigen::VectorXd::Constant(7, 4.0);
+  CHECK_FALSE(control::detail::wrapContinuousTurns(robots::iiwa14(), q0, qT));
+}
+
+TEST_CASE("a negative or non-finite limit_margin is an error naming it", "[control]") {
+  const KeypointModel km(robots::iiwa14(), kgtest::iiwaCamera(), kgtest::iiwaVirtualLinks());
+  const Eigen::VectorXd theta0 = kgtest::iiwaTypicalConfiguration();
+  const Eigen::Matrix3Xd goal = goalKeypointsAt(km, theta0);
+  for (double margin : {-0.5, std::numeric_limits<double>::quiet_NaN()})
+    for (PlacingPlanner planner : {PlacingPlanner::LevenbergMarquardt, PlacingPlanner::FirstOrder}) {
+      PlacingOptions po;
+      po.planner = planner;
+      po.optimization.limit_margin = margin;
+      CHECK_THROWS_WITH(placeObject(km, theta0, goal, po), Catch::Contains("limit_margin"));
+    }
+}

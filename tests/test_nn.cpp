@@ -1055,3 +1055,19 @@ TEST_CASE("adam: first step, convergence and clipping", "[nn]") {
   CHECK_THROWS_AS(Adam<double>({&y}, bad), ValueError);
 }
 
+
+TEST_CASE("keypoint op backward passes check what their forward passes check", "[nn]") {
+  // K above kMaxKeypoints: the forward pass refused it, the backward pass wrote past its stack arrays.
+  const int K = kMaxKeypoints + 44;
+  Tensor<double> maps(1, 2, 2, K), kp(1, 1, K, 3), dkp(1, 1, K, 3), dmaps;
+  maps.setZero();
+  kp.setZero();
+  dkp.setZero();
+  CHECK_THROWS_WITH(heatmapsToKeypointsBackward(maps, kp, dkp, dmaps), Catch::Contains("K <= 256"));
+  Tensor<double> kp2(1, 1, 2, 3), dm(1, 4, 4, 2), dkp2;
+  kp2.setZero();
+  dm.setZero();
+  CHECK_THROWS_WITH(keypointsToGaussianMapsBackward(kp2, 0.0, dm, dkp2), Catch::Contains("sigma"));
+  Tensor<double> gm;
+  CHECK_THROWS_WITH(keypointsToGaussianMaps(kp2, 4, 4, 1e-200, gm), Catch::Contains("kernel width"));
+}

@@ -250,3 +250,34 @@ TEST_CASE("the extended model carries the learned frames, files round-trip and r
   CHECK_THROWS_AS(io::loadVirtualLinks(path + ".missing"), FileError);
   std::remove(path.c_str());
 }
+
+TEST_CASE("on noisy data with missed keypoints GN and the default GD end converged at LM's minimum", "[schema]") {
+  // Both used to stop at the minimum with a failure status: GN with LineSearchFailed (no step
+  // fraction lowers a cost already at its minimum to rounding), GD with MaxIterations (the
+  // gradient left there, ~1e-6, is above its absolute tolerance).
+  const Model<double> m = robots::iiwa14();
+  const PinholeCamera cam = kgtest::iiwaCamera();
+  const Eigen::Matrix3Xd phi = kgtest::iiwaVirtualPoints();
+  for (unsigned seed = 1; seed <= 6; ++seed) {
+    KGTEST_SEEDED_RNG_FROM(rng, seed);
+    KeypointDataset ds = makeDataset(m, cam, phi, 50, rng, 0.5, 0.002);
+    for (size_t t = 0; t < ds.size(); ++t)
+      for (int k = 0; k < int(phi.cols()); ++k)
+        if ((t * 3 + size_t(k)) % 4 == 1) {
+          ds[t].visible.assign(size_t(phi.cols()), true);
+          ds[t].visible[size_t(k)] = false;
+          ds[t].z.col(k).setConstant(std::numeric_limits<double>::quiet_NaN());
+        }
+    RegressionOptions o;
+    o.sigma = Eigen::Vector3d(0.5, 0.5, 0.002);
+    const RegressionResult lm = fitVirtualLinks(m, cam, ds, o);
+    REQUIRE(lm.converged());
+    for (RegressionMethod method : {RegressionMethod::GaussNewton, RegressionMethod::GradientDescent}) {
+      o.method = method;
+      const RegressionResult r = fitVirtualLinks(m, cam, ds, o);
+      INFO("seed " << seed << ", " << (method == RegressionMethod::GaussNewton ? "GN" : "GD") << ": " << r.message);
+      CHECK(r.converged());
+      CHECK((r.links.phi - lm.links.phi).cwiseAbs().maxCoeff() < 1e-6);
+    }
+  }
+}

@@ -15,6 +15,8 @@
 
 #include <cmath>
 
+#include "kinegrad/errors.hpp"
+
 namespace kinegrad {
 
 template <class S>
@@ -22,9 +24,17 @@ struct GaussianKernel {
   S width;  ///< w = 2σ² in the caller's units
 
   /// σ in the caller's units (pixels for camera heat maps).
-  static GaussianKernel fromSigma(double sigma) { return GaussianKernel{S(2.0 * sigma * sigma)}; }
+  static GaussianKernel fromSigma(double sigma) { return checked(sigma, 2.0 * sigma * sigma); }
   /// σ in map pixels on a W-wide [−1, 1] grid, as video_structure: w = 2 (σ / W)².
-  static GaussianKernel forGrid(double sigma, int W) { return GaussianKernel{S(2.0 * (sigma / W) * (sigma / W))}; }
+  static GaussianKernel forGrid(double sigma, int W) { return checked(sigma, 2.0 * (sigma / W) * (sigma / W)); }
+  /// σ > 0 and finite is not enough: a σ of 1e-200 makes w underflow to 0 and the centre
+  /// exp(−0/0) = NaN. w must be finite and at least 1e-30 (a normal number in float too).
+  static GaussianKernel checked(double sigma, double w) {
+    KINEGRAD_CHECK(std::isfinite(sigma) && sigma > 0 && std::isfinite(w) && w >= 1e-30, ValueError,
+                   "Gaussian heat map: sigma = ", sigma, " gives the kernel width 2 sigma^2 = ", w,
+                   " (grid units); expected a finite sigma > 0 whose width is at least 1e-30");
+    return GaussianKernel{S(w)};
+  }
 
   /// G for a squared offset |d|².
   S operator()(const S& d_squared) const {

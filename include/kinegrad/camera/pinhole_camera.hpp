@@ -64,6 +64,8 @@ struct Intrinsics {
 template <class S>
 struct Projection {
   Vector3<S> uvd;  // (u, v, depth)
+  /// The point is finite and deeper than kMinDepth. A point at or behind the camera plane, or a
+  /// non-finite one (NaN, or at infinity: its pixel is undefined), is not in front: uv NaN.
   bool in_front = false;
 };
 
@@ -90,6 +92,8 @@ class PinholeCamera {
   /// (image v grows opposite to it). Throws if eye == target or up is parallel to the view.
   static PinholeCamera lookAt(const Intrinsics& intrinsics, const Eigen::Vector3d& eye, const Eigen::Vector3d& target,
                               const Eigen::Vector3d& up = Eigen::Vector3d::UnitZ()) {
+    KINEGRAD_CHECK(eye.allFinite() && target.allFinite() && up.allFinite(), ValueError,
+                   "PinholeCamera::lookAt: eye, target and up must be finite");
     const Eigen::Vector3d forward = target - eye;
     KINEGRAD_CHECK(forward.norm() > 1e-12, ValueError, "PinholeCamera::lookAt: eye and target coincide");
     const Eigen::Vector3d z = forward.normalized();
@@ -117,7 +121,9 @@ class PinholeCamera {
   Projection<S> project(const Vector3<S>& p_world, Matrix3<S>* J_uvd_p = nullptr) const {
     const Vector3<S> p = camera_T_world_.R.template cast<S>() * p_world + camera_T_world_.t.template cast<S>();
     Projection<S> out;
-    out.in_front = value(p.z()) > kMinDepth;
+    // (0 · inf in the rotation makes a point at infinity NaN here; its pixel is undefined.)
+    out.in_front = value(p.z()) > kMinDepth && std::isfinite(value(p.z())) && std::isfinite(value(p.x())) &&
+                   std::isfinite(value(p.y()));
     if (!out.in_front) {
       const S nan(std::numeric_limits<double>::quiet_NaN());
       out.uvd << nan, nan, p.z();
@@ -142,6 +148,10 @@ class PinholeCamera {
   template <class S>
   Vector3<S> projectOrThrow(const Vector3<S>& p_world, Matrix3<S>* J_uvd_p = nullptr) const {
     const Projection<S> pr = project(p_world, J_uvd_p);
+    KINEGRAD_CHECK(std::isfinite(value(p_world.x())) && std::isfinite(value(p_world.y())) &&
+                       std::isfinite(value(p_world.z())),
+                   ValueError, "PinholeCamera::project: point (", value(p_world.x()), ", ", value(p_world.y()), ", ",
+                   value(p_world.z()), ") is not finite");
     KINEGRAD_CHECK(pr.in_front, ValueError, "PinholeCamera::project: point (", value(p_world.x()), ", ",
                    value(p_world.y()), ", ", value(p_world.z()), ") is at or behind the camera (depth ",
                    value(pr.uvd.z()), ")");

@@ -89,6 +89,8 @@ inline Eigen::VectorXd pixelErrors(const Eigen::Matrix3Xd& z, const Eigen::Matri
 
 /// The joint limits of `model` less `margin`; a joint narrower than twice the margin is pinned at its centre.
 inline void limitsWithMargin(const Model<double>& model, double margin, Eigen::VectorXd& lo, Eigen::VectorXd& hi) {
+  // A negative margin would widen the limits: plans outside the robot's range with a success status.
+  KINEGRAD_CHECK(std::isfinite(margin) && margin >= 0, ValueError, "limit_margin must be finite and >= 0, got ", margin);
   lo = model.lowerLimits().array() + margin;
   hi = model.upperLimits().array() - margin;
   for (int i = 0; i < model.nq(); ++i)
@@ -97,6 +99,31 @@ inline void limitsWithMargin(const Model<double>& model, double margin, Eigen::V
 
 inline void limitsWithMargin(const KeypointModel& km, double margin, Eigen::VectorXd& lo, Eigen::VectorXd& hi) {
   limitsWithMargin(km.model(), margin, lo, hi);
+}
+
+/// Continuous joints have no limits, and the keypoint cost is periodic in them, so a solver on
+/// θ_T may end many turns away (a UR5's wrist 9 turns from θ_0) at the same keypoints. Moves
+/// each such coordinate of θ_T to the equivalent angle nearest θ_0 (|θ_T − θ_0| <= π); the
+/// keypoints are unchanged. A coordinate is wrapped only when every joint it drives (its own
+/// joint and mimic joints following it) is continuous with an integer multiplier, so that a
+/// whole turn of the coordinate is a whole number of turns of each of them. Returns whether
+/// anything changed.
+inline bool wrapContinuousTurns(const Model<double>& model, const Eigen::VectorXd& theta0, Eigen::VectorXd& theta_T) {
+  constexpr double kTwoPi = 6.283185307179586476925286766559;
+  bool changed = false;
+  for (int i = 0; i < model.nq(); ++i) {
+    bool periodic = true;
+    for (int j = 0; j < model.numJoints() && periodic; ++j) {
+      const auto& jt = model.joint(j);
+      if (jt.q_index != i) continue;
+      periodic = jt.type == JointType::Continuous && jt.multiplier == std::round(jt.multiplier);
+    }
+    const double d = theta_T[i] - theta0[i];
+    if (!periodic || !std::isfinite(d) || std::abs(d) <= 0.5 * kTwoPi) continue;
+    theta_T[i] = theta0[i] + (d - kTwoPi * std::round(d / kTwoPi));
+    changed = true;
+  }
+  return changed;
 }
 
 }  // namespace detail
@@ -366,6 +393,11 @@ inline ActionResult placeFinalStateLeastSquares(const KeypointModel& km, Keypoin
   ActionResult plan;
   optim::detail::DenseNormalEquations<FinalStepResiduals> system(residuals, km.nq(), lso);
   optim::minimizeTrustRegion(system, theta_T, lso, plan);
+  if (detail::wrapContinuousTurns(km.model(), theta0, theta_T)) {
+    // Same keypoints, a smaller action term: the cost of the wrapped plan.
+    Eigen::VectorXd r;
+    if (residuals(theta_T, r, nullptr)) plan.final_cost = 0.5 * r.squaredNorm();
+  }
   // ½|r|² is the HorizonCost (see FinalStepResiduals): final_cost and initial_cost are on its scale,
   // except that initial_cost is at the solver's start (θ_T = θ_0 + Σ initial_actions).
   plan.actions = ((theta_T - theta0) / horizon).replicate(1, horizon);

@@ -631,7 +631,8 @@ class Conv2d {
                    opt_.in_channels, ", got ", in.c, " (input shape ", in.str(), ")");
     const ConvGeometry g = convGeometry(in.h, in.w, opt_.kernel, opt_.stride, opt_.padding);
     KINEGRAD_CHECK(g.out_h > 0 && g.out_w > 0, SizeError, "Conv2d(", name_, "): input ", in.str(),
-                   " is smaller than the ", opt_.kernel, "x", opt_.kernel, " kernel with 'valid' padding");
+                   " gives no output with the ", opt_.kernel, "x", opt_.kernel, " kernel, stride ", opt_.stride,
+                   " and ", opt_.padding == Padding::Valid ? "'valid'" : "'same'", " padding");
   }
   int blockPixels(const ConvWorkspace<T>& ws, const ConvGeometry& g) const {
     const std::ptrdiff_t per = std::max<std::ptrdiff_t>(1, ws.block_scalars / kd());

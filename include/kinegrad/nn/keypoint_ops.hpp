@@ -81,6 +81,10 @@ template <class T>
 void heatmapsToKeypointsBackward(const Tensor<T>& maps, const Tensor<T>& keypoints, const Tensor<T>& dkeypoints,
                                  Tensor<T>& dmaps) {
   const int K = maps.c(), H = maps.h(), W = maps.w(), HW = H * W;
+  // As the forward pass: the per-image sums below are arrays of kMaxKeypoints.
+  KINEGRAD_CHECK(H > 0 && W > 0 && K > 0 && K <= kMaxKeypoints, SizeError,
+                 "heatmapsToKeypointsBackward: heat maps: expected [n, h, w, K] with 1 <= K <= ", kMaxKeypoints,
+                 ", got ", maps.shape().str());
   checkShape("heatmapsToKeypointsBackward", "keypoints", keypoints.shape(), keypointShape(maps.n(), K));
   checkShape("heatmapsToKeypointsBackward", "keypoint gradient", dkeypoints.shape(), keypointShape(maps.n(), K));
   dmaps.resize(maps.shape());
@@ -146,6 +150,9 @@ template <class T>
 void keypointsToGaussianMapsBackward(const Tensor<T>& keypoints, double sigma, const Tensor<T>& dmaps,
                                      Tensor<T>& dkeypoints) {
   const int K = keypoints.w(), H = dmaps.h(), W = dmaps.w();
+  KINEGRAD_CHECK(keypoints.h() == 1 && keypoints.c() == 3, SizeError,
+                 "keypointsToGaussianMapsBackward: keypoints: expected shape [n, 1, K, 3], got ", keypoints.shape().str());
+  KINEGRAD_CHECK(sigma > 0, ValueError, "keypointsToGaussianMapsBackward: sigma must be positive, got ", sigma);
   checkShape("keypointsToGaussianMapsBackward", "map gradient", dmaps.shape(), Shape{keypoints.n(), H, W, K});
   dkeypoints.resize(keypoints.shape());
   dkeypoints.setZero();

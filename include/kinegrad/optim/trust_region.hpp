@@ -192,7 +192,21 @@ bool minimizeTrustRegion(System& system, Eigen::VectorXd& x, const LeastSquaresO
       accepted = new_cost < cost;
     }
     if (!accepted) {
-      if (!lm) return finish(Status::LineSearchFailed, "no Gauss-Newton step fraction decreased the cost");
+      if (!lm) {
+        // At the minimum, to rounding, no step can lower the cost: that is convergence, not a
+        // failed search. The full step's predicted decrease tells the two apart.
+        Eigen::VectorXd full = dx;  // x_new holds the last, shortest trial
+        if (bounded) {
+          full = x + dx;
+          detail::projectToBox(full, options.lower, options.upper);
+          full -= x;
+        }
+        if (system.predictedDecrease(full) <= 1e-10 * cost)
+          return finish(Status::CostChangeTooSmall,
+                        "no Gauss-Newton step fraction decreased the cost, and the full step predicts a decrease of "
+                        "at most 1e-10 * cost: at the minimum to rounding");
+        return finish(Status::LineSearchFailed, "no Gauss-Newton step fraction decreased the cost");
+      }
       lambda *= nu;
       nu *= 2;
       if (!std::isfinite(lambda) || lambda > 1e32)

@@ -84,6 +84,9 @@ struct RegressionOptions {
     o.line_search = true;
     o.max_iterations = 2000;
     o.gradient_tolerance = 1e-9;
+    // On noisy data the gradient left at the minimum is rounding (~1e-6), above any absolute
+    // tolerance worth having: a cost that no longer changes relative to itself ends the fit.
+    o.function_tolerance = 1e-12;
     return o;
   }
   static optim::AdamOptions defaultAdam() {

@@ -120,6 +120,9 @@ bool projectFrames(const Model<S>& model, const Data<S>& data, const PinholeCame
 template <class S, class Q>
 bool projectVirtualPoints(const Model<S>& model, Data<S>& data, const PinholeCamera& camera, int parent_link,
                           const Matrix3X<S>& phi, const Eigen::MatrixBase<Q>& q, Matrix3X<S>& z) {
+  KINEGRAD_CHECK(parent_link >= 0 && parent_link < model.numLinks(), LookupError,
+                 "projectVirtualPoints: parent_link: expected a link index in 0..", model.numLinks() - 1, " of model '",
+                 model.name(), "', got ", parent_link);
   forwardKinematics(model, data, q);
   const RigidTransform<S>& world_T_parent = data.world_T_link.at(static_cast<size_t>(parent_link));
   z.resize(3, phi.cols());
