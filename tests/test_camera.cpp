@@ -262,7 +262,7 @@ TEST_CASE("projecting arm points chains onto the point-set Jacobian", "[camera]"
   CHECK_THAT(J_uvd_q, kgtest::isApprox(Jn, 1e-5, 1e-7));
 }
 
-TEST_CASE("non-finite points are not in front and their error says so; a tiny sigma is refused", "[camera]") {
+TEST_CASE("non-finite points are not in front and their error says so, and a tiny sigma is refused", "[camera]") {
   const PinholeCamera cam = PinholeCamera::lookAt(testIntrinsics(), {2, 0.5, 1}, {0, 0, 0.5});
   const double inf = std::numeric_limits<double>::infinity(), nan = std::numeric_limits<double>::quiet_NaN();
   // A point at infinity gave in_front = true and NaN pixels (0 * inf in the rotation).

@@ -9,6 +9,7 @@
 #include <random>
 
 #include "kinegrad/io/virtual_links_file.hpp"
+#include "kinegrad/kinematics/model_builder.hpp"
 #include "kinegrad/robots/iiwa14.hpp"
 #include "kinegrad/schema/regression.hpp"
 #include "kinegrad/schema/virtual_links.hpp"
@@ -280,4 +281,36 @@ TEST_CASE("on noisy data with missed keypoints GN and the default GD end converg
       CHECK((r.links.phi - lm.links.phi).cwiseAbs().maxCoeff() < 1e-6);
     }
   }
+}
+
+TEST_CASE("the default start copes with a camera between the parent link and the object", "[schema]") {
+  // The hand's origin is behind the camera in every frame, its points in front: phi = 0 cannot
+  // start the fit (it threw "give an initial_phi"); with depth the fit starts from the median
+  // unprojected observation of each point instead.
+  using T = RigidTransform<double>;
+  ModelBuilder b("close_camera");
+  b.addLink("base").addLink("hand");
+  b.addJoint("j", JointType::Revolute, "base", "hand", T::Identity(), Eigen::Vector3d::UnitZ(), -3, 3);
+  const Model<double> m = b.build();
+  const PinholeCamera cam =
+      PinholeCamera::lookAt(Intrinsics::fromFieldOfView(1.0, 64, 64), {0, 0, 0.5}, {0, 0, 1}, Eigen::Vector3d::UnitY());
+  Eigen::Matrix3Xd phi(3, 2);
+  phi << 0.1, -0.05, 0.05, 0.1, 1.0, 0.9;
+  Data<double> d(m);
+  KeypointDataset ds;
+  for (int t = 0; t < 10; ++t) {
+    KeypointSample s;
+    s.q = Eigen::VectorXd::Constant(1, -0.5 + 0.1 * t);
+    REQUIRE(projectVirtualPoints(m, d, cam, m.linkIndex("hand"), phi, s.q, s.z));
+    ds.push_back(s);
+  }
+  RegressionOptions o;
+  o.parent_link = "hand";
+  const RegressionResult r = fitVirtualLinks(m, cam, ds, o);
+  INFO(r.message);
+  CHECK(r.converged());
+  CHECK((r.links.phi - phi).cwiseAbs().maxCoeff() < 1e-9);
+  // Without depth there is nothing to start from: the error still asks for an initial_phi.
+  o.use_depth = false;
+  CHECK_THROWS_WITH(fitVirtualLinks(m, cam, ds, o), Catch::Contains("behind the camera"));
 }

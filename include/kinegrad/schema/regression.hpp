@@ -57,7 +57,10 @@ struct RegressionOptions {
   bool use_depth = true;            ///< fit (u, v, depth); false: (u, v) only
   Eigen::Vector3d sigma{1.0, 1.0, 0.01};  ///< noise std. dev. per coordinate: px, px, m (residual weights 1/σ)
   optim::RobustLoss loss;           ///< per keypoint observation, on the σ-normalised residual
-  Eigen::Matrix3Xd initial_phi;     ///< start (3×K); empty = all zeros (the parent link origin)
+  /// Start (3×K); empty = all zeros (the parent link origin), or, when that puts a prediction at
+  /// or behind the camera and depth is used, each point's median unprojected observation in the
+  /// parent frame.
+  Eigen::Matrix3Xd initial_phi;
   Eigen::Matrix3Xd true_phi;        ///< optional ground truth: mse_to_truth is recorded per step
   /// Flag observations with |W r| > threshold · s (σ units), s = max(1, robust scale of |W r|):
   /// s is the median of |W r| over its expected median under the σ (so a wrong σ scale or the
@@ -263,7 +266,31 @@ inline RegressionResult fitVirtualLinks(const Model<double>& model, const Pinhol
   // (the rank check is on the unweighted JᵀJ blocks).
   const bool trivial_loss = options.loss.kind == optim::RobustLoss::Kind::Trivial;
   detail::RegressionProblem::Normal ne;
-  if (!prob.evaluateBlocks(x, optim::RobustLoss::trivial(), ne, true)) {
+  bool start_ok = prob.evaluateBlocks(x, optim::RobustLoss::trivial(), ne, true);
+  if (!start_ok && options.initial_phi.size() == 0 && options.use_depth) {
+    // φ = 0 (the parent link's origin) is behind the camera in some frame, e.g. a camera close to
+    // the hand. With depth, every observation is a point of the object: unproject it, move it into
+    // the parent link's frame, and start each point at the median of its observations.
+    Eigen::VectorXd from_depth(3 * K);
+    for (int k = 0; k < K; ++k) {
+      std::vector<double> c[3];
+      for (const auto& o : prob.obs)
+        if (o.keypoint == k) {
+          const Eigen::Vector3d p = prob.world_T_parent[static_cast<size_t>(o.sample)].inverse() *
+                                    camera.unproject(o.z[0], o.z[1], o.z[2]);
+          for (int a = 0; a < 3; ++a) c[a].push_back(p[a]);
+        }
+      for (int a = 0; a < 3; ++a) {
+        std::nth_element(c[a].begin(), c[a].begin() + c[a].size() / 2, c[a].end());
+        from_depth[3 * k + a] = c[a][c[a].size() / 2];
+      }
+    }
+    if (from_depth.allFinite() && prob.evaluateBlocks(from_depth, optim::RobustLoss::trivial(), ne, true)) {
+      x = from_depth;
+      start_ok = true;
+    }
+  }
+  if (!start_ok) {
     int behind = 0;
     for (size_t i = 0; i < prob.obs.size(); ++i) {
       const auto& o = prob.obs[i];
