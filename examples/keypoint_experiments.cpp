@@ -356,7 +356,7 @@ const std::vector<std::pair<std::string, bool>>& knownOptions(const std::string&
                        {"--json", true}})},
       {"run", with({{"--out", true}, {"--full", false}, {"--only", true}, {"--shard", true}})},
       {"summarise", {{"--out", true}, {"--markdown", true}, {"--figures", true}}},
-      {"sheet", {{"--out", true}, {"--object", true}, {"--figures", true}}}};
+      {"sheet", with({{"--out", true}, {"--object", true}, {"--figures", true}})}};  // the sheet rebuilds the data set
   return table.at(cmd);
 }
 
