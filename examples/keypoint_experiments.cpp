@@ -13,7 +13,7 @@
 //   keypoint_experiments run --out DIR [--full] [--only A,B,...] [--shard i/N] [--steps N] [--threads N]
 //                            [--trainings N]
 //   keypoint_experiments summarise --out DIR [--markdown FILE] [--figures DIR]
-//   keypoint_experiments sheet --out DIR [--object t] [--figures DIR]
+//   keypoint_experiments sheet --out DIR [--object t] [--figures DIR] [SETTINGS]
 //
 // `run` without --full is the reduced sweep (11 jobs, K = 3, one seed); --full is
 // K = 2, 3, 4 × T, mug, box × 5 seeds × {vision, multimodal} plus the fusion and
@@ -319,7 +319,7 @@ const char* const kUsage =
     "      [--fusion feature-add|input-concat] [--proprio-share P] [--seed S] [--save FILE] [--json FILE] [SETTINGS]\n"
     "  keypoint_experiments run --out DIR [--full] [--only A,B,...] [--shard i/N] [SETTINGS]\n"
     "  keypoint_experiments summarise --out DIR [--markdown FILE] [--figures DIR]\n"
-    "  keypoint_experiments sheet --out DIR [--object t|mug|box] [--figures DIR]\n"
+    "  keypoint_experiments sheet --out DIR [--object t|mug|box] [--figures DIR] [SETTINGS]\n"
     "SETTINGS (the library's defaults otherwise): --steps N --filters F --threads N --layers L --feature-map N\n"
     "  --batch B --lr X --sparsity X --separation X --spatial-separation X --spatial-sigma X --kin-weight X\n"
     "  --kin-radius R --kin-anneal A --kin-map-share S --kin-map-warmup W --rigidity W --rigidity-scale S\n"
@@ -382,31 +382,25 @@ std::string arg(const std::vector<std::string>& a, const std::string& name, cons
 bool flag(const std::vector<std::string>& a, const std::string& name) {
   return std::find(a.begin(), a.end(), name) != a.end();
 }
+// The value of option `name` as a number, `def` when it is absent: the whole token, finite, and for
+// whole-number options within +-1e9.
+double numberArg(const std::vector<std::string>& a, const std::string& name, double def, bool whole) {
+  const auto it = std::find(a.begin(), a.end(), name);
+  if (it == a.end() || it + 1 == a.end()) return def;
+  const std::string& s = *(it + 1);
+  char* end = nullptr;
+  errno = 0;
+  const double x = whole ? static_cast<double>(std::strtol(s.c_str(), &end, 10)) : std::strtod(s.c_str(), &end);
+  if (s.empty() || end != s.c_str() + s.size() || errno == ERANGE || !std::isfinite(x) ||
+      (whole && std::abs(x) > 1e9))
+    throw UsageError(name + ": '" + s + "' is not a " + (whole ? "whole" : "finite") + " number");
+  return x;
+}
 double realArg(const std::vector<std::string>& a, const std::string& name, double def) {
-  for (size_t i = 0; i + 1 < a.size(); ++i)
-    if (a[i] == name) {
-      const std::string& s = a[i + 1];
-      char* end = nullptr;
-      errno = 0;
-      const double x = std::strtod(s.c_str(), &end);
-      if (s.empty() || end != s.c_str() + s.size() || !std::isfinite(x) || errno == ERANGE)
-        throw UsageError(name + ": '" + s + "' is not a finite number");
-      return x;
-    }
-  return def;
+  return numberArg(a, name, def, false);
 }
 int intArg(const std::vector<std::string>& a, const std::string& name, int def) {
-  for (size_t i = 0; i + 1 < a.size(); ++i)
-    if (a[i] == name) {
-      const std::string& s = a[i + 1];
-      char* end = nullptr;
-      errno = 0;
-      const long x = std::strtol(s.c_str(), &end, 10);
-      if (s.empty() || end != s.c_str() + s.size() || errno == ERANGE || x < -1000000000L || x > 1000000000L)
-        throw UsageError(name + ": '" + s + "' is not a whole number");
-      return static_cast<int>(x);
-    }
-  return def;
+  return static_cast<int>(numberArg(a, name, def, true));
 }
 
 Settings settings(const std::vector<std::string>& a) {

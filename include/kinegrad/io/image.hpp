@@ -30,6 +30,7 @@
 
 #include "kinegrad/data/image.hpp"
 #include "kinegrad/detail/atomic_file.hpp"
+#include "kinegrad/detail/read_file.hpp"
 #include "kinegrad/errors.hpp"
 
 #if defined(__GNUC__)
@@ -63,7 +64,7 @@ namespace io {
 
 /// The largest file readFileBytes accepts by default (1 GiB): anything bigger is refused
 /// before any allocation.
-constexpr std::uint64_t kMaxFileBytes = std::uint64_t(1) << 30;
+constexpr std::uint64_t kMaxFileBytes = kinegrad::detail::kMaxReadFileBytes;
 
 /// The largest image the readers decode: 2^24 pixels (e.g. 4096 x 4096). Checked on the PNG
 /// header, before stb allocates.
@@ -73,25 +74,7 @@ constexpr std::uint64_t kMaxImagePixels = std::uint64_t(1) << 24;
 /// path) if it is missing, not a regular file (a directory, a device), too large, or unreadable;
 /// the size is checked before anything is allocated.
 inline std::vector<std::uint8_t> readFileBytes(const std::string& path, std::uint64_t max_bytes = kMaxFileBytes) {
-  namespace fs = std::filesystem;
-  KINEGRAD_CHECK(path.find('\0') == std::string::npos, IoError, path.c_str(),
-                 "...: cannot open file for reading: the name contains a NUL byte");
-  std::error_code ec;
-  const fs::file_status st = fs::status(path, ec);
-  KINEGRAD_CHECK(!ec && fs::exists(st), IoError, path, ": cannot open file for reading (missing?)");
-  KINEGRAD_CHECK(fs::is_regular_file(st), IoError, path, ": cannot read: not a regular file (",
-                 fs::is_directory(st) ? "a directory" : "a device, socket or pipe", ")");
-  const std::uintmax_t size = fs::file_size(path, ec);
-  KINEGRAD_CHECK(!ec, IoError, path, ": cannot determine the file size: ", ec.message());
-  KINEGRAD_CHECK(size <= max_bytes, IoError, path, ": file is ", size, " bytes, more than the ", max_bytes,
-                 " this reader accepts");
-  std::ifstream in(path, std::ios::binary);
-  KINEGRAD_CHECK(in.good(), IoError, path, ": cannot open file for reading (missing?)");
-  std::vector<std::uint8_t> bytes(static_cast<size_t>(size));
-  if (size > 0) in.read(reinterpret_cast<char*>(bytes.data()), static_cast<std::streamsize>(size));
-  KINEGRAD_CHECK(size == 0 || (in.good() && static_cast<std::uintmax_t>(in.gcount()) == size), IoError, path,
-                 ": read error (the file shrank while being read?)");
-  return bytes;
+  return kinegrad::detail::readRegularFile<std::vector<std::uint8_t>>(path, "", max_bytes);
 }
 
 namespace detail {

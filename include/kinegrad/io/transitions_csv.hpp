@@ -17,6 +17,7 @@
 
 #include "kinegrad/data/transition.hpp"
 #include "kinegrad/detail/atomic_file.hpp"
+#include "kinegrad/detail/read_file.hpp"
 #include "kinegrad/errors.hpp"
 
 namespace kinegrad {
@@ -62,14 +63,7 @@ inline void writeTransitionsCsv(const std::string& path, const std::vector<Trans
 /// Reads a transitions CSV; FileError naming the line for a wrong column count or a bad/NaN number.
 inline std::vector<Transition> readTransitionsCsv(const std::string& path,
                                                           std::vector<std::string>* joint_names = nullptr) {
-  {
-    std::error_code ec;
-    const std::filesystem::file_status st = std::filesystem::status(path, ec);
-    KINEGRAD_CHECK(!std::filesystem::exists(st) || std::filesystem::is_regular_file(st), IoError, path,
-                   ": cannot read: not a regular file (a directory, device, socket or pipe)");
-  }
-  std::ifstream in(path);
-  KINEGRAD_CHECK(in.good(), IoError, path, ": cannot open file for reading (missing?)");
+  std::istringstream in(kinegrad::detail::readRegularFile(path));
   std::string line;
   KINEGRAD_CHECK(static_cast<bool>(std::getline(in, line)), FileError, path, ":1: empty file, expected a header");
   std::vector<std::string> header;

@@ -64,6 +64,7 @@
 #include <unordered_set>
 #include <vector>
 
+#include "kinegrad/detail/read_file.hpp"
 #include "kinegrad/errors.hpp"
 #include "kinegrad/kinematics/geometry_model.hpp"
 #include "kinegrad/kinematics/model.hpp"
@@ -673,24 +674,7 @@ inline UrdfModel loadUrdfStringWithGeometry(const std::string& xml, const std::s
 /// Loads a URDF file with its visuals. Throws IoError (message starting with the
 /// path) when the file cannot be read, FileError when its content is invalid.
 inline UrdfModel loadUrdfWithGeometry(const std::string& path) {
-  namespace fs = std::filesystem;
-  std::error_code ec;
-  const fs::file_status st = fs::status(path, ec);
-  KINEGRAD_CHECK(!std::filesystem::is_directory(st), IoError, path, ": is a directory, not a URDF file");
-  // A device (/dev/zero) or a FIFO would be read without end.
-  KINEGRAD_CHECK(!fs::exists(st) || fs::is_regular_file(st), IoError, path,
-                 ": not a regular file (a device, socket or pipe), not a URDF file");
-  if (fs::exists(st)) {
-    const std::uintmax_t size = fs::file_size(path, ec);
-    KINEGRAD_CHECK(!ec && size <= (std::uintmax_t(1) << 30), IoError, path, ": ",
-                   ec ? "cannot determine the file size" : "file is larger than 1 GiB, not a URDF file");
-  }
-  std::ifstream in(path, std::ios::binary);
-  KINEGRAD_CHECK(in.good(), IoError, path, ": cannot open the file for reading");
-  std::ostringstream ss;
-  ss << in.rdbuf();
-  KINEGRAD_CHECK(!in.bad(), IoError, path, ": error while reading the file");
-  return detail::urdf_loader::loadValidated(ss.str(), path);
+  return detail::urdf_loader::loadValidated(kinegrad::detail::readRegularFile(path), path);
 }
 
 /// Loads a URDF document held in memory into a Model (the visuals are dropped).

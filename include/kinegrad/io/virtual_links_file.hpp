@@ -27,6 +27,7 @@
 #include <unordered_set>
 
 #include "kinegrad/detail/atomic_file.hpp"
+#include "kinegrad/detail/read_file.hpp"
 #include "kinegrad/errors.hpp"
 #include "kinegrad/schema/virtual_links.hpp"
 
@@ -219,15 +220,7 @@ inline void saveVirtualLinks(const std::string& path, const schema::VirtualLinks
 }
 
 inline schema::VirtualLinks loadVirtualLinks(const std::string& path) {
-  namespace fs = std::filesystem;
-  std::error_code ec;
-  KINEGRAD_CHECK(fs::is_regular_file(path, ec), IoError, "loadVirtualLinks: cannot open '", path,
-                 "' (missing, or not a regular file)");
-  std::ifstream in(path, std::ios::binary);
-  KINEGRAD_CHECK(in.good(), IoError, "loadVirtualLinks: cannot open '", path, "'");
-  std::ostringstream ss;
-  ss << in.rdbuf();
-  return virtualLinksFromString(ss.str(), path);
+  return virtualLinksFromString(kinegrad::detail::readRegularFile(path, "loadVirtualLinks(" + path + ")"), path);
 }
 
 }  // namespace io

@@ -32,6 +32,7 @@
 #include <vector>
 
 #include "kinegrad/detail/atomic_file.hpp"
+#include "kinegrad/detail/read_file.hpp"
 #include "kinegrad/errors.hpp"
 #include "kinegrad/nn/parameter.hpp"
 
@@ -212,31 +213,11 @@ void decodeWeights(const std::string& path, const std::vector<unsigned char>& by
   }
 }
 
-/// The bytes of a weight file (IoError "<who>(<path>): cannot open file" / "read error").
-/// Only regular files of at most 1 GiB are read: a device (/dev/zero), a FIFO or a folder is an
-/// IoError naming it, not an allocation without end or a read that never returns.
+/// The bytes of a weight file (IoError "<who>(<path>): ..."). Only regular files of at most
+/// 1 GiB are read: a device (/dev/zero), a FIFO or a folder is an IoError naming it, not an
+/// allocation without end or a read that never returns.
 inline std::vector<unsigned char> readWeightFileBytes(const std::string& path, const char* who) {
-  {
-    namespace fs = std::filesystem;
-    std::error_code ec;
-    const fs::file_status st = fs::status(path, ec);
-    KINEGRAD_CHECK(!ec && fs::exists(st), IoError, who, "(", path, "): cannot open file (missing?)");
-    KINEGRAD_CHECK(fs::is_regular_file(st), IoError, who, "(", path, "): not a regular file (",
-                   fs::is_directory(st) ? "a directory" : "a device, socket or pipe", ")");
-    const std::uintmax_t size = fs::file_size(path, ec);
-    KINEGRAD_CHECK(!ec && size <= (std::uintmax_t(1) << 30), IoError, who, "(", path, "): ",
-                   ec ? "cannot determine the file size" : "file is larger than 1 GiB");
-  }
-  std::FILE* f = std::fopen(path.c_str(), "rb");
-  KINEGRAD_CHECK(f != nullptr, IoError, who, "(", path, "): cannot open file");
-  std::vector<unsigned char> bytes;
-  unsigned char buf[65536];
-  std::size_t n;
-  while ((n = std::fread(buf, 1, sizeof buf, f)) > 0) bytes.insert(bytes.end(), buf, buf + n);
-  const bool failed = std::ferror(f) != 0;
-  std::fclose(f);
-  KINEGRAD_CHECK(!failed, IoError, who, "(", path, "): read error");
-  return bytes;
+  return kinegrad::detail::readRegularFile<std::vector<unsigned char>>(path, std::string(who) + "(" + path + ")");
 }
 
 /// Loads `path` into the parameters (matched by name); throws FileError and
