@@ -29,6 +29,7 @@
 #include "kinegrad/kinematics/model_builder.hpp"
 #if defined(KINEGRAD_TEST_CLI)
 #include "support/cli.hpp"
+#include "support/random.hpp"
 #endif
 
 #if defined(KINEGRAD_TEST_HAVE_URDF)
@@ -382,8 +383,10 @@ void fixCrc(std::vector<std::uint8_t>& b, size_t at) {
   const std::uint32_t len = io::detail::getBe32(&b[at]);
   putBe32(b, at + 8 + len, io::detail::crc32Table(&b[at + 4], len + 4));
 }
-/// A PNG: signature, IHDR (w x h, `depth`-bit, colour type `colour`), one IDAT of `idat`, IEND.
-std::vector<std::uint8_t> pngWith(int w, int h, int depth, int colour, const std::vector<std::uint8_t>& idat) {
+/// A PNG: signature, IHDR (w x h, `depth`-bit, colour type `colour`, Adam7 when `interlaced`), a
+/// PLTE of `palette` (RGB triples) when it is not empty, one IDAT of `idat`, IEND.
+std::vector<std::uint8_t> pngWith(int w, int h, int depth, int colour, const std::vector<std::uint8_t>& idat,
+                                  const std::vector<std::uint8_t>& palette = {}, bool interlaced = false) {
   std::vector<std::uint8_t> b = {0x89, 'P', 'N', 'G', '\r', '\n', 0x1a, '\n'};
   auto chunk = [&](const char* type, const std::vector<std::uint8_t>& data) {
     const size_t at = b.size();
@@ -400,7 +403,9 @@ std::vector<std::uint8_t> pngWith(int w, int h, int depth, int colour, const std
   }
   ihdr[8] = static_cast<std::uint8_t>(depth);
   ihdr[9] = static_cast<std::uint8_t>(colour);
+  ihdr[12] = interlaced ? 1 : 0;
   chunk("IHDR", ihdr);
+  if (!palette.empty()) chunk("PLTE", palette);
   chunk("IDAT", idat);
   chunk("IEND", {});
   return b;
@@ -415,7 +420,86 @@ std::vector<std::uint8_t> zlibOf(const std::vector<std::uint8_t>& raw) {
   return out;
 }
 
+/// The image data of a palette image of `index` (w x h indices, row-major) at `depth` bits, Adam7
+/// passes when `interlaced`, each row filtered with a type drawn from `rng` (the encoder's side of
+/// PNG's five filters, written here from the specification).
+std::vector<std::uint8_t> paletteRaw(const std::vector<int>& index, int w, int h, int depth, bool interlaced,
+                                     std::mt19937& rng) {
+  static const int x0[7] = {0, 4, 0, 2, 0, 1, 0}, y0[7] = {0, 0, 4, 0, 2, 0, 1};
+  static const int dx[7] = {8, 8, 4, 4, 2, 2, 1}, dy[7] = {8, 8, 8, 4, 4, 2, 2};
+  std::vector<std::uint8_t> out;
+  for (int p = 0; p < (interlaced ? 7 : 1); ++p) {
+    const int sx = interlaced ? x0[p] : 0, sy = interlaced ? y0[p] : 0;
+    const int ix = interlaced ? dx[p] : 1, iy = interlaced ? dy[p] : 1;
+    const int pw = w > sx ? (w - sx + ix - 1) / ix : 0, ph = h > sy ? (h - sy + iy - 1) / iy : 0;
+    if (pw == 0 || ph == 0) continue;
+    const int row = (pw * depth + 7) / 8;
+    std::vector<int> prev(static_cast<size_t>(row), 0);
+    for (int y = 0; y < ph; ++y) {
+      std::vector<int> cur(static_cast<size_t>(row), 0);
+      for (int x = 0; x < pw; ++x)
+        cur[static_cast<size_t>(x * depth / 8)] |= index[static_cast<size_t>((sy + iy * y) * w + sx + ix * x)]
+                                                   << (8 - depth - (x * depth) % 8);
+      const int filter = std::uniform_int_distribution<int>(0, 4)(rng);
+      out.push_back(static_cast<std::uint8_t>(filter));
+      for (int i = 0; i < row; ++i) {
+        const int a = i > 0 ? cur[i - 1] : 0, b = prev[i], c = i > 0 ? prev[i - 1] : 0;
+        const int pa = std::abs(b - c), pb = std::abs(a - c), pc = std::abs(a + b - 2 * c);
+        const int pred = filter == 1 ? a : filter == 2 ? b : filter == 3 ? (a + b) / 2
+                         : filter == 4 ? (pa <= pb && pa <= pc ? a : pb <= pc ? b : c) : 0;
+        out.push_back(static_cast<std::uint8_t>((cur[i] - pred) & 0xff));
+      }
+      prev = cur;
+    }
+  }
+  return out;
+}
+
 }  // namespace
+
+TEST_CASE("palette PNGs: an index past the PLTE entries is corrupt, not stack memory", "[hostile][image]") {
+  // stb reads an index >= the PLTE's entry count from an uninitialised part of its palette array,
+  // so such a file decoded to whatever was on the stack, exit 0. Random palette images at every
+  // palette bit depth, plain and interlaced, with random filters: each valid one decodes to its
+  // palette's colours; the same image with one pixel's index raised to the entry count is a
+  // FileError naming that pixel.
+  KGTEST_SEEDED_RNG_FROM(rng, 41);
+  for (int depth : {1, 2, 4, 8}) {
+    for (bool interlaced : {false, true}) {
+      for (int trial = 0; trial < 3; ++trial) {
+        const int w = std::uniform_int_distribution<int>(1, 19)(rng), h = std::uniform_int_distribution<int>(1, 13)(rng);
+        const int max_entries = std::min(1 << depth, 256);
+        const int entries = std::uniform_int_distribution<int>(1, max_entries - (max_entries > 1 ? 1 : 0))(rng);
+        std::vector<std::uint8_t> palette(static_cast<size_t>(3 * entries));
+        for (auto& c : palette) c = static_cast<std::uint8_t>(rng() & 0xff);
+        std::vector<int> index(static_cast<size_t>(w * h));
+        for (int& i : index) i = std::uniform_int_distribution<int>(0, entries - 1)(rng);
+        INFO("depth " << depth << (interlaced ? " interlaced " : " ") << w << "x" << h << ", " << entries << " entries");
+        const RgbImage img =
+            io::decodePng(pngWith(w, h, depth, 3, zlibOf(paletteRaw(index, w, h, depth, interlaced, rng)), palette,
+                                  interlaced), "ok.png");
+        bool same = img.width == w && img.height == h;
+        for (int k = 0; k < w * h && same; ++k)
+          for (int c = 0; c < 3; ++c)
+            same = same && img.pixels[static_cast<size_t>(3 * k + c)] == palette[static_cast<size_t>(3 * index[k] + c)];
+        CHECK(same);
+        if (entries == (1 << depth)) continue;  // no index past the palette fits in `depth` bits
+        const int bad = std::uniform_int_distribution<int>(0, w * h - 1)(rng);
+        index[static_cast<size_t>(bad)] = entries;
+        const std::string where = "pixel (" + std::to_string(bad % w) + ", " + std::to_string(bad / w) + ")";
+        requireError([&] {
+          io::decodePng(pngWith(w, h, depth, 3, zlibOf(paletteRaw(index, w, h, depth, interlaced, rng)), palette,
+                                interlaced), "bad.png");
+        }, {"bad.png", where, "palette entry " + std::to_string(entries), "has " + std::to_string(entries)});
+      }
+    }
+  }
+  // No PLTE at all, and a PLTE that is not whole RGB triples.
+  std::vector<std::uint8_t> raw = {0, 0};
+  requireError([&] { io::decodePng(pngWith(1, 1, 8, 3, zlibOf(raw)), "noplte.png"); }, {"noplte.png", "without a PLTE"});
+  requireError([&] { io::decodePng(pngWith(1, 1, 8, 3, zlibOf(raw), {1, 2, 3, 4}), "plte4.png"); },
+               {"plte4.png", "PLTE chunk of 4 bytes"});
+}
 
 TEST_CASE("data-set integers are range-checked and JSON errors are FileErrors", "[hostile][dataset]") {
   const fs::path dir = scratchFolder("json");

@@ -321,6 +321,31 @@ TEST_CASE("optimisers reject malformed options and bounds", "[optim]") {
   LeastSquaresOptions l;
   l.loss = RobustLoss::huber(-1);
   CHECK_THROWS_AS(solveLeastSquares(rosenbrockResiduals, x, l), ValueError);
+  // A negative iteration count or a NaN / negative tolerance is a ValueError naming it (max_iterations
+  // = -1 used to run as 0, and a NaN tolerance silently disabled its test).
+  GradientDescentOptions gd_bad;
+  gd_bad.max_iterations = -1;
+  CHECK_THROWS_WITH(gradientDescent(rosenbrock, x, gd_bad), Catch::Contains("max_iterations must be >= 0, got -1"));
+  AdamOptions adam_bad;
+  adam_bad.gradient_tolerance = std::numeric_limits<double>::quiet_NaN();
+  CHECK_THROWS_WITH(adam(rosenbrock, x, adam_bad), Catch::Contains("tolerances must be >= 0"));
+  LeastSquaresOptions ls_bad;
+  ls_bad.max_iterations = -1;
+  CHECK_THROWS_WITH(solveLeastSquares(rosenbrockResiduals, x, ls_bad),
+                    Catch::Contains("max_iterations must be >= 0, got -1"));
+  ls_bad.max_iterations = 50;
+  ls_bad.function_tolerance = -1;
+  CHECK_THROWS_AS(solveLeastSquares(rosenbrockResiduals, x, ls_bad), ValueError);
+  ls_bad.function_tolerance = 0;
+  ls_bad.cost_threshold = std::numeric_limits<double>::quiet_NaN();
+  CHECK_THROWS_AS(solveLeastSquares(rosenbrockResiduals, x, ls_bad), ValueError);
+  // max_iterations = 0 is allowed: the start is evaluated and returned.
+  Eigen::VectorXd x0 = Eigen::Vector2d(-1, 1);
+  LeastSquaresOptions zero;
+  zero.max_iterations = 0;
+  const SolverResult r0 = solveLeastSquares(rosenbrockResiduals, x0, zero);
+  CHECK(r0.status == Status::MaxIterations);
+  CHECK(x0 == Eigen::Vector2d(-1, 1));
   int calls = 0;
   GradientDescentOptions stop;
   stop.callback = [&](const IterationInfo&) { return ++calls < 3; };

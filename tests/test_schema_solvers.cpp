@@ -6,6 +6,7 @@
 
 #include <cstdio>
 #include <fstream>
+#include <limits>
 #include <random>
 
 #include "kinegrad/io/virtual_links_file.hpp"
@@ -183,6 +184,11 @@ TEST_CASE("bad regression input gives clear errors", "[schema]") {
   RegressionOptions bad_init;
   bad_init.initial_phi = Eigen::Matrix3Xd::Zero(3, 2);
   CHECK_THROWS_AS(fitVirtualLinks(m, cam, good, bad_init), SizeError);
+  // A NaN ground truth made every recorded mse_to_truth NaN, silently.
+  RegressionOptions bad_truth;
+  bad_truth.true_phi = Eigen::Matrix3Xd::Zero(3, 3);
+  bad_truth.true_phi(1, 2) = std::numeric_limits<double>::quiet_NaN();
+  CHECK_THROWS_WITH(fitVirtualLinks(m, cam, good, bad_truth), Catch::Contains("true_phi is not finite"));
 }
 
 TEST_CASE("the extended model carries the learned frames, files round-trip and reject corruption", "[schema]") {

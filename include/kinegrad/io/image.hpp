@@ -21,11 +21,13 @@
 #include <cmath>
 #include <cstdint>
 #include <cstdio>
+#include <cstdlib>
 #include <cstring>
 #include <filesystem>
 #include <fstream>
 #include <string>
 #include <system_error>
+#include <utility>
 #include <vector>
 
 #include "kinegrad/data/image.hpp"
@@ -169,15 +171,64 @@ inline std::uint32_t adler32(const std::uint8_t* p, size_t n) {
   return (b << 16) | a;
 }
 
+/// A palette image must have a PLTE chunk, and every pixel an index below its entry count: stb
+/// reads a larger index from an uninitialised part of its palette, so such a file would decode
+/// to whatever was on the stack. Unfilters the inflated image data (`raw`, already checked to be
+/// the declared size) row by row, every Adam7 pass for an interlaced one, and reads each index.
+inline void checkPaletteIndices(const std::string& path, const std::vector<std::uint8_t>& raw, std::uint64_t w,
+                                std::uint64_t h, unsigned depth, bool interlaced, long entries) {
+  KINEGRAD_CHECK(entries > 0, FileError, path, ": corrupt PNG (a palette image without a PLTE chunk)");
+  static const int x0[7] = {0, 4, 0, 2, 0, 1, 0}, y0[7] = {0, 0, 4, 0, 2, 0, 1};
+  static const int dx[7] = {8, 8, 4, 4, 2, 2, 1}, dy[7] = {8, 8, 8, 4, 4, 2, 2};
+  const int passes = interlaced ? 7 : 1;
+  size_t pos = 0;
+  std::vector<std::uint8_t> prev, cur;
+  for (int p = 0; p < passes; ++p) {
+    const std::uint64_t sx = interlaced ? x0[p] : 0, sy = interlaced ? y0[p] : 0;
+    const std::uint64_t ix = interlaced ? dx[p] : 1, iy = interlaced ? dy[p] : 1;
+    const std::uint64_t pw = w > sx ? (w - sx + ix - 1) / ix : 0, ph = h > sy ? (h - sy + iy - 1) / iy : 0;
+    if (pw == 0 || ph == 0) continue;
+    const size_t row = static_cast<size_t>((pw * depth + 7) / 8);
+    prev.assign(row, 0);
+    cur.assign(row, 0);
+    for (std::uint64_t y = 0; y < ph; ++y) {
+      const unsigned filter = raw[pos++];
+      KINEGRAD_CHECK(filter <= 4, FileError, path, ": corrupt PNG (row ", sy + iy * y, " has filter type ", filter,
+                     ", PNG defines 0 to 4)");
+      for (size_t i = 0; i < row; ++i) {  // one byte per filter unit at bit depths <= 8
+        const int a = i > 0 ? cur[i - 1] : 0, b = prev[i], c = i > 0 ? prev[i - 1] : 0;
+        int pred = 0;
+        if (filter == 1) pred = a;
+        else if (filter == 2) pred = b;
+        else if (filter == 3) pred = (a + b) / 2;
+        else if (filter == 4) {
+          const int pa = std::abs(b - c), pb = std::abs(a - c), pc = std::abs(a + b - 2 * c);
+          pred = pa <= pb && pa <= pc ? a : pb <= pc ? b : c;
+        }
+        cur[i] = static_cast<std::uint8_t>(raw[pos + i] + pred);
+      }
+      pos += row;
+      for (std::uint64_t x = 0; x < pw; ++x) {
+        const std::uint64_t bit = x * depth;
+        const unsigned index = (cur[static_cast<size_t>(bit / 8)] >> (8 - depth - bit % 8)) & ((1u << depth) - 1u);
+        KINEGRAD_CHECK(long(index) < entries, FileError, path, ": corrupt PNG (pixel (", sx + ix * x, ", ",
+                       sy + iy * y, ") uses palette entry ", index, ", the PLTE chunk has ", entries, ")");
+      }
+      std::swap(prev, cur);
+    }
+  }
+}
+
 /// Checks a PNG before stb sees it, so that no declared size is trusted and no corruption passes
 /// (stb checks neither CRCs nor Adler-32): the signature, an IHDR of 13 bytes first, 0 < width,
 /// height and width x height <= kMaxImagePixels, every chunk's declared length inside the file and
 /// its CRC, an IEND, at least one IDAT and no empty one (stb would memcpy from NULL), a
 /// decompressed size that deflate could produce from the IDAT bytes (at most 1032:1), and the image
 /// data inflating to exactly the bytes the header declares (interlaced or not) with a matching
-/// Adler-32. It is inflated into a buffer of the declared size, so a "decompression bomb" (a few MB
-/// that inflate to GB) fails at that size instead of growing stb's buffer. Throws FileError naming
-/// the file.
+/// Adler-32, and for a palette image a PLTE chunk and every index below its entry count
+/// (checkPaletteIndices). It is inflated into a buffer of the declared size, so a "decompression
+/// bomb" (a few MB that inflate to GB) fails at that size instead of growing stb's buffer. Throws
+/// FileError naming the file.
 inline void checkPngStructure(const std::string& path, const std::vector<std::uint8_t>& b) {
   static const std::uint8_t sig[8] = {0x89, 'P', 'N', 'G', '\r', '\n', 0x1a, '\n'};
   KINEGRAD_CHECK(b.size() >= 8 && std::memcmp(b.data(), sig, 8) == 0, FileError, path,
@@ -186,6 +237,9 @@ inline void checkPngStructure(const std::string& path, const std::vector<std::ui
   std::uint64_t raw_bytes = 0;
   std::vector<std::uint8_t> idat;
   bool first = true, end = false;
+  std::uint64_t img_w = 0, img_h = 0;
+  unsigned img_depth = 0, img_colour = 0, img_interlace = 0;
+  long palette_entries = -1;  // PLTE's entry count; -1 without one
   while (!end) {
     KINEGRAD_CHECK(b.size() - pos >= 12, FileError, path, ": not a readable PNG (truncated at byte ", pos, ")");
     const std::uint32_t len = getBe32(&b[pos]);
@@ -199,6 +253,11 @@ inline void checkPngStructure(const std::string& path, const std::vector<std::ui
       KINEGRAD_CHECK(type == "IHDR" && len == 13, FileError, path, ": not a readable PNG (no IHDR chunk first)");
       const std::uint64_t w = getBe32(data), h = getBe32(data + 4);
       const unsigned depth = data[8], colour = data[9], interlace = data[12];
+      img_w = w;
+      img_h = h;
+      img_depth = depth;
+      img_colour = colour;
+      img_interlace = interlace;
       KINEGRAD_CHECK(w > 0 && h > 0 && w * h <= kMaxImagePixels, FileError, path, ": PNG is ", w, "x", h,
                      ": empty or more than ", kMaxImagePixels, " pixels");
       KINEGRAD_CHECK(interlace <= 1, FileError, path, ": not a readable PNG (unknown interlace method ", interlace, ")");
@@ -225,6 +284,11 @@ inline void checkPngStructure(const std::string& path, const std::vector<std::ui
     } else if (type == "IDAT") {
       KINEGRAD_CHECK(len > 0, FileError, path, ": not a readable PNG (empty IDAT chunk)");
       idat.insert(idat.end(), data, data + len);
+    } else if (type == "PLTE") {
+      KINEGRAD_CHECK(len > 0 && len % 3 == 0 && len <= 768 && palette_entries < 0, FileError, path,
+                     ": corrupt PNG (a PLTE chunk of ", len, " bytes", palette_entries >= 0 ? ", the second one" : "",
+                     ": 1 to 256 entries of 3 bytes expected)");
+      palette_entries = static_cast<long>(len / 3);
     } else if (type == "IEND") {
       end = true;
     }
@@ -246,6 +310,7 @@ inline void checkPngStructure(const std::string& path, const std::vector<std::ui
                  std::uint64_t(got) > raw_bytes ? " or more" : "", " bytes, the header declares ", raw_bytes, ")");
   KINEGRAD_CHECK(adler32(raw.data(), static_cast<size_t>(raw_bytes)) == getBe32(&idat[idat.size() - 4]), FileError,
                  path, ": corrupt PNG (the Adler-32 checksum of the image data does not match)");
+  if (img_colour == 3) checkPaletteIndices(path, raw, img_w, img_h, img_depth, img_interlace == 1, palette_entries);
 }
 
 /// An 8-bit PNG (1, 3 or 4 channels), encoded by stb.

@@ -82,6 +82,7 @@ bool evaluateFirstOrder(F& f, const Eigen::VectorXd& x, double& cost, Eigen::Vec
 /// (or, with keep_best, the best) iterate.
 template <class F, class Step>
 SolverResult runFirstOrder(F& f, Eigen::VectorXd& x, const FirstOrderOptions& options, Step& step) {
+  checkStoppingRules(options, "first-order solver");
   const Eigen::Index n = x.size();
   SolverResult s;
   options.bounds.project(x);

@@ -6,6 +6,7 @@
 // detail::closeResult, so status, message and final figures are filled in one place.
 
 #include <Eigen/Core>
+#include <cmath>
 #include <functional>
 #include <limits>
 #include <string>
@@ -94,6 +95,19 @@ inline void closeAtLastFiniteIterate(SolverResult& s, double last_cost, const st
 }
 
 inline bool allFinite(const Eigen::Ref<const Eigen::MatrixXd>& m) { return m.allFinite(); }
+
+/// The stopping rules every solver's options share (max_iterations, the gradient, parameter and
+/// function tolerances, cost_threshold): ValueError naming `fn` for a negative iteration count, a
+/// negative or NaN tolerance (a NaN one silently disabled its test) or a NaN threshold.
+template <class Options>
+void checkStoppingRules(const Options& o, const char* fn) {
+  KINEGRAD_CHECK(o.max_iterations >= 0, ValueError, fn, ": max_iterations must be >= 0, got ", o.max_iterations);
+  KINEGRAD_CHECK(o.gradient_tolerance >= 0 && o.parameter_tolerance >= 0 && o.function_tolerance >= 0 &&
+                     !std::isnan(o.cost_threshold),
+                 ValueError, fn, ": the tolerances must be >= 0 (gradient ", o.gradient_tolerance, ", parameter ",
+                 o.parameter_tolerance, ", function ", o.function_tolerance, ") and cost_threshold not NaN (",
+                 o.cost_threshold, ")");
+}
 
 /// Checks optional box bounds against the parameter count (empty = unbounded).
 inline void checkBounds(const Eigen::VectorXd& lower, const Eigen::VectorXd& upper, Eigen::Index n, const char* fn) {

@@ -134,6 +134,7 @@ const char* solveBlockDiagonal(const std::vector<Eigen::Matrix<double, B, B>>& A
 inline void validateTrustRegionOptions(const LeastSquaresOptions& options) {
   KINEGRAD_CHECK(options.initial_lambda >= 0, ValueError, "solveLeastSquares: initial_lambda must be >= 0, got ",
                  options.initial_lambda);
+  checkStoppingRules(options, "solveLeastSquares");
   options.loss.validate();
 }
 

@@ -254,6 +254,7 @@ inline RegressionResult fitVirtualLinks(const Model<double>& model, const Pinhol
   KINEGRAD_CHECK(options.initial_phi.allFinite(), ValueError, fn, ": initial_phi is not finite");
   KINEGRAD_CHECK(options.true_phi.size() == 0 || options.true_phi.cols() == K, SizeError, fn,
                  ": true_phi: expected 3x", K, ", got 3x", options.true_phi.cols());
+  KINEGRAD_CHECK(options.true_phi.allFinite(), ValueError, fn, ": true_phi is not finite");
 
   detail::RegressionProblem prob = detail::buildRegressionProblem(model, camera, dataset, options, K, parent, fn);
   Eigen::VectorXd x(3 * K);
