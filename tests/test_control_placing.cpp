@@ -13,6 +13,10 @@
 #include "support/gradient_check.hpp"
 #include "support/iiwa_fixtures.hpp"
 #include "support/random.hpp"
+#if defined(KINEGRAD_TEST_HAVE_URDF)
+#include "kinegrad/io/urdf.hpp"
+#include "support/files.hpp"
+#endif
 
 using namespace kinegrad;
 using namespace kinegrad::control;
@@ -360,3 +364,61 @@ TEST_CASE("a negative or non-finite limit_margin is an error naming it", "[contr
       CHECK_THROWS_WITH(placeObject(km, theta0, goal, po), Catch::Contains("limit_margin"));
     }
 }
+
+#if defined(KINEGRAD_TEST_HAVE_URDF)
+TEST_CASE("placing on a Panda whose joint limits bind: LM and Gauss-Newton reach every goal", "[control]") {
+  // The Panda's limits are narrow (joint 4 in [-3.07, -0.07], joint 6 in [-0.02, 3.75]), so the
+  // trust region's bounds bind on the way to many goals. The bounded solver used to solve the
+  // step for every coordinate and clamp it: from a start at a bound the clamped step was often
+  // nothing, and it stopped there (Gauss-Newton reached 4 of 20 such goals, "converged"). It now
+  // solves for the coordinates not held at a bound (trust_region.hpp), and both reach them all.
+  const Model<double> m = loadUrdf(kgtest::realRobotPath("panda_like.urdf"));
+  const PinholeCamera cam = PinholeCamera::lookAt(Intrinsics::fromFieldOfView(1.0, 640, 480),
+                                                  Eigen::Vector3d(1.8, 0.0, 1.0), Eigen::Vector3d(0.3, 0.0, 0.4));
+  schema::VirtualLinks links;
+  links.parent_link = "panda_rightfinger";  // the finger coordinate moves the keypoints too
+  links.phi.resize(3, 3);
+  links.phi << 0.05, -0.08, 0.02, 0.10, 0.03, -0.12, 0.06, 0.15, 0.09;
+  const KeypointModel km(m, cam, links);
+  const Eigen::VectorXd lo = m.lowerLimits(), hi = m.upperLimits();
+  KGTEST_SEEDED_RNG_FROM(rng, 29);
+  auto inView = [&](const Eigen::VectorXd& q) {
+    auto ws = km.makeWorkspace();
+    const Eigen::Matrix3Xd z = km.keypoints(ws, q);
+    for (int k = 0; k < z.cols(); ++k)
+      if (!(z(2, k) > 0.1 && z(0, k) >= 0 && z(0, k) <= 640 && z(1, k) >= 0 && z(1, k) <= 480)) return false;
+    return true;
+  };
+  auto randomWithin = [&]() {
+    Eigen::VectorXd q(m.nq());
+    for (int i = 0; i < m.nq(); ++i) q[i] = kgtest::uniform(rng, lo[i], hi[i]);
+    return q;
+  };
+  int touching = 0;
+  for (int g = 0; g < 12; ++g) {
+    Eigen::VectorXd q0, qg;
+    do q0 = randomWithin(); while (!inView(q0));
+    do qg = kgtest::randomNear(q0, 0.5, rng).cwiseMax(lo).cwiseMin(hi); while (!inView(qg));
+    const Eigen::Matrix3Xd goal = goalKeypointsAt(km, qg);
+    for (PlacingPlanner planner : {PlacingPlanner::LevenbergMarquardt, PlacingPlanner::GaussNewton}) {
+      PlacingOptions po;
+      po.planner = planner;
+      // 6 pixel residuals for 8 coordinates: Gauss-Newton needs the action term's residuals too.
+      if (planner == PlacingPlanner::GaussNewton) po.action_weight = 1e-4;
+      const ActionResult plan = placeObject(km, q0, goal, po);
+      INFO("goal " << g << ", " << toString(planner) << ": " << plan.message);
+      CHECK(plan.converged());
+      const Eigen::VectorXd qT = q0 + plan.actions.rowwise().sum();
+      CHECK((qT.array() >= lo.array() - 1e-12).all());
+      CHECK((qT.array() <= hi.array() + 1e-12).all());
+      auto ws = km.makeWorkspace();
+      const Eigen::Matrix3Xd z = km.keypoints(ws, qT);
+      double sq = 0;
+      for (int k = 0; k < 3; ++k) sq += (z.col(k).head<2>() - goal.col(k).head<2>()).squaredNorm();
+      CHECK(std::sqrt(sq / 3) <= 0.1);
+      if (((qT - lo).cwiseMin(hi - qT).array() <= 1e-9).any()) ++touching;
+    }
+  }
+  CHECK(touching >= 1);  // some plans end on a bound: the case this test is about
+}
+#endif

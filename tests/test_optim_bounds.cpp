@@ -2,15 +2,20 @@
 // Gauss-Newton, optim/trust_region.hpp): minima inside and on the boundary of
 // the box, against closed forms, and bad bounds.
 //
-// Known limitation (documented in trust_region.hpp): the step is solved for all coordinates and
-// then clamped, not restricted to the free ones, so at an active bound convergence is slow
-// (linear): the assertions below are what it guarantees, at the accuracy it reaches.
+// The step is solved for the coordinates not held at a bound (an active set), so a minimum on the
+// boundary is reached as fast as one inside; random box-constrained linear problems are checked
+// against their exact constrained minimum.
 
 #include <catch2/catch.hpp>
 
+#include <Eigen/QR>
+#include <algorithm>
 #include <cmath>
+#include <limits>
+#include <random>
 
 #include "kinegrad/optim/least_squares.hpp"
+#include "support/random.hpp"
 
 using namespace kinegrad;
 using namespace kinegrad::optim;
@@ -63,9 +68,10 @@ TEST_CASE("bounded least squares: Rosenbrock with x <= 0.5 stops at (0.5, 0.25)"
   const LeastSquaresResult r = solveLeastSquares(rosenbrockResiduals, x, o);
   INFO(r.message);
   CHECK(std::abs(x[0] - 0.5) <= 1e-12);   // on the bound, never beyond
-  CHECK(std::abs(x[1] - 0.25) <= 1e-3);   // approaching the constrained minimum (slowly, see above)
+  CHECK(std::abs(x[1] - 0.25) <= 1e-6);   // the constrained minimum
+  CHECK(r.converged());
   CHECK(r.final_cost >= 0.125 - 1e-12);   // never below the constrained minimum
-  CHECK(r.final_cost - 0.125 <= 1e-5);
+  CHECK(r.final_cost - 0.125 <= 1e-10);
   CHECK(r.final_cost < r.initial_cost);
   // Without the bound the same start reaches (1, 1).
   LeastSquaresOptions free = o;
@@ -74,6 +80,65 @@ TEST_CASE("bounded least squares: Rosenbrock with x <= 0.5 stops at (0.5, 0.25)"
   Eigen::VectorXd y = Eigen::Vector2d(-1.2, 1.0);
   CHECK(solveLeastSquares(rosenbrockResiduals, y, free).converged());
   CHECK((y - Eigen::Vector2d(1, 1)).norm() <= 1e-6);
+}
+
+TEST_CASE("bounded least squares: random linear problems in a box reach their exact constrained minimum",
+          "[optim]") {
+  // ½|A x − b|² over [-1, 1]²: the exact minimum is the free one if it is inside, else the best of
+  // the four edges' clamped 1-D minima. The solver used to solve the full step and clamp it; from a
+  // start on a bound the clamped step was often nothing, and it stopped there: on 20 000 such
+  // problems LM ended above the minimum in 11 513 (6 338 of them "converged") and Gauss-Newton in
+  // 13 993, every one "converged".
+  auto exact = [](const Eigen::Matrix2d& A, const Eigen::Vector2d& b) {
+    auto c = [&](const Eigen::Vector2d& x) { return 0.5 * (A * x - b).squaredNorm(); };
+    double best = std::numeric_limits<double>::infinity();
+    const Eigen::Vector2d xu = A.colPivHouseholderQr().solve(b);
+    if (xu.cwiseAbs().maxCoeff() <= 1) best = c(xu);
+    for (int fix = 0; fix < 2; ++fix)
+      for (double v : {-1.0, 1.0}) {
+        const int o = 1 - fix;
+        const Eigen::Vector2d a = A.col(o), rest = b - A.col(fix) * v;
+        const double t = a.squaredNorm() > 0 ? std::clamp(a.dot(rest) / a.squaredNorm(), -1.0, 1.0) : 0.0;
+        Eigen::Vector2d x;
+        x[fix] = v;
+        x[o] = t;
+        best = std::min(best, c(x));
+      }
+    return best;
+  };
+  KGTEST_SEEDED_RNG_FROM(rng, 7);
+  std::uniform_real_distribution<double> u(-1, 1);
+  int reached[2] = {0, 0};
+  const int n = 400;
+  for (int trial = 0; trial < n; ++trial) {
+    Eigen::Matrix2d A;
+    A << u(rng), u(rng), u(rng), u(rng);
+    const Eigen::Vector2d b(3 * u(rng), 3 * u(rng));
+    Eigen::VectorXd x0 = Eigen::Vector2d(u(rng), u(rng));
+    if (trial % 2) x0 = x0.array().round().eval();  // start on a bound or a corner
+    auto f = [&](const Eigen::VectorXd& x, Eigen::VectorXd& r, Eigen::MatrixXd* J) {
+      r = A * x - b;
+      if (J) *J = A;
+      return true;
+    };
+    const double best = exact(A, b);
+    for (int m = 0; m < 2; ++m) {
+      LeastSquaresOptions o;
+      o.method = m ? LeastSquaresMethod::GaussNewton : LeastSquaresMethod::LevenbergMarquardt;
+      o.lower = Eigen::Vector2d(-1, -1);
+      o.upper = Eigen::Vector2d(1, 1);
+      Eigen::VectorXd x = x0;
+      const LeastSquaresResult r = solveLeastSquares(f, x, o);
+      INFO("trial " << trial << (m ? " GN: " : " LM: ") << r.message);
+      CHECK(x.cwiseAbs().maxCoeff() <= 1.0);
+      CHECK(r.final_cost >= best - 1e-12 * (1 + best));
+      const bool at_min = r.final_cost <= best + 1e-9 * (1 + best);
+      if (at_min) ++reached[m];
+      if (r.converged()) CHECK(at_min);  // a converged status is never above the minimum
+    }
+  }
+  CHECK(reached[0] == n);        // LM: every one
+  CHECK(reached[1] >= 0.97 * n);  // Gauss-Newton: its line search may still fail (honestly) on a few
 }
 
 TEST_CASE("bounded least squares: bad bounds are clear errors", "[optim]") {

@@ -80,6 +80,10 @@ class DenseNormalEquations {
   }
   double gradientMaxNorm() const { return g_.lpNorm<Eigen::Infinity>(); }
   const char* solve(double lambda, bool lm, Eigen::VectorXd& dx) { return solveDense(A_, g_, lambda, lm, ldlt_, dx); }
+  const Eigen::VectorXd& gradient() const { return g_; }
+  const char* solveHeld(double lambda, bool lm, const std::vector<char>& held, Eigen::VectorXd& dx) {
+    return solveDenseHeld(A_, g_, lambda, lm, held, ldlt_, dx);
+  }
   bool trial(const Eigen::VectorXd& x_new, double& cost, SolverResult& s) {
     const bool ok = f_(x_new, r_new_, nullptr);
     ++s.cost_evaluations;

@@ -23,12 +23,19 @@
 // Gauss-Newton: λ = 0, and the step is halved (up to 20 times) until the cost decreases.
 //
 // Box bounds (options.lower / options.upper, either may be empty = unbounded):
-// projected LM. x0 and every trial point are clamped into the box, the model
-// decrease ρ is judged on the clamped step, and StepTooSmall tests the clamped
-// step (so a minimum on the boundary, where the gradient points out of the box,
-// stops there). The step is solved for all coordinates and then clamped (not restricted to
-// the free ones), so at an active bound convergence is only linear (test_optim_bounds): fine
-// for placing, where it stops within the pixel tolerance, slow for a high-accuracy solve.
+// projected LM / Gauss-Newton with an active set. x0 and every trial point are clamped
+// into the box. A coordinate is *held* when it is at a bound and −g points out of the box;
+// the step is solved for the other coordinates only (their block of the normal equations,
+// the held ones' step 0: a Newton step on the face the iterate is on, as Bertsekas'
+// projected Newton method does) and then clamped; GradientTooSmall tests the gradient of
+// the coordinates that are not held (the projected gradient: 0 at a constrained minimum).
+// A system that only has solve() (schema's block-diagonal one, never bounded) gets the
+// earlier rule, the full step clamped, which stopped "StepTooSmall" away from the
+// constrained minimum whenever the clamped Newton point was the current one.
+// A System for bounded problems adds
+//   const VectorXd& gradient() const;                                   g of the linearisation
+//   const char* solveHeld(double lambda, bool lm, const std::vector<char>& held, VectorXd& dx);
+//       the solve above over the coordinates i with held[i] == 0; dx[i] = 0 for the held ones
 
 #include <Eigen/Cholesky>
 #include <Eigen/Core>
@@ -36,6 +43,8 @@
 #include <cmath>
 #include <limits>
 #include <string>
+#include <type_traits>
+#include <utility>
 #include <vector>
 
 #include "kinegrad/optim/robust_loss.hpp"
@@ -130,6 +139,49 @@ const char* solveBlockDiagonal(const std::vector<Eigen::Matrix<double, B, B>>& A
   return nullptr;
 }
 
+/// Whether a System has gradient() and solveHeld() (the active-set solve of a bounded problem).
+template <class S, class = void>
+struct HasHeldSolve : std::false_type {};
+template <class S>
+struct HasHeldSolve<S, std::void_t<decltype(std::declval<const S&>().gradient()),
+                                   decltype(std::declval<S&>().solveHeld(0.0, true, std::declval<const std::vector<char>&>(),
+                                                                         std::declval<Eigen::VectorXd&>()))>>
+    : std::true_type {};
+
+/// Dense solve of (A + λD) dx = −g over the coordinates not held (held[i] != 0: dx[i] = 0).
+inline const char* solveDenseHeld(const Eigen::MatrixXd& A, const Eigen::VectorXd& g, double lambda, bool lm,
+                                  const std::vector<char>& held, Eigen::LDLT<Eigen::MatrixXd>& ldlt,
+                                  Eigen::VectorXd& dx) {
+  std::vector<Eigen::Index> free;
+  for (Eigen::Index i = 0; i < g.size(); ++i)
+    if (!held[static_cast<size_t>(i)]) free.push_back(i);
+  dx.setZero(g.size());
+  if (free.empty()) return nullptr;
+  if (free.size() == static_cast<size_t>(g.size())) return solveDense(A, g, lambda, lm, ldlt, dx);
+  const Eigen::MatrixXd Af = A(free, free);
+  const Eigen::VectorXd gf = g(free);
+  Eigen::LDLT<Eigen::MatrixXd> part;
+  Eigen::VectorXd dxf;
+  if (const char* failure = solveDense(Af, gf, lambda, lm, part, dxf)) return failure;
+  dx(free) = dxf;
+  return nullptr;
+}
+
+/// Marks the coordinates at a bound whose descent direction −g points out of the box, and
+/// returns max |g_i| over the others (the projected gradient's size).
+inline double heldAtBounds(const Eigen::VectorXd& x, const Eigen::VectorXd& g, const Eigen::VectorXd& lower,
+                           const Eigen::VectorXd& upper, std::vector<char>& held) {
+  held.assign(static_cast<size_t>(x.size()), 0);
+  double m = 0;
+  for (Eigen::Index i = 0; i < x.size(); ++i) {
+    const bool at_lower = lower.size() > 0 && x[i] <= lower[i] && g[i] > 0;
+    const bool at_upper = upper.size() > 0 && x[i] >= upper[i] && g[i] < 0;
+    held[static_cast<size_t>(i)] = at_lower || at_upper;
+    if (!held[static_cast<size_t>(i)]) m = std::max(m, std::abs(g[i]));
+  }
+  return m;
+}
+
 /// Checks the options every trust-region solve uses.
 inline void validateTrustRegionOptions(const LeastSquaresOptions& options) {
   KINEGRAD_CHECK(options.initial_lambda >= 0, ValueError, "solveLeastSquares: initial_lambda must be >= 0, got ",
@@ -163,13 +215,27 @@ bool minimizeTrustRegion(System& system, Eigen::VectorXd& x, const LeastSquaresO
   if (options.callback && !options.callback(IterationInfo{0, cost, &x}))
     return finish(Status::StoppedByCallback, "the callback asked to stop");
   double lambda = options.initial_lambda, nu = 2;
+  constexpr bool kActiveSet = detail::HasHeldSolve<System>::value;
+  std::vector<char> held;
   for (int it = 0;; ++it) {
-    if (system.gradientMaxNorm() <= options.gradient_tolerance)
-      return finish(Status::GradientTooSmall, "max |J^T r| <= gradient_tolerance");
+    double gnorm = system.gradientMaxNorm();
+    if constexpr (kActiveSet) {
+      if (bounded) gnorm = detail::heldAtBounds(x, system.gradient(), options.lower, options.upper, held);
+    }
+    if (gnorm <= options.gradient_tolerance)
+      return finish(Status::GradientTooSmall, bounded ? "max |J^T r| over the coordinates not held at a bound <= "
+                                                        "gradient_tolerance"
+                                                      : "max |J^T r| <= gradient_tolerance");
     if (cost <= options.cost_threshold) return finish(Status::CostBelowThreshold, "cost <= cost_threshold");
     if (it >= options.max_iterations)
       return finish(Status::MaxIterations, "reached max_iterations = " + std::to_string(options.max_iterations));
-    if (const char* failure = system.solve(lambda, lm, dx)) return finish(Status::LinearSolverFailed, failure);
+    const char* failure = nullptr;
+    if constexpr (kActiveSet) {
+      failure = bounded ? system.solveHeld(lambda, lm, held, dx) : system.solve(lambda, lm, dx);
+    } else {
+      failure = system.solve(lambda, lm, dx);
+    }
+    if (failure) return finish(Status::LinearSolverFailed, failure);
     if (!dx.allFinite()) return finish(Status::LinearSolverFailed, "the normal equations gave a non-finite step");
     double step_norm = dx.norm();
     if (bounded) {
@@ -195,14 +261,12 @@ bool minimizeTrustRegion(System& system, Eigen::VectorXd& x, const LeastSquaresO
     if (!accepted) {
       if (!lm) {
         // At the minimum, to rounding, no step can lower the cost: that is convergence, not a
-        // failed search. The full step's predicted decrease tells the two apart.
-        Eigen::VectorXd full = dx;  // x_new holds the last, shortest trial
-        if (bounded) {
-          full = x + dx;
-          detail::projectToBox(full, options.lower, options.upper);
-          full -= x;
-        }
-        if (system.predictedDecrease(full) <= 1e-10 * cost)
+        // failed search. The full Gauss-Newton step's predicted decrease, ½ gᵀ A⁻¹ g >= 0, tells
+        // the two apart: it is ~0 only where the gradient is. It is taken before any projection
+        // onto the bounds: a clipped step can predict nothing, or an increase, far from any
+        // minimum (a redundant arm's placing plan stopped at 4 px "at the minimum" that way).
+        const double predicted = system.predictedDecrease(dx);
+        if (predicted >= 0 && predicted <= 1e-10 * cost)
           return finish(Status::CostChangeTooSmall,
                         "no Gauss-Newton step fraction decreased the cost, and the full step predicts a decrease of "
                         "at most 1e-10 * cost: at the minimum to rounding");
