@@ -105,6 +105,13 @@ struct Stat {
     for (double x : v) s += (x - m) * (x - m);
     return std::sqrt(s / double(v.size() - 1));
   }
+  double median() const {
+    if (v.empty()) return std::nan("");
+    std::vector<double> w = v;
+    std::sort(w.begin(), w.end());
+    const size_t n = w.size();
+    return n % 2 ? w[n / 2] : 0.5 * (w[n / 2 - 1] + w[n / 2]);
+  }
 };
 
 int summarise(const std::string& out) {
@@ -125,11 +132,16 @@ int summarise(const std::string& out) {
   }
   std::map<std::string, Stat> paper, truth, own, nmse, nmse_kp, epochs, best_epochs, schema_nmse, schema_nmse_kp;
   std::map<std::string, std::vector<Stat>> lh_place, lh_random;
+  std::map<std::string, int> constant_keypoints;  // per network: jobs whose held-out keypoints never change
   int ntasks = 0;
   for (const Json& r : results) {
     for (const auto& [key, n] : r["networks"].items()) {
       nmse[key].v.push_back(n["nmse"].get<double>());
-      if (n.contains("nmse_keypoints")) nmse_kp[key].v.push_back(n["nmse_keypoints"].get<double>());
+      // null: the job's detector gave the same keypoints on every held-out frame (undefined NMSE).
+      if (n.contains("nmse_keypoints") && n["nmse_keypoints"].is_number())
+        nmse_kp[key].v.push_back(n["nmse_keypoints"].get<double>());
+      else if (n.contains("nmse_keypoints"))
+        ++constant_keypoints[key];
       epochs[key].v.push_back(n["epochs"].get<double>());
       if (n.contains("best_epoch")) best_epochs[key].v.push_back(n["best_epoch"].get<double>());
     }
@@ -186,14 +198,20 @@ int summarise(const std::string& out) {
   // The networks are planned with the weights of their lowest held-out evaluation (keep_best), so the NMSE
   // is that evaluation's, not the last epoch's.
   md += "\n\nNetwork baselines, held-out NMSE of the weights used for planning (those of the lowest held-out "
-        "evaluation; mean over jobs; in brackets the keypoint coordinates' alone, the epoch of those weights and "
-        "the epochs trained):";
+        "evaluation; median and mean over jobs, one degenerate detector can dominate the mean; in brackets the "
+        "keypoint coordinates' median alone, the mean epoch of those weights and the epochs trained):";
   for (const auto& [k, s] : nmse) {
-    char b[160];
+    char b[256];
     const auto be = best_epochs.find(k);
-    std::snprintf(b, sizeof b, " %s %.3f (%.3f; epoch %.0f of %.0f);", k.c_str(), s.mean(), nmse_kp[k].mean(),
+    std::snprintf(b, sizeof b, " %s median %.3f, mean %.3f (keypoints %.3f; epoch %.0f of %.0f)", k.c_str(),
+                  s.median(), s.mean(), nmse_kp[k].median(),
                   be == best_epochs.end() ? epochs[k].mean() : be->second.mean(), epochs[k].mean());
     md += b;
+    const auto c = constant_keypoints.find(k);
+    if (c != constant_keypoints.end())
+      md += ", " + std::to_string(c->second) + " job(s) left out of the keypoints' NMSE: their detector gave the "
+            "same keypoints on every held-out frame";
+    md += ";";
   }
   if (!schema_nmse.empty()) {
     const Stat& s2 = schema_nmse["held_out_nmse_2d"];

@@ -190,6 +190,32 @@ TEST_CASE("network dynamics: training reaches held-out NMSE < 0.1 on a small syn
   }
 }
 
+TEST_CASE("network dynamics: held-out keypoints that never change cannot meet the NMSE target", "[dynamics]") {
+  // A collapsed detector (the same keypoints on every frame) leaves only the joint angles to
+  // score: the 'all' NMSE falls below 0.1 in a few epochs, which used to end training as
+  // converged (CostBelowThreshold) with a keypoint NMSE of 0.
+  const std::uint64_t seed = 21;
+  KeypointTransitions train = planarTransitions(200, seed), held_out = planarTransitions(60, seed + 1);
+  for (KeypointTransitions* set : {&train, &held_out})
+    for (KeypointTransition& t : *set) {
+      t.z = held_out.front().z;
+      t.z_next = held_out.front().z;
+    }
+  NetworkDynamicsOptions o;
+  o.hidden = {16};
+  o.seed = seed;
+  NetworkDynamics net(2, 2, o);
+  NetworkTrainingOptions to;
+  to.max_epochs = 30;
+  to.eval_every = 5;
+  const NetworkTrainingResult r = trainNetworkDynamics(net, train, held_out, to);
+  INFO(r.message);
+  CHECK_FALSE(r.converged());
+  CHECK(r.final_nmse.keypointsUndefined());
+  CHECK(r.final_nmse.constant_keypoint_coordinates == 4);  // 2 keypoints x (u, v)
+  CHECK_THAT(r.message, Catch::Contains("never change"));
+}
+
 TEST_CASE("network dynamics: the normalised MSE by hand, and for 'nothing moves' and a perfect model",
           "[dynamics]") {
   // Two coordinates (row 0 a joint angle, row 1 a keypoint coordinate), three transitions.
@@ -207,11 +233,21 @@ TEST_CASE("network dynamics: the normalised MSE by hand, and for 'nothing moves'
   CHECK(normalisedMse(S, S_next, S_next, 1).all == 0.0);
   // Predicting "nothing moves" scores Σ Δ² / Σ (Δ − mean)² per coordinate.
   CHECK(normalisedMse(S, S_next, S, 1).all == Approx((10.0 / (42.0 / 9.0) + 5.0 / 2.0) / 2.0));
-  // A coordinate that does not change is left out; if none changes the NMSE is undefined.
+  // A coordinate whose change does not vary is left out; if no keypoint coordinate varies, the
+  // keypoints' NMSE is undefined (NaN), not 0, which read as a perfect model of a detector that
+  // gave the same keypoints on every frame; if no coordinate varies at all, it is an error.
   Eigen::MatrixXd S_const = S;
   S_const.row(1) = S_next.row(1) - Eigen::RowVector3d::Constant(1.0);
-  CHECK(normalisedMse(S_const, S_next, pred, 1).keypoints == 0.0);
-  CHECK(normalisedMse(S_const, S_next, pred, 1).all == Approx(1.0 / (42.0 / 9.0)));
+  const NmseResult rc = normalisedMse(S_const, S_next, pred, 1);
+  CHECK(std::isnan(rc.keypoints));
+  CHECK(rc.keypointsUndefined());
+  CHECK(rc.constant_keypoint_coordinates == 1);
+  CHECK(rc.all == Approx(1.0 / (42.0 / 9.0)));
+  CHECK(r.constant_keypoint_coordinates == 0);
+  CHECK_FALSE(r.keypointsUndefined());
+  // No keypoint rows at all: 0 by convention, not undefined.
+  CHECK(normalisedMse(S, S_next, pred, 2).keypoints == 0.0);
+  CHECK_FALSE(normalisedMse(S, S_next, pred, 2).keypointsUndefined());
   CHECK_THROWS_AS(normalisedMse(S_next, S_next, pred, 1), ValueError);
   CHECK_THROWS_AS(normalisedMse(S, S_next, pred.leftCols(2), 1), SizeError);
   CHECK_THROWS_AS(normalisedMse(S.leftCols(1), S_next.leftCols(1), pred.leftCols(1), 1), SizeError);

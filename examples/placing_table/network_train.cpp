@@ -33,6 +33,7 @@ std::unique_ptr<PlacingModel> trainNetworkModel(const scene::Scene& sc, int num_
   for (const auto& p : r.curve) curve.push_back({p.epoch, p.train_loss, p.held_out.all, p.held_out.keypoints});
   info = {{"status", optim::toString(r.status)}, {"message", r.message},
           {"nmse", r.final_nmse.all},           {"nmse_keypoints", r.final_nmse.keypoints},
+          {"constant_keypoint_coordinates", r.final_nmse.constant_keypoint_coordinates},
           {"epochs", r.epochs},                 {"best_epoch", r.best_epoch},
           {"seconds", r.seconds},
           {"curve", curve}};

@@ -20,6 +20,7 @@
 #include <cmath>
 #include <cstdint>
 #include <functional>
+#include <limits>
 #include <numeric>
 #include <string>
 #include <vector>
@@ -80,7 +81,13 @@ inline TransitionMatrices toMatrices(const NetworkDynamics& net, const KeypointT
 
 struct NmseResult {
   double all = 0;        ///< over every varying state coordinate
-  double keypoints = 0;  ///< over the keypoint coordinates only
+  /// Over the varying keypoint coordinates only; NaN when there are keypoint coordinates but none
+  /// of them varies (a detector that gives the same keypoints on every frame): their NMSE is
+  /// undefined, and 0 would read as a perfect model.
+  double keypoints = 0;
+  int constant_keypoint_coordinates = 0;  ///< keypoint coordinates whose change never varies (left out)
+  /// True when some keypoint coordinate exists and none varies.
+  bool keypointsUndefined() const { return std::isnan(keypoints); }
 };
 
 /// Normalised MSE (see the file comment) of the predictions `pred` of `S_next` from `S` (one column
@@ -102,7 +109,10 @@ inline NmseResult normalisedMse(const Eigen::MatrixXd& S, const Eigen::MatrixXd&
   int n_all = 0, n_kp = 0;
   for (Eigen::Index d = 0; d < delta.rows(); ++d) {
     const double var = (delta.row(d).array() - delta.row(d).mean()).square().sum();
-    if (!(var > 1e-18)) continue;
+    if (!(var > 1e-18)) {
+      if (d >= first_keypoint_row) ++r.constant_keypoint_coordinates;
+      continue;
+    }
     const double e = (pred.row(d) - S_next.row(d)).squaredNorm() / var;
     r.all += e;
     ++n_all;
@@ -114,7 +124,9 @@ inline NmseResult normalisedMse(const Eigen::MatrixXd& S, const Eigen::MatrixXd&
   KINEGRAD_CHECK(n_all > 0, ValueError,
                  "normalisedMse: no state coordinate changes over the transitions, so the NMSE is undefined");
   r.all /= n_all;
-  r.keypoints = n_kp ? r.keypoints / n_kp : 0.0;
+  r.keypoints = n_kp                                 ? r.keypoints / n_kp
+                : first_keypoint_row < delta.rows() ? std::numeric_limits<double>::quiet_NaN()
+                                                    : 0.0;
   return r;
 }
 
@@ -252,7 +264,7 @@ inline NetworkTrainingResult trainNetworkDynamics(NetworkDynamics& net, const Ke
       }
       if (options.progress && !options.progress(epoch, p.train_loss, p.held_out))
         return finish(optim::Status::StoppedByCallback, "the progress callback asked to stop");
-      if (options.stop_at_target && p.held_out.all < options.target_nmse)
+      if (options.stop_at_target && p.held_out.all < options.target_nmse && !p.held_out.keypointsUndefined())
         return finish(optim::Status::CostBelowThreshold,
                       "held-out NMSE " + std::to_string(p.held_out.all) + " < " + std::to_string(options.target_nmse) +
                           " after " + std::to_string(epoch) + " epochs");
@@ -266,11 +278,16 @@ inline NetworkTrainingResult trainNetworkDynamics(NetworkDynamics& net, const Ke
     res.final_nmse = best_nmse;
     res.best_epoch = best_epoch;
   }
-  const bool met = res.final_nmse.all < options.target_nmse;
+  // Keypoints that never change leave only the joint angles to score: not a trained keypoint model.
+  const bool undefined = res.final_nmse.keypointsUndefined();
+  const bool met = res.final_nmse.all < options.target_nmse && !undefined;
   return finish(met ? optim::Status::CostBelowThreshold : optim::Status::MaxIterations,
                 "held-out NMSE " + std::to_string(res.final_nmse.all) + (met ? " < " : " >= ") +
                     std::to_string(options.target_nmse) + " after " + std::to_string(options.max_epochs) + " epochs" +
-                    best);
+                    best +
+                    (undefined ? "; the held-out keypoints never change (a detector giving the same keypoints on "
+                                 "every frame?): their NMSE is undefined, so the target is not met"
+                               : ""));
 }
 
 }  // namespace dynamics
