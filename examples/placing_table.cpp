@@ -148,7 +148,8 @@ int summarise(const std::string& out) {
     for (const char* key : {"held_out_nmse_2d", "held_out_nmse_3d"})  // since session 24
       if (r.contains("schema") && r["schema"].contains(key)) {
         schema_nmse[key].v.push_back(r["schema"][key]["nmse"].get<double>());
-        schema_nmse_kp[key].v.push_back(r["schema"][key]["nmse_keypoints"].get<double>());
+        if (r["schema"][key]["nmse_keypoints"].is_number())  // null: the detector's keypoints never change
+          schema_nmse_kp[key].v.push_back(r["schema"][key]["nmse_keypoints"].get<double>());
       }
     int ti = 0;
     for (const Json& t : r["tasks"]) {

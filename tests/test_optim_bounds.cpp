@@ -135,6 +135,8 @@ TEST_CASE("bounded least squares: random linear problems in a box reach their ex
       const bool at_min = r.final_cost <= best + 1e-9 * (1 + best);
       if (at_min) ++reached[m];
       if (r.converged()) CHECK(at_min);  // a converged status is never above the minimum
+      // The reported gradient is the one the stopping test used (over the coordinates not held).
+      if (r.status == Status::GradientTooSmall) CHECK(r.final_gradient_max_norm <= o.gradient_tolerance);
     }
   }
   CHECK(reached[0] == n);        // LM: every one

@@ -282,7 +282,8 @@ inline NetworkTrainingResult trainNetworkDynamics(NetworkDynamics& net, const Ke
   const bool undefined = res.final_nmse.keypointsUndefined();
   const bool met = res.final_nmse.all < options.target_nmse && !undefined;
   return finish(met ? optim::Status::CostBelowThreshold : optim::Status::MaxIterations,
-                "held-out NMSE " + std::to_string(res.final_nmse.all) + (met ? " < " : " >= ") +
+                "held-out NMSE " + std::to_string(res.final_nmse.all) +
+                    (res.final_nmse.all < options.target_nmse ? " < " : " >= ") +
                     std::to_string(options.target_nmse) + " after " + std::to_string(options.max_epochs) + " epochs" +
                     best +
                     (undefined ? "; the held-out keypoints never change (a detector giving the same keypoints on "

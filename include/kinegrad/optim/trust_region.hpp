@@ -208,20 +208,24 @@ bool minimizeTrustRegion(System& system, Eigen::VectorXd& x, const LeastSquaresO
   double cost = 0;
   if (!detail::evaluationOk(system.linearize(x, cost, s), s)) return false;
   s.initial_cost = cost;
+  constexpr bool kActiveSet = detail::HasHeldSolve<System>::value;
+  std::vector<char> held;
+  // The gradient's size as the stopping test sees it: over the coordinates not held at a bound.
+  auto gradientNorm = [&]() {
+    if constexpr (kActiveSet) {
+      if (bounded) return detail::heldAtBounds(x, system.gradient(), options.lower, options.upper, held);
+    }
+    return system.gradientMaxNorm();
+  };
   auto finish = [&](Status st, std::string msg) {
-    detail::closeResult(s, st, std::move(msg), cost, system.gradientMaxNorm());
+    detail::closeResult(s, st, std::move(msg), cost, gradientNorm());
     return true;
   };
   if (options.callback && !options.callback(IterationInfo{0, cost, &x}))
     return finish(Status::StoppedByCallback, "the callback asked to stop");
   double lambda = options.initial_lambda, nu = 2;
-  constexpr bool kActiveSet = detail::HasHeldSolve<System>::value;
-  std::vector<char> held;
   for (int it = 0;; ++it) {
-    double gnorm = system.gradientMaxNorm();
-    if constexpr (kActiveSet) {
-      if (bounded) gnorm = detail::heldAtBounds(x, system.gradient(), options.lower, options.upper, held);
-    }
+    const double gnorm = gradientNorm();  // also marks `held`
     if (gnorm <= options.gradient_tolerance)
       return finish(Status::GradientTooSmall, bounded ? "max |J^T r| over the coordinates not held at a bound <= "
                                                         "gradient_tolerance"
