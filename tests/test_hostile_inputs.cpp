@@ -27,9 +27,9 @@
 #include "kinegrad/kinematics/data.hpp"
 #include "kinegrad/kinematics/forward_kinematics.hpp"
 #include "kinegrad/kinematics/model_builder.hpp"
+#include "support/random.hpp"
 #if defined(KINEGRAD_TEST_CLI)
 #include "support/cli.hpp"
-#include "support/random.hpp"
 #endif
 
 #if defined(KINEGRAD_TEST_HAVE_URDF)

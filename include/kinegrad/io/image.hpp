@@ -171,6 +171,10 @@ inline std::uint32_t adler32(const std::uint8_t* p, size_t n) {
   return (b << 16) | a;
 }
 
+/// Adam7's seven passes: the first column and row of each, and its column and row steps.
+constexpr int kAdam7X0[7] = {0, 4, 0, 2, 0, 1, 0}, kAdam7Y0[7] = {0, 0, 4, 0, 2, 0, 1};
+constexpr int kAdam7Dx[7] = {8, 8, 4, 4, 2, 2, 1}, kAdam7Dy[7] = {8, 8, 8, 4, 4, 2, 2};
+
 /// A palette image must have a PLTE chunk, and every pixel an index below its entry count: stb
 /// reads a larger index from an uninitialised part of its palette, so such a file would decode
 /// to whatever was on the stack. Unfilters the inflated image data (`raw`, already checked to be
@@ -178,8 +182,7 @@ inline std::uint32_t adler32(const std::uint8_t* p, size_t n) {
 inline void checkPaletteIndices(const std::string& path, const std::vector<std::uint8_t>& raw, std::uint64_t w,
                                 std::uint64_t h, unsigned depth, bool interlaced, long entries) {
   KINEGRAD_CHECK(entries > 0, FileError, path, ": corrupt PNG (a palette image without a PLTE chunk)");
-  static const int x0[7] = {0, 4, 0, 2, 0, 1, 0}, y0[7] = {0, 0, 4, 0, 2, 0, 1};
-  static const int dx[7] = {8, 8, 4, 4, 2, 2, 1}, dy[7] = {8, 8, 8, 4, 4, 2, 2};
+  const int *x0 = kAdam7X0, *y0 = kAdam7Y0, *dx = kAdam7Dx, *dy = kAdam7Dy;
   const int passes = interlaced ? 7 : 1;
   size_t pos = 0;
   std::vector<std::uint8_t> prev, cur;
@@ -274,8 +277,7 @@ inline void checkPngStructure(const std::string& path, const std::vector<std::ui
       if (interlace == 0) {
         raw_bytes = passBytes(w, h);
       } else {  // Adam7: seven sub-images, each row with its own filter byte
-        static const int x0[7] = {0, 4, 0, 2, 0, 1, 0}, y0[7] = {0, 0, 4, 0, 2, 0, 1};
-        static const int dx[7] = {8, 8, 4, 4, 2, 2, 1}, dy[7] = {8, 8, 8, 4, 4, 2, 2};
+        const int *x0 = kAdam7X0, *y0 = kAdam7Y0, *dx = kAdam7Dx, *dy = kAdam7Dy;
         for (int p = 0; p < 7; ++p)
           raw_bytes += passBytes(w > std::uint64_t(x0[p]) ? (w - x0[p] + dx[p] - 1) / dx[p] : 0,
                                  h > std::uint64_t(y0[p]) ? (h - y0[p] + dy[p] - 1) / dy[p] : 0);
