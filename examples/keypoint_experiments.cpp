@@ -8,7 +8,8 @@
 //                               [--steps N] [--filters F] [--seed S] [--threads N] [--save FILE]
 //                               [--kin-radius R] [--kin-anneal A] [--kin-map-share S] [--kin-map-warmup W]
 //                               [--spatial-separation L] [--spatial-sigma S] [--sparsity L] [--arm-maps]
-//                               [--rigidity W] [--rigidity-scale S] [--metric-separation W]
+//                               [--rigidity W] [--rigidity-scale S] [--rigidity-pairs sequence|batch]
+//                               [--metric-separation W]
 //                               [--metric-separation-distance D] [--feature-map N] [--layers L] [--json FILE]
 //   keypoint_experiments run --out DIR [--full] [--only A,B,...] [--shard i/N] [--steps N] [--threads N]
 //                            [--trainings N]
@@ -100,6 +101,7 @@ struct Settings {
   double kinematic_map_warmup = perception::TrainDetectorOptions{}.kinematic_map_warmup;
   double rigidity = perception::TrainDetectorOptions{}.rigidity_weight;
   double rigidity_scale = perception::TrainDetectorOptions{}.rigidity_scale;
+  perception::RigidityPairs rigidity_pairs = perception::TrainDetectorOptions{}.rigidity_pairs;
   double metric_separation = perception::TrainDetectorOptions{}.metric_separation_weight;
   double metric_separation_distance = perception::TrainDetectorOptions{}.metric_separation_distance;
   bool arm_maps = perception::TrainDetectorOptions{}.arm_maps;
@@ -196,6 +198,7 @@ perception::TrainDetectorOptions trainOptions(const Job& j, const Settings& st) 
   o.kinematic_map_warmup = st.kinematic_map_warmup;
   o.rigidity_weight = j.multimodal ? st.rigidity : 0.0;
   o.rigidity_scale = st.rigidity_scale;
+  o.rigidity_pairs = st.rigidity_pairs;
   o.metric_separation_weight = j.multimodal ? st.metric_separation : 0.0;
   o.metric_separation_distance = st.metric_separation_distance;
   o.arm_maps = st.arm_maps && j.multimodal;
@@ -263,6 +266,7 @@ Json runJob(const Job& j, const Settings& st, const std::string& save_detector, 
                              {"kinematic_map_warmup", o.kinematic_map_warmup},
                              {"rigidity", o.rigidity_weight},
                              {"rigidity_scale", o.rigidity_scale},
+                             {"rigidity_pairs", perception::toString(o.rigidity_pairs)},
                              {"metric_separation", o.metric_separation_weight},
                              {"metric_separation_distance", o.metric_separation_distance}}},
            {"arm_maps", o.arm_maps},
@@ -323,7 +327,8 @@ const char* const kUsage =
     "SETTINGS (the library's defaults otherwise): --steps N --filters F --threads N --layers L --feature-map N\n"
     "  --batch B --lr X --sparsity X --separation X --spatial-separation X --spatial-sigma X --kin-weight X\n"
     "  --kin-radius R --kin-anneal A --kin-map-share S --kin-map-warmup W --rigidity W --rigidity-scale S\n"
-    "  --metric-separation W --metric-separation-distance D --arm-maps --trainings N --train-sequences N\n"
+    "  --rigidity-pairs sequence|batch --metric-separation W --metric-separation-distance D --arm-maps\n"
+    "  --trainings N --train-sequences N\n"
     "Exit status: 0 ok, 1 a failed job or bad input, 2 bad usage (checked before any work).\n";
 
 struct UsageError : std::runtime_error {
@@ -339,6 +344,7 @@ const std::vector<std::pair<std::string, bool>>& knownOptions(const std::string&
       {"--spatial-separation", true}, {"--spatial-sigma", true}, {"--kin-weight", true},
       {"--kin-radius", true},    {"--kin-anneal", true},     {"--kin-map-share", true},
       {"--kin-map-warmup", true}, {"--rigidity", true},      {"--rigidity-scale", true},
+      {"--rigidity-pairs", true},
       {"--metric-separation", true}, {"--metric-separation-distance", true}, {"--arm-maps", false},
       {"--trainings", true},     {"--train-sequences", true}};
   static const auto with = [](std::vector<std::pair<std::string, bool>> extra) {
@@ -423,6 +429,12 @@ Settings settings(const std::vector<std::string>& a) {
   st.kinematic_map_warmup = realArg(a, "--kin-map-warmup", st.kinematic_map_warmup);
   st.rigidity = realArg(a, "--rigidity", st.rigidity);
   st.rigidity_scale = realArg(a, "--rigidity-scale", st.rigidity_scale);
+  if (const std::string p = arg(a, "--rigidity-pairs", perception::toString(st.rigidity_pairs)); p == "batch")
+    st.rigidity_pairs = perception::RigidityPairs::Batch;
+  else if (p == "sequence")
+    st.rigidity_pairs = perception::RigidityPairs::Sequence;
+  else
+    throw UsageError("--rigidity-pairs: expected sequence or batch, got '" + p + "'");
   st.metric_separation = realArg(a, "--metric-separation", st.metric_separation);
   st.metric_separation_distance =
       realArg(a, "--metric-separation-distance", st.metric_separation_distance);

@@ -188,6 +188,72 @@ TEST_CASE("perception: the rigidity loss is zero for one end-effector point seen
   CHECK_THROWS_AS(rigidityLoss(kp, targets, depth, fx, fy, cx, cy, 1.0, 0.0, 0.3, none), ValueError);
 }
 
+TEST_CASE("perception: the rigidity loss across the batch sees a keypoint that is rigid within each pair but a "
+          "different point of the end-effector in another pair, and its gradient matches finite differences",
+          "[perception][grad]") {
+  // Four frames of a 16-pixel camera (rows 0, 1 targets, 2, 3 their references), one keypoint
+  // each, every frame with its own end-effector pose; the depth image is flat at the seen point.
+  const int S = 16, n = 4;
+  const double fx = 20, fy = 22, cx = 7.5, cy = 7.2, lambda = 0.8, s = 0.5, c = 0.04;
+  const Eigen::Vector3d p_ee(0.03, -0.02, 0.15), p_other(0.05, -0.02, 0.16);  // points of the object, ee frame
+  std::vector<KinematicTarget> targets(static_cast<size_t>(n));
+  nn::Tensor<double> depth(n, S, S, 1), kp(n, 1, 1, 3);
+  kp.setZero();
+  const auto look = [&](int f, const Eigen::Vector3d& p) {  // frame f's keypoint sees the ee-frame point p
+    const Eigen::Matrix3d R =
+        (Eigen::AngleAxisd(0.3 + 0.35 * f, Eigen::Vector3d(0.2, 1.0, -0.3 + 0.2 * f).normalized())).toRotationMatrix();
+    const Eigen::Vector3d t(0.04 * f - 0.05, 0.03 - 0.02 * f, 1.7 + 0.15 * f);  // camera_T_ee
+    const Eigen::Vector3d pc = R * p + t;
+    targets[size_t(f)].present = true;
+    targets[size_t(f)].ee_R_camera = R.transpose();
+    targets[size_t(f)].ee_t_camera = -R.transpose() * t;
+    for (int r = 0; r < S; ++r)
+      for (int cc = 0; cc < S; ++cc) depth(f, r, cc, 0) = pc.z();
+    kp(f, 0, 0, 0) = 2.0 * (fx * pc.x() / pc.z() + cx) / (S - 1) - 1.0;
+    kp(f, 0, 0, 1) = 1.0 - 2.0 * (fy * pc.y() / pc.z() + cy) / (S - 1);
+  };
+  nn::Tensor<double>* none = nullptr;
+  for (int f = 0; f < n; ++f) look(f, p_ee);
+  CHECK(std::abs(rigidityLossAcrossBatch(kp, targets, depth, fx, fy, cx, cy, lambda, s, c, none)) < 1e-20);
+  // Pair 1 (rows 1 and 3) sees another point of the object: rigid within each pair, so the
+  // within-sequence loss is zero, but four of the six frame pairs disagree by p_other - p_ee.
+  look(1, p_other);
+  look(3, p_other);
+  CHECK(std::abs(rigidityLoss(kp, targets, depth, fx, fy, cx, cy, lambda, s, c, none)) < 1e-20);
+  const double c2 = c * c, e = (p_other - p_ee).squaredNorm() / (s * s);
+  const double expected = 2.0 * lambda / (n * (n - 1)) * 4 * c2 * std::log1p(e / c2);
+  CHECK(rigidityLossAcrossBatch(kp, targets, depth, fx, fy, cx, cy, lambda, s, c, none) ==
+        Approx(expected).epsilon(1e-9));
+  kp(2, 0, 0, 0) += 0.07;  // and a slide, so that no gradient vanishes by symmetry
+  kp(0, 0, 0, 1) -= 0.04;
+  nn::Tensor<double> grad(kp.shape());
+  grad.setZero();
+  rigidityLossAcrossBatch(kp, targets, depth, fx, fy, cx, cy, lambda, s, c, &grad);
+  for (int f = 0; f < n; ++f) CHECK(std::abs(grad(f, 0, 0, 0)) + std::abs(grad(f, 0, 0, 1)) > 1e-6);
+  requireKeypointGradient(
+      kp, grad,
+      [&](const nn::Tensor<double>& k) {
+        return rigidityLossAcrossBatch(k, targets, depth, fx, fy, cx, cy, lambda, s, c, none);
+      },
+      1e-6, 1e-9, 1e-6);
+  // Frames without joint angles drop out: with only rows 0 and 2 (both see p_ee, row 2 slid),
+  // it is the within-sequence loss of pair 0, rescaled from one pair of two to one of six.
+  std::vector<KinematicTarget> two = targets;
+  two[1].present = two[3].present = false;
+  nn::Tensor<double> kp2 = kp;
+  const double seq = rigidityLoss(kp2, two, depth, fx, fy, cx, cy, lambda, s, c, none);  // λ/2 · pair 0
+  CHECK(seq > 0);
+  CHECK(rigidityLossAcrossBatch(kp2, two, depth, fx, fy, cx, cy, lambda, s, c, none) ==
+        Approx(seq * 2.0 / 6.0).epsilon(1e-12));
+  std::vector<KinematicTarget> one = targets;
+  one[0].present = one[1].present = one[3].present = false;
+  CHECK(rigidityLossAcrossBatch(kp, one, depth, fx, fy, cx, cy, lambda, s, c, none) == 0.0);
+  CHECK_THROWS_AS(rigidityLossAcrossBatch(kp, std::vector<KinematicTarget>(1), depth, fx, fy, cx, cy, 1.0, 1.0, 0.3,
+                                          none),
+                  SizeError);
+  CHECK_THROWS_AS(rigidityLossAcrossBatch(kp, targets, depth, fx, fy, cx, cy, 1.0, 1.0, 0.0, none), ValueError);
+}
+
 TEST_CASE("perception: the metric separation loss is (1 - r / d0)^2 for keypoints closer than d0 in metres, zero "
           "beyond, and its gradient matches finite differences",
           "[perception][grad]") {

@@ -72,6 +72,13 @@ enum class FusionVariant {
 };
 inline const char* toString(FusionVariant f) { return f == FusionVariant::FeatureAdd ? "feature-add" : "input-concat"; }
 
+/// Which frames the rigidity loss compares (TrainDetectorOptions::rigidity_pairs).
+enum class RigidityPairs {
+  Sequence,  ///< the two frames of each (target, reference) pair, one sequence (rigidityLoss)
+  Batch,     ///< every two frames of the batch, any sequences: one grasp per data set (rigidityLossAcrossBatch)
+};
+inline const char* toString(RigidityPairs p) { return p == RigidityPairs::Sequence ? "sequence" : "batch"; }
+
 /// Everything the network and its inference need; stored in the detector file.
 struct DetectorOptions {
   int image_size = 64;           ///< square input side (the training camera's width = height)
@@ -195,6 +202,11 @@ struct TrainDetectorOptions {
   double rigidity_weight = 2.0;
   double rigidity_scale = 1.0;        ///< metres per unit of its residual (≈ one grid unit at 2 m, 64 px)
   double rigidity_robust = 0.05;      ///< its Cauchy scale, in units of rigidity_scale (0.05: 5 cm)
+  /// The frames it compares: Sequence, the two frames of each pair (one sequence, so only the
+  /// wrist's motion between them); Batch, every two frames of the batch across sequences, which
+  /// also sees a keypoint sliding over the object between configurations and assumes that the
+  /// data set holds one grasp (docs/experiments.md, "Rigidity across the batch").
+  RigidityPairs rigidity_pairs = RigidityPairs::Sequence;
   /// λ_sep3 of the metric separation loss (perception::metricSeparationLoss; multimodal only):
   /// keypoints back-projected with their depth at least `metric_separation_distance` apart.
   double metric_separation_weight = 0.0;
@@ -557,6 +569,8 @@ inline void checkTrainOptions(const TrainDetectorOptions& o) {
                      o.rigidity_scale > 0 && std::isfinite(o.rigidity_robust) && o.rigidity_robust > 0,
                  ValueError, "trainDetector: rigidity_weight must be >= 0, rigidity_scale and rigidity_robust "
                  "positive, got ", o.rigidity_weight, ", ", o.rigidity_scale, ", ", o.rigidity_robust);
+  KINEGRAD_CHECK(o.rigidity_pairs == RigidityPairs::Sequence || o.rigidity_pairs == RigidityPairs::Batch, ValueError,
+                 "trainDetector: rigidity_pairs is not a RigidityPairs value (", static_cast<int>(o.rigidity_pairs), ")");
   KINEGRAD_CHECK(std::isfinite(o.metric_separation_weight) && o.metric_separation_weight >= 0 &&
                      std::isfinite(o.metric_separation_distance) && o.metric_separation_distance > 0,
                  ValueError, "trainDetector: metric_separation_weight must be >= 0 and metric_separation_distance "
@@ -733,11 +747,15 @@ inline TrainDetectorResult trainDetector(const Dataset& dataset, const TrainDete
                                                         options.kinematic_depth_scale, &d_kin, options.kinematic_radius)
                              : 0.0;
     const Intrinsics& intr = dataset.intrinsics;
-    const double l_rig = m > 0 && options.rigidity_weight > 0
-                             ? rigidityLoss(kp, targets, depth_pair, intr.fx, intr.fy, intr.cx, intr.cy,
-                                            options.rigidity_weight, options.rigidity_scale,
-                                            options.rigidity_robust, &d_kin)
-                             : 0.0;
+    const double l_rig =
+        m > 0 && options.rigidity_weight > 0
+            ? (options.rigidity_pairs == RigidityPairs::Batch
+                   ? rigidityLossAcrossBatch(kp, targets, depth_pair, intr.fx, intr.fy, intr.cx, intr.cy,
+                                             options.rigidity_weight, options.rigidity_scale,
+                                             options.rigidity_robust, &d_kin)
+                   : rigidityLoss(kp, targets, depth_pair, intr.fx, intr.fy, intr.cx, intr.cy,
+                                  options.rigidity_weight, options.rigidity_scale, options.rigidity_robust, &d_kin))
+            : 0.0;
     const double l_msep = m > 0 && options.metric_separation_weight > 0
                               ? metricSeparationLoss(kp, depth_pair, intr.fx, intr.fy, intr.cx, intr.cy,
                                                      options.metric_separation_weight,

@@ -21,12 +21,14 @@
 // (metres per grid unit) and m_i = 1 for frames that carry joint angles.
 // Beyond the paper, two losses on the keypoints back-projected with their depth
 // (defined at their functions): rigidityLoss (one fixed point of the
-// end-effector's frame per keypoint, on pairs of frames) and
+// end-effector's frame per keypoint, on pairs of frames of one sequence, and
+// rigidityLossAcrossBatch on every two frames of the batch) and
 // metricSeparationLoss (keypoints at least d₀ apart in metres).
 
 #include <algorithm>
 #include <cmath>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include "kinegrad/camera/heatmap.hpp"
@@ -168,6 +170,64 @@ BackProjectedKeypoint backProjectKeypoint(const nn::Tensor<T>& keypoints, const 
   b.d_dy = Eigen::Vector3d(0, -b.depth * sv / fy, 0);
   return b;
 }
+
+/// Σ over the frame pairs `pairs` (rows of `keypoints`, both carrying joint angles) and the
+/// keypoints of w c² log(1 + ‖(P_a − P_b)/s‖² / c²): the kernel of rigidityLoss and
+/// rigidityLossAcrossBatch. The back-projections are computed once per frame and keypoint.
+template <class T>
+double rigidityOverPairs(const nn::Tensor<T>& keypoints, const std::vector<KinematicTarget>& targets,
+                         const nn::Tensor<T>& depth_metres, double fx, double fy, double cx, double cy,
+                         const std::vector<std::pair<int, int>>& pairs, double w, double scale, double robust,
+                         nn::Tensor<T>* grad) {
+  const int n = keypoints.n(), K = keypoints.w();
+  struct Point {
+    Eigen::Vector3d P, dPx, dPy;
+  };
+  std::vector<Point> pts(size_t(n) * size_t(std::max(K, 0)));
+  std::vector<char> done(size_t(n), 0);
+  for (const auto& [a, b] : pairs)
+    for (int f : {a, b}) {
+      if (done[size_t(f)]) continue;
+      done[size_t(f)] = 1;
+      const KinematicTarget& t = targets[size_t(f)];
+      for (int k = 0; k < K; ++k) {
+        const BackProjectedKeypoint bp = backProjectKeypoint(keypoints, depth_metres, f, k, fx, fy, cx, cy);
+        Point& q = pts[size_t(f) * size_t(K) + size_t(k)];
+        q.P = t.ee_R_camera * bp.point + t.ee_t_camera;
+        q.dPx = t.ee_R_camera * bp.d_dx;
+        q.dPy = t.ee_R_camera * bp.d_dy;
+      }
+    }
+  const double c2 = robust * robust;
+  double loss = 0;
+  for (const auto& [a, b] : pairs)
+    for (int k = 0; k < K; ++k) {
+      const Point &p = pts[size_t(a) * size_t(K) + size_t(k)], &q = pts[size_t(b) * size_t(K) + size_t(k)];
+      const Eigen::Vector3d d = (p.P - q.P) / scale;
+      const double e = d.squaredNorm();
+      loss += w * c2 * std::log1p(e / c2);
+      if (grad) {
+        const double g = 2 * w / (1 + e / c2) / scale;  // d(c² log(1 + e/c²))/dP = 2 d / (1 + e/c²) / s
+        (*grad)(a, 0, k, 0) += T(g * d.dot(p.dPx));
+        (*grad)(a, 0, k, 1) += T(g * d.dot(p.dPy));
+        (*grad)(b, 0, k, 0) -= T(g * d.dot(q.dPx));
+        (*grad)(b, 0, k, 1) -= T(g * d.dot(q.dPy));
+      }
+    }
+  return loss;
+}
+
+template <class T>
+void checkRigidityArguments(const char* fn, const nn::Tensor<T>& keypoints, const std::vector<KinematicTarget>& targets,
+                            const nn::Tensor<T>& depth_metres, double fx, double fy, double scale, double robust,
+                            const nn::Tensor<T>* grad) {
+  const int n = keypoints.n();
+  KINEGRAD_CHECK(int(targets.size()) == n, SizeError, fn, ": expected ", n, " kinematic targets, got ", targets.size());
+  nn::checkShape(fn, "depth images", depth_metres.shape(), nn::Shape{n, depth_metres.h(), depth_metres.w(), 1});
+  KINEGRAD_CHECK(scale > 0 && robust > 0 && fx > 0 && fy > 0, ValueError, fn,
+                 ": scale, robust, fx and fy must be positive, got ", scale, ", ", robust, ", ", fx, ", ", fy);
+  if (grad) nn::checkShape(fn, "gradient", grad->shape(), keypoints.shape());
+}
 }  // namespace detail
 
 /// L_rig, the rigidity loss on pairs of frames of one sequence (same grasp): a keypoint,
@@ -187,45 +247,38 @@ template <class T>
 T rigidityLoss(const nn::Tensor<T>& keypoints, const std::vector<KinematicTarget>& targets,
                const nn::Tensor<T>& depth_metres, double fx, double fy, double cx, double cy, double weight,
                double scale, double robust, nn::Tensor<T>* grad = nullptr) {
-  const int n = keypoints.n(), K = keypoints.w(), B = n / 2;
+  const int n = keypoints.n(), B = n / 2;
   KINEGRAD_CHECK(n % 2 == 0, SizeError, "rigidityLoss: expected an even number of frames (target, reference), got ", n);
-  KINEGRAD_CHECK(int(targets.size()) == n, SizeError, "rigidityLoss: expected ", n, " kinematic targets, got ",
-                 targets.size());
-  nn::checkShape("rigidityLoss", "depth images", depth_metres.shape(),
-                 nn::Shape{n, depth_metres.h(), depth_metres.w(), 1});
-  KINEGRAD_CHECK(scale > 0 && robust > 0 && fx > 0 && fy > 0, ValueError,
-                 "rigidityLoss: scale, robust, fx and fy must be positive, got ", scale, ", ", robust, ", ", fx, ", ",
-                 fy);
-  if (grad) nn::checkShape("rigidityLoss", "gradient", grad->shape(), keypoints.shape());
-  const double w = weight / std::max(1, B), c2 = robust * robust;
-  double loss = 0;
-  for (int i = 0; i < B; ++i) {
-    const int rows[2] = {i, B + i};
-    if (!targets[size_t(rows[0])].present || !targets[size_t(rows[1])].present) continue;
-    for (int k = 0; k < K; ++k) {
-      Eigen::Vector3d P[2], dPx[2], dPy[2];
-      for (int h = 0; h < 2; ++h) {
-        const KinematicTarget& t = targets[size_t(rows[h])];
-        const detail::BackProjectedKeypoint b =
-            detail::backProjectKeypoint(keypoints, depth_metres, rows[h], k, fx, fy, cx, cy);
-        P[h] = t.ee_R_camera * b.point + t.ee_t_camera;
-        dPx[h] = t.ee_R_camera * b.d_dx;
-        dPy[h] = t.ee_R_camera * b.d_dy;
-      }
-      const Eigen::Vector3d d = (P[0] - P[1]) / scale;
-      const double e = d.squaredNorm();
-      loss += w * c2 * std::log1p(e / c2);
-      if (grad) {
-        const double g = 2 * w / (1 + e / c2) / scale;  // d(c² log(1 + e/c²))/dP = 2 d / (1 + e/c²) / s
-        for (int h = 0; h < 2; ++h) {
-          const double sign = h == 0 ? 1.0 : -1.0;
-          (*grad)(rows[h], 0, k, 0) += T(sign * g * d.dot(dPx[h]));
-          (*grad)(rows[h], 0, k, 1) += T(sign * g * d.dot(dPy[h]));
-        }
-      }
-    }
-  }
-  return T(loss);
+  detail::checkRigidityArguments("rigidityLoss", keypoints, targets, depth_metres, fx, fy, scale, robust, grad);
+  std::vector<std::pair<int, int>> pairs;
+  for (int i = 0; i < B; ++i)
+    if (targets[size_t(i)].present && targets[size_t(B + i)].present) pairs.emplace_back(i, B + i);
+  return T(detail::rigidityOverPairs(keypoints, targets, depth_metres, fx, fy, cx, cy, pairs, weight / std::max(1, B),
+                                     scale, robust, grad));
+}
+
+/// L_rig across the batch: the same kernel as rigidityLoss over every two frames of the batch
+/// that carry joint angles, whichever sequences they come from,
+///   L = λ (2 / (n (n − 1))) Σ_{f<g} Σ_k c² log(1 + ‖P_k(f) − P_k(g)‖² / (s² c²)),
+/// so λ weighs the mean pair as in rigidityLoss (each frame is pulled about as hard). The frames
+/// of one sequence differ only by the wrist's motion, so the within-sequence loss cannot see a
+/// keypoint that slides over the object as the configuration (and the object's appearance)
+/// changes between sequences; this one can, and that is what the rigid score and phase 2's
+/// fit measure over many configurations. It assumes every frame of the batch shows the same
+/// grasp (one grasp per training data set, as the scene's protocol collects).
+template <class T>
+T rigidityLossAcrossBatch(const nn::Tensor<T>& keypoints, const std::vector<KinematicTarget>& targets,
+                          const nn::Tensor<T>& depth_metres, double fx, double fy, double cx, double cy,
+                          double weight, double scale, double robust, nn::Tensor<T>* grad = nullptr) {
+  const int n = keypoints.n();
+  detail::checkRigidityArguments("rigidityLossAcrossBatch", keypoints, targets, depth_metres, fx, fy, scale, robust,
+                                 grad);
+  std::vector<std::pair<int, int>> pairs;
+  for (int f = 0; f < n; ++f)
+    for (int g = f + 1; g < n; ++g)
+      if (targets[size_t(f)].present && targets[size_t(g)].present) pairs.emplace_back(f, g);
+  const double w = n > 1 ? 2.0 * weight / (double(n) * double(n - 1)) : 0.0;
+  return T(detail::rigidityOverPairs(keypoints, targets, depth_metres, fx, fy, cx, cy, pairs, w, scale, robust, grad));
 }
 
 /// L_sep3, a separation loss in metres: each keypoint, back-projected with its depth, should be
