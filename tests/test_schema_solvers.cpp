@@ -124,6 +124,61 @@ TEST_CASE("the block-diagonal LM/GN agrees with the dense generic solver (losses
   }
 }
 
+TEST_CASE("with box bounds on phi the block-diagonal LM/GN reaches the dense solver's constrained minimum", "[schema]") {
+  // Bounds that exclude the true points on some coordinates, so the minimum is on a face of the
+  // box, and a start on a bound whose gradient points out: the case where a clamped full step
+  // is the current point (the rule before the active set stopped there, StepTooSmall).
+  const Model<double> m = robots::iiwa14();
+  const PinholeCamera cam = kgtest::iiwaCamera();
+  KGTEST_SEEDED_RNG_FROM(rng, 11);
+  const Eigen::Matrix3Xd phi = kgtest::iiwaVirtualPoints();
+  const KeypointDataset ds = makeDataset(m, cam, phi, 16, rng, 0.5, 0.002);
+  const Eigen::Index n = phi.size();
+  const Eigen::VectorXd truth = Eigen::Map<const Eigen::VectorXd>(phi.data(), n);
+  for (const RegressionMethod method : {RegressionMethod::LevenbergMarquardt, RegressionMethod::GaussNewton}) {
+    for (int trial = 0; trial < 4; ++trial) {
+      RegressionOptions o;
+      o.method = method;
+      o.sigma = Eigen::Vector3d(0.5, 0.5, 0.002);
+      o.least_squares.lower = truth.array() - 0.03;
+      o.least_squares.upper = truth.array() + 0.03;
+      // Coordinates whose box leaves the truth out: 1 cm beyond the bound, above or below.
+      std::vector<Eigen::Index> cut;
+      for (Eigen::Index i = 0; i < n; ++i)
+        if (std::uniform_real_distribution<double>(0, 1)(rng) < 0.4) {
+          cut.push_back(i);
+          if (std::uniform_real_distribution<double>(0, 1)(rng) < 0.5)
+            o.least_squares.upper[i] = truth[i] - 0.01;
+          else
+            o.least_squares.lower[i] = truth[i] + 0.01;
+        }
+      // Start at the bounds that cut the truth out, elsewhere 2 cm from the truth.
+      Eigen::VectorXd x0 = truth.array() + 0.02;
+      for (Eigen::Index i : cut)
+        x0[i] = o.least_squares.upper[i] < truth[i] ? o.least_squares.upper[i] : o.least_squares.lower[i];
+      o.initial_phi = Eigen::Map<const Eigen::Matrix3Xd>(x0.data(), 3, phi.cols());
+      o.block_normal_equations = true;
+      const RegressionResult blk = fitVirtualLinks(m, cam, ds, o);
+      o.block_normal_equations = false;
+      const RegressionResult dense = fitVirtualLinks(m, cam, ds, o);
+      INFO("method " << static_cast<int>(method) << ", trial " << trial << ", " << cut.size()
+                     << " coordinates cut; block: " << blk.message << " after " << blk.iterations
+                     << ", dense: " << dense.message << " after " << dense.iterations);
+      CHECK(blk.converged());
+      CHECK(blk.status == dense.status);
+      CHECK(blk.final_cost == Approx(dense.final_cost).epsilon(1e-9));
+      const Eigen::VectorXd xb = Eigen::Map<const Eigen::VectorXd>(blk.links.phi.data(), n);
+      const Eigen::VectorXd xd = Eigen::Map<const Eigen::VectorXd>(dense.links.phi.data(), n);
+      CHECK((xb - xd).cwiseAbs().maxCoeff() < 1e-7);
+      // Every cut coordinate ends on its bound (the unconstrained minimum is 1 cm beyond it).
+      for (Eigen::Index i : cut)
+        CHECK(std::min(std::abs(xb[i] - o.least_squares.lower[i]), std::abs(xb[i] - o.least_squares.upper[i])) < 1e-12);
+      CHECK(((xb - o.least_squares.lower).array() >= 0).all());
+      CHECK(((o.least_squares.upper - xb).array() >= 0).all());
+    }
+  }
+}
+
 TEST_CASE("bad regression input gives clear errors", "[schema]") {
   const Model<double> m = robots::iiwa14();
   const PinholeCamera cam = kgtest::iiwaCamera();

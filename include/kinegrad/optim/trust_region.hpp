@@ -29,9 +29,9 @@
 // the held ones' step 0: a Newton step on the face the iterate is on, as Bertsekas'
 // projected Newton method does) and then clamped; GradientTooSmall tests the gradient of
 // the coordinates that are not held (the projected gradient: 0 at a constrained minimum).
-// A system that only has solve() (schema's block-diagonal one, never bounded) gets the
-// earlier rule, the full step clamped, which stopped "StepTooSmall" away from the
-// constrained minimum whenever the clamped Newton point was the current one.
+// Both systems have it (solveDenseHeld, solveBlockDiagonalHeld). A system that only has
+// solve() gets the earlier rule, the full step clamped, which stopped "StepTooSmall" away
+// from the constrained minimum whenever the clamped Newton point was the current one.
 // A System for bounded problems adds
 //   const VectorXd& gradient() const;                                   g of the linearisation
 //   const char* solveHeld(double lambda, bool lm, const std::vector<char>& held, VectorXd& dx);
@@ -164,6 +164,37 @@ inline const char* solveDenseHeld(const Eigen::MatrixXd& A, const Eigen::VectorX
   Eigen::VectorXd dxf;
   if (const char* failure = solveDense(Af, gf, lambda, lm, part, dxf)) return failure;
   dx(free) = dxf;
+  return nullptr;
+}
+
+/// solveBlockDiagonal over the coordinates i with held[i] == 0 (dx[i] = 0 for the others):
+/// each block's free coordinates are one smaller system, as in solveDenseHeld.
+template <int B>
+const char* solveBlockDiagonalHeld(const std::vector<Eigen::Matrix<double, B, B>>& A,
+                                   const std::vector<Eigen::Matrix<double, B, 1>>& g, double lambda, bool lm,
+                                   const std::vector<char>& held,
+                                   std::vector<Eigen::LDLT<Eigen::Matrix<double, B, B>>>& ldlt, Eigen::VectorXd& dx) {
+  if (std::none_of(held.begin(), held.end(), [](char h) { return h != 0; }))
+    return solveBlockDiagonal<B>(A, g, lambda, lm, ldlt, dx);
+  dx.setZero(B * static_cast<Eigen::Index>(A.size()));
+  double dmin = std::numeric_limits<double>::infinity(), dmax = 0;
+  std::vector<Eigen::Index> free;
+  for (size_t k = 0; k < A.size(); ++k) {
+    free.clear();
+    for (int i = 0; i < B; ++i)
+      if (!held[k * B + static_cast<size_t>(i)]) free.push_back(i);
+    if (free.empty()) continue;
+    Eigen::MatrixXd M = A[k](free, free);
+    if (lm) M.diagonal() += lambda * M.diagonal().cwiseMax(1e-6).cwiseMin(1e32);
+    const Eigen::LDLT<Eigen::MatrixXd> part(M);
+    if (part.info() != Eigen::Success) return "LDLT of the normal equations failed";
+    const Eigen::VectorXd d = part.vectorD().cwiseAbs();
+    dmin = std::min(dmin, d.minCoeff());
+    dmax = std::max(dmax, d.maxCoeff());
+    const Eigen::VectorXd step = part.solve(-Eigen::VectorXd(g[k](free)));
+    for (size_t j = 0; j < free.size(); ++j) dx[B * static_cast<Eigen::Index>(k) + free[j]] = step[static_cast<Eigen::Index>(j)];
+  }
+  if (!lm && dmax > 0 && pivotsSingular(dmin, dmax)) return singularGaussNewtonMessage();
   return nullptr;
 }
 

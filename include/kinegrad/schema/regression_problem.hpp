@@ -4,7 +4,8 @@
 // W (h_φ(θ_t)_k − z_tk) with their exact Jacobian, the normal equations in block
 // form (φ_k moves only keypoint k's observations: K 3×3 blocks), and that block
 // system in the shape optim::minimizeTrustRegion takes (K 3×3 LDLT solves per
-// step instead of one dense 3K×3K solve; the same iterates as the dense solver).
+// step instead of one dense 3K×3K solve; the same iterates as the dense solver, with box
+// bounds too: its active-set solve holds coordinates within each block).
 
 #include <Eigen/Cholesky>
 #include <Eigen/Core>
@@ -124,6 +125,11 @@ class BlockNormalEquations {
   const char* solve(double lambda, bool lm, Eigen::VectorXd& dx) {
     return optim::detail::solveBlockDiagonal<3>(ne_.A, ne_.g, lambda, lm, ldlt_, dx);
   }
+  /// For box bounds (RegressionOptions::least_squares.lower / upper): the active-set solve.
+  const Eigen::VectorXd& gradient() const { return g_; }
+  const char* solveHeld(double lambda, bool lm, const std::vector<char>& held, Eigen::VectorXd& dx) {
+    return optim::detail::solveBlockDiagonalHeld<3>(ne_.A, ne_.g, lambda, lm, held, ldlt_, dx);
+  }
   bool trial(const Eigen::VectorXd& x_new, double& cost, optim::SolverResult& s) {
     const bool ok = prob_.evaluateBlocks(x_new, loss_, trial_, true);
     ++s.cost_evaluations;
@@ -152,9 +158,11 @@ class BlockNormalEquations {
     if (!ok) return Evaluation::Failed;
     if (!ne_.r.allFinite()) return Evaluation::NonFiniteResidual;
     gmax_ = 0;
+    g_.resize(3 * static_cast<Eigen::Index>(ne_.g.size()));
     for (size_t k = 0; k < ne_.A.size(); ++k) {
       if (!ne_.A[k].allFinite() || !ne_.g[k].allFinite()) return Evaluation::NonFiniteJacobian;
       gmax_ = std::max(gmax_, ne_.g[k].lpNorm<Eigen::Infinity>());
+      g_.segment<3>(3 * static_cast<Eigen::Index>(k)) = ne_.g[k];
     }
     cost = ne_.cost;
     return Evaluation::Ok;
@@ -167,6 +175,7 @@ class BlockNormalEquations {
   std::vector<Eigen::LDLT<Eigen::Matrix3d>> ldlt_;
   bool ne_at_x_;
   double gmax_ = 0;
+  Eigen::VectorXd g_;  // the blocks' gradients stacked, vec(φ) order
 };
 
 }  // namespace detail
