@@ -140,6 +140,14 @@ TEST_CASE("perception: the kinematic map and loss move keypoints onto the object
   rig_vo.steps = 20;
   rig_vo.rigidity_weight = 2.0;
   CHECK(trainDetector(train, rig_vo, &robot).history.front().rigidity == 0);
+  // Pairs across the batch: the same weight, another loss (it compares frames of different sequences).
+  TrainDetectorOptions rig_batch = rig;
+  rig_batch.rigidity_pairs = RigidityPairs::Batch;
+  TrainDetectorResult rb = trainDetector(train, rig_batch, &robot);
+  REQUIRE(rb.status != optim::Status::NonFiniteCost);
+  CHECK(rb.history.front().rigidity > 0);
+  CHECK(rb.history.front().rigidity != r.history.front().rigidity);
+  CHECK(rb.history.back().total >= rb.history.back().rigidity);
   // The metric separation loss (off by default): reported, part of the total, changes the training.
   CHECK(a.history.front().metric_separation == 0);
   TrainDetectorOptions msep = again;
@@ -201,6 +209,9 @@ TEST_CASE("perception: bad training inputs throw naming the problem", "[percepti
   bad = o;
   bad.kinematic_map_warmup = 2;
   CHECK_THAT(message(ds, bad, &robot), Catch::Contains("got 0, 1, 1, 2"));
+  bad = o;
+  bad.rigidity_pairs = static_cast<RigidityPairs>(7);
+  CHECK_THAT(message(ds, bad, &robot), Catch::Contains("rigidity_pairs is not a RigidityPairs value (7)"));
   bad = o;
   bad.metric_separation_distance = 0;
   CHECK_THAT(message(ds, bad, &robot), Catch::Contains("metric_separation_distance positive"));

@@ -192,7 +192,8 @@ const char* solveBlockDiagonalHeld(const std::vector<Eigen::Matrix<double, B, B>
     dmin = std::min(dmin, d.minCoeff());
     dmax = std::max(dmax, d.maxCoeff());
     const Eigen::VectorXd step = part.solve(-Eigen::VectorXd(g[k](free)));
-    for (size_t j = 0; j < free.size(); ++j) dx[B * static_cast<Eigen::Index>(k) + free[j]] = step[static_cast<Eigen::Index>(j)];
+    for (size_t j = 0; j < free.size(); ++j)
+      dx[B * static_cast<Eigen::Index>(k) + free[j]] = step[static_cast<Eigen::Index>(j)];
   }
   if (!lm && dmax > 0 && pivotsSingular(dmin, dmax)) return singularGaussNewtonMessage();
   return nullptr;

@@ -569,8 +569,9 @@ inline void checkTrainOptions(const TrainDetectorOptions& o) {
                      o.rigidity_scale > 0 && std::isfinite(o.rigidity_robust) && o.rigidity_robust > 0,
                  ValueError, "trainDetector: rigidity_weight must be >= 0, rigidity_scale and rigidity_robust "
                  "positive, got ", o.rigidity_weight, ", ", o.rigidity_scale, ", ", o.rigidity_robust);
-  KINEGRAD_CHECK(o.rigidity_pairs == RigidityPairs::Sequence || o.rigidity_pairs == RigidityPairs::Batch, ValueError,
-                 "trainDetector: rigidity_pairs is not a RigidityPairs value (", static_cast<int>(o.rigidity_pairs), ")");
+  KINEGRAD_CHECK(o.rigidity_pairs == RigidityPairs::Sequence || o.rigidity_pairs == RigidityPairs::Batch,
+                 ValueError, "trainDetector: rigidity_pairs is not a RigidityPairs value (",
+                 static_cast<int>(o.rigidity_pairs), ")");
   KINEGRAD_CHECK(std::isfinite(o.metric_separation_weight) && o.metric_separation_weight >= 0 &&
                      std::isfinite(o.metric_separation_distance) && o.metric_separation_distance > 0,
                  ValueError, "trainDetector: metric_separation_weight must be >= 0 and metric_separation_distance "
