@@ -60,7 +60,20 @@ TEST_CASE("perception CLI: train-keypoints and keypoints, and their errors", "[p
   CHECK(summary["self_check"]["kept"] == 1);
   CHECK(summary["self_check"]["seed"] == 3);
   CHECK(summary["self_check"]["summary"].get<std::string>().size() > 0);
+  CHECK(summary["rigidity_pairs"] == "sequence");
   REQUIRE(exists(det));
+  {
+    // --rigidity-pairs batch reaches the training: same seed and steps, another rigidity loss.
+    const std::string det_batch = tempPath("cli_batch.kgw");
+    const kgtest::CliResult rb = kgtest::runCli("train-keypoints " + dir + " --out " + det_batch +
+                                                " --steps 4 --keypoints 2 --multimodal --seed 3 --rigidity-pairs batch");
+    INFO(rb.err);
+    REQUIRE(rb.code == 0);
+    const auto sb = nlohmann::json::parse(rb.out);
+    CHECK(sb["rigidity_pairs"] == "batch");
+    CHECK(sb["final_loss"].get<double>() != summary["final_loss"].get<double>());
+    CHECK(exists(det_batch));
+  }
 
   const std::string rgb = tempPath("rgb.png"), depth = tempPath("depth.png"), depth_pfm = tempPath("depth.pfm");
   io::writePng(rgb, ds.samples[0].rgb);
@@ -129,6 +142,9 @@ TEST_CASE("perception CLI: train-keypoints and keypoints, and their errors", "[p
   bad("train-keypoints " + dir + " --out " + never + " --rigidity -1 --multimodal", 2, "--rigidity", ">= 0");
   bad("train-keypoints " + dir + " --out " + never + " --trainings 2", 2, "--trainings", "--multimodal");
   bad("train-keypoints " + dir + " --out " + never + " --trainings 0 --multimodal", 2, "--trainings", "[1, 100]");
+  bad("train-keypoints " + dir + " --out " + never + " --rigidity-pairs all --multimodal", 2, "--rigidity-pairs",
+      "expected sequence or batch, got 'all'");
+  bad("train-keypoints " + dir + " --out " + never + " --rigidity-pairs batch", 2, "--rigidity-pairs", "--multimodal");
   bad("train-keypoints " + dir + " --out " + never + " --metric-separation -0.5 --multimodal", 2,
       "--metric-separation", ">= 0");
   // The output cannot be one of the data set's own files, and an unwritable folder is reported

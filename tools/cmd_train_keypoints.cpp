@@ -35,6 +35,8 @@ const char* trainHelp() {
          "  --multimodal          kinematic feature map + kinematic-consistency loss (needs the robot)\n"
          "  --proprio-share P     fraction of training frames with joint angles, 0..1 (default 1)\n"
          "  --rigidity W          weight of the rigidity loss (with --multimodal; default 2, 0: off)\n"
+         "  --rigidity-pairs P    frame pairs of the rigidity loss: sequence (default; pairs within one\n"
+         "                        sequence) or batch (every pair of frames in the batch)\n"
          "  --metric-separation W weight of the metric separation loss (with --multimodal; default 0: off)\n"
          "  --keypoints K         number of keypoints (default 3)\n"
          "  --steps N             Adam steps (default 6000)\n"
@@ -52,7 +54,7 @@ const char* trainHelp() {
 int train(int argc, char** argv) {
   using namespace kinegrad;
   std::string dataset_dir, out, robot_arg;
-  bool rigidity_given = false;
+  bool rigidity_given = false, rigidity_pairs_given = false;
   int trainings = 1;
   perception::TrainDetectorOptions opt;
   const std::vector<std::string> args = splitArgs(argc, argv);
@@ -76,6 +78,15 @@ int train(int argc, char** argv) {
       rigidity_given = true;
       opt.rigidity_weight = numbers(next(), arg, 1)[0];
       if (!(opt.rigidity_weight >= 0)) throw Usage("--rigidity: expected a weight >= 0");
+    } else if (arg == "--rigidity-pairs") {
+      rigidity_pairs_given = true;
+      const std::string p = next();
+      if (p == "sequence")
+        opt.rigidity_pairs = perception::RigidityPairs::Sequence;
+      else if (p == "batch")
+        opt.rigidity_pairs = perception::RigidityPairs::Batch;
+      else
+        throw Usage("--rigidity-pairs: expected sequence or batch, got '" + p + "'");
     } else if (arg == "--metric-separation") {
       opt.metric_separation_weight = numbers(next(), arg, 1)[0];
       if (!(opt.metric_separation_weight >= 0)) throw Usage("--metric-separation: expected a weight >= 0");
@@ -115,6 +126,7 @@ int train(int argc, char** argv) {
   if (trainings != 1 && !opt.multimodal) throw Usage("--trainings needs --multimodal");
   // The rigidity and metric separation losses use the joint angles: a vision-only detector has none.
   if (rigidity_given && !opt.multimodal) throw Usage("--rigidity needs --multimodal");
+  if (rigidity_pairs_given && !opt.multimodal) throw Usage("--rigidity-pairs needs --multimodal");
   if (opt.metric_separation_weight != 0 && !opt.multimodal) throw Usage("--metric-separation needs --multimodal");
 
   // The detector file: a .kgw name (so it cannot be the data set's index.json or one of its
@@ -177,6 +189,8 @@ int train(int argc, char** argv) {
                            {"converged", r.converged},
                            {"message", r.message},
                            {"final_loss", r.final_loss}};
+  if (opt.multimodal)
+    j["rigidity_pairs"] = opt.rigidity_pairs == perception::RigidityPairs::Batch ? "batch" : "sequence";
   if (r.self_checked)
     j["self_check"] = {{"passed", r.self_check_passed}, {"summary", r.self_check}, {"trainings", r.trainings},
                        {"kept", r.kept}, {"seed", r.seed}};
