@@ -9,7 +9,8 @@
 //
 //   placing_table tasks --out DIR                     draw the three tasks (DIR/placing_tasks.png)
 //   placing_table run --out DIR [--shard i/N] [--full] [--seeds N] [--objects t,mug,box]
-//                 [--grasps N] [--detector-steps N] [--detector-trainings N] [--max-epochs N] [--multimodal-detector FILE]
+//                 [--grasps N] [--detector-steps N] [--detector-trainings N] [--detector-threads N]
+//                 [--max-epochs N] [--multimodal-detector FILE]
 //   placing_table summarise --out DIR                 DIR/placing_table.md, DIR/long_horizon.png
 //
 // A job is (object, grasp, seed): collect the protocol's data with that object and grasp,
@@ -272,7 +273,8 @@ int summarise(const std::string& out) {
   std::fprintf(stderr,
                "usage: placing_table tasks --out DIR\n"
                "       placing_table run --out DIR [--shard i/N] [--full] [--seeds N] [--objects t,mug,box] "
-               "[--grasps N] [--detector-steps N] [--detector-trainings N] [--max-epochs N] [--multimodal-detector FILE]\n"
+               "[--grasps N] [--detector-steps N] [--detector-trainings N] [--detector-threads N] [--max-epochs N] "
+               "[--multimodal-detector FILE]\n"
                "       placing_table summarise --out DIR\n");
   std::exit(2);
 }
@@ -330,6 +332,8 @@ int main(int argc, char** argv) {
       ro.detector_steps = countOption("--detector-steps", value(), 0, 10000000);
     } else if (a == "--detector-trainings") {
       ro.detector_trainings = countOption("--detector-trainings", value(), 1, 100);
+    } else if (a == "--detector-threads") {
+      ro.detector_threads = countOption("--detector-threads", value(), 0, 1024);
     } else if (a == "--multimodal-detector") {
       ro.multimodal_detector = value();
     } else if (a == "--max-epochs") {

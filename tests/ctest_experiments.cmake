@@ -33,15 +33,16 @@ ls '${_kg_smoke}/only/results' | grep -q 'proprio_helps_mug_K2_mm_feature-add_p1
 grep -q 'The self-check on the training frames' '${_kg_smoke}/only/t.md' && \
 ! '$<TARGET_FILE:keypoint_experiments>' run --out '${_kg_smoke}/only' --only _K7_ --steps 10 \
 2> '${_kg_smoke}/only/err.txt' && grep -q 'matches no job' '${_kg_smoke}/only/err.txt'")
-  # The placing table: the tasks, one job (20-step detectors, the multimodal one self-checked
+  # The placing table: the tasks, one job (20-step detectors on one thread, the multimodal one self-checked
   # with up to two trainings, 5-epoch networks, the schema's NMSE beside the networks'), the summary.
   add_test(NAME placing_table_smoke
     COMMAND sh -c "rm -rf '${_kg_smoke}/placing' && \
 '$<TARGET_FILE:placing_table>' tasks --out '${_kg_smoke}/placing' && \
-'$<TARGET_FILE:placing_table>' run --out '${_kg_smoke}/placing' --detector-steps 20 --detector-trainings 2 --max-epochs 5 && \
+'$<TARGET_FILE:placing_table>' run --out '${_kg_smoke}/placing' --detector-steps 20 --detector-trainings 2 --detector-threads 1 --max-epochs 5 && \
 '$<TARGET_FILE:placing_table>' summarise --out '${_kg_smoke}/placing' && \
 test -s '${_kg_smoke}/placing/placing_tasks.png' && test -s '${_kg_smoke}/placing/jobs/t_g0_s0.json' && \
 grep -q 'self_check' '${_kg_smoke}/placing/jobs/t_g0_s0.json' && \
+grep -q '\"threads\": 1' '${_kg_smoke}/placing/jobs/t_g0_s0.json' && \
 grep -q 'held_out_nmse_3d' '${_kg_smoke}/placing/jobs/t_g0_s0.json' && \
 grep -q 'Ours (the schema), one-step NMSE' '${_kg_smoke}/placing/placing_table.md' && \
 grep -q 'NMSE of the weights used for planning' '${_kg_smoke}/placing/placing_table.md' && \
@@ -65,8 +66,10 @@ test $r3 -eq 2 && grep -q 'shard' \"$d/e3\" && test $r4 -eq 2 && grep -q 'fusion
 '$<TARGET_FILE:placing_table>' run --out \"$d\" --detector-steps 6k 2> \"$d/e1\"; r1=$?; \
 '$<TARGET_FILE:placing_table>' run --out \"$d\" --grasps 5 2> \"$d/e2\"; r2=$?; \
 '$<TARGET_FILE:placing_table>' run --out \"$d\" --detector-trainings 0 2> \"$d/e3\"; r3=$?; \
+'$<TARGET_FILE:placing_table>' run --out \"$d\" --detector-threads -1 2> \"$d/e4\"; r4=$?; \
 test $r1 -eq 2 && grep -q 'detector-steps' \"$d/e1\" && test $r2 -eq 2 && grep -q 'grasps' \"$d/e2\" && \
-test $r3 -eq 2 && grep -q 'detector-trainings' \"$d/e3\" && test ! -e \"$d/jobs\" && rm -rf \"$d\"")
+test $r3 -eq 2 && grep -q 'detector-trainings' \"$d/e3\" && test $r4 -eq 2 && grep -q 'detector-threads' \"$d/e4\" && \
+test ! -e \"$d/jobs\" && rm -rf \"$d\"")
 endif()
 # The main job's options are checked before any work: a feature map the 64x64 input cannot have,
 # or a count or seed that is not a whole number, exits 2 naming the option (it used to read as 0, "the

@@ -14,10 +14,11 @@ namespace kinegrad_examples::placing {
 
 std::shared_ptr<perception::KeypointDetector> trainJobDetector(const Dataset& ds, const scene::Scene& sc,
                                                                bool multimodal, std::uint64_t seed, int steps,
-                                                               int max_trainings, Json& info) {
+                                                               int max_trainings, int threads, Json& info) {
   perception::TrainDetectorOptions to;
   to.multimodal = multimodal;
   to.seed = seed;
+  to.threads = threads;
   if (steps > 0) to.steps = steps;
   // The multimodal detector (ours) is retrained from another seed while its label-free
   // self-check fails; the vision-only baselines are trained once, as Minderer et al.'s.
@@ -34,6 +35,7 @@ std::shared_ptr<perception::KeypointDetector> trainJobDetector(const Dataset& ds
   info = {{"seconds", seconds},
           {"status", optim::toString(rr.training.status)},
           {"steps", to.steps},
+          {"threads", to.threads},
           {"self_check", {{"max_trainings", ro.max_attempts}, {"chosen", rr.chosen}, {"attempts", checks}}}};
   return std::make_shared<perception::KeypointDetector>(std::move(rr.training.detector));
 }

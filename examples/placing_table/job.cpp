@@ -52,7 +52,7 @@ Json runJob(const JobSpec& job, const RunOptions& ro, const std::vector<PlacingT
   auto train = [&](bool multimodal) {
     Json info;
     auto det = trainJobDetector(ds, sc, multimodal, static_cast<std::uint64_t>(job.seed) + 1, ro.detector_steps,
-                                ro.detector_trainings, info);
+                                ro.detector_trainings, ro.detector_threads, info);
     std::printf("  %s: %s detector trained in %.0f s (%s)\n", job.id().c_str(), multimodal ? "multimodal" : "vision-only",
                 info["seconds"].get<double>(), info["status"].get<std::string>().c_str());
     std::fflush(stdout);

@@ -68,6 +68,9 @@ struct RunOptions {
   int detector_steps = 6000;
   /// Trainings of the multimodal detector at most, while its self-check fails (perception::trainDetectorWithRestarts).
   int detector_trainings = 3;
+  /// Threads of each detector training (perception::TrainDetectorOptions::threads; 0: nn's default,
+  /// every core). Two shards on two cores: 1 each. A training is bit-identical for a fixed count only.
+  int detector_threads = 0;
   int max_epochs = 1500;
   std::string multimodal_detector;  ///< load this multimodal detector instead of training one (object t, grasp 0 only)
 };
@@ -79,10 +82,11 @@ Json runJob(const JobSpec& job, const RunOptions& ro, const std::vector<PlacingT
 
 /// A detector trained on `ds` (the TrainDetectorOptions defaults; `steps` > 0 overrides the
 /// step count), the multimodal one retrained while its self-check fails (`max_trainings` at
-/// most); `info` gets its seconds (all trainings), status, steps and the self-checks.
+/// most), on `threads` threads (0: nn's default); `info` gets its seconds (all trainings), status,
+/// steps, threads and the self-checks.
 std::shared_ptr<perception::KeypointDetector> trainJobDetector(const Dataset& ds, const scene::Scene& sc,
                                                                bool multimodal, std::uint64_t seed, int steps,
-                                                               int max_trainings, Json& info);
+                                                               int max_trainings, int threads, Json& info);
 std::shared_ptr<perception::KeypointDetector> loadJobDetector(const std::string& path);
 
 /// A transition with the keypoints one detector found on its two rendered frames.
