@@ -9,6 +9,7 @@
 //                               [--kin-radius R] [--kin-anneal A] [--kin-map-share S] [--kin-map-warmup W]
 //                               [--spatial-separation L] [--spatial-sigma S] [--sparsity L] [--arm-maps]
 //                               [--rigidity W] [--rigidity-scale S] [--rigidity-pairs sequence|batch]
+//                               [--rigidity-final W] [--rigidity-ramp-start F]
 //                               [--metric-separation W]
 //                               [--metric-separation-distance D] [--feature-map N] [--layers L] [--json FILE]
 //   keypoint_experiments run --out DIR [--full] [--only A,B,...] [--shard i/N] [--steps N] [--threads N]
@@ -102,6 +103,8 @@ struct Settings {
   double rigidity = perception::TrainDetectorOptions{}.rigidity_weight;
   double rigidity_scale = perception::TrainDetectorOptions{}.rigidity_scale;
   perception::RigidityPairs rigidity_pairs = perception::TrainDetectorOptions{}.rigidity_pairs;
+  double rigidity_final = perception::TrainDetectorOptions{}.rigidity_final_weight;
+  double rigidity_ramp_start = perception::TrainDetectorOptions{}.rigidity_ramp_start;
   double metric_separation = perception::TrainDetectorOptions{}.metric_separation_weight;
   double metric_separation_distance = perception::TrainDetectorOptions{}.metric_separation_distance;
   bool arm_maps = perception::TrainDetectorOptions{}.arm_maps;
@@ -199,6 +202,8 @@ perception::TrainDetectorOptions trainOptions(const Job& j, const Settings& st) 
   o.rigidity_weight = j.multimodal ? st.rigidity : 0.0;
   o.rigidity_scale = st.rigidity_scale;
   o.rigidity_pairs = st.rigidity_pairs;
+  o.rigidity_final_weight = j.multimodal ? st.rigidity_final : -1.0;
+  o.rigidity_ramp_start = st.rigidity_ramp_start;
   o.metric_separation_weight = j.multimodal ? st.metric_separation : 0.0;
   o.metric_separation_distance = st.metric_separation_distance;
   o.arm_maps = st.arm_maps && j.multimodal;
@@ -267,6 +272,8 @@ Json runJob(const Job& j, const Settings& st, const std::string& save_detector, 
                              {"rigidity", o.rigidity_weight},
                              {"rigidity_scale", o.rigidity_scale},
                              {"rigidity_pairs", perception::toString(o.rigidity_pairs)},
+                             {"rigidity_final", o.rigidity_final_weight},
+                             {"rigidity_ramp_start", o.rigidity_ramp_start},
                              {"metric_separation", o.metric_separation_weight},
                              {"metric_separation_distance", o.metric_separation_distance}}},
            {"arm_maps", o.arm_maps},
@@ -327,7 +334,7 @@ const char* const kUsage =
     "SETTINGS (the library's defaults otherwise): --steps N --filters F --threads N --layers L --feature-map N\n"
     "  --batch B --lr X --sparsity X --separation X --spatial-separation X --spatial-sigma X --kin-weight X\n"
     "  --kin-radius R --kin-anneal A --kin-map-share S --kin-map-warmup W --rigidity W --rigidity-scale S\n"
-    "  --rigidity-pairs sequence|batch --metric-separation W --metric-separation-distance D --arm-maps\n"
+    "  --rigidity-pairs sequence|batch --rigidity-final W --rigidity-ramp-start F --metric-separation W --metric-separation-distance D --arm-maps\n"
     "  --trainings N --train-sequences N\n"
     "Exit status: 0 ok, 1 a failed job or bad input, 2 bad usage (checked before any work).\n";
 
@@ -344,7 +351,7 @@ const std::vector<std::pair<std::string, bool>>& knownOptions(const std::string&
       {"--spatial-separation", true}, {"--spatial-sigma", true}, {"--kin-weight", true},
       {"--kin-radius", true},    {"--kin-anneal", true},     {"--kin-map-share", true},
       {"--kin-map-warmup", true}, {"--rigidity", true},      {"--rigidity-scale", true},
-      {"--rigidity-pairs", true},
+      {"--rigidity-pairs", true}, {"--rigidity-final", true}, {"--rigidity-ramp-start", true},
       {"--metric-separation", true}, {"--metric-separation-distance", true}, {"--arm-maps", false},
       {"--trainings", true},     {"--train-sequences", true}};
   static const auto with = [](std::vector<std::pair<std::string, bool>> extra) {
@@ -435,6 +442,8 @@ Settings settings(const std::vector<std::string>& a) {
     st.rigidity_pairs = perception::RigidityPairs::Sequence;
   else
     throw UsageError("--rigidity-pairs: expected sequence or batch, got '" + p + "'");
+  st.rigidity_final = realArg(a, "--rigidity-final", st.rigidity_final);
+  st.rigidity_ramp_start = realArg(a, "--rigidity-ramp-start", st.rigidity_ramp_start);
   st.metric_separation = realArg(a, "--metric-separation", st.metric_separation);
   st.metric_separation_distance =
       realArg(a, "--metric-separation-distance", st.metric_separation_distance);

@@ -148,6 +148,25 @@ TEST_CASE("perception: the kinematic map and loss move keypoints onto the object
   CHECK(rb.history.front().rigidity > 0);
   CHECK(rb.history.front().rigidity != r.history.front().rigidity);
   CHECK(rb.history.back().total >= rb.history.back().rigidity);
+  // A late ramp: λ_rig 0 for the first half of the steps, then 2 from 60 % on. Reports every
+  // 5 of 20 steps (progress (step - 1) / 19): steps 1-10 train without it, 16-20 with it, and
+  // the frames' end-effector poses are prepared although the starting weight is 0.
+  TrainDetectorOptions ramp = rig;
+  ramp.rigidity_weight = 0;
+  ramp.rigidity_final_weight = 2.0;
+  ramp.rigidity_ramp_start = 0.5;
+  ramp.progress_every = 5;
+  CHECK(perception::detail::rigidityWeightAt(ramp, 0.3) == 0);
+  CHECK(perception::detail::rigidityWeightAt(ramp, 0.55) == Approx(1.0));
+  CHECK(perception::detail::rigidityWeightAt(ramp, 0.9) == 2.0);
+  CHECK(perception::detail::rigidityWeightAt(rig, 0.9) == 2.0);  // no ramp: rigidity_weight throughout
+  TrainDetectorResult rr = trainDetector(train, ramp, &robot);
+  REQUIRE(rr.status != optim::Status::NonFiniteCost);
+  REQUIRE(rr.history.size() == 4);
+  CHECK(rr.history[0].rigidity == 0);
+  CHECK(rr.history[1].rigidity == 0);
+  CHECK(rr.history[3].rigidity > 0);
+  CHECK(rr.history[3].total >= rr.history[3].rigidity);
   // The metric separation loss (off by default): reported, part of the total, changes the training.
   CHECK(a.history.front().metric_separation == 0);
   TrainDetectorOptions msep = again;
@@ -212,6 +231,12 @@ TEST_CASE("perception: bad training inputs throw naming the problem", "[percepti
   bad = o;
   bad.rigidity_pairs = static_cast<RigidityPairs>(7);
   CHECK_THAT(message(ds, bad, &robot), Catch::Contains("rigidity_pairs is not a RigidityPairs value (7)"));
+  bad = o;
+  bad.rigidity_ramp_start = 1.5;
+  CHECK_THAT(message(ds, bad, &robot), Catch::Contains("rigidity_ramp_start in [0, 1], got -1, 1.5"));
+  bad = o;
+  bad.rigidity_final_weight = std::nan("");
+  CHECK_THAT(message(ds, bad, &robot), Catch::Contains("rigidity_final_weight must be finite"));
   bad = o;
   bad.metric_separation_distance = 0;
   CHECK_THAT(message(ds, bad, &robot), Catch::Contains("metric_separation_distance positive"));

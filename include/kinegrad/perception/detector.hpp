@@ -207,6 +207,13 @@ struct TrainDetectorOptions {
   /// also sees a keypoint sliding over the object between configurations and assumes that the
   /// data set holds one grasp (docs/experiments.md, "Rigidity across the batch").
   RigidityPairs rigidity_pairs = RigidityPairs::Sequence;
+  /// λ_rig of the late steps (< 0: off, rigidity_weight throughout). From the fraction
+  /// `rigidity_ramp_start` of the steps λ_rig rises linearly, over the next tenth of the steps,
+  /// from rigidity_weight to this, and stays there: a strong pull once the keypoints have
+  /// settled on the object, where from the start it pulls them onto whatever is rigid to the
+  /// end-effector, the gripper included (docs/experiments.md, "Where the rigid error comes from").
+  double rigidity_final_weight = -1.0;
+  double rigidity_ramp_start = 0.5;
   /// λ_sep3 of the metric separation loss (perception::metricSeparationLoss; multimodal only):
   /// keypoints back-projected with their depth at least `metric_separation_distance` apart.
   double metric_separation_weight = 0.0;
@@ -493,6 +500,14 @@ void addArmBlob(const EndEffectorPixel& p, const DetectorOptions& o, int map_siz
       out(i, r, c, ch) = T(std::exp(k * ((c - u) * (c - u) + (r - v) * (r - v))));
 }
 
+/// λ_rig at `progress` ∈ [0, 1] of the steps (TrainDetectorOptions::rigidity_final_weight).
+inline double rigidityWeightAt(const TrainDetectorOptions& o, double progress) {
+  if (o.rigidity_final_weight < 0) return o.rigidity_weight;
+  const double t = std::clamp((progress - o.rigidity_ramp_start) / 0.1, 0.0, 1.0);
+  return o.rigidity_weight + t * (o.rigidity_final_weight - o.rigidity_weight);
+}
+inline bool usesRigidity(const TrainDetectorOptions& o) { return o.rigidity_weight > 0 || o.rigidity_final_weight > 0; }
+
 inline TrainingSet prepareTrainingSet(const Dataset& ds, const TrainDetectorOptions& opt,
                                       const DetectorOptions& net, const Model<double>* robot) {
   KINEGRAD_CHECK(!ds.samples.empty(), ValueError, "trainDetector: the data set is empty");
@@ -518,7 +533,7 @@ inline TrainingSet prepareTrainingSet(const Dataset& ds, const TrainDetectorOpti
   t.proprio.assign(size_t(t.n), 0);
   std::vector<std::vector<int>> seqs(size_t(std::max(1, ds.numSequences())));
   std::unique_ptr<Data<double>> fk_data;  // FK workspace for the rigidity loss and the arm maps
-  if (robot && (opt.rigidity_weight > 0 || opt.arm_maps)) fk_data = std::make_unique<Data<double>>(*robot);
+  if (robot && (usesRigidity(opt) || opt.arm_maps)) fk_data = std::make_unique<Data<double>>(*robot);
   for (int i = 0; i < t.n; ++i) {
     const Sample& s = ds.samples[size_t(i)];
     const std::string what = "trainDetector: sample " + std::to_string(i) + " (sequence " + std::to_string(s.sequence) +
@@ -534,7 +549,7 @@ inline TrainingSet prepareTrainingSet(const Dataset& ds, const TrainDetectorOpti
       t.proprio[size_t(i)] = 1;
       if (fk_data) forwardKinematics(*robot, *fk_data, s.q);  // one FK for both
       const Data<double>* fk = fk_data.get();
-      if (opt.rigidity_weight > 0) {
+      if (usesRigidity(opt)) {
         if (t.ee_T_camera.empty()) t.ee_T_camera.resize(size_t(t.n));
         t.ee_T_camera[size_t(i)] = fk->world_T_link[size_t(ee_link)].inverse() * camera.world_T_camera();
       }
@@ -569,6 +584,10 @@ inline void checkTrainOptions(const TrainDetectorOptions& o) {
                      o.rigidity_scale > 0 && std::isfinite(o.rigidity_robust) && o.rigidity_robust > 0,
                  ValueError, "trainDetector: rigidity_weight must be >= 0, rigidity_scale and rigidity_robust "
                  "positive, got ", o.rigidity_weight, ", ", o.rigidity_scale, ", ", o.rigidity_robust);
+  KINEGRAD_CHECK(std::isfinite(o.rigidity_final_weight) && std::isfinite(o.rigidity_ramp_start) &&
+                     o.rigidity_ramp_start >= 0 && o.rigidity_ramp_start <= 1,
+                 ValueError, "trainDetector: rigidity_final_weight must be finite and rigidity_ramp_start in [0, 1], "
+                 "got ", o.rigidity_final_weight, ", ", o.rigidity_ramp_start);
   KINEGRAD_CHECK(o.rigidity_pairs == RigidityPairs::Sequence || o.rigidity_pairs == RigidityPairs::Batch,
                  ValueError, "trainDetector: rigidity_pairs is not a RigidityPairs value (",
                  static_cast<int>(o.rigidity_pairs), ")");
@@ -748,14 +767,14 @@ inline TrainDetectorResult trainDetector(const Dataset& dataset, const TrainDete
                                                         options.kinematic_depth_scale, &d_kin, options.kinematic_radius)
                              : 0.0;
     const Intrinsics& intr = dataset.intrinsics;
+    const double rig_weight = detail::rigidityWeightAt(options, progress);
     const double l_rig =
-        m > 0 && options.rigidity_weight > 0
+        m > 0 && rig_weight > 0
             ? (options.rigidity_pairs == RigidityPairs::Batch
                    ? rigidityLossAcrossBatch(kp, targets, depth_pair, intr.fx, intr.fy, intr.cx, intr.cy,
-                                             options.rigidity_weight, options.rigidity_scale,
-                                             options.rigidity_robust, &d_kin)
-                   : rigidityLoss(kp, targets, depth_pair, intr.fx, intr.fy, intr.cx, intr.cy,
-                                  options.rigidity_weight, options.rigidity_scale, options.rigidity_robust, &d_kin))
+                                             rig_weight, options.rigidity_scale, options.rigidity_robust, &d_kin)
+                   : rigidityLoss(kp, targets, depth_pair, intr.fx, intr.fy, intr.cx, intr.cy, rig_weight,
+                                  options.rigidity_scale, options.rigidity_robust, &d_kin))
             : 0.0;
     const double l_msep = m > 0 && options.metric_separation_weight > 0
                               ? metricSeparationLoss(kp, depth_pair, intr.fx, intr.fy, intr.cx, intr.cy,
