@@ -334,7 +334,8 @@ const char* const kUsage =
     "SETTINGS (the library's defaults otherwise): --steps N --filters F --threads N --layers L --feature-map N\n"
     "  --batch B --lr X --sparsity X --separation X --spatial-separation X --spatial-sigma X --kin-weight X\n"
     "  --kin-radius R --kin-anneal A --kin-map-share S --kin-map-warmup W --rigidity W --rigidity-scale S\n"
-    "  --rigidity-pairs sequence|batch --rigidity-final W --rigidity-ramp-start F --metric-separation W --metric-separation-distance D --arm-maps\n"
+    "  --rigidity-pairs sequence|batch --rigidity-final W --rigidity-ramp-start F --metric-separation W\n"
+    "  --metric-separation-distance D --arm-maps\n"
     "  --trainings N --train-sequences N\n"
     "Exit status: 0 ok, 1 a failed job or bad input, 2 bad usage (checked before any work).\n";
 

@@ -66,7 +66,8 @@ TEST_CASE("perception CLI: train-keypoints and keypoints, and their errors", "[p
     // --rigidity-pairs batch reaches the training: same seed and steps, another rigidity loss.
     const std::string det_batch = tempPath("cli_batch.kgw");
     const kgtest::CliResult rb = kgtest::runCli("train-keypoints " + dir + " --out " + det_batch +
-                                                " --steps 4 --keypoints 2 --multimodal --seed 3 --rigidity-pairs batch");
+                                                " --steps 4 --keypoints 2 --multimodal --seed 3" +
+                                                " --rigidity-pairs batch");
     INFO(rb.err);
     REQUIRE(rb.code == 0);
     const auto sb = nlohmann::json::parse(rb.out);
