@@ -74,6 +74,18 @@ TEST_CASE("perception CLI: train-keypoints and keypoints, and their errors", "[p
     CHECK(sb["rigidity_pairs"] == "batch");
     CHECK(sb["final_loss"].get<double>() != summary["final_loss"].get<double>());
     CHECK(exists(det_batch));
+    // --rigidity-final and --arm-maps reach the training too (4 steps: the ramp starts at step 3).
+    const kgtest::CliResult ra = kgtest::runCli("train-keypoints " + dir + " --out " + det_batch +
+                                                " --steps 4 --keypoints 2 --multimodal --seed 3" +
+                                                " --rigidity-final 50 --arm-maps");
+    INFO(ra.err);
+    REQUIRE(ra.code == 0);
+    const auto sa = nlohmann::json::parse(ra.out);
+    CHECK(sa["rigidity_final"] == 50.0);
+    CHECK(sa["arm_maps"] == true);
+    CHECK(sa["final_loss"].get<double>() != summary["final_loss"].get<double>());
+    CHECK(summary["arm_maps"] == false);
+    CHECK_FALSE(summary.contains("rigidity_final"));
   }
 
   const std::string rgb = tempPath("rgb.png"), depth = tempPath("depth.png"), depth_pfm = tempPath("depth.pfm");
@@ -146,6 +158,10 @@ TEST_CASE("perception CLI: train-keypoints and keypoints, and their errors", "[p
   bad("train-keypoints " + dir + " --out " + never + " --rigidity-pairs all --multimodal", 2, "--rigidity-pairs",
       "expected sequence or batch, got 'all'");
   bad("train-keypoints " + dir + " --out " + never + " --rigidity-pairs batch", 2, "--rigidity-pairs", "--multimodal");
+  bad("train-keypoints " + dir + " --out " + never + " --rigidity-final 100", 2, "--rigidity-final", "--multimodal");
+  bad("train-keypoints " + dir + " --out " + never + " --rigidity-final -1 --multimodal", 2, "--rigidity-final",
+      ">= 0");
+  bad("train-keypoints " + dir + " --out " + never + " --arm-maps", 2, "--arm-maps", "--multimodal");
   bad("train-keypoints " + dir + " --out " + never + " --metric-separation -0.5 --multimodal", 2,
       "--metric-separation", ">= 0");
   // The output cannot be one of the data set's own files, and an unwritable folder is reported

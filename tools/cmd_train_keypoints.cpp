@@ -37,6 +37,10 @@ const char* trainHelp() {
          "  --rigidity W          weight of the rigidity loss (with --multimodal; default 2, 0: off)\n"
          "  --rigidity-pairs P    frame pairs of the rigidity loss: sequence (default; pairs within one\n"
          "                        sequence) or batch (every pair of frames in the batch)\n"
+         "  --rigidity-final W    raise the rigidity weight linearly to W over a tenth of the steps from\n"
+         "                        half-way (with --multimodal; default: off)\n"
+         "  --arm-maps            give the training decoder a map of every link from the joint angles, so\n"
+         "                        that no keypoint is needed for the arm (with --multimodal; default: off)\n"
          "  --metric-separation W weight of the metric separation loss (with --multimodal; default 0: off)\n"
          "  --keypoints K         number of keypoints (default 3)\n"
          "  --steps N             Adam steps (default 6000)\n"
@@ -54,7 +58,7 @@ const char* trainHelp() {
 int train(int argc, char** argv) {
   using namespace kinegrad;
   std::string dataset_dir, out, robot_arg;
-  bool rigidity_given = false, rigidity_pairs_given = false;
+  bool rigidity_given = false, rigidity_pairs_given = false, rigidity_final_given = false;
   int trainings = 1;
   perception::TrainDetectorOptions opt;
   const std::vector<std::string> args = splitArgs(argc, argv);
@@ -87,6 +91,12 @@ int train(int argc, char** argv) {
         opt.rigidity_pairs = perception::RigidityPairs::Batch;
       else
         throw Usage("--rigidity-pairs: expected sequence or batch, got '" + p + "'");
+    } else if (arg == "--rigidity-final") {
+      rigidity_final_given = true;
+      opt.rigidity_final_weight = numbers(next(), arg, 1)[0];
+      if (!(opt.rigidity_final_weight >= 0)) throw Usage("--rigidity-final: expected a weight >= 0");
+    } else if (arg == "--arm-maps") {
+      opt.arm_maps = true;
     } else if (arg == "--metric-separation") {
       opt.metric_separation_weight = numbers(next(), arg, 1)[0];
       if (!(opt.metric_separation_weight >= 0)) throw Usage("--metric-separation: expected a weight >= 0");
@@ -124,9 +134,12 @@ int train(int argc, char** argv) {
   if (out.empty()) throw Usage("missing --out DETECTOR.kgw");
   if (opt.proprio_share != 1.0 && !opt.multimodal) throw Usage("--proprio-share needs --multimodal");
   if (trainings != 1 && !opt.multimodal) throw Usage("--trainings needs --multimodal");
-  // The rigidity and metric separation losses use the joint angles: a vision-only detector has none.
+  // The rigidity and metric separation losses and the arm maps use the joint angles: a vision-only
+  // detector has none.
   if (rigidity_given && !opt.multimodal) throw Usage("--rigidity needs --multimodal");
   if (rigidity_pairs_given && !opt.multimodal) throw Usage("--rigidity-pairs needs --multimodal");
+  if (rigidity_final_given && !opt.multimodal) throw Usage("--rigidity-final needs --multimodal");
+  if (opt.arm_maps && !opt.multimodal) throw Usage("--arm-maps needs --multimodal");
   if (opt.metric_separation_weight != 0 && !opt.multimodal) throw Usage("--metric-separation needs --multimodal");
 
   // The detector file: a .kgw name (so it cannot be the data set's index.json or one of its
@@ -189,8 +202,11 @@ int train(int argc, char** argv) {
                            {"converged", r.converged},
                            {"message", r.message},
                            {"final_loss", r.final_loss}};
-  if (opt.multimodal)
-    j["rigidity_pairs"] = opt.rigidity_pairs == perception::RigidityPairs::Batch ? "batch" : "sequence";
+  if (opt.multimodal) {
+    j["rigidity_pairs"] = perception::toString(opt.rigidity_pairs);
+    if (opt.rigidity_final_weight >= 0) j["rigidity_final"] = opt.rigidity_final_weight;
+    j["arm_maps"] = opt.arm_maps;
+  }
   if (r.self_checked)
     j["self_check"] = {{"passed", r.self_check_passed}, {"summary", r.self_check}, {"trainings", r.trainings},
                        {"kept", r.kept}, {"seed", r.seed}};
