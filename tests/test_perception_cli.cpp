@@ -63,24 +63,23 @@ TEST_CASE("perception CLI: train-keypoints and keypoints, and their errors", "[p
   CHECK(summary["rigidity_pairs"] == "sequence");
   REQUIRE(exists(det));
   {
-    // --rigidity-pairs batch reaches the training: same seed and steps, another rigidity loss.
-    const std::string det_batch = tempPath("cli_batch.kgw");
-    const kgtest::CliResult rb = kgtest::runCli("train-keypoints " + dir + " --out " + det_batch +
-                                                " --steps 4 --keypoints 2 --multimodal --seed 3" +
-                                                " --rigidity-pairs batch");
-    INFO(rb.err);
-    REQUIRE(rb.code == 0);
-    const auto sb = nlohmann::json::parse(rb.out);
+    // The same seed and steps with extra options: the training's JSON summary (exit 0, file written).
+    const std::string det_variant = tempPath("cli_variant.kgw");
+    auto trainWith = [&](const std::string& extra) {
+      std::remove(det_variant.c_str());
+      const kgtest::CliResult rv = kgtest::runCli("train-keypoints " + dir + " --out " + det_variant +
+                                                  " --steps 4 --keypoints 2 --multimodal --seed 3 " + extra);
+      INFO(rv.err);
+      REQUIRE(rv.code == 0);
+      CHECK(exists(det_variant));
+      return nlohmann::json::parse(rv.out);
+    };
+    // --rigidity-pairs batch reaches the training: another rigidity loss.
+    const auto sb = trainWith("--rigidity-pairs batch");
     CHECK(sb["rigidity_pairs"] == "batch");
     CHECK(sb["final_loss"].get<double>() != summary["final_loss"].get<double>());
-    CHECK(exists(det_batch));
     // --rigidity-final and --arm-maps reach the training too (4 steps: the ramp starts at step 3).
-    const kgtest::CliResult ra = kgtest::runCli("train-keypoints " + dir + " --out " + det_batch +
-                                                " --steps 4 --keypoints 2 --multimodal --seed 3" +
-                                                " --rigidity-final 50 --arm-maps");
-    INFO(ra.err);
-    REQUIRE(ra.code == 0);
-    const auto sa = nlohmann::json::parse(ra.out);
+    const auto sa = trainWith("--rigidity-final 50 --arm-maps");
     CHECK(sa["rigidity_final"] == 50.0);
     CHECK(sa["arm_maps"] == true);
     CHECK(sa["final_loss"].get<double>() != summary["final_loss"].get<double>());
