@@ -7,13 +7,13 @@
 // the keypoints on the final image; then notice a re-grasp from the schema's
 // residuals, re-learn φ from a few new frames and place again.
 //
-//   iiwa_pipeline [OUT_DIR] [SEED] [--detector [--detector-steps N]] [--ground-truth-keypoints]
-//                                                 (defaults: . 1, ground-truth mode)
+//   iiwa_pipeline [OUT_DIR] [SEED] [--detector-steps N] [--detector-feature-map N]
+//                 [--detector-trainings N] [--ground-truth-keypoints]   (defaults: . 1, the detector)
 //
-// The default (and scripts/main.sh) is still the ground-truth-keypoint variant:
-// the detector mode (--detector; 6000 detector steps unless --detector-steps N) runs
-// end to end in about 3 minutes but misses its placing and re-grasp goals today
-// (docs/pipeline.md, issue 11), so it is opt-in until the phase-1 detector meets them.
+// The default (and scripts/main.sh) is the detector mode (6000 detector steps unless
+// --detector-steps N; `--detector` names it explicitly). It runs end to end in about 6
+// minutes and, with today's phase-1 detector, misses its placing and re-grasp goals
+// (docs/pipeline.md, issue 11): it then prints FAIL lines and exits 1.
 //
 // The scene's ground truth only scores: the paper's metric (RMSE in pixels between
 // the keypoints detected on the final and on the goal image) and the ground-truth
@@ -61,7 +61,7 @@ namespace {
 struct Args {
   std::string out = ".";
   std::uint64_t seed = 1;
-  bool ground_truth = true;  // --detector switches to the trained detector
+  bool ground_truth = false;  // --ground-truth-keypoints: the earlier variant, for comparison
   int detector_steps = 6000;  // as placing_table's (examples/placing_table/stages.hpp); 0: the library's default
   int detector_feature_map = 0;  // heat-map side of the detector; 0: the library's default (16)
   int detector_trainings = 3;    // at most, while the detector's self-check fails (perception::trainDetectorWithRestarts)
@@ -82,12 +82,14 @@ int parseCount(const char* option, const char* text, int max) {
 Args parseArgs(int argc, char** argv) {
   Args a;
   int positional = 0;
+  std::string detector_option;  // the first detector option given (they mean nothing with ground truth)
   for (int i = 1; i < argc; ++i) {
     const std::string s = argv[i];
+    if (s.rfind("--detector", 0) == 0 && detector_option.empty()) detector_option = s;
     if (s == "--ground-truth-keypoints") {
       a.ground_truth = true;
     } else if (s == "--detector") {
-      a.ground_truth = false;
+      // The default mode, named.
     } else if (s == "--detector-steps" && i + 1 < argc) {
       a.detector_steps = parseCount("--detector-steps", argv[++i], 10000000);
     } else if (s == "--detector-feature-map" && i + 1 < argc) {
@@ -108,9 +110,10 @@ Args parseArgs(int argc, char** argv) {
         std::exit(2);
       }
     } else if (s == "--help" || s == "-h") {
-      std::printf("usage: iiwa_pipeline [OUT_DIR] [SEED] [--detector [--detector-steps N] [--detector-feature-map N] "
-                  "[--detector-trainings N]] "
-                  "[--ground-truth-keypoints]\n");
+      std::printf("usage: iiwa_pipeline [OUT_DIR] [SEED] [--detector-steps N] [--detector-feature-map N] "
+                  "[--detector-trainings N] [--ground-truth-keypoints]\n"
+                  "  keypoints from the trained detector (the default; --detector says so explicitly), or from\n"
+                  "  the scene's ground truth plus noise with --ground-truth-keypoints (for comparison)\n");
       std::exit(0);
     } else if (!s.empty() && s[0] == '-') {
       std::fprintf(stderr, "iiwa_pipeline: unknown option '%s'\n", s.c_str());
@@ -131,6 +134,11 @@ Args parseArgs(int argc, char** argv) {
       std::fprintf(stderr, "iiwa_pipeline: unexpected argument '%s'\n", s.c_str());
       std::exit(2);
     }
+  }
+  if (a.ground_truth && !detector_option.empty()) {
+    std::fprintf(stderr, "iiwa_pipeline: %s and --ground-truth-keypoints: the ground-truth variant trains no detector\n",
+                 detector_option.c_str());
+    std::exit(2);
   }
   return a;
 }

@@ -73,15 +73,18 @@ test ! -e \"$d/jobs\" && rm -rf \"$d\"")
 endif()
 # The main job's options are checked before any work: a feature map the 64x64 input cannot have,
 # or a count or seed that is not a whole number, exits 2 naming the option (it used to read as 0, "the
-# library's default", or fail after the data collection).
+# library's default", or fail after the data collection), and so does a detector option beside
+# --ground-truth-keypoints, which trains no detector.
 if(TARGET iiwa_pipeline)
   add_test(NAME iiwa_pipeline_bad_options
     COMMAND sh -c "d=$(mktemp -d) && \
 '$<TARGET_FILE:iiwa_pipeline>' \"$d\" 1 --detector --detector-feature-map 24 2> \"$d/e1\"; r1=$?; \
 '$<TARGET_FILE:iiwa_pipeline>' \"$d\" 1 --detector --detector-steps 6k 2> \"$d/e2\"; r2=$?; \
 '$<TARGET_FILE:iiwa_pipeline>' \"$d\" 1x 2> \"$d/e3\"; r3=$?; \
+'$<TARGET_FILE:iiwa_pipeline>' \"$d\" 1 --ground-truth-keypoints --detector-trainings 2 2> \"$d/e4\"; r4=$?; \
 test $r1 -eq 2 && grep -q 'detector-feature-map' \"$d/e1\" && \
 test $r2 -eq 2 && grep -q 'detector-steps' \"$d/e2\" && test $r3 -eq 2 && grep -q 'SEED' \"$d/e3\" && \
+test $r4 -eq 2 && grep -q 'detector-trainings and --ground-truth-keypoints' \"$d/e4\" && \
 test ! -e \"$d/dataset\" && rm -rf \"$d\"")
 endif()
 # The small example programs run, and check their own results: fit_and_place exits non-zero when
